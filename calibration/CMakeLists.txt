@@ -1,0 +1,15 @@
+# calibration: the root module. Base types shared by every module (base/: errors, progress,
+# timing; rigid transforms), the camera model, and the calibration engine.
+
+set(CALIBRATION_BASE_SOURCES
+  base/expected.cc
+  camera_model.cc
+)
+
+# Calibration engine (issue 4): detection, view quality, coverage, solvers, stereo, rig, files.
+set(CALIBRATION_ENGINE_SOURCES
+)
+
+anthesis_add_library(NAME calibration
+  SOURCES ${CALIBRATION_BASE_SOURCES} ${CALIBRATION_ENGINE_SOURCES}
+  PUBLIC_DEPS opencv_core opencv_imgproc opencv_calib3d Eigen3::Eigen Threads::Threads)

@@ -1,0 +1,23 @@
+// The headless subcommands of `anthesis`. Each command lives in its own file
+// (gui/cli/<name>_command.cc) and adds itself through one function declared here;
+// RegisterAllCommands (commands.cc) calls them all, in the order `anthesis --help` lists them.
+// Grouped commands (`bench vision`, `scene render`, `calib show`) receive their group's App.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace anthesis::cli {
+
+void RegisterVersionCommand(CLI::App& app);
+
+// 2D vision and the simulated scene (issue 2).
+
+// Depth and 3D localisation (issue 3).
+
+// Calibration (issue 4).
+
+// Rig: gantry, arm, emulators (issue 5).
+
+void RegisterAllCommands(CLI::App& app);
+
+}  // namespace anthesis::cli

@@ -1,0 +1,31 @@
+// The `anthesis` entry point: headless subcommands (gui/cli/) or, with no subcommand, the
+// station GUI.
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "gui/cli/cli_common.h"
+#include "gui/cli/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Anthesis: operator and calibration station for flower robots", "anthesis"};
+  app.require_subcommand(0, 1);
+  anthesis::cli::RegisterAllCommands(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::RuntimeError& e) {
+    return e.get_exit_code();  // a command failed; it has printed its one-line error
+  } catch (const CLI::ParseError& e) {
+    // --help goes to stdout with code 0; usage errors get the bad-input code.
+    const int code = app.exit(e);
+    return code == 0 ? 0 : anthesis::cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "anthesis: internal error: " << e.what() << std::endl;
+    return anthesis::cli::kExitFailure;
+  }
+  if (app.get_subcommands().empty()) {
+    std::cout << app.help() << std::flush;
+  }
+  return 0;
+}

@@ -1,0 +1,18 @@
+# robot: the rig, real or simulated: camera sources, the simulated world (sim/), serial
+# transport and GRBL client, arm kinematics, end-effectors, missions and the run store.
+
+set(ROBOT_COMMON_SOURCES
+  frame.cc
+)
+
+# Simulated world (issue 2): scene generation and the CPU renderer (sim/).
+set(ROBOT_SIM_WORLD_SOURCES
+)
+
+# Rig (issue 5): serial transport, GRBL client, emulator (sim/), kinematics, end-effectors, profiles.
+set(ROBOT_RIG_SOURCES
+)
+
+anthesis_add_library(NAME robot
+  SOURCES ${ROBOT_COMMON_SOURCES} ${ROBOT_SIM_WORLD_SOURCES} ${ROBOT_RIG_SOURCES}
+  PUBLIC_DEPS anthesis::vision anthesis::calibration opencv_imgcodecs yaml-cpp)

@@ -1,0 +1,18 @@
+# vision: algorithms on images (cv::Mat in, result structs out), no file or device I/O.
+
+# Shared input checks.
+set(VISION_COMMON_SOURCES
+  image_checks.cc
+)
+
+# 2D flower vision (issue 2): segmentation, FCM, key points, ellipse, orientation, detector.
+set(VISION_2D_SOURCES
+)
+
+# Depth and 3D (issue 3): census/SGM disparity, feature matching, triangulation, flower pose.
+set(VISION_STEREO_SOURCES
+)
+
+anthesis_add_library(NAME vision
+  SOURCES ${VISION_COMMON_SOURCES} ${VISION_2D_SOURCES} ${VISION_STEREO_SOURCES}
+  PUBLIC_DEPS anthesis::calibration opencv_core opencv_imgproc)
