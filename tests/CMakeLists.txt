@@ -12,7 +12,12 @@ target_compile_definitions(anthesis_test_support PRIVATE
   ANTHESIS_DEFAULT_BINARY="${PROJECT_BINARY_DIR}/bin/anthesis")
 
 add_subdirectory(calibration)
+add_subdirectory(vision)
+add_subdirectory(robot)
 add_subdirectory(cli)
+if(ANTHESIS_BUILD_GUI)
+  add_subdirectory(gui)
+endif()
 
 if(ANTHESIS_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

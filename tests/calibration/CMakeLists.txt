@@ -1,4 +1,9 @@
-anthesis_add_test(NAME calibration_tests
+# Calibration tests: tests/calibration/<file>_test.cc mirrors calibration/<file>.h.
+
+# Base types and the camera model.
+anthesis_add_test(NAME calibration_base_tests
   SOURCES
     camera_model_test.cc
   DEPS anthesis::calibration)
+
+# Calibration engine (issue 4): executable calibration_engine_tests.

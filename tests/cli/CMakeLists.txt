@@ -1,7 +1,21 @@
-# End-to-end tests of the `anthesis` binary as a user runs it.
+# End-to-end tests of the `anthesis` binary as a user runs it (label: integration).
+# Each area adds its *_cli_test.cc to its own list.
+
+set(CLI_TEST_COMMON_SOURCES
+  version_test.cc
+)
+set(CLI_TEST_VISION_SOURCES
+)
+set(CLI_TEST_STEREO_SOURCES
+)
+set(CLI_TEST_CALIBRATION_SOURCES
+)
+set(CLI_TEST_RIG_SOURCES
+)
+
 anthesis_add_test(NAME cli_tests
-  SOURCES
-    version_test.cc
-  DEPS anthesis::calibration
+  SOURCES ${CLI_TEST_COMMON_SOURCES} ${CLI_TEST_VISION_SOURCES} ${CLI_TEST_STEREO_SOURCES}
+          ${CLI_TEST_CALIBRATION_SOURCES} ${CLI_TEST_RIG_SOURCES}
+  DEPS anthesis::calibration nlohmann_json::nlohmann_json opencv_imgcodecs
   LABELS integration)
 add_dependencies(cli_tests anthesis)
