@@ -31,5 +31,73 @@ anthesis_add_library(NAME cli
   PRIVATE_DEPS Ceres::ceres)
 target_compile_definitions(anthesis_cli PRIVATE ANTHESIS_VERSION="${PROJECT_VERSION}")
 
+# Station GUI (issue 6): GLFW + Dear ImGui + VTK; app state, actions and controller (app/),
+# the window and frame around the panels (shell/), panels (panels/), the VTK scene (vtk/), and
+# the off-screen scripts (script/). Only this library includes GLFW, ImGui or VTK.
+if(ANTHESIS_BUILD_GUI)
+  find_package(glfw3 3.3 REQUIRED)
+  find_package(OpenGL REQUIRED)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+  # Debian's VTK 9.1 package links VTK::mpi to MPI::MPI_C even when no MPI is installed; the
+  # components used here never call MPI, so an empty target satisfies the link interface.
+  if(NOT TARGET MPI::MPI_C)
+    add_library(MPI::MPI_C INTERFACE IMPORTED)
+  endif()
+  find_package(VTK 9.1 REQUIRED COMPONENTS
+    CommonCore CommonDataModel CommonExecutionModel CommonMath FiltersSources
+    InteractionStyle RenderingCore RenderingOpenGL2 RenderingUI)
+
+  # ImGui's GLFW and OpenGL3 backends ship as sources with libimgui-dev.
+  set(IMGUI_BACKENDS_DIR /usr/share/doc/libimgui-dev/examples/backends)
+  add_library(anthesis_imgui_backends STATIC
+    ${IMGUI_BACKENDS_DIR}/imgui_impl_glfw.cpp
+    ${IMGUI_BACKENDS_DIR}/imgui_impl_opengl3.cpp)
+  target_include_directories(anthesis_imgui_backends PUBLIC /usr/include/imgui /usr/include/imgui/backends)
+  target_link_libraries(anthesis_imgui_backends PUBLIC PkgConfig::IMGUI glfw OpenGL::GL ${CMAKE_DL_LIBS})
+
+  set(GUI_APP_SOURCES
+    app/action.cc
+    app/app_state.cc
+    app/controller.cc
+    app/persistence.cc
+    app/settings.cc
+    app/task_runner.cc
+  )
+  set(GUI_SCRIPT_SOURCES
+    script/condition.cc
+    script/script.cc
+    script/script_runner.cc
+  )
+  set(GUI_SHELL_SOURCES
+    shell/dock_layout.cc
+    shell/shell_widgets.cc
+    shell/window.cc
+    station.cc
+  )
+  set(GUI_VTK_SOURCES
+    vtk/scene_actors.cc
+    vtk/vtk_shapes.cc
+    vtk/vtk_viewport.cc
+  )
+  set(GUI_PANEL_SOURCES
+    panels/log_panel.cc
+    panels/panel_registry.cc
+    panels/scene_panel.cc
+    panels/settings_panel.cc
+  )
+  anthesis_add_library(NAME gui
+    SOURCES ${GUI_APP_SOURCES} ${GUI_SCRIPT_SOURCES} ${GUI_SHELL_SOURCES} ${GUI_VTK_SOURCES}
+            ${GUI_PANEL_SOURCES}
+    PUBLIC_DEPS anthesis::cli anthesis::robot anthesis::vision anthesis::calibration
+                nlohmann_json::nlohmann_json CLI11::CLI11 opencv_imgcodecs
+    PRIVATE_DEPS anthesis_imgui_backends ${VTK_LIBRARIES} Threads::Threads)
+  vtk_module_autoinit(TARGETS anthesis_gui MODULES ${VTK_LIBRARIES})
+endif()
+
 add_executable(anthesis main.cc)
 target_link_libraries(anthesis PRIVATE anthesis::cli anthesis_build_flags)
+if(ANTHESIS_BUILD_GUI)
+  target_link_libraries(anthesis PRIVATE anthesis::gui)
+  target_compile_definitions(anthesis PRIVATE ANTHESIS_HAVE_GUI=1)
+endif()

@@ -1,5 +1,5 @@
 // The `anthesis` entry point: headless subcommands (gui/cli/) or, with no subcommand, the
-// station GUI.
+// station GUI (gui/station.h). Subcommands never open a window or initialise GLFW.
 #include <exception>
 #include <iostream>
 
@@ -7,10 +7,19 @@
 
 #include "gui/cli/cli_common.h"
 #include "gui/cli/commands.h"
+#ifdef ANTHESIS_HAVE_GUI
+#include "gui/station.h"
+#endif
 
 int main(int argc, char** argv) {
-  CLI::App app{"Anthesis: operator and calibration station for flower robots", "anthesis"};
+  CLI::App app{"Anthesis: operator and calibration station for flower robots.\n"
+               "Without a subcommand it opens the station (on the simulated rig unless --rig is given).",
+               "anthesis"};
   app.require_subcommand(0, 1);
+#ifdef ANTHESIS_HAVE_GUI
+  anthesis::gui::StationOptions station;
+  anthesis::gui::AddStationOptions(app, station);
+#endif
   anthesis::cli::RegisterAllCommands(app);
   try {
     app.parse(argc, argv);
@@ -24,8 +33,26 @@ int main(int argc, char** argv) {
     std::cerr << "anthesis: internal error: " << e.what() << std::endl;
     return anthesis::cli::kExitFailure;
   }
-  if (app.get_subcommands().empty()) {
-    std::cout << app.help() << std::flush;
+  if (!app.get_subcommands().empty()) {
+#ifdef ANTHESIS_HAVE_GUI
+    if (anthesis::gui::AnyStationOption(app)) {
+      std::cerr << "anthesis: error: station options (--offscreen, --script, ...) apply only without a subcommand"
+                << std::endl;
+      return anthesis::cli::kExitBadInput;
+    }
+#endif
+    return 0;
   }
+#ifdef ANTHESIS_HAVE_GUI
+  try {
+    return anthesis::gui::RunStation(station);
+  } catch (const std::exception& e) {
+    std::cerr << "anthesis: internal error in the station: " << e.what() << std::endl;
+    return anthesis::cli::kExitFailure;
+  }
+#else
+  std::cout << app.help() << "\n(this build has no station GUI: configure with -DANTHESIS_BUILD_GUI=ON)\n"
+            << std::flush;
   return 0;
+#endif
 }

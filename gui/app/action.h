@@ -1,0 +1,207 @@
+// The station's typed actions: everything a button, a key or a script can ask for. Panels post
+// them, the Controller applies them on the UI thread; the off-screen scripts post the very
+// same structs, parsed from a line such as `jog_step axis=X distance=10`.
+//
+// Each action is a small struct with a name, a one-line help and a Fields() visitor that lists
+// its parameters; the parser, the JSON log and docs/gui-scripts.md's table are built from it.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "calibration/base/expected.h"
+
+namespace anthesis::gui {
+
+// Whether a parameter must be given.
+enum class Need { kRequired, kOptional };
+
+namespace actions {
+
+struct Quit {
+  static constexpr const char* kName = "quit";
+  static constexpr const char* kHelp = "close the station (settings are saved)";
+  template <class F> void Fields(F&&) {}
+};
+
+struct ShowPanel {
+  static constexpr const char* kName = "show_panel";
+  static constexpr const char* kHelp = "show or hide a panel";
+  std::string panel;
+  bool visible = true;
+  template <class F> void Fields(F&& f) {
+    f("panel", panel, Need::kRequired, "panel id: camera, scene, machine, calibration, log, settings");
+    f("visible", visible, Need::kOptional, "true shows it, false hides it");
+  }
+};
+
+struct FocusPanel {
+  static constexpr const char* kName = "focus_panel";
+  static constexpr const char* kHelp = "bring a panel's tab to the front of its area";
+  std::string panel;
+  template <class F> void Fields(F&& f) { f("panel", panel, Need::kRequired, "panel id"); }
+};
+
+struct MovePanel {
+  static constexpr const char* kName = "move_panel";
+  static constexpr const char* kHelp = "move a panel to another dock area";
+  std::string panel;
+  std::string area;
+  template <class F> void Fields(F&& f) {
+    f("panel", panel, Need::kRequired, "panel id");
+    f("area", area, Need::kRequired, "left, right, bottom_left or bottom_right");
+  }
+};
+
+struct ResetLayout {
+  static constexpr const char* kName = "reset_layout";
+  static constexpr const char* kHelp = "restore the default panel layout";
+  template <class F> void Fields(F&&) {}
+};
+
+struct SetLayout {
+  static constexpr const char* kName = "set_layout";
+  static constexpr const char* kHelp = "move the splitters (fractions of the window)";
+  double left_fraction = -1.0;
+  double top_fraction = -1.0;
+  template <class F> void Fields(F&& f) {
+    f("left", left_fraction, Need::kOptional, "width of the left column, 0.2..0.8");
+    f("top", top_fraction, Need::kOptional, "height of the upper row, 0.2..0.9");
+  }
+};
+
+struct SetSetting {
+  static constexpr const char* kName = "set";
+  static constexpr const char* kHelp = "change a setting (see the settings table)";
+  std::string key;
+  std::string value;
+  template <class F> void Fields(F&& f) {
+    f("key", key, Need::kRequired, "setting key, e.g. camera.show_mask");
+    f("value", value, Need::kRequired, "new value");
+  }
+};
+
+struct SaveSettings {
+  static constexpr const char* kName = "save_settings";
+  static constexpr const char* kHelp = "write settings and layout to the config folder now";
+  template <class F> void Fields(F&&) {}
+};
+
+struct SetViewPreset {
+  static constexpr const char* kName = "view_preset";
+  static constexpr const char* kHelp = "put the 3D view's camera at a preset";
+  std::string preset;
+  template <class F> void Fields(F&& f) {
+    f("preset", preset, Need::kRequired, "iso, top, front, side or camera (through the rig camera)");
+  }
+};
+
+struct OrbitView {
+  static constexpr const char* kName = "orbit_view";
+  static constexpr const char* kHelp = "turn and zoom the 3D view, as a mouse drag and wheel do";
+  double azimuth_deg = 0.0;
+  double elevation_deg = 0.0;
+  double zoom = 1.0;
+  template <class F> void Fields(F&& f) {
+    f("azimuth", azimuth_deg, Need::kOptional, "degrees about the view's up axis");
+    f("elevation", elevation_deg, Need::kOptional, "degrees up or down");
+    f("zoom", zoom, Need::kOptional, "factor > 1 moves closer");
+  }
+};
+
+struct SelectFlower {
+  static constexpr const char* kName = "select_flower";
+  static constexpr const char* kHelp = "select a flower by id in every panel (-1 clears)";
+  int id = -1;
+  template <class F> void Fields(F&& f) { f("id", id, Need::kRequired, "flower id, -1 for none"); }
+};
+
+struct SelectFlowerAt {
+  static constexpr const char* kName = "select_flower_at";
+  static constexpr const char* kHelp = "select the flower under an image pixel, as a click does";
+  double u = 0.0;
+  double v = 0.0;
+  template <class F> void Fields(F&& f) {
+    f("u", u, Need::kRequired, "image column in pixels");
+    f("v", v, Need::kRequired, "image row in pixels");
+  }
+};
+
+struct CancelTask {
+  static constexpr const char* kName = "cancel_task";
+  static constexpr const char* kHelp = "ask a background task to stop";
+  int task_id = -1;
+  template <class F> void Fields(F&& f) {
+    f("id", task_id, Need::kOptional, "task id from the state dump; -1 = every task");
+  }
+};
+
+struct DismissToasts {
+  static constexpr const char* kName = "dismiss_toasts";
+  static constexpr const char* kHelp = "close every notification";
+  template <class F> void Fields(F&&) {}
+};
+
+struct RunFrameBenchmark {
+  static constexpr const char* kName = "bench_frames";
+  static constexpr const char* kHelp = "time the next N frames (p50/p95 go to the state dump)";
+  int frames = 120;
+  template <class F> void Fields(F&& f) { f("frames", frames, Need::kRequired, "frames to time"); }
+};
+
+}  // namespace actions
+
+using Action = std::variant<actions::Quit,
+                            actions::ShowPanel,
+                            actions::FocusPanel,
+                            actions::MovePanel,
+                            actions::ResetLayout,
+                            actions::SetLayout,
+                            actions::SetSetting,
+                            actions::SaveSettings,
+                            actions::SetViewPreset,
+                            actions::OrbitView,
+                            actions::SelectFlower,
+                            actions::SelectFlowerAt,
+                            actions::CancelTask,
+                            actions::DismissToasts,
+                            actions::RunFrameBenchmark>;
+
+// An action's script name ("jog_step").
+std::string ActionName(const Action& action);
+// {"action": name, param: value...} for logs and state dumps.
+nlohmann::json ActionToJson(const Action& action);
+
+// One parameter of one action, for documentation and error messages.
+struct ActionParamInfo {
+  std::string name;
+  std::string type;  // "text", "bool", "number", "integer"
+  bool required = false;
+  std::string help;
+};
+struct ActionInfo {
+  std::string name;
+  std::string help;
+  std::vector<ActionParamInfo> params;
+};
+// Every action, in declaration order.
+std::vector<ActionInfo> ActionCatalogue();
+
+// Arguments as a script line gives them: positional values fill the parameters in order, then
+// key=value pairs name them.
+struct ActionArgs {
+  std::vector<std::string> positional;
+  std::vector<std::pair<std::string, std::string>> named;
+};
+// Builds an action from its name and arguments; errors say which argument was wrong and why
+// (unknown action with the nearest name, missing, unknown or badly typed parameter).
+Expected<Action> MakeAction(const std::string& name, const ActionArgs& args);
+
+// The catalogue's name closest to `name` (edit distance), for "did you mean" hints.
+std::string NearestName(const std::string& name, const std::vector<std::string>& names);
+
+}  // namespace anthesis::gui

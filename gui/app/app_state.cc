@@ -1,0 +1,132 @@
+#include "gui/app/app_state.h"
+
+namespace anthesis::gui {
+
+namespace {
+constexpr size_t kMaxLogEntries = 500;
+}
+
+const char* DockAreaName(DockArea area) {
+  switch (area) {
+    case DockArea::kLeft: return "left";
+    case DockArea::kRight: return "right";
+    case DockArea::kBottomLeft: return "bottom_left";
+    case DockArea::kBottomRight: return "bottom_right";
+  }
+  return "left";
+}
+
+Expected<DockArea> ParseDockArea(const std::string& name) {
+  for (DockArea area : kAllDockAreas) {
+    if (name == DockAreaName(area)) return area;
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "unknown dock area '" + name + "' (left, right, bottom_left, bottom_right)");
+}
+
+const char* SeverityName(Severity severity) {
+  switch (severity) {
+    case Severity::kInfo: return "info";
+    case Severity::kWarning: return "warning";
+    case Severity::kError: return "error";
+  }
+  return "info";
+}
+
+const char* TaskStatusName(TaskStatus status) {
+  switch (status) {
+    case TaskStatus::kRunning: return "running";
+    case TaskStatus::kDone: return "done";
+    case TaskStatus::kFailed: return "failed";
+    case TaskStatus::kCancelled: return "cancelled";
+  }
+  return "running";
+}
+
+void AppState::Notify(Severity severity, std::string text, bool toast) {
+  Notice notice{next_notice_id++, severity, std::move(text), clock_s};
+  if (toast || severity != Severity::kInfo) toasts.push_back(notice);
+  log.push_back(std::move(notice));
+  while (log.size() > kMaxLogEntries) log.pop_front();
+}
+
+namespace {
+
+nlohmann::json NoticeJson(const Notice& n) {
+  return {{"id", n.id}, {"severity", SeverityName(n.severity)}, {"text", n.text}, {"time_s", n.time_s}};
+}
+
+}  // namespace
+
+nlohmann::json AppState::ToJson() const {
+  nlohmann::json j;
+  j["clock_s"] = clock_s;
+  j["settings"] = SettingsToJson(settings);
+  nlohmann::json panels_json = nlohmann::json::object();
+  for (const auto& [id, panel] : panels) {
+    panels_json[id] = {{"visible", panel.visible}, {"area", DockAreaName(panel.area)}};
+  }
+  j["panels"] = panels_json;
+  nlohmann::json front = nlohmann::json::object();
+  for (const auto& [area, id] : layout.front_panel) front[DockAreaName(area)] = id;
+  j["layout"] = {{"left_fraction", layout.left_fraction},
+                 {"top_fraction", layout.top_fraction},
+                 {"front", front}};
+  j["config_dir"] = config_dir;
+  j["frame"] = {{"count", frame.frame_count},
+                {"fps", frame.fps},
+                {"last_ms", frame.last_ms},
+                {"p50_ms", frame.p50_ms},
+                {"p95_ms", frame.p95_ms}};
+  j["benchmark"] = {{"running", benchmark.running},
+                    {"frames", benchmark.frames},
+                    {"p50_ms", benchmark.p50_ms},
+                    {"p95_ms", benchmark.p95_ms},
+                    {"max_ms", benchmark.max_ms},
+                    {"mean_fps", benchmark.mean_fps},
+                    {"scene_p50_ms", benchmark.scene_p50_ms},
+                    {"ui_p50_ms", benchmark.ui_p50_ms}};
+  j["scene_view"] = {{"revision", scene_view.revision},
+                     {"preset", scene_view.preset},
+                     {"azimuth_deg", scene_view.azimuth_deg},
+                     {"elevation_deg", scene_view.elevation_deg},
+                     {"zoom", scene_view.zoom}};
+  j["selection"] = {{"flower_id", selection.flower_id}};
+  auto task_json = [](const TaskView& t) {
+    return nlohmann::json{{"id", t.id},
+                          {"name", t.name},
+                          {"fraction", t.fraction},
+                          {"stage", t.stage},
+                          {"status", TaskStatusName(t.status)},
+                          {"cancellable", t.cancellable},
+                          {"error", t.error},
+                          {"elapsed_s", t.elapsed_s}};
+  };
+  nlohmann::json tasks_json = nlohmann::json::array();
+  for (const auto& t : tasks) tasks_json.push_back(task_json(t));
+  j["tasks"] = tasks_json;
+  nlohmann::json finished_json = nlohmann::json::array();
+  for (const auto& t : finished_tasks) finished_json.push_back(task_json(t));
+  j["finished_tasks"] = finished_json;
+  nlohmann::json toasts_json = nlohmann::json::array();
+  for (const auto& n : toasts) toasts_json.push_back(NoticeJson(n));
+  j["toasts"] = toasts_json;
+  // The log's tail is enough for a dump; the Log panel shows it all.
+  nlohmann::json log_json = nlohmann::json::array();
+  const size_t first = log.size() > 50 ? log.size() - 50 : 0;
+  for (size_t i = first; i < log.size(); ++i) log_json.push_back(NoticeJson(log[i]));
+  j["log"] = log_json;
+  j["log_count"] = log.size();
+  nlohmann::json actions_json = nlohmann::json::array();
+  const size_t first_action = action_log.size() > 20 ? action_log.size() - 20 : 0;
+  for (size_t i = first_action; i < action_log.size(); ++i) {
+    const auto& a = action_log[i];
+    actions_json.push_back(
+        {{"sequence", a.sequence}, {"action", a.name}, {"ok", a.ok}, {"error", a.error}, {"time_s", a.time_s}});
+  }
+  j["actions"] = actions_json;
+  j["quit_requested"] = quit_requested;
+  return j;
+}
+
+}  // namespace anthesis::gui

@@ -1,0 +1,143 @@
+// AppState: everything the panels show, owned by the UI thread. The Controller changes it
+// (from actions and from the results workers send back); panels only read it. The off-screen
+// mode dumps it as JSON after every script step, and scripts wait on paths into that dump.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "calibration/base/expected.h"
+#include "gui/app/settings.h"
+
+namespace anthesis::gui {
+
+// The four areas of the fixed dock layout; each shows its panels as tabs.
+enum class DockArea { kLeft, kRight, kBottomLeft, kBottomRight };
+inline constexpr DockArea kAllDockAreas[] = {DockArea::kLeft, DockArea::kRight,
+                                             DockArea::kBottomLeft, DockArea::kBottomRight};
+const char* DockAreaName(DockArea area);  // "left", "right", "bottom_left", "bottom_right"
+Expected<DockArea> ParseDockArea(const std::string& name);
+
+struct PanelState {
+  bool visible = true;
+  DockArea area = DockArea::kLeft;
+};
+
+struct LayoutState {
+  double left_fraction = 0.52;  // width of the left column, of the window's width
+  double top_fraction = 0.66;   // height of the upper row, of the space between bars
+  std::map<DockArea, std::string> front_panel;  // the tab shown in each area
+};
+
+enum class Severity { kInfo, kWarning, kError };
+const char* SeverityName(Severity severity);
+
+// One message for the operator: shown as a toast for a few seconds, kept in the log.
+struct Notice {
+  uint64_t id = 0;
+  Severity severity = Severity::kInfo;
+  std::string text;
+  double time_s = 0.0;  // station clock when it was raised
+};
+
+enum class TaskStatus { kRunning, kDone, kFailed, kCancelled };
+const char* TaskStatusName(TaskStatus status);
+
+// A background task as the progress bars show it.
+struct TaskView {
+  int id = 0;
+  std::string name;
+  double fraction = 0.0;  // [0, 1]
+  std::string stage;
+  bool cancellable = true;
+  TaskStatus status = TaskStatus::kRunning;
+  std::string error;  // for kFailed
+  double elapsed_s = 0.0;
+  double finished_at_s = 0.0;  // station clock; finished tasks fade out of the bars
+};
+
+// How fast the UI draws (a rolling window of recent frames).
+struct FrameStats {
+  uint64_t frame_count = 0;
+  double fps = 0.0;
+  double last_ms = 0.0;  // the previous frame, from the start of one to the start of the next
+  double p50_ms = 0.0;
+  double p95_ms = 0.0;
+};
+
+// A frame-time measurement over N frames (the bench_frames action, `--frames N`).
+struct FrameBenchmark {
+  bool running = false;
+  int frames_wanted = 0;
+  std::vector<double> frame_ms;     // whole frame, start to start
+  std::vector<double> scene_ms;     // VTK render of the 3D view
+  std::vector<double> ui_ms;        // building and drawing the ImGui frame (without VTK)
+  // Results once done.
+  int frames = 0;
+  double p50_ms = 0.0;
+  double p95_ms = 0.0;
+  double max_ms = 0.0;
+  double mean_fps = 0.0;
+  double scene_p50_ms = 0.0;
+  double ui_p50_ms = 0.0;
+};
+
+// Requests for the 3D view's camera; the scene panel applies each new revision once.
+struct SceneViewRequest {
+  uint64_t revision = 0;
+  std::string preset = "iso";  // the last preset asked for
+  double azimuth_deg = 0.0;    // the last orbit asked for (applied after the preset)
+  double elevation_deg = 0.0;
+  double zoom = 1.0;
+  bool is_orbit = false;  // the last request was an orbit, not a preset
+};
+
+// The Controller's verdict on one posted action (scripts wait for theirs).
+struct ActionRecord {
+  uint64_t sequence = 0;
+  std::string name;
+  bool ok = true;
+  std::string error;
+  double time_s = 0.0;
+};
+
+struct Selection {
+  int flower_id = -1;  // -1: none
+};
+
+struct AppState {
+  double clock_s = 0.0;  // seconds since the station started
+  Settings settings;
+  std::map<std::string, PanelState> panels;  // by panel id
+  LayoutState layout;
+  std::string config_dir;  // where settings persist; empty = not persisted (off-screen default)
+
+  FrameStats frame;
+  FrameBenchmark benchmark;
+  SceneViewRequest scene_view;
+  Selection selection;
+
+  std::vector<TaskView> tasks;           // running and recently finished (the progress bars)
+  std::deque<TaskView> finished_tasks;   // the last finished ones, newest last (bounded)
+  std::deque<Notice> log;       // everything raised, newest last (bounded)
+  std::vector<Notice> toasts;   // the ones still on screen
+  uint64_t next_notice_id = 1;
+
+  std::deque<ActionRecord> action_log;  // the latest verdicts, newest last (bounded)
+
+  bool quit_requested = false;
+  bool save_requested = false;  // the station writes the settings file at the end of the frame
+
+  // Raises a message: into the log, and as a toast for warnings and errors (and info when
+  // asked), so errors are always visible.
+  void Notify(Severity severity, std::string text, bool toast = true);
+
+  nlohmann::json ToJson() const;
+};
+
+}  // namespace anthesis::gui

@@ -1,0 +1,237 @@
+#include "gui/app/controller.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "calibration/base/timing.h"
+
+namespace anthesis::gui {
+
+namespace {
+constexpr size_t kMaxActionRecords = 200;
+constexpr double kToastSeconds = 6.0;        // info and warnings
+constexpr double kErrorToastSeconds = 12.0;  // errors stay longer
+constexpr size_t kFrameWindow = 120;         // frames in the status bar's rolling fps
+}  // namespace
+
+void ResetLayoutState(AppState& state, const std::vector<PanelInfo>& panels) {
+  state.panels.clear();
+  state.layout = LayoutState{};
+  for (const auto& panel : panels) {
+    state.panels[panel.id] = PanelState{panel.default_visible, panel.default_area};
+    if (panel.default_visible && state.layout.front_panel.count(panel.default_area) == 0) {
+      state.layout.front_panel[panel.default_area] = panel.id;
+    }
+  }
+}
+
+Controller::Controller(AppState& state, std::vector<PanelInfo> panels, TaskRunner& tasks)
+    : state_(state), panels_(std::move(panels)), tasks_(tasks) {
+  if (state_.panels.empty()) ResetLayoutState(state_, panels_);
+}
+
+void Controller::Process(std::vector<QueuedAction> queued) {
+  for (auto& item : queued) (void)Apply(item.action, item.sequence);
+}
+
+Status Controller::Apply(const Action& action, uint64_t sequence) {
+  Status status = std::visit([this](const auto& a) { return Handle(a); }, action);
+  ActionRecord record{sequence, ActionName(action), status.ok(),
+                      status.ok() ? "" : status.error().message, state_.clock_s};
+  if (!status.ok()) {
+    state_.Notify(Severity::kError, record.name + ": " + record.error);
+  }
+  state_.action_log.push_back(std::move(record));
+  while (state_.action_log.size() > kMaxActionRecords) state_.action_log.pop_front();
+  return status;
+}
+
+void Controller::Update() {
+  tasks_.Pump(state_);
+  std::erase_if(state_.toasts, [&](const Notice& n) {
+    const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
+    return state_.clock_s - n.time_s > life;
+  });
+}
+
+void Controller::RecordFrame(double frame_ms, double scene_ms, double ui_ms) {
+  state_.frame.frame_count++;
+  state_.frame.last_ms = frame_ms;
+  recent_frame_ms_.push_back(frame_ms);
+  if (recent_frame_ms_.size() > kFrameWindow) {
+    recent_frame_ms_.erase(recent_frame_ms_.begin(),
+                           recent_frame_ms_.begin() + static_cast<long>(recent_frame_ms_.size() - kFrameWindow));
+  }
+  const double mean = Mean(recent_frame_ms_);
+  state_.frame.fps = mean > 0.0 ? 1000.0 / mean : 0.0;
+  state_.frame.p50_ms = Quantile(recent_frame_ms_, 0.5);
+  state_.frame.p95_ms = Quantile(recent_frame_ms_, 0.95);
+
+  FrameBenchmark& bench = state_.benchmark;
+  if (!bench.running) return;
+  bench.frame_ms.push_back(frame_ms);
+  bench.scene_ms.push_back(scene_ms);
+  bench.ui_ms.push_back(ui_ms);
+  if (static_cast<int>(bench.frame_ms.size()) < bench.frames_wanted) return;
+  bench.running = false;
+  bench.frames = static_cast<int>(bench.frame_ms.size());
+  bench.p50_ms = Quantile(bench.frame_ms, 0.5);
+  bench.p95_ms = Quantile(bench.frame_ms, 0.95);
+  bench.max_ms = *std::max_element(bench.frame_ms.begin(), bench.frame_ms.end());
+  const double bench_mean = Mean(bench.frame_ms);
+  bench.mean_fps = bench_mean > 0.0 ? 1000.0 / bench_mean : 0.0;
+  bench.scene_p50_ms = Quantile(bench.scene_ms, 0.5);
+  bench.ui_p50_ms = Quantile(bench.ui_ms, 0.5);
+  char text[160];
+  std::snprintf(text, sizeof(text), "frame time over %d frames: p50 %.2f ms, p95 %.2f ms (%.1f fps)",
+                bench.frames, bench.p50_ms, bench.p95_ms, bench.mean_fps);
+  state_.Notify(Severity::kInfo, text, false);
+}
+
+Status Controller::RequirePanel(const std::string& id) const {
+  if (state_.panels.count(id) > 0) return Status::Ok();
+  std::string known;
+  for (const auto& p : panels_) known += (known.empty() ? "" : ", ") + p.id;
+  return MakeError(ErrorCode::kNotFound, "no panel '" + id + "' (panels: " + known + ")");
+}
+
+Status Controller::Handle(const actions::Quit&) {
+  state_.quit_requested = true;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::ShowPanel& a) {
+  ANTHESIS_RETURN_IF_ERROR(RequirePanel(a.panel));
+  PanelState& panel = state_.panels[a.panel];
+  panel.visible = a.visible;
+  auto& front = state_.layout.front_panel[panel.area];
+  if (a.visible) {
+    front = a.panel;  // showing a panel brings it to the front of its area
+  } else if (front == a.panel) {
+    front.clear();
+    for (const auto& p : panels_) {
+      const PanelState& other = state_.panels[p.id];
+      if (other.visible && other.area == panel.area) {
+        front = p.id;
+        break;
+      }
+    }
+  }
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::FocusPanel& a) {
+  ANTHESIS_RETURN_IF_ERROR(RequirePanel(a.panel));
+  PanelState& panel = state_.panels[a.panel];
+  panel.visible = true;
+  state_.layout.front_panel[panel.area] = a.panel;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::MovePanel& a) {
+  ANTHESIS_RETURN_IF_ERROR(RequirePanel(a.panel));
+  auto area = ParseDockArea(a.area);
+  if (!area.ok()) return area.error();
+  PanelState& panel = state_.panels[a.panel];
+  const DockArea old_area = panel.area;
+  panel.area = *area;
+  panel.visible = true;
+  if (state_.layout.front_panel[old_area] == a.panel) state_.layout.front_panel[old_area].clear();
+  state_.layout.front_panel[*area] = a.panel;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::ResetLayout&) {
+  const Settings settings = state_.settings;
+  ResetLayoutState(state_, panels_);
+  state_.settings = settings;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::SetLayout& a) {
+  // -1 (the default) leaves a splitter where it is.
+  if (a.left_fraction != -1.0 && !(a.left_fraction >= 0.2 && a.left_fraction <= 0.8)) {
+    return MakeError(ErrorCode::kInvalidArgument, "left must be within [0.2, 0.8]");
+  }
+  if (a.top_fraction != -1.0 && !(a.top_fraction >= 0.2 && a.top_fraction <= 0.9)) {
+    return MakeError(ErrorCode::kInvalidArgument, "top must be within [0.2, 0.9]");
+  }
+  if (a.left_fraction != -1.0) state_.layout.left_fraction = a.left_fraction;
+  if (a.top_fraction != -1.0) state_.layout.top_fraction = a.top_fraction;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::SetSetting& a) {
+  return SetSetting(state_.settings, a.key, a.value);
+}
+
+Status Controller::Handle(const actions::SaveSettings&) {
+  if (state_.config_dir.empty()) {
+    return MakeError(ErrorCode::kFailedPrecondition,
+                     "settings are not persisted in this session (off-screen without --config-dir)");
+  }
+  state_.save_requested = true;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::SetViewPreset& a) {
+  static const char* kPresets[] = {"iso", "top", "front", "side", "camera"};
+  if (std::find_if(std::begin(kPresets), std::end(kPresets),
+                   [&](const char* p) { return a.preset == p; }) == std::end(kPresets)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "unknown view preset '" + a.preset + "' (iso, top, front, side, camera)");
+  }
+  state_.scene_view.revision++;
+  state_.scene_view.preset = a.preset;
+  state_.scene_view.is_orbit = false;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::OrbitView& a) {
+  if (!(a.zoom > 0.01 && a.zoom < 100.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "zoom must be within (0.01, 100)");
+  }
+  state_.scene_view.revision++;
+  state_.scene_view.azimuth_deg = a.azimuth_deg;
+  state_.scene_view.elevation_deg = a.elevation_deg;
+  state_.scene_view.zoom = a.zoom;
+  state_.scene_view.is_orbit = true;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::SelectFlower& a) {
+  if (a.id < -1) return MakeError(ErrorCode::kInvalidArgument, "flower id must be -1 or more");
+  state_.selection.flower_id = a.id;
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::SelectFlowerAt& a) {
+  (void)a;
+  return MakeError(ErrorCode::kFailedPrecondition, "no detected flowers to select");
+}
+
+Status Controller::Handle(const actions::CancelTask& a) {
+  if (!tasks_.Cancel(a.task_id)) {
+    return MakeError(ErrorCode::kNotFound, a.task_id == -1 ? "no cancellable task is running"
+                                                           : "no running task " + std::to_string(a.task_id));
+  }
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::DismissToasts&) {
+  state_.toasts.clear();
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::RunFrameBenchmark& a) {
+  if (a.frames < 1 || a.frames > 100000) {
+    return MakeError(ErrorCode::kInvalidArgument, "frames must be within [1, 100000]");
+  }
+  FrameBenchmark& bench = state_.benchmark;
+  bench = FrameBenchmark{};
+  bench.running = true;
+  bench.frames_wanted = a.frames;
+  return Status::Ok();
+}
+
+}  // namespace anthesis::gui

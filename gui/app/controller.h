@@ -1,0 +1,71 @@
+// The Controller applies actions to the AppState and to the services behind it (tasks, camera,
+// machine, calibration), always on the UI thread and without waiting: anything slow is handed to
+// a worker whose result comes back later. Every action gets a verdict in state.action_log; a
+// rejected one also raises a visible notice.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "gui/app/action.h"
+#include "gui/app/action_queue.h"
+#include "gui/app/app_state.h"
+#include "gui/app/task_runner.h"
+
+namespace anthesis::gui {
+
+// What the Controller knows of a panel (the panels themselves live with the ImGui code).
+struct PanelInfo {
+  std::string id;     // "camera"
+  std::string title;  // "Camera"
+  DockArea default_area = DockArea::kLeft;
+  bool default_visible = true;
+};
+
+// Default visibility, areas and front tabs for the given panels.
+void ResetLayoutState(AppState& state, const std::vector<PanelInfo>& panels);
+
+class Controller {
+ public:
+  Controller(AppState& state, std::vector<PanelInfo> panels, TaskRunner& tasks);
+
+  // Applies the queued actions in order and records their verdicts.
+  void Process(std::vector<QueuedAction> queued);
+  // Applies one action now (shortcuts and tests); returns and records the verdict.
+  Status Apply(const Action& action, uint64_t sequence = 0);
+
+  // Once a frame, before the panels draw: pulls workers' results into the state and expires
+  // toasts.
+  void Update();
+
+  // Requests the frame benchmark's measurements (the frame loop feeds them).
+  void RecordFrame(double frame_ms, double scene_ms, double ui_ms);
+
+  const std::vector<PanelInfo>& panels() const { return panels_; }
+
+ private:
+  Status Handle(const actions::Quit&);
+  Status Handle(const actions::ShowPanel&);
+  Status Handle(const actions::FocusPanel&);
+  Status Handle(const actions::MovePanel&);
+  Status Handle(const actions::ResetLayout&);
+  Status Handle(const actions::SetLayout&);
+  Status Handle(const actions::SetSetting&);
+  Status Handle(const actions::SaveSettings&);
+  Status Handle(const actions::SetViewPreset&);
+  Status Handle(const actions::OrbitView&);
+  Status Handle(const actions::SelectFlower&);
+  Status Handle(const actions::SelectFlowerAt&);
+  Status Handle(const actions::CancelTask&);
+  Status Handle(const actions::DismissToasts&);
+  Status Handle(const actions::RunFrameBenchmark&);
+
+  Status RequirePanel(const std::string& id) const;
+
+  AppState& state_;
+  std::vector<PanelInfo> panels_;
+  TaskRunner& tasks_;
+  std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
+};
+
+}  // namespace anthesis::gui

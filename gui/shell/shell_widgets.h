@@ -1,0 +1,30 @@
+// The station's frame around the panels: the menu bar, the status bar (rig state, camera fps,
+// run state, task progress), the toasts, the shortcuts help, and the keyboard shortcuts that
+// post actions.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "gui/panels/panel.h"
+
+namespace anthesis::gui {
+
+struct Shortcut {
+  std::string keys;  // "Ctrl+S"
+  std::string what;  // "save settings and layout"
+};
+// Every shortcut, as the help window and docs/gui-scripts.md list them.
+const std::vector<Shortcut>& ShortcutTable();
+
+// Global shortcuts (panel toggles, save, quit, help); ignored while a text field has focus.
+void HandleShortcuts(PanelContext& context, const std::vector<PanelInfo>& panels, bool* show_help);
+
+// Returns the bar's height.
+float DrawMenuBar(PanelContext& context, const std::vector<PanelInfo>& panels, bool* show_help);
+float DrawStatusBar(PanelContext& context);
+void DrawToasts(PanelContext& context, float top);
+void DrawHelpWindow(PanelContext& context, bool* open);
+
+}  // namespace anthesis::gui

@@ -1,0 +1,60 @@
+// Keeps the 3D view's VTK actors in step with the AppState: each layer (grid, rig, frustums,
+// point cloud, flowers, path, workspace) is rebuilt only when its inputs change, and shown or
+// hidden by the scene.* settings.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <vtkSmartPointer.h>
+
+#include "gui/app/app_state.h"
+
+class vtkActor;
+class vtkRenderer;
+
+namespace anthesis::gui {
+
+struct SceneBounds {
+  Eigen::Vector3d min = Eigen::Vector3d(-500, -500, 0);
+  Eigen::Vector3d max = Eigen::Vector3d(500, 500, 500);
+  Eigen::Vector3d Centre() const { return 0.5 * (min + max); }
+  double Diagonal() const { return (max - min).norm(); }
+};
+
+// A marker the scene drew, for the dump and for clicking: which flower, where in the world.
+struct SceneMarker {
+  int flower_id = -1;
+  Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
+  bool reachable = true;
+};
+
+class SceneActors {
+ public:
+  explicit SceneActors(vtkRenderer* renderer);
+
+  void Sync(const AppState& state);
+
+  SceneBounds bounds() const { return bounds_; }
+  const std::vector<SceneMarker>& markers() const { return markers_; }
+  // Counts per layer for the dump ("grid": 4, "flowers": 9...).
+  nlohmann::json LayerCounts() const;
+  int VisibleActorCount() const;
+
+ private:
+  using Layer = std::vector<vtkSmartPointer<vtkActor>>;
+  void Replace(const std::string& name, Layer actors);
+  void SetVisible(const std::string& name, bool visible);
+
+  vtkRenderer* renderer_;
+  std::map<std::string, Layer> layers_;
+  std::map<std::string, bool> visible_;
+  SceneBounds bounds_;
+  std::vector<SceneMarker> markers_;
+  bool grid_built_ = false;
+};
+
+}  // namespace anthesis::gui
