@@ -212,7 +212,11 @@ class Station {
       controller_->RecordFrame(frame_clock.ElapsedMs(), scene_ms, ui_ms);
 
       if (runner_ && runner_->done()) return FinishScript();
-      if (state_.quit_requested) return runner_ ? FinishScript() : kExitOk;
+      if (state_.quit_requested) {
+        if (!runner_) return kExitOk;
+        runner_->OnQuit();
+        return FinishScript();
+      }
       if (options_.offscreen && state_.clock_s > options_.timeout_s) {
         std::cerr << "anthesis: error: off-screen session exceeded --timeout " << options_.timeout_s << " s"
                   << std::endl;

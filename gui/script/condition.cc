@@ -87,6 +87,19 @@ std::optional<nlohmann::json> LookupPath(const nlohmann::json& root, const std::
     }
     size_t end = i;
     while (end < path.size() && path[end] != '.' && path[end] != '[') ++end;
+    // Keys may hold dots themselves ("settings.camera.show_mask"): prefer the longest run of
+    // dotted segments that names a key of this object.
+    if (node->is_object()) {
+      size_t longest = end;
+      size_t probe = end;
+      while (probe < path.size() && path[probe] == '.') {
+        size_t next = probe + 1;
+        while (next < path.size() && path[next] != '.' && path[next] != '[') ++next;
+        if (node->contains(path.substr(i, next - i))) longest = next;
+        probe = next;
+      }
+      end = longest;
+    }
     const std::string key = path.substr(i, end - i);
     const bool last = end == path.size();
     if (key == "size" && last && (node->is_array() || node->is_object() || node->is_string())) {

@@ -239,6 +239,13 @@ Expected<Script> ParseScript(const std::string& text, const std::string& source)
     }
     script.steps.push_back(std::move(step));
   }
+  for (size_t i = 0; i + 1 < script.steps.size(); ++i) {
+    const auto& step = script.steps[i];
+    if (step.action && std::holds_alternative<actions::Quit>(*step.action)) {
+      return MakeError(ErrorCode::kParseError, source + ":" + std::to_string(step.line) +
+                                                   ": quit must be the last step (the steps after it would never run)");
+    }
+  }
   if (script.steps.empty()) {
     return MakeError(ErrorCode::kParseError, source + ": the script has no steps");
   }

@@ -154,6 +154,24 @@ void ScriptRunner::AfterFrame(const AppState& state,
   }
 }
 
+void ScriptRunner::OnQuit() {
+  if (done_) return;
+  const ScriptStep& step = script_.steps[index_];
+  const bool quitting_step = step.action && std::holds_alternative<actions::Quit>(*step.action) &&
+                             index_ + 1 == script_.steps.size();
+  if (!quitting_step) return;
+  step_log_.push_back({{"index", index_ + 1},
+                       {"line", step.line},
+                       {"text", step.text},
+                       {"ok", true},
+                       {"detail", "the station closed"},
+                       {"duration_ms", step_clock_.ElapsedMs()},
+                       {"frames", frames_in_step_}});
+  ++completed_;
+  ++index_;
+  done_ = true;
+}
+
 nlohmann::json ScriptRunner::Summary() const {
   return {{"script", script_.source},
           {"steps_total", script_.steps.size()},

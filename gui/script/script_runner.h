@@ -32,6 +32,10 @@ class ScriptRunner {
                   const std::function<nlohmann::json()>& dump,
                   const std::function<cv::Mat()>& screenshot);
 
+  // The station is closing because the script's final `quit` step was applied: that step
+  // succeeded (there is no next frame to capture it in).
+  void OnQuit();
+
   bool done() const { return done_; }
   bool failed() const { return failed_; }
   const std::string& error() const { return error_; }

@@ -1,0 +1,68 @@
+// Support for the off-screen GUI tests: each test process starts its own Xvfb (on a free
+// display number chosen by Xvfb itself, -displayfd) and runs `anthesis --offscreen` on it.
+#pragma once
+
+#include <sys/types.h>
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "tests/support/test_data.h"
+
+namespace anthesis::testing {
+
+class XvfbDisplay {
+ public:
+  // Starts Xvfb; empty display() and a reason in error() when it could not.
+  XvfbDisplay();
+  ~XvfbDisplay();
+  XvfbDisplay(const XvfbDisplay&) = delete;
+  XvfbDisplay& operator=(const XvfbDisplay&) = delete;
+
+  const std::string& display() const { return display_; }  // ":N"
+  const std::string& error() const { return error_; }
+
+ private:
+  pid_t pid_ = -1;
+  std::string display_;
+  std::string error_;
+};
+
+// The process's Xvfb, started on first use and stopped at exit.
+const XvfbDisplay& SharedXvfb();
+
+// Skips the test when no X server could be started.
+#define ANTHESIS_REQUIRE_XVFB()                                                         \
+  if (::anthesis::testing::SharedXvfb().display().empty())                              \
+  GTEST_SKIP() << "Xvfb could not start: " << ::anthesis::testing::SharedXvfb().error()
+
+struct StationRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+  std::filesystem::path out_dir;
+};
+
+// Runs `anthesis --offscreen --script SCRIPT --out OUT EXTRA` on the shared Xvfb.
+StationRun RunOffscreen(const std::filesystem::path& script, const std::string& name,
+                        const std::string& extra_args = "");
+// Writes `text` as a script into a fresh folder and runs it.
+StationRun RunOffscreenText(const std::string& text, const std::string& name,
+                            const std::string& extra_args = "");
+
+std::filesystem::path GuiScript(const std::string& file);  // tests/gui/scripts/<file>
+nlohmann::json ReadJson(const std::filesystem::path& path);
+cv::Mat ReadPng(const std::filesystem::path& path);
+
+// The screenshot region named by a [x, y, w, h] rect from the dump's "ui" (clipped).
+cv::Mat Crop(const cv::Mat& image, const nlohmann::json& rect);
+// Mean per-channel standard deviation of a region: 0 for a flat fill.
+double Contrast(const cv::Mat& region);
+// Mean absolute difference between two regions of the same size.
+double MeanAbsDiff(const cv::Mat& a, const cv::Mat& b);
+// Pixels whose largest channel difference exceeds `threshold` (-1 for different sizes).
+int ChangedPixels(const cv::Mat& a, const cv::Mat& b, int threshold);
+
+}  // namespace anthesis::testing
