@@ -11,7 +11,12 @@ set(ROBOT_SIM_WORLD_SOURCES
 
 # Rig (issue 5): serial transport, GRBL client, emulator (sim/), kinematics, end-effectors, profiles.
 set(ROBOT_RIG_SOURCES
+  internal/yaml_reader.cc
+  rig_profile.cc
 )
+# Built-in profiles (resources/rigs, resources/arms) are found here unless $ANTHESIS_RESOURCE_DIR says otherwise.
+set_source_files_properties(rig_profile.cc PROPERTIES
+  COMPILE_DEFINITIONS ANTHESIS_RESOURCE_DIR="${PROJECT_SOURCE_DIR}/resources")
 
 anthesis_add_library(NAME robot
   SOURCES ${ROBOT_COMMON_SOURCES} ${ROBOT_SIM_WORLD_SOURCES} ${ROBOT_RIG_SOURCES}
