@@ -61,6 +61,9 @@ if(ANTHESIS_BUILD_GUI)
     app/app_state.cc
     app/controller.cc
     app/persistence.cc
+    app/rig_geometry.cc
+    app/rig_state.cc
+    app/scene_content.cc
     app/settings.cc
     app/task_runner.cc
   )

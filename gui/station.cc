@@ -20,6 +20,7 @@
 #include "gui/shell/dock_layout.h"
 #include "gui/shell/shell_widgets.h"
 #include "gui/shell/window.h"
+#include "robot/rig_profile.h"
 
 namespace anthesis::gui {
 
@@ -69,9 +70,11 @@ class Station {
     if (!options_.offscreen && options_.bench_frames > 0 && options_.out_dir.empty()) {
       return BadInput("--frames needs --out DIR for its summary.json");
     }
-    if (!options_.rig_profile.empty() && !fs::exists(options_.rig_profile)) {
-      return BadInput("rig profile '" + options_.rig_profile + "' does not exist");
-    }
+    // The simulated pollinating rig unless a profile is named.
+    const std::string rig_name = options_.rig_profile.empty() ? "pollinator" : options_.rig_profile;
+    auto rig = robot::LoadRigProfile(robot::RigProfilePath(rig_name));
+    if (!rig.ok()) return BadInput(rig.error().message);
+    auto rig_profile = std::make_shared<const robot::RigProfile>(std::move(rig).value());
     if (options_.timeout_s <= 0.0) return BadInput("--timeout must be positive");
     WindowPlacement placement;
     if (options_.offscreen) {
@@ -119,6 +122,7 @@ class Station {
       }
     }
     controller_ = std::make_unique<Controller>(state_, infos, tasks_);
+    controller_->InstallRig(rig_profile);
     state_.Notify(Severity::kInfo,
                   "station started (" + window_->gl_renderer() + ", OpenGL " + window_->gl_version() + ")", false);
 

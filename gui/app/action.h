@@ -153,6 +153,15 @@ struct RunFrameBenchmark {
   template <class F> void Fields(F&& f) { f("frames", frames, Need::kRequired, "frames to time"); }
 };
 
+struct LoadRig {
+  static constexpr const char* kName = "load_rig";
+  static constexpr const char* kHelp = "load a rig profile (disconnects the machine first)";
+  std::string profile;
+  template <class F> void Fields(F&& f) {
+    f("profile", profile, Need::kRequired, "pollinator, harvester, or a path to a rig YAML");
+  }
+};
+
 }  // namespace actions
 
 using Action = std::variant<actions::Quit,
@@ -169,7 +178,8 @@ using Action = std::variant<actions::Quit,
                             actions::SelectFlowerAt,
                             actions::CancelTask,
                             actions::DismissToasts,
-                            actions::RunFrameBenchmark>;
+                            actions::RunFrameBenchmark,
+                            actions::LoadRig>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

@@ -73,6 +73,8 @@ nlohmann::json AppState::ToJson() const {
                  {"top_fraction", layout.top_fraction},
                  {"front", front}};
   j["config_dir"] = config_dir;
+  j["rig"] = rig.ToJson();
+  j["scene"] = scene.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},
                 {"last_ms", frame.last_ms},

@@ -12,6 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include "calibration/base/expected.h"
+#include "gui/app/rig_state.h"
+#include "gui/app/scene_content.h"
 #include "gui/app/settings.h"
 
 namespace anthesis::gui {
@@ -116,6 +118,9 @@ struct AppState {
   std::map<std::string, PanelState> panels;  // by panel id
   LayoutState layout;
   std::string config_dir;  // where settings persist; empty = not persisted (off-screen default)
+
+  RigState rig;        // the machine: profile, controllers, positions
+  SceneContent scene;  // what the 3D view shows
 
   FrameStats frame;
   FrameBenchmark benchmark;

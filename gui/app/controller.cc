@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "calibration/base/timing.h"
+#include "gui/app/rig_geometry.h"
 
 namespace anthesis::gui {
 
@@ -231,6 +232,39 @@ Status Controller::Handle(const actions::RunFrameBenchmark& a) {
   bench = FrameBenchmark{};
   bench.running = true;
   bench.frames_wanted = a.frames;
+  return Status::Ok();
+}
+
+}  // namespace anthesis::gui
+
+namespace anthesis::gui {
+
+void Controller::InstallRig(std::shared_ptr<const robot::RigProfile> profile) {
+  state_.rig = MakeRigState(profile);
+  if (!profile) return;
+  const AxisPositions home = HomePositions(*profile);
+  for (auto& c : state_.rig.controllers) {
+    if (c.role != "gantry") continue;
+    for (auto& a : c.axes) {
+      if (auto it = home.find(a.letter); it != home.end()) a.position = it->second;
+    }
+  }
+  BuildRigStructure(*profile, state_.scene);
+  UpdateRigPose(*profile, home, std::nullopt, state_.scene);
+  state_.scene_view.revision++;  // frame the new rig with the current preset
+  state_.scene_view.is_orbit = false;
+  state_.Notify(Severity::kInfo, "rig '" + profile->name + "' loaded from " + profile->source.string(), false);
+}
+
+Status Controller::Handle(const actions::LoadRig& a) {
+  if (tasks_.AnyRunning("Load rig")) return MakeError(ErrorCode::kFailedPrecondition, "a rig is already loading");
+  const std::string name = a.profile;
+  tasks_.Start("Load rig", [this, name](const Progress&) -> Expected<StateUpdate> {
+    auto profile = robot::LoadRigProfile(robot::RigProfilePath(name));
+    if (!profile.ok()) return profile.error();
+    auto shared = std::make_shared<const robot::RigProfile>(std::move(profile).value());
+    return StateUpdate([this, shared](AppState&) { InstallRig(shared); });
+  }, false);
   return Status::Ok();
 }
 

@@ -41,6 +41,9 @@ class Controller {
   // Requests the frame benchmark's measurements (the frame loop feeds them).
   void RecordFrame(double frame_ms, double scene_ms, double ui_ms);
 
+  // Makes `profile` the station's rig: controllers, scene structure and pose.
+  void InstallRig(std::shared_ptr<const robot::RigProfile> profile);
+
   const std::vector<PanelInfo>& panels() const { return panels_; }
 
  private:
@@ -59,6 +62,7 @@ class Controller {
   Status Handle(const actions::CancelTask&);
   Status Handle(const actions::DismissToasts&);
   Status Handle(const actions::RunFrameBenchmark&);
+  Status Handle(const actions::LoadRig&);
 
   Status RequirePanel(const std::string& id) const;
 

@@ -33,10 +33,23 @@ ScenePanel::~ScenePanel() = default;
 
 PanelInfo ScenePanel::info() const { return {"scene", "3D Scene", DockArea::kRight, true}; }
 
-void ScenePanel::ApplyPreset(const std::string& preset) {
-  const SceneBounds bounds = actors_->bounds();
-  const Eigen::Vector3d centre = bounds.Centre();
-  const double distance = std::max(200.0, 1.4 * bounds.Diagonal());
+void ScenePanel::ApplyPreset(const AppState& state, const std::string& preset) {
+  const SceneContent& scene = state.scene;
+  vtkCamera* camera = viewport_->camera();
+  if (preset == "camera" && !scene.frustums.empty()) {
+    // Look through the rig's first camera, with its field of view.
+    const SceneFrustum& f = scene.frustums.front();
+    const Eigen::Vector3d focal = f.apex + f.optical_axis * 500.0;
+    camera->SetPosition(f.apex.x(), f.apex.y(), f.apex.z());
+    camera->SetFocalPoint(focal.x(), focal.y(), focal.z());
+    camera->SetViewUp(f.image_up.x(), f.image_up.y(), f.image_up.z());
+    camera->SetViewAngle(f.vertical_fov_deg);
+    viewport_->renderer()->ResetCameraClippingRange();
+    return;
+  }
+  const Eigen::Vector3d centre = 0.5 * (scene.bounds_min + scene.bounds_max);
+  const double diagonal = (scene.bounds_max - scene.bounds_min).norm();
+  const double distance = std::max(300.0, 1.25 * diagonal);
   Eigen::Vector3d direction(1.0, -1.3, 0.9);  // iso: from the front right, above
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   if (preset == "top") {
@@ -49,7 +62,6 @@ void ScenePanel::ApplyPreset(const std::string& preset) {
   }
   direction.normalize();
   const Eigen::Vector3d eye = centre + direction * distance;
-  vtkCamera* camera = viewport_->camera();
   camera->SetFocalPoint(centre.x(), centre.y(), centre.z());
   camera->SetPosition(eye.x(), eye.y(), eye.z());
   camera->SetViewUp(up.x(), up.y(), up.z());
@@ -59,14 +71,14 @@ void ScenePanel::ApplyPreset(const std::string& preset) {
 
 void ScenePanel::ApplyViewRequest(const AppState& state) {
   if (!view_initialised_) {
-    ApplyPreset(state.scene_view.preset);
+    ApplyPreset(state, state.scene_view.preset);
     view_initialised_ = true;
   }
   if (state.scene_view.revision == applied_view_revision_) return;
   applied_view_revision_ = state.scene_view.revision;
   const SceneViewRequest& request = state.scene_view;
   if (!request.is_orbit) {
-    ApplyPreset(request.preset);
+    ApplyPreset(state, request.preset);
     return;
   }
   vtkCamera* camera = viewport_->camera();
@@ -132,6 +144,7 @@ void ScenePanel::Draw(PanelContext& context) {
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   const int width = std::max(16, static_cast<int>(avail.x));
   const int height = std::max(16, static_cast<int>(avail.y));
+  viewport_->renderer()->ResetCameraClippingRange();
   Stopwatch render_clock;
   const unsigned int texture = viewport_->Render(width, height);
   context.scene_render_ms += render_clock.ElapsedMs();

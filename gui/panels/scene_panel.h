@@ -20,7 +20,7 @@ class ScenePanel : public Panel {
 
  private:
   void ApplyViewRequest(const AppState& state);
-  void ApplyPreset(const std::string& preset);
+  void ApplyPreset(const AppState& state, const std::string& preset);
   void ForwardMouse(double origin_x, double origin_y, bool hovered);
 
   std::unique_ptr<VtkViewport> viewport_;

@@ -18,13 +18,6 @@ class vtkRenderer;
 
 namespace anthesis::gui {
 
-struct SceneBounds {
-  Eigen::Vector3d min = Eigen::Vector3d(-500, -500, 0);
-  Eigen::Vector3d max = Eigen::Vector3d(500, 500, 500);
-  Eigen::Vector3d Centre() const { return 0.5 * (min + max); }
-  double Diagonal() const { return (max - min).norm(); }
-};
-
 // A marker the scene drew, for the dump and for clicking: which flower, where in the world.
 struct SceneMarker {
   int flower_id = -1;
@@ -38,7 +31,6 @@ class SceneActors {
 
   void Sync(const AppState& state);
 
-  SceneBounds bounds() const { return bounds_; }
   const std::vector<SceneMarker>& markers() const { return markers_; }
   // Counts per layer for the dump ("grid": 4, "flowers": 9...).
   nlohmann::json LayerCounts() const;
@@ -52,9 +44,12 @@ class SceneActors {
   vtkRenderer* renderer_;
   std::map<std::string, Layer> layers_;
   std::map<std::string, bool> visible_;
-  SceneBounds bounds_;
   std::vector<SceneMarker> markers_;
-  bool grid_built_ = false;
+  uint64_t structure_revision_ = ~0ull;
+  uint64_t pose_revision_ = ~0ull;
+  uint64_t flowers_revision_ = ~0ull;
+  uint64_t cloud_revision_ = ~0ull;
+  int selected_flower_ = -2;
 };
 
 }  // namespace anthesis::gui
