@@ -35,13 +35,15 @@ TEST(GuiShell, LayoutSettingsViewPresetsAndToasts) {
   const auto& focal = top["ui"]["scene"]["camera"]["focal_point"];
   EXPECT_NEAR(pos[0].get<double>(), focal[0].get<double>(), 1e-3);
   EXPECT_GT(pos[2].get<double>(), focal[2].get<double>() + 100.0);
-  // The world axes are drawn in their colours: some clearly red and clearly blue pixels.
+  // The rig's soft-limit box (orange) and the camera frustum (yellow) are drawn in their
+  // colours (unlit lines, so the colours are exact up to blending at the edges).
   cv::Mat channels[3];
   cv::split(orbit_view, channels);
-  const cv::Mat red = (channels[2] > 170) & (channels[1] < 110) & (channels[0] < 110);
-  const cv::Mat blue = (channels[0] > 170) & (channels[2] < 130);
-  EXPECT_GT(cv::countNonZero(red), 20);
-  EXPECT_GT(cv::countNonZero(blue), 20);
+  const cv::Mat orange = (channels[2] > 200) & (channels[1] > 120) & (channels[1] < 190) & (channels[0] < 80);
+  const cv::Mat yellow = (channels[2] > 200) & (channels[1] > 200) & (channels[0] < 120);
+  EXPECT_GT(cv::countNonZero(orange), 50);
+  EXPECT_GT(cv::countNonZero(yellow), 20);
+  EXPECT_EQ(orbit["scene"]["rig"], "pollinator") << "the simulated pollinating rig is the default";
 
   const auto final_dump = ReadJson(run.out_dir / "final.json");
   EXPECT_EQ(final_dump["panels"]["log"]["area"], "left");
