@@ -1,0 +1,101 @@
+#include "vision/grey_transform.h"
+
+#include <algorithm>
+#include <array>
+#include <utility>
+
+#include <opencv2/imgproc.hpp>
+
+#include "vision/image_checks.h"
+
+namespace anthesis::vision {
+
+namespace {
+
+constexpr std::array<std::pair<GreyTransform, const char*>, 6> kNames = {{
+    {GreyTransform::kLuma, "luma"},
+    {GreyTransform::kRed, "red"},
+    {GreyTransform::kYellowness, "yellowness"},
+    {GreyTransform::kLabB, "lab-b"},
+    {GreyTransform::kWhiteness, "whiteness"},
+    {GreyTransform::kSaturation, "saturation"},
+}};
+
+// Per-pixel transforms written as plain loops over rows so g++ -O3 vectorises them.
+template <typename PixelFn>
+cv::Mat MapPixels(const cv::Mat& bgr, PixelFn fn) {
+  cv::Mat out(bgr.size(), CV_8UC1);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* in = bgr.ptr<uint8_t>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      o[x] = fn(static_cast<int>(in[3 * x]), static_cast<int>(in[3 * x + 1]),
+                static_cast<int>(in[3 * x + 2]));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+const char* GreyTransformName(GreyTransform transform) {
+  for (const auto& [t, name] : kNames) {
+    if (t == transform) return name;
+  }
+  return "unknown";
+}
+
+Expected<GreyTransform> ParseGreyTransform(const std::string& name) {
+  for (const auto& [t, n] : kNames) {
+    if (name == n) return t;
+  }
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "unknown grey transform '" + name +
+                       "' (use luma, red, yellowness, lab-b, whiteness or saturation)");
+}
+
+Expected<cv::Mat> ComputeGrey(const cv::Mat& image_bgr, GreyTransform transform) {
+  ANTHESIS_RETURN_IF_ERROR(CheckImage(image_bgr, CV_8UC3, "colour image"));
+  try {
+    cv::Mat out;
+    switch (transform) {
+      case GreyTransform::kLuma:
+        cv::cvtColor(image_bgr, out, cv::COLOR_BGR2GRAY);
+        return out;
+      case GreyTransform::kRed:
+        cv::extractChannel(image_bgr, out, 2);
+        return out;
+      case GreyTransform::kYellowness:
+        return MapPixels(image_bgr, [](int b, int g, int r) -> uint8_t {
+          const int v = std::min(r, g) - b - 2 * std::max(0, g - r);
+          return static_cast<uint8_t>(std::clamp(v, 0, 255));
+        });
+      case GreyTransform::kLabB: {
+        cv::Mat lab;
+        cv::cvtColor(image_bgr, lab, cv::COLOR_BGR2Lab);
+        cv::extractChannel(lab, out, 2);
+        return out;
+      }
+      case GreyTransform::kWhiteness:
+        return MapPixels(image_bgr, [](int b, int g, int r) -> uint8_t {
+          return static_cast<uint8_t>(std::min(b, std::min(g, r)));
+        });
+      case GreyTransform::kSaturation: {
+        // The same fixed-point division table as OpenCV's BGR2HSV, so S matches it exactly,
+        // without computing H and V.
+        std::array<int, 256> inverse{};
+        for (int v = 1; v < 256; ++v) inverse[v] = static_cast<int>((255 << 12) / double(v) + 0.5);
+        return MapPixels(image_bgr, [&inverse](int b, int g, int r) -> uint8_t {
+          const int hi = std::max(b, std::max(g, r));
+          const int lo = std::min(b, std::min(g, r));
+          return static_cast<uint8_t>(((hi - lo) * inverse[hi] + (1 << 11)) >> 12);
+        });
+      }
+    }
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("grey transform failed: ") + e.what());
+  }
+  return MakeError(ErrorCode::kInvalidArgument, "unknown grey transform");
+}
+
+}  // namespace anthesis::vision
