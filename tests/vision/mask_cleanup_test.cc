@@ -1,0 +1,108 @@
+#include "vision/mask_cleanup.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "vision/flower_regions.h"
+#include "vision/segmentation_metrics.h"
+
+namespace anthesis::vision {
+namespace {
+
+TEST(CleanMask, RemovesSpecksAndFillsEnclosedHoles) {
+  cv::Mat mask = cv::Mat::zeros(60, 60, CV_8UC1);
+  cv::circle(mask, {30, 30}, 15, cv::Scalar(255), cv::FILLED);
+  cv::circle(mask, {30, 30}, 4, cv::Scalar(0), cv::FILLED);  // the darker pistil
+  mask.at<uint8_t>(5, 5) = 255;                               // a speck
+  const auto clean = CleanMask(mask, MaskCleanupOptions{});
+  ASSERT_TRUE(clean.ok());
+  EXPECT_EQ(clean->at<uint8_t>(30, 30), 255);
+  EXPECT_EQ(clean->at<uint8_t>(5, 5), 0);
+  EXPECT_EQ(clean->at<uint8_t>(30, 46), 0);
+}
+
+TEST(CleanMask, DropsSmallComponentsAndKeepsLargeHolesOpen) {
+  cv::Mat mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  cv::rectangle(mask, cv::Rect(2, 2, 6, 6), cv::Scalar(255), cv::FILLED);  // 36 px
+  cv::rectangle(mask, cv::Rect(20, 20, 70, 70), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(mask, cv::Rect(25, 25, 60, 60), cv::Scalar(0), cv::FILLED);  // 3600 px hole
+  MaskCleanupOptions options;
+  options.min_area_px = 50;
+  options.max_hole_fraction = 0.2;  // 2000 px
+  const auto clean = CleanMask(mask, options);
+  ASSERT_TRUE(clean.ok());
+  EXPECT_EQ(clean->at<uint8_t>(4, 4), 0);
+  EXPECT_EQ(clean->at<uint8_t>(50, 50), 0);
+  EXPECT_EQ(clean->at<uint8_t>(22, 50), 255);
+  options.max_hole_fraction = std::nan("");
+  EXPECT_FALSE(CleanMask(mask, options).ok());
+  EXPECT_FALSE(CleanMask(cv::Mat(), MaskCleanupOptions{}).ok());
+}
+
+TEST(FillNearlyEnclosedHoles, FillsADiscInsideAnOpenRing) {
+  cv::Mat mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  cv::circle(mask, {50, 50}, 30, cv::Scalar(255), cv::FILLED);
+  cv::circle(mask, {50, 50}, 15, cv::Scalar(0), cv::FILLED);
+  cv::rectangle(mask, cv::Rect(48, 10, 4, 30), cv::Scalar(0), cv::FILLED);  // a 4 px gap to the outside
+  cv::Mat filled = mask.clone();
+  FillHoles(filled, 1e9);
+  EXPECT_EQ(filled.at<uint8_t>(50, 50), 0);  // not enclosed: plain hole filling leaves it
+  FillNearlyEnclosedHoles(mask, 6);
+  EXPECT_EQ(mask.at<uint8_t>(50, 50), 255);
+  EXPECT_EQ(mask.at<uint8_t>(5, 5), 0);
+  EXPECT_EQ(mask.at<uint8_t>(50, 85), 0);
+}
+
+TEST(AddTouchingComponents, AddsOnlyComponentsThatTouch) {
+  cv::Mat primary = cv::Mat::zeros(40, 40, CV_8UC1);
+  cv::rectangle(primary, cv::Rect(5, 5, 10, 10), cv::Scalar(255), cv::FILLED);
+  cv::Mat secondary = cv::Mat::zeros(40, 40, CV_8UC1);
+  cv::rectangle(secondary, cv::Rect(15, 5, 5, 5), cv::Scalar(255), cv::FILLED);   // touches
+  cv::rectangle(secondary, cv::Rect(30, 30, 5, 5), cv::Scalar(255), cv::FILLED);  // does not
+  const cv::Mat out = AddTouchingComponents(primary, secondary);
+  EXPECT_EQ(out.at<uint8_t>(7, 17), 255);
+  EXPECT_EQ(out.at<uint8_t>(32, 32), 0);
+  EXPECT_EQ(cv::countNonZero(out), 100 + 25);
+}
+
+TEST(FlowerRegions, FiltersByAreaAndGivesContours) {
+  cv::Mat mask = cv::Mat::zeros(80, 120, CV_8UC1);
+  cv::circle(mask, {30, 40}, 20, cv::Scalar(255), cv::FILLED);
+  cv::rectangle(mask, cv::Rect(100, 5, 5, 5), cv::Scalar(255), cv::FILLED);  // 25 px: dropped
+  cv::rectangle(mask, cv::Rect(90, 50, 30, 30), cv::Scalar(255), cv::FILLED);  // on the border
+  const auto set = ExtractFlowerRegions(mask, RegionOptions{});
+  ASSERT_TRUE(set.ok());
+  ASSERT_EQ(set->regions.size(), 2u);
+  EXPECT_NEAR(set->regions[0].centroid.x, 30.0, 0.1);
+  EXPECT_NEAR(set->regions[0].centroid.y, 40.0, 0.1);
+  EXPECT_FALSE(set->regions[0].touches_border);
+  EXPECT_TRUE(set->regions[1].touches_border);
+  EXPECT_GT(set->regions[0].contour.size(), 100u);
+  EXPECT_EQ(set->regions[1].area_px, 900);
+  RegionOptions drop;
+  drop.drop_border_touching = true;
+  EXPECT_EQ(ExtractFlowerRegions(mask, drop)->regions.size(), 1u);
+  drop.min_area_px = 0;
+  EXPECT_FALSE(ExtractFlowerRegions(mask, drop).ok());
+}
+
+TEST(ScoreMask, CountsOnlyLabelledPixels) {
+  const cv::Mat predicted = (cv::Mat_<uint8_t>(1, 6) << 255, 255, 0, 0, 255, 0);
+  const cv::Mat truth = (cv::Mat_<uint8_t>(1, 6) << 255, 0, 255, 0, 255, 255);
+  const cv::Mat ignore = (cv::Mat_<uint8_t>(1, 6) << 0, 0, 0, 0, 0, 1);
+  const auto s = ScoreMask(predicted, truth, ignore);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->true_positives, 2);
+  EXPECT_EQ(s->false_positives, 1);
+  EXPECT_EQ(s->false_negatives, 1);
+  EXPECT_EQ(s->true_negatives, 1);
+  EXPECT_DOUBLE_EQ(s->precision, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(s->recall, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(s->f1, 2.0 / 3.0);
+  const auto mean = MeanScores({*s, PixelScores{}});
+  EXPECT_DOUBLE_EQ(mean.f1, 1.0 / 3.0);
+  EXPECT_FALSE(ScoreMask(predicted, cv::Mat(2, 6, CV_8UC1)).ok());
+}
+
+}  // namespace
+}  // namespace anthesis::vision

@@ -1,0 +1,153 @@
+#include "vision/segmentation.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "tests/vision/synthetic_flowers.h"
+#include "vision/segmentation_metrics.h"
+
+namespace anthesis::vision {
+namespace {
+
+using testing::DrawScene;
+using testing::SyntheticFlower;
+
+std::vector<SyntheticFlower> TwoFlowers() {
+  SyntheticFlower a;
+  a.centre = {70, 60};
+  a.semi_major = 35;
+  a.semi_minor = 25;
+  a.angle_deg = 15;
+  a.pistil_offset = {5, -4};
+  SyntheticFlower b;
+  b.centre = {180, 110};
+  b.semi_major = 28;
+  b.semi_minor = 26;
+  b.pistil_offset = {-3, 2};
+  return {a, b};
+}
+
+class EveryMethod : public ::testing::TestWithParam<std::tuple<Species, SegmentationMethod>> {};
+
+TEST_P(EveryMethod, SegmentsSyntheticFlowersWithTheirCentres) {
+  const auto [species, method] = GetParam();
+  cv::Mat truth;
+  const cv::Mat img = DrawScene({256, 160}, TwoFlowers(), species == Species::kChrysanthemum, &truth);
+  SegmentationOptions options;
+  options.method = method;
+  const auto seg = SegmentFlowers(img, species, options);
+  ASSERT_TRUE(seg.ok()) << seg.error().message;
+  ASSERT_EQ(seg->mask.size(), img.size());
+  ASSERT_EQ(seg->mask.type(), CV_8UC1);
+  const auto score = ScoreMask(seg->mask, truth);
+  ASSERT_TRUE(score.ok());
+  EXPECT_GT(score->f1, 0.95) << SegmentationMethodName(method) << " on " << SpeciesName(species);
+  EXPECT_EQ(seg->mask.at<uint8_t>(56, 75), 255) << "the pistil/stamen belongs to the flower";
+  EXPECT_FALSE(seg->timings.empty());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Species, EveryMethod,
+    ::testing::Values(std::tuple{Species::kCantaloupe, SegmentationMethod::kBest},
+                      std::tuple{Species::kCantaloupe, SegmentationMethod::kTwoLevel},
+                      std::tuple{Species::kChrysanthemum, SegmentationMethod::kBest},
+                      std::tuple{Species::kChrysanthemum, SegmentationMethod::kTwoLevel},
+                      std::tuple{Species::kChrysanthemum, SegmentationMethod::kOtsu},
+                      std::tuple{Species::kChrysanthemum, SegmentationMethod::kFcm},
+                      std::tuple{Species::kChrysanthemum, SegmentationMethod::kFcmPixel}));
+
+TEST(SegmentFlowers, TwoLevelReportsItsThresholds) {
+  const cv::Mat img = DrawScene({256, 160}, TwoFlowers(), false);
+  SegmentationOptions options;
+  options.method = SegmentationMethod::kTwoLevel;
+  const auto seg = SegmentFlowers(img, Species::kCantaloupe, options);
+  ASSERT_TRUE(seg.ok());
+  ASSERT_TRUE(seg->two_level.has_value());
+  EXPECT_EQ(seg->grey, GreyTransform::kYellowness);
+  EXPECT_LT(seg->two_level->mu1, seg->two_level->mu2);
+  EXPECT_DOUBLE_EQ(seg->threshold, seg->two_level->global);
+}
+
+TEST(SegmentFlowers, FastAndPixelFcmGiveTheSameMask) {
+  const cv::Mat img = DrawScene({256, 160}, TwoFlowers(), true);
+  SegmentationOptions fast;
+  fast.method = SegmentationMethod::kFcm;
+  SegmentationOptions pixel;
+  pixel.method = SegmentationMethod::kFcmPixel;
+  const auto a = SegmentFlowers(img, Species::kChrysanthemum, fast);
+  const auto b = SegmentFlowers(img, Species::kChrysanthemum, pixel);
+  ASSERT_TRUE(a.ok());
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(cv::countNonZero(a->fcm_classes != b->fcm_classes), 0);
+  EXPECT_EQ(cv::countNonZero(a->mask != b->mask), 0);
+  EXPECT_EQ(a->fcm_centres.size(), 3u);
+}
+
+TEST(SegmentFlowers, BadInputsAreErrorsNotCrashes) {
+  const SegmentationOptions options;
+  EXPECT_FALSE(SegmentFlowers(cv::Mat(), Species::kCantaloupe, options).ok());
+  EXPECT_FALSE(SegmentFlowers(cv::Mat(64, 64, CV_8UC1, cv::Scalar(9)), Species::kCantaloupe, options).ok());
+  EXPECT_FALSE(SegmentFlowers(cv::Mat(64, 64, CV_32FC3, cv::Scalar(0.5)), Species::kCantaloupe, options).ok());
+  cv::Mat tiny(8, 8, CV_8UC3);
+  cv::randu(tiny, 0, 255);
+  EXPECT_FALSE(SegmentFlowers(tiny, Species::kCantaloupe, options).ok());
+  for (auto method : {SegmentationMethod::kBest, SegmentationMethod::kTwoLevel, SegmentationMethod::kOtsu,
+                      SegmentationMethod::kFcm, SegmentationMethod::kFcmPixel}) {
+    SegmentationOptions o;
+    o.method = method;
+    const auto black = SegmentFlowers(cv::Mat(64, 64, CV_8UC3, cv::Scalar(0, 0, 0)), Species::kChrysanthemum, o);
+    ASSERT_FALSE(black.ok());
+    EXPECT_NE(black.error().message.find("uniform"), std::string::npos);
+    EXPECT_FALSE(SegmentFlowers(cv::Mat(64, 64, CV_8UC3, cv::Scalar(255, 255, 255)), Species::kCantaloupe, o).ok());
+  }
+  SegmentationOptions nan_options;
+  nan_options.fcm.epsilon = std::nan("");
+  const cv::Mat img = DrawScene({64, 64}, {}, false);
+  EXPECT_FALSE(SegmentFlowers(img, Species::kChrysanthemum, nan_options).ok());
+  nan_options = SegmentationOptions{};
+  nan_options.best.hole_close_fraction = std::nan("");
+  EXPECT_FALSE(SegmentFlowers(img, Species::kCantaloupe, nan_options).ok());
+}
+
+TEST(SegmentFlowers, AFlowerlessLeafImageGivesAnAlmostEmptyBestMask) {
+  const cv::Mat img = DrawScene({200, 150}, {}, false);
+  const auto seg = SegmentFlowers(img, Species::kCantaloupe, SegmentationOptions{});
+  ASSERT_TRUE(seg.ok()) << seg.error().message;
+  EXPECT_LT(cv::countNonZero(seg->mask), 0.01 * img.total());
+}
+
+TEST(MethodNames, RoundTrip) {
+  for (auto m : {SegmentationMethod::kBest, SegmentationMethod::kTwoLevel, SegmentationMethod::kOtsu,
+                 SegmentationMethod::kFcm, SegmentationMethod::kFcmPixel}) {
+    const auto parsed = ParseSegmentationMethod(SegmentationMethodName(m));
+    ASSERT_TRUE(parsed.ok());
+    EXPECT_EQ(*parsed, m);
+  }
+  EXPECT_FALSE(ParseSegmentationMethod("kmeans").ok());
+  for (auto t : {GreyTransform::kLuma, GreyTransform::kRed, GreyTransform::kYellowness, GreyTransform::kLabB,
+                 GreyTransform::kWhiteness, GreyTransform::kSaturation}) {
+    EXPECT_EQ(*ParseGreyTransform(GreyTransformName(t)), t);
+  }
+  EXPECT_FALSE(ParseGreyTransform("blue").ok());
+}
+
+TEST(GreyTransforms, YellownessIsHighOnYellowAndLowOnLeavesAndWhite) {
+  cv::Mat img(1, 4, CV_8UC3);
+  img.at<cv::Vec3b>(0, 0) = {40, 200, 230};   // yellow petal (BGR)
+  img.at<cv::Vec3b>(0, 1) = {50, 200, 150};   // bright yellow-green leaf
+  img.at<cv::Vec3b>(0, 2) = {240, 240, 240};  // white
+  img.at<cv::Vec3b>(0, 3) = {60, 90, 120};    // brown soil
+  const auto y = ComputeGrey(img, GreyTransform::kYellowness);
+  ASSERT_TRUE(y.ok());
+  EXPECT_EQ(y->at<uint8_t>(0, 0), 160);  // min(230, 200) - 40
+  EXPECT_EQ(y->at<uint8_t>(0, 1), 0);    // 150 - 50 - 2 * 50
+  EXPECT_EQ(y->at<uint8_t>(0, 2), 0);
+  EXPECT_EQ(y->at<uint8_t>(0, 3), 30);   // 90 - 60
+  const auto w = ComputeGrey(img, GreyTransform::kWhiteness);
+  EXPECT_EQ(w->at<uint8_t>(0, 2), 240);
+  EXPECT_EQ(w->at<uint8_t>(0, 0), 40);
+}
+
+}  // namespace
+}  // namespace anthesis::vision

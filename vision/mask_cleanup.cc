@@ -1,0 +1,157 @@
+#include "vision/mask_cleanup.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "vision/image_checks.h"
+
+namespace anthesis::vision {
+
+namespace {
+
+cv::Mat Disc(int radius) {
+  return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+}
+
+}  // namespace
+
+Status MaskCleanupOptions::Validate() const {
+  if (open_radius_px < 0 || open_radius_px > 50 || close_radius_px < 0 || close_radius_px > 50) {
+    return MakeError(ErrorCode::kInvalidArgument, "clean-up radii must be in [0, 50] px");
+  }
+  if (!(max_hole_fraction >= 0.0 && max_hole_fraction <= 1.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "max_hole_fraction must be in [0, 1]");
+  }
+  if (min_area_px < 0) return MakeError(ErrorCode::kInvalidArgument, "min_area_px must be >= 0");
+  return Status::Ok();
+}
+
+void FillHoles(cv::Mat& mask, double max_hole_px) {
+  // Label the background; every background component that does not touch the border is a hole.
+  cv::Mat background = mask == 0;
+  cv::Mat labels;
+  cv::Mat stats;
+  cv::Mat centroids;
+  const int n = cv::connectedComponentsWithStats(background, labels, stats, centroids, 4, CV_32S);
+  if (n <= 1) return;
+  std::vector<uint8_t> fill(n, 0);
+  for (int i = 1; i < n; ++i) {
+    const int x = stats.at<int>(i, cv::CC_STAT_LEFT);
+    const int y = stats.at<int>(i, cv::CC_STAT_TOP);
+    const int w = stats.at<int>(i, cv::CC_STAT_WIDTH);
+    const int h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    const bool touches_border = x == 0 || y == 0 || x + w == mask.cols || y + h == mask.rows;
+    fill[i] = !touches_border && stats.at<int>(i, cv::CC_STAT_AREA) <= max_hole_px ? 1 : 0;
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uint8_t* m = mask.ptr<uint8_t>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (fill[l[x]] != 0) m[x] = 255;
+    }
+  }
+}
+
+void RemoveSmallComponents(cv::Mat& mask, int min_area_px) {
+  if (min_area_px <= 1) return;
+  cv::Mat labels;
+  cv::Mat stats;
+  cv::Mat centroids;
+  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+  std::vector<uint8_t> drop(n, 0);
+  bool any = false;
+  for (int i = 1; i < n; ++i) {
+    drop[i] = stats.at<int>(i, cv::CC_STAT_AREA) < min_area_px ? 1 : 0;
+    any = any || drop[i] != 0;
+  }
+  if (!any) return;
+  for (int y = 0; y < mask.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uint8_t* m = mask.ptr<uint8_t>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (drop[l[x]] != 0) m[x] = 0;
+    }
+  }
+}
+
+void FillNearlyEnclosedHoles(cv::Mat& mask, int close_radius_px) {
+  if (close_radius_px <= 0) return;
+  // Closing is costly with a large disc; work at a reduced scale where the disc is ~4 px, and
+  // bring back only the holes (they lie inside the flower, so the coarse edge does not leak).
+  const double scale = std::min(1.0, 4.0 / close_radius_px);
+  cv::Mat small = mask;
+  if (scale < 1.0) cv::resize(mask, small, cv::Size(), scale, scale, cv::INTER_AREA);
+  small = small > 0;
+  const int r = std::max(1, static_cast<int>(std::lround(close_radius_px * scale)));
+  cv::Mat padded;
+  cv::copyMakeBorder(small, padded, r, r, r, r, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::morphologyEx(padded, padded, cv::MORPH_CLOSE, Disc(r));
+  cv::Mat closed = padded(cv::Rect(r, r, small.cols, small.rows)).clone();
+  cv::Mat filled = closed.clone();
+  FillHoles(filled, static_cast<double>(filled.total()));
+  cv::Mat holes = filled & ~closed;
+  if (cv::countNonZero(holes) == 0) return;
+  if (scale < 1.0) {
+    cv::resize(holes, holes, mask.size(), 0, 0, cv::INTER_LINEAR);
+    holes = holes > 127;
+  }
+  mask |= holes;
+  // Fill what the coarse holes left enclosed at full resolution too.
+  FillHoles(mask, static_cast<double>(mask.total()));
+}
+
+cv::Mat AddTouchingComponents(const cv::Mat& primary, const cv::Mat& secondary) {
+  cv::Mat near_primary;
+  cv::dilate(primary, near_primary, cv::Mat());  // 3x3: touching within one pixel
+  return primary | KeepComponentsContaining(secondary, near_primary);
+}
+
+cv::Mat KeepComponentsContaining(const cv::Mat& mask, const cv::Mat& marker) {
+  cv::Mat labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  std::vector<uint8_t> keep(n, 0);
+  for (int y = 0; y < mask.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    const uint8_t* m = marker.ptr<uint8_t>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (m[x] != 0) keep[l[x]] = 1;
+    }
+  }
+  keep[0] = 0;
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (int y = 0; y < mask.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < mask.cols; ++x) o[x] = keep[l[x]] != 0 ? 255 : 0;
+  }
+  return out;
+}
+
+Expected<cv::Mat> CleanMask(const cv::Mat& mask, const MaskCleanupOptions& options) {
+  ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  ANTHESIS_RETURN_IF_ERROR(CheckImage(mask, CV_8UC1, "mask"));
+  try {
+    cv::Mat out = mask != 0;
+    if (options.open_radius_px > 0) {
+      cv::morphologyEx(out, out, cv::MORPH_OPEN, Disc(options.open_radius_px));
+    }
+    if (options.close_radius_px > 0) {
+      // Pad so closing does not glue flowers to the image border.
+      const int r = options.close_radius_px;
+      cv::Mat padded;
+      cv::copyMakeBorder(out, padded, r, r, r, r, cv::BORDER_CONSTANT, cv::Scalar(0));
+      cv::morphologyEx(padded, padded, cv::MORPH_CLOSE, Disc(r));
+      out = padded(cv::Rect(r, r, out.cols, out.rows)).clone();
+    }
+    if (options.fill_holes) FillHoles(out, options.max_hole_fraction * static_cast<double>(out.total()));
+    RemoveSmallComponents(out, options.min_area_px);
+    return out;
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("mask clean-up failed: ") + e.what());
+  }
+}
+
+}  // namespace anthesis::vision
