@@ -7,6 +7,17 @@ set(VISION_COMMON_SOURCES
 
 # 2D flower vision (issue 2): segmentation, FCM, key points, ellipse, orientation, detector.
 set(VISION_2D_SOURCES
+  detector.cc
+  fcm.cc
+  flower_regions.cc
+  grey_transform.cc
+  keypoints.cc
+  mask_cleanup.cc
+  overlay.cc
+  segmentation.cc
+  segmentation_metrics.cc
+  stamen.cc
+  thresholds.cc
 )
 
 # Depth and 3D (issue 3): census/SGM disparity, feature matching, triangulation, flower pose.

@@ -1,5 +1,15 @@
 # Vision tests: tests/vision/<file>_test.cc mirrors vision/<file>.h.
 
 # 2D vision (issue 2): executable vision_2d_tests.
+anthesis_add_test(NAME vision_2d_tests
+  SOURCES
+    detector_test.cc
+    fcm_test.cc
+    keypoints_test.cc
+    mask_cleanup_test.cc
+    segmentation_test.cc
+    stamen_test.cc
+    thresholds_test.cc
+  DEPS anthesis::vision opencv_imgcodecs)
 
 # Depth and 3D localisation (issue 3): executable vision_stereo_tests.

@@ -1,0 +1,140 @@
+#include "vision/detector.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "tests/vision/synthetic_flowers.h"
+#include "vision/overlay.h"
+
+namespace anthesis::vision {
+namespace {
+
+using testing::DrawScene;
+using testing::SyntheticFlower;
+
+std::vector<SyntheticFlower> Flowers() {
+  SyntheticFlower a;
+  a.centre = {90, 80};
+  a.semi_major = 45;
+  a.semi_minor = 30;
+  a.angle_deg = 100;
+  a.pistil_offset = {8, 0};  // A right of B: arrow A -> B points left, 180 deg
+  a.pistil_radius = 5;
+  SyntheticFlower b;
+  b.centre = {240, 150};
+  b.semi_major = 35;
+  b.semi_minor = 25;
+  b.angle_deg = 0;
+  b.pistil_offset = {0, -7};  // A above B: arrow points down, 90 deg
+  b.pistil_radius = 4;
+  return {a, b};
+}
+
+class BothSpecies : public ::testing::TestWithParam<Species> {};
+
+TEST_P(BothSpecies, FindsEachFlowerWithItsPistilOrientationAndTilt) {
+  const Species species = GetParam();
+  const cv::Mat img = DrawScene({320, 240}, Flowers(), species == Species::kChrysanthemum);
+  DetectorOptions options;
+  options.species = species;
+  const auto result = DetectFlowers(img, options);
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  ASSERT_EQ(result->flowers.size(), 2u);
+  const auto& a = result->flowers[0];  // larger first
+  const auto& b = result->flowers[1];
+  EXPECT_EQ(a.id, 1);
+  EXPECT_EQ(b.id, 2);
+  EXPECT_TRUE(a.pistil_found);
+  EXPECT_TRUE(b.pistil_found);
+  EXPECT_NEAR(a.pistil.x, 98.0, 0.7);
+  EXPECT_NEAR(a.pistil.y, 80.0, 0.7);
+  EXPECT_NEAR(b.pistil.x, 240.0, 0.7);
+  EXPECT_NEAR(b.pistil.y, 143.0, 0.7);
+  EXPECT_LT(AngleDifferenceDeg(a.orientation_deg, 180.0), 3.0);
+  EXPECT_LT(AngleDifferenceDeg(b.orientation_deg, 90.0), 3.0);
+  EXPECT_NEAR(a.ellipse.centre.x, 90.0, 0.7);
+  EXPECT_NEAR(a.ellipse.semi_major_px, 45.0, 1.5);
+  EXPECT_NEAR(a.tilt_deg, std::acos(30.0 / 45.0) * 180 / M_PI, 2.5);
+  EXPECT_GT(a.score, 0.7);
+  EXPECT_LE(a.score, 1.0);
+  EXPECT_TRUE(a.bbox.contains({90, 80}));
+  EXPECT_NEAR(a.area_px, M_PI * 45 * 30, 150);
+  EXPECT_FALSE(a.contour.empty());
+  if (species == Species::kChrysanthemum) {
+    ASSERT_TRUE(a.stamen_centroid.has_value());
+    EXPECT_NEAR(a.stamen_centroid->x, 98.0, 0.7);
+    EXPECT_FALSE(result->stamen_mask.empty());
+  } else {
+    EXPECT_FALSE(a.stamen_centroid.has_value());
+  }
+  EXPECT_EQ(result->mask.size(), img.size());
+  EXPECT_GT(result->total_ms, 0.0);
+  bool has_keypoints = false;
+  for (const auto& t : result->timings) has_keypoints = has_keypoints || t.stage == "keypoints";
+  EXPECT_TRUE(has_keypoints);
+}
+
+INSTANTIATE_TEST_SUITE_P(Species, BothSpecies, ::testing::Values(Species::kCantaloupe, Species::kChrysanthemum));
+
+TEST(DetectFlowers, BadInputsAreErrors) {
+  DetectorOptions options;
+  EXPECT_FALSE(DetectFlowers(cv::Mat(), options).ok());
+  EXPECT_FALSE(DetectFlowers(cv::Mat(100, 100, CV_16UC3, cv::Scalar(1)), options).ok());
+  EXPECT_FALSE(DetectFlowers(cv::Mat(10, 200, CV_8UC3, cv::Scalar(1, 2, 3)), options).ok());
+  EXPECT_FALSE(DetectFlowers(cv::Mat(100, 100, CV_8UC3, cv::Scalar(255, 255, 255)), options).ok());
+  EXPECT_FALSE(DetectFlowers(cv::Mat(100, 100, CV_8UC3, cv::Scalar(0, 0, 0)), options).ok());
+  options.pistil.window_fraction = std::nan("");
+  const cv::Mat img = DrawScene({320, 240}, Flowers(), false);
+  const auto bad = DetectFlowers(img, options);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+}
+
+TEST(DetectFlowers, AFlowerlessImageHasNoDetections) {
+  const cv::Mat img = DrawScene({160, 120}, {}, false);
+  const auto result = DetectFlowers(img, DetectorOptions{});
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_TRUE(result->flowers.empty());
+}
+
+TEST(Overlay, DrawsEachLayerOnlyWhenAskedFor) {
+  const cv::Mat img = DrawScene({320, 240}, Flowers(), false);
+  const auto result = DetectFlowers(img, DetectorOptions{});
+  ASSERT_TRUE(result.ok());
+  OverlayOptions none;
+  none.mask_tint = none.stamen_tint = none.contours = none.ellipses = none.pistils = none.arrows =
+      none.stamen_centroids = none.labels = false;
+  const auto blank = RenderOverlay(img, *result, none);
+  ASSERT_TRUE(blank.ok());
+  EXPECT_EQ(cv::norm(*blank, img, cv::NORM_INF), 0.0);
+  const auto full = RenderOverlay(img, *result);
+  ASSERT_TRUE(full.ok());
+  EXPECT_GT(cv::norm(*full, img, cv::NORM_L1), 1000.0);
+  // Only the tint: every changed pixel lies on the flower mask.
+  OverlayOptions tint = none;
+  tint.mask_tint = true;
+  const auto tinted = RenderOverlay(img, *result, tint);
+  cv::Mat diff;
+  cv::absdiff(*tinted, img, diff);
+  cv::Mat diff_grey;
+  cv::cvtColor(diff, diff_grey, cv::COLOR_BGR2GRAY);
+  const cv::Mat changed = diff_grey > 0;
+  EXPECT_GT(cv::countNonZero(changed), 0);
+  EXPECT_EQ(cv::countNonZero(changed & (result->mask == 0)), 0);
+  // The pistil layer puts a red dot on A.
+  OverlayOptions pistils = none;
+  pistils.pistils = true;
+  const auto dotted = RenderOverlay(img, *result, pistils);
+  const cv::Point a(static_cast<int>(std::lround(result->flowers[0].pistil.x)),
+                    static_cast<int>(std::lround(result->flowers[0].pistil.y)));
+  EXPECT_EQ(dotted->at<cv::Vec3b>(a), cv::Vec3b(0, 0, 255));
+  OverlayOptions bad;
+  bad.tint_alpha = 2.0;
+  EXPECT_FALSE(RenderOverlay(img, *result, bad).ok());
+  cv::Mat wrong_size(10, 10, CV_8UC3);
+  EXPECT_FALSE(DrawDetections(wrong_size, *result, OverlayOptions{}).ok());
+}
+
+}  // namespace
+}  // namespace anthesis::vision

@@ -1,0 +1,124 @@
+#include "vision/keypoints.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/vision/synthetic_flowers.h"
+#include "vision/flower_regions.h"
+
+namespace anthesis::vision {
+namespace {
+
+using testing::DrawScene;
+using testing::FillEllipse;
+using testing::SyntheticFlower;
+
+std::vector<cv::Point> OuterContour(const cv::Mat& mask) {
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  return contours.empty() ? std::vector<cv::Point>{} : contours[0];
+}
+
+TEST(FitPetalEllipse, RecoversADrawnEllipse) {
+  cv::Mat mask = cv::Mat::zeros(120, 160, CV_8UC1);
+  FillEllipse(mask, {80.25, 57.5}, 45.0, 25.0, 30.0, cv::Scalar(255));
+  const auto fit = FitPetalEllipse(OuterContour(mask));
+  ASSERT_TRUE(fit.ok()) << fit.error().message;
+  EXPECT_NEAR(fit->centre.x, 80.25, 0.3);
+  EXPECT_NEAR(fit->centre.y, 57.5, 0.3);
+  // The contour runs through the outermost pixel centres, half a pixel inside the true edge.
+  EXPECT_NEAR(fit->semi_major_px, 45.0, 1.0);
+  EXPECT_NEAR(fit->semi_minor_px, 25.0, 1.0);
+  EXPECT_NEAR(fit->angle_deg, 30.0, 1.0);
+  EXPECT_NEAR(TiltDeg(*fit), std::acos(25.0 / 45.0) * 180.0 / M_PI, 1.5);
+}
+
+TEST(FitPetalEllipse, ConvexHullIgnoresABiteInTheOutline) {
+  cv::Mat mask = cv::Mat::zeros(120, 160, CV_8UC1);
+  FillEllipse(mask, {80, 60}, 40.0, 40.0, 0.0, cv::Scalar(255));
+  cv::rectangle(mask, cv::Rect(105, 50, 20, 20), cv::Scalar(0), cv::FILLED);  // an occluding leaf
+  const auto hull = FitPetalEllipse(OuterContour(mask), EllipsePoints::kConvexHull);
+  const auto contour = FitPetalEllipse(OuterContour(mask), EllipsePoints::kContour);
+  ASSERT_TRUE(hull.ok());
+  ASSERT_TRUE(contour.ok());
+  EXPECT_LT(cv::norm(hull->centre - cv::Point2d(80, 60)), cv::norm(contour->centre - cv::Point2d(80, 60)));
+}
+
+TEST(FitPetalEllipse, RejectsTooFewPoints) {
+  EXPECT_FALSE(FitPetalEllipse({{0, 0}, {1, 1}, {2, 0}}).ok());
+}
+
+TEST(Orientation, IsTheImageAngleOfTheArrowFromAToB) {
+  EXPECT_NEAR(OrientationDeg({0, 0}, {10, 0}), 0.0, 1e-12);
+  EXPECT_NEAR(OrientationDeg({0, 0}, {0, 10}), 90.0, 1e-12);  // +v is down: clockwise on screen
+  EXPECT_NEAR(OrientationDeg({0, 0}, {-10, 0}), 180.0, 1e-12);
+  EXPECT_NEAR(OrientationDeg({0, 0}, {0, -10}), 270.0, 1e-12);
+  EXPECT_NEAR(OrientationDeg({5, 5}, {6, 6}), 45.0, 1e-12);
+  EXPECT_TRUE(std::isnan(OrientationDeg({3, 3}, {3, 3})));
+  EXPECT_NEAR(AngleDifferenceDeg(359.0, 2.0), 3.0, 1e-12);
+  EXPECT_NEAR(AngleDifferenceDeg(10.0, 190.0), 180.0, 1e-12);
+  EXPECT_NEAR(AngleDifferenceDeg(-30.0, 30.0), 60.0, 1e-12);
+}
+
+TEST(Tilt, FollowsTheAxisRatio) {
+  EllipseFit e;
+  e.semi_major_px = 40;
+  e.semi_minor_px = 20;
+  EXPECT_NEAR(TiltDeg(e), 60.0, 1e-9);
+  e.semi_minor_px = 40;
+  EXPECT_NEAR(TiltDeg(e), 0.0, 1e-9);
+}
+
+TEST(FindPistil, FindsAnOffsetDarkPistilAndTheOrientationFollows) {
+  SyntheticFlower f;
+  f.centre = {100, 80};
+  f.semi_major = 40;
+  f.semi_minor = 28;
+  f.angle_deg = 20;
+  f.pistil_offset = {-9, 6};  // A is left of and below B
+  f.pistil_radius = 5;
+  cv::Mat truth;
+  const cv::Mat img = DrawScene({200, 160}, {f}, false, &truth);
+  auto regions = ExtractFlowerRegions(truth, RegionOptions{});
+  ASSERT_TRUE(regions.ok());
+  ASSERT_EQ(regions->regions.size(), 1u);
+  const auto& region = regions->regions[0];
+  const auto pistil = FindPistil(img, RegionMask(*regions, region.label, region.bbox), region.bbox, PistilOptions{});
+  ASSERT_TRUE(pistil.ok()) << pistil.error().message;
+  ASSERT_TRUE(pistil->found);
+  EXPECT_NEAR(pistil->point.x, 91.0, 0.5);
+  EXPECT_NEAR(pistil->point.y, 86.0, 0.5);
+  EXPECT_GT(pistil->circularity, 0.8);
+  const auto ellipse = FitPetalEllipse(region.contour);
+  ASSERT_TRUE(ellipse.ok());
+  // Arrow A -> B points up and to the right: atan2(-6, 9) = -33.69 deg = 326.31 deg.
+  EXPECT_NEAR(OrientationDeg(pistil->point, ellipse->centre), 360.0 - std::atan2(6.0, 9.0) * 180.0 / M_PI, 3.0);
+  EXPECT_GT(EllipseRegionIoU(*ellipse, RegionMask(*regions, region.label, region.bbox), region.bbox), 0.95);
+}
+
+TEST(FindPistil, ReportsNotFoundOnAUniformFlower) {
+  cv::Mat img(100, 100, CV_8UC3, testing::kLeafGreen());
+  FillEllipse(img, {50, 50}, 30, 30, 0, testing::kPetalYellow());
+  cv::Mat mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  FillEllipse(mask, {50, 50}, 30, 30, 0, cv::Scalar(255));
+  const cv::Rect roi(19, 19, 63, 63);
+  const auto pistil = FindPistil(img, mask(roi).clone(), roi, PistilOptions{});
+  ASSERT_TRUE(pistil.ok());
+  EXPECT_FALSE(pistil->found);
+}
+
+TEST(FindPistil, RejectsBadInput) {
+  cv::Mat img(50, 50, CV_8UC3, cv::Scalar(1, 2, 3));
+  cv::Mat mask(10, 10, CV_8UC1, cv::Scalar(255));
+  EXPECT_FALSE(FindPistil(img, mask, cv::Rect(45, 45, 10, 10), PistilOptions{}).ok());  // outside
+  EXPECT_FALSE(FindPistil(img, mask, cv::Rect(0, 0, 12, 10), PistilOptions{}).ok());    // size mismatch
+  EXPECT_FALSE(FindPistil(cv::Mat(), mask, cv::Rect(0, 0, 10, 10), PistilOptions{}).ok());
+  PistilOptions bad;
+  bad.darker_by = std::nan("");
+  EXPECT_FALSE(FindPistil(img, mask, cv::Rect(0, 0, 10, 10), bad).ok());
+}
+
+}  // namespace
+}  // namespace anthesis::vision

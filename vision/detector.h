@@ -1,0 +1,63 @@
+// The 2D flower detector: segmentation -> flower instances -> per flower the pistil point A,
+// the AMS ellipse with centre B, growth orientation (arrow A -> B), tilt, a score, and for
+// chrysanthemums the stamen centroid. One call per frame; no state between calls.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "calibration/base/expected.h"
+#include "vision/flower_regions.h"
+#include "vision/keypoints.h"
+#include "vision/segmentation.h"
+#include "vision/species.h"
+#include "vision/stage_timings.h"
+#include "vision/stamen.h"
+
+namespace anthesis::vision {
+
+struct DetectorOptions {
+  Species species = Species::kCantaloupe;
+  SegmentationOptions segmentation;  // method `best` by default
+  RegionOptions regions;             // area filter of flower instances
+  PistilOptions pistil;              // paper C's pistil search (cantaloupe; chrysanthemum fallback)
+  StamenOptions stamen;              // chrysanthemum stamens (paper H's fast FCM by default)
+  EllipsePoints ellipse_points = EllipsePoints::kContour;  // points the AMS ellipse is fitted to
+
+  Status Validate() const;
+};
+
+struct FlowerDetection {
+  int id = 0;                      // 1..N, by decreasing area
+  cv::Rect bbox;                   // px, image coordinates
+  int area_px = 0;                 // flower pixels
+  cv::Point2d pistil;              // A (u, v), px; the stamen centroid for chrysanthemums
+  bool pistil_found = false;       // false: no pistil seen; A = B, orientation NaN
+  EllipseFit ellipse;              // AMS ellipse of the petal contour; centre = B
+  double orientation_deg = 0.0;    // image angle of A -> B, [0, 360); NaN when unknown
+  double tilt_deg = 0.0;           // acos(b / a), [0, 90]
+  // Confidence in [0, 1]: IoU of the fitted ellipse with the flower region (is it a flower-
+  // shaped blob?) times the key-point confidence (circularity of the pistil contour, 1 for a
+  // stamen disc found by colour, 0.5 when no pistil was found).
+  double score = 0.0;
+  std::vector<cv::Point> contour;  // outer petal contour, image coordinates
+  std::optional<cv::Point2d> stamen_centroid;  // chrysanthemum: centroid of its largest stamen region
+  int stamen_area_px = 0;          // chrysanthemum: that region's area
+};
+
+struct DetectionResult {
+  Species species = Species::kCantaloupe;
+  SegmentationMethod method = SegmentationMethod::kBest;
+  std::vector<FlowerDetection> flowers;  // by decreasing area
+  cv::Mat mask;                          // CV_8UC1 flower mask (255 = flower)
+  cv::Mat stamen_mask;                   // chrysanthemum: CV_8UC1 stamen pixels, else empty
+  StageTimings timings;                  // per stage, ms: segment.*, regions, stamens, keypoints
+  double total_ms = 0.0;                 // wall-clock time of the whole call
+};
+
+// image_bgr: CV_8UC3 BGR frame (any size >= 16x16). Bad input or options give an Error.
+Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const DetectorOptions& options);
+
+}  // namespace anthesis::vision

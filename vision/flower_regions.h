@@ -1,0 +1,41 @@
+// Flower instances: the connected regions of a cleaned flower mask, filtered by area, each
+// with its bounding box, area, centroid and outer contour.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "calibration/base/expected.h"
+
+namespace anthesis::vision {
+
+struct RegionOptions {
+  int min_area_px = 120;             // smaller regions are specks or far flowers, not targets
+  double max_area_fraction = 0.95;   // larger regions (share of the image) are a failed mask
+  bool drop_border_touching = false; // drop regions cut by the image border (partial flowers)
+
+  Status Validate() const;
+};
+
+struct FlowerRegion {
+  int label = 0;                   // value of this region in RegionSet::labels (1..N)
+  cv::Rect bbox;                   // pixels, image coordinates
+  int area_px = 0;                 // pixel count
+  cv::Point2d centroid;            // mean pixel position (u, v), px
+  std::vector<cv::Point> contour;  // outer boundary, image coordinates, every boundary pixel
+  bool touches_border = false;     // the region reaches the image edge
+};
+
+struct RegionSet {
+  cv::Mat labels;                     // CV_32SC1, 0 = background, region label otherwise
+  std::vector<FlowerRegion> regions;  // in label order, after filtering
+};
+
+// mask: CV_8UC1, non-zero = flower (8-connected regions).
+Expected<RegionSet> ExtractFlowerRegions(const cv::Mat& mask, const RegionOptions& options);
+
+// 0/255 mask of one region, cropped to roi (a rectangle inside the image).
+cv::Mat RegionMask(const RegionSet& set, int label, const cv::Rect& roi);
+
+}  // namespace anthesis::vision

@@ -1,0 +1,110 @@
+#include "vision/stamen.h"
+
+#include <algorithm>
+#include <array>
+#include <vector>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "calibration/base/timing.h"
+#include "vision/grey_transform.h"
+#include "vision/image_checks.h"
+#include "vision/thresholds.h"
+
+namespace anthesis::vision {
+
+Status StamenOptions::Validate() const {
+  ANTHESIS_RETURN_IF_ERROR(fcm.Validate());
+  if (min_yellowness < 0 || min_yellowness > 254 || open_radius_px < 0 || open_radius_px > 20 ||
+      min_area_px < 1) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "stamen options out of range (min_yellowness 0..254, open radius 0..20 px, "
+                     "min area >= 1 px)");
+  }
+  return Status::Ok();
+}
+
+Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& within,
+                                   const StamenOptions& options) {
+  ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  ANTHESIS_RETURN_IF_ERROR(CheckImage(image_bgr, CV_8UC3, "colour image"));
+  if (!within.empty()) {
+    ANTHESIS_RETURN_IF_ERROR(CheckImage(within, CV_8UC1, "flower mask"));
+    ANTHESIS_RETURN_IF_ERROR(CheckSameSize(image_bgr, within, "image and flower mask"));
+  }
+  try {
+    StamenResult result;
+    Stopwatch watch;
+    if (options.source == StamenSource::kFcm) {
+      auto saturation = ComputeGrey(image_bgr, GreyTransform::kSaturation);
+      if (!saturation.ok()) return saturation.error();
+      result.timings.push_back({"saturation", watch.ElapsedMs()});
+      watch.Restart();
+      // Cluster the flower's own pixels when a flower mask is given: then the three classes are
+      // petals, shaded petal edges and stamens, and saturated leaves cannot take the top class.
+      auto histogram = ComputeHistogram(*saturation, within);
+      if (!histogram.ok()) return histogram.error();
+      auto fcm = HistogramFcm(*histogram, options.fcm);
+      if (!fcm.ok()) return fcm.error();
+      result.fcm_centres = fcm->centres;
+      result.fcm_iterations = fcm->iterations;
+      std::array<uint8_t, 256> top{};
+      for (int k = 0; k < 256; ++k) top[k] = fcm->level_class[k] == options.fcm.clusters - 1 ? 255 : 0;
+      auto mask = LabelLevels(*saturation, top);
+      if (!mask.ok()) return mask.error();
+      result.mask = *mask;
+    } else {
+      auto yellow = ComputeGrey(image_bgr, GreyTransform::kYellowness);
+      if (!yellow.ok()) return yellow.error();
+      result.timings.push_back({"saturation", watch.ElapsedMs()});
+      watch.Restart();
+      result.mask = *yellow > options.min_yellowness;
+    }
+    if (!within.empty()) result.mask &= within;
+    if (options.open_radius_px > 0) {
+      const int r = options.open_radius_px;
+      cv::morphologyEx(result.mask, result.mask, cv::MORPH_OPEN,
+                       cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+    }
+    result.timings.push_back({"cluster", watch.ElapsedMs()});
+    watch.Restart();
+    cv::Mat labels;
+    cv::Mat stats;
+    cv::Mat centroids;
+    const int n = cv::connectedComponentsWithStats(result.mask, labels, stats, centroids, 8, CV_32S);
+    std::vector<uint8_t> drop(n, 0);
+    bool any_dropped = false;
+    for (int i = 1; i < n; ++i) {
+      const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+      if (area < options.min_area_px) {
+        drop[i] = 1;
+        any_dropped = true;
+        continue;
+      }
+      StamenRegion region;
+      region.area_px = area;
+      region.centroid = {centroids.at<double>(i, 0), centroids.at<double>(i, 1)};
+      region.bbox = cv::Rect(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                             stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+      result.regions.push_back(region);
+    }
+    if (any_dropped) {
+      for (int y = 0; y < labels.rows; ++y) {
+        const int* l = labels.ptr<int>(y);
+        uint8_t* m = result.mask.ptr<uint8_t>(y);
+        for (int x = 0; x < labels.cols; ++x) {
+          if (drop[l[x]] != 0) m[x] = 0;
+        }
+      }
+    }
+    std::sort(result.regions.begin(), result.regions.end(),
+              [](const StamenRegion& a, const StamenRegion& b) { return a.area_px > b.area_px; });
+    result.timings.push_back({"regions", watch.ElapsedMs()});
+    return result;
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("stamen search failed: ") + e.what());
+  }
+}
+
+}  // namespace anthesis::vision
