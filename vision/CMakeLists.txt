@@ -11,6 +11,7 @@ set(VISION_2D_SOURCES
   fcm.cc
   flower_regions.cc
   grey_transform.cc
+  internal/components.cc
   keypoints.cc
   mask_cleanup.cc
   overlay.cc

@@ -5,6 +5,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vision/image_checks.h"
+#include "vision/internal/components.h"
 
 namespace anthesis::vision {
 
@@ -27,24 +28,21 @@ Expected<RegionSet> ExtractFlowerRegions(const cv::Mat& mask, const RegionOption
   ANTHESIS_RETURN_IF_ERROR(CheckImage(mask, CV_8UC1, "mask"));
   try {
     RegionSet set;
-    cv::Mat stats;
-    cv::Mat centroids;
-    const int n = cv::connectedComponentsWithStats(mask, set.labels, stats, centroids, 8, CV_32S);
+    const auto stats = internal::LabelComponents(mask, 8, set.labels);
     const double max_area = options.max_area_fraction * static_cast<double>(mask.total());
-    for (int i = 1; i < n; ++i) {
+    for (size_t i = 1; i < stats.size(); ++i) {
       FlowerRegion region;
-      region.label = i;
-      region.bbox = cv::Rect(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                             stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-      region.area_px = stats.at<int>(i, cv::CC_STAT_AREA);
-      region.centroid = {centroids.at<double>(i, 0), centroids.at<double>(i, 1)};
+      region.label = static_cast<int>(i);
+      region.bbox = stats[i].bbox();
+      region.area_px = stats[i].area;
+      region.centroid = stats[i].centroid();
       region.touches_border = region.bbox.x == 0 || region.bbox.y == 0 ||
                               region.bbox.br().x == mask.cols || region.bbox.br().y == mask.rows;
       if (region.area_px < options.min_area_px || region.area_px > max_area) continue;
       if (options.drop_border_touching && region.touches_border) continue;
       // Outer contour from a padded crop, so regions on the border still close their contour.
       cv::Mat crop;
-      cv::copyMakeBorder(RegionMask(set, i, region.bbox), crop, 1, 1, 1, 1, cv::BORDER_CONSTANT,
+      cv::copyMakeBorder(RegionMask(set, region.label, region.bbox), crop, 1, 1, 1, 1, cv::BORDER_CONSTANT,
                          cv::Scalar(0));
       std::vector<std::vector<cv::Point>> contours;
       cv::findContours(crop, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);

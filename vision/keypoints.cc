@@ -59,16 +59,17 @@ Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& regio
     cv::Mat grey_f;
     grey.convertTo(grey_f, CV_32F);
     if (options.blur_sigma_px > 0.0) cv::GaussianBlur(grey_f, grey_f, cv::Size(), options.blur_sigma_px);
-    // Adaptive threshold inside the flower mask: compare each pixel with the Gaussian-weighted
-    // mean of the *flower* pixels around it (normalised convolution), so the dark background
-    // outside the petals does not pull the local mean down.
+    // Adaptive threshold inside the flower mask: compare each pixel with the mean of the
+    // *flower* pixels in a window around it (normalised box filter, cost independent of the
+    // window), so the dark background outside the petals does not pull the local mean down.
     cv::Mat inside;
     region_mask.convertTo(inside, CV_32F, 1.0 / 255.0);
-    const double sigma = std::max(1.5, options.window_fraction * radius);
+    const int half = std::max(2, static_cast<int>(std::lround(options.window_fraction * radius)));
+    const cv::Size window(2 * half + 1, 2 * half + 1);
     cv::Mat weighted_sum;
     cv::Mat weight;
-    cv::GaussianBlur(grey_f.mul(inside), weighted_sum, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
-    cv::GaussianBlur(inside, weight, cv::Size(), sigma, sigma, cv::BORDER_CONSTANT);
+    cv::boxFilter(grey_f.mul(inside), weighted_sum, CV_32F, window, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
+    cv::boxFilter(inside, weight, CV_32F, window, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
     cv::Mat local_mean = weighted_sum / cv::max(weight, 1e-6);
     cv::Mat darker = grey_f < (local_mean - options.darker_by);
     cv::Mat interior = region_mask.clone();

@@ -17,7 +17,8 @@ namespace anthesis::vision {
 
 struct PistilOptions {
   double blur_sigma_px = 1.0;        // Gaussian blur of the grey ROI before thresholding
-  double window_fraction = 0.6;      // sigma of the local petal mean, share of the flower radius
+  double window_fraction = 0.6;      // half-width of the local petal-mean window, share of the
+                                     // flower's equivalent radius sqrt(area / pi)
   double darker_by = 14.0;           // grey levels a pistil pixel lies below the local petal mean
   int boundary_px = 2;               // band along the flower outline left out (mixed pixels)
   int open_radius_px = 1;            // erode/dilate of the thresholded pistil mask

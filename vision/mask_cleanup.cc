@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vision/image_checks.h"
+#include "vision/internal/components.h"
 
 namespace anthesis::vision {
 
@@ -30,22 +31,25 @@ Status MaskCleanupOptions::Validate() const {
 }
 
 void FillHoles(cv::Mat& mask, double max_hole_px) {
-  // Label the background; every background component that does not touch the border is a hole.
-  cv::Mat background = mask == 0;
-  cv::Mat labels;
-  cv::Mat stats;
-  cv::Mat centroids;
-  const int n = cv::connectedComponentsWithStats(background, labels, stats, centroids, 4, CV_32S);
-  if (n <= 1) return;
-  std::vector<uint8_t> fill(n, 0);
-  for (int i = 1; i < n; ++i) {
-    const int x = stats.at<int>(i, cv::CC_STAT_LEFT);
-    const int y = stats.at<int>(i, cv::CC_STAT_TOP);
-    const int w = stats.at<int>(i, cv::CC_STAT_WIDTH);
-    const int h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
-    const bool touches_border = x == 0 || y == 0 || x + w == mask.cols || y + h == mask.rows;
-    fill[i] = !touches_border && stats.at<int>(i, cv::CC_STAT_AREA) <= max_hole_px ? 1 : 0;
+  // Flood the background from a one-pixel frame around the mask (4-connected, so 8-connected
+  // flowers are closed barriers); background left unflooded is enclosed by flower.
+  cv::Mat padded;
+  cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::floodFill(padded, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4);
+  cv::Mat holes = padded(cv::Rect(1, 1, mask.cols, mask.rows)) == 0;
+  if (max_hole_px >= static_cast<double>(mask.total())) {
+    mask.setTo(255, holes);
+    return;
   }
+  cv::Mat labels;
+  const auto stats = internal::LabelComponents(holes, 8, labels);
+  std::vector<uint8_t> fill(stats.size(), 0);
+  bool any = false;
+  for (size_t i = 1; i < stats.size(); ++i) {
+    fill[i] = stats[i].area <= max_hole_px ? 1 : 0;
+    any = any || fill[i] != 0;
+  }
+  if (!any) return;
   for (int y = 0; y < mask.rows; ++y) {
     const int* l = labels.ptr<int>(y);
     uint8_t* m = mask.ptr<uint8_t>(y);
@@ -58,13 +62,11 @@ void FillHoles(cv::Mat& mask, double max_hole_px) {
 void RemoveSmallComponents(cv::Mat& mask, int min_area_px) {
   if (min_area_px <= 1) return;
   cv::Mat labels;
-  cv::Mat stats;
-  cv::Mat centroids;
-  const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
-  std::vector<uint8_t> drop(n, 0);
+  const auto stats = internal::LabelComponents(mask, 8, labels);
+  std::vector<uint8_t> drop(stats.size(), 0);
   bool any = false;
-  for (int i = 1; i < n; ++i) {
-    drop[i] = stats.at<int>(i, cv::CC_STAT_AREA) < min_area_px ? 1 : 0;
+  for (size_t i = 1; i < stats.size(); ++i) {
+    drop[i] = stats[i].area < min_area_px ? 1 : 0;
     any = any || drop[i] != 0;
   }
   if (!any) return;

@@ -10,6 +10,7 @@
 #include "calibration/base/timing.h"
 #include "vision/grey_transform.h"
 #include "vision/image_checks.h"
+#include "vision/internal/components.h"
 #include "vision/thresholds.h"
 
 namespace anthesis::vision {
@@ -70,13 +71,11 @@ Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& with
     result.timings.push_back({"cluster", watch.ElapsedMs()});
     watch.Restart();
     cv::Mat labels;
-    cv::Mat stats;
-    cv::Mat centroids;
-    const int n = cv::connectedComponentsWithStats(result.mask, labels, stats, centroids, 8, CV_32S);
-    std::vector<uint8_t> drop(n, 0);
+    const auto stats = internal::LabelComponents(result.mask, 8, labels);
+    std::vector<uint8_t> drop(stats.size(), 0);
     bool any_dropped = false;
-    for (int i = 1; i < n; ++i) {
-      const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    for (size_t i = 1; i < stats.size(); ++i) {
+      const int area = stats[i].area;
       if (area < options.min_area_px) {
         drop[i] = 1;
         any_dropped = true;
@@ -84,9 +83,8 @@ Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& with
       }
       StamenRegion region;
       region.area_px = area;
-      region.centroid = {centroids.at<double>(i, 0), centroids.at<double>(i, 1)};
-      region.bbox = cv::Rect(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                             stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+      region.centroid = stats[i].centroid();
+      region.bbox = stats[i].bbox();
       result.regions.push_back(region);
     }
     if (any_dropped) {

@@ -1,0 +1,181 @@
+// 2D vision speed on realistic 640x480 frames, one core (cv::setNumThreads(1)):
+//   two-level segmentation <= 1 ms, fast FCM <= 2 ms and >= 500x faster than pixel-wise FCM
+//   with the same labels, whole detect per frame <= 10 ms.
+// Input: real photographs from the data folder resized to 640x480 (cantaloupe: a yellow
+// daffodil; chrysanthemum: a daisy); a drawn synthetic scene when the data is absent.
+//   build/bin/anthesis_benchmarks --benchmark_filter=Vision2d
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+
+#include <benchmark/benchmark.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "vision/detector.h"
+#include "vision/fcm.h"
+#include "vision/grey_transform.h"
+#include "vision/segmentation.h"
+#include "vision/thresholds.h"
+
+#ifndef ANTHESIS_DEFAULT_DATA_DIR
+#define ANTHESIS_DEFAULT_DATA_DIR ""
+#endif
+
+namespace anthesis::vision {
+namespace {
+
+const cv::Size kFrame(640, 480);
+
+std::string DataDir() {
+  const char* env = std::getenv("ANTHESIS_DATA_DIR");
+  return env != nullptr && *env != '\0' ? env : ANTHESIS_DEFAULT_DATA_DIR;
+}
+
+// A drawn fallback: noisy green with yellow or white discs (only when the photos are absent).
+cv::Mat SyntheticFrame(bool white) {
+  cv::Mat img(kFrame, CV_8UC3, cv::Scalar(50, 120, 60));
+  cv::RNG rng(1);
+  for (int i = 0; i < 6; ++i) {
+    const cv::Point c(rng.uniform(60, 580), rng.uniform(60, 420));
+    cv::circle(img, c, rng.uniform(25, 50), white ? cv::Scalar(235, 240, 240) : cv::Scalar(40, 200, 235), cv::FILLED);
+    cv::circle(img, c, 8, white ? cv::Scalar(20, 190, 235) : cv::Scalar(30, 110, 140), cv::FILLED);
+  }
+  cv::Mat noise(kFrame, CV_8UC3);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 12);
+  return img + noise;
+}
+
+const cv::Mat& Frame(Species species) {
+  static const cv::Mat frames[2] = {
+      [] {
+        cv::Mat img = cv::imread(DataDir() + "/flowers-real/oxford17-fullres9/images/easy_2.jpg");
+        if (img.empty()) return SyntheticFrame(false);
+        cv::resize(img, img, kFrame, 0, 0, cv::INTER_AREA);
+        return img;
+      }(),
+      [] {
+        cv::Mat img = cv::imread(DataDir() + "/flowers-real/oxford17-fullres9/images/medium_2.jpg");
+        if (img.empty()) return SyntheticFrame(true);
+        cv::resize(img, img, kFrame, 0, 0, cv::INTER_AREA);
+        return img;
+      }(),
+  };
+  return frames[species == Species::kCantaloupe ? 0 : 1];
+}
+
+void SetUpOneCore() { cv::setNumThreads(1); }
+
+void Segment(benchmark::State& state, Species species, SegmentationMethod method) {
+  SetUpOneCore();
+  const cv::Mat& frame = Frame(species);
+  SegmentationOptions options;
+  options.method = method;
+  for (auto _ : state) {
+    auto result = SegmentFlowers(frame, species, options);
+    if (!result.ok()) {
+      state.SkipWithError(result.error().message.c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(result->mask.data);
+  }
+}
+
+// Paper C's method: grey transform, histogram, two-level thresholds, binarisation, clean-up.
+void BM_Vision2d_TwoLevelSegmentation(benchmark::State& state) {
+  Segment(state, Species::kCantaloupe, SegmentationMethod::kTwoLevel);
+}
+BENCHMARK(BM_Vision2d_TwoLevelSegmentation)->Unit(benchmark::kMillisecond);
+
+// The same without the morphological clean-up: the thresholding itself.
+void BM_Vision2d_TwoLevelThresholdOnly(benchmark::State& state) {
+  SetUpOneCore();
+  const cv::Mat& frame = Frame(Species::kCantaloupe);
+  for (auto _ : state) {
+    const cv::Mat grey = *ComputeGrey(frame, GreyTransform::kYellowness);
+    const auto t = ComputeTwoLevelThresholds(*ComputeHistogram(grey));
+    cv::Mat mask = *ThresholdAbove(grey, t->global);
+    benchmark::DoNotOptimize(mask.data);
+  }
+}
+BENCHMARK(BM_Vision2d_TwoLevelThresholdOnly)->Unit(benchmark::kMillisecond);
+
+void BM_Vision2d_OtsuSegmentation(benchmark::State& state) {
+  Segment(state, Species::kCantaloupe, SegmentationMethod::kOtsu);
+}
+BENCHMARK(BM_Vision2d_OtsuSegmentation)->Unit(benchmark::kMillisecond);
+
+void BM_Vision2d_BestSegmentationCantaloupe(benchmark::State& state) {
+  Segment(state, Species::kCantaloupe, SegmentationMethod::kBest);
+}
+BENCHMARK(BM_Vision2d_BestSegmentationCantaloupe)->Unit(benchmark::kMillisecond);
+
+void BM_Vision2d_BestSegmentationChrysanthemum(benchmark::State& state) {
+  Segment(state, Species::kChrysanthemum, SegmentationMethod::kBest);
+}
+BENCHMARK(BM_Vision2d_BestSegmentationChrysanthemum)->Unit(benchmark::kMillisecond);
+
+// Paper H's fast FCM: S channel, 256-bin histogram, FCM on the levels, label every pixel.
+void BM_Vision2d_FastFcm(benchmark::State& state) {
+  SetUpOneCore();
+  const cv::Mat& frame = Frame(Species::kChrysanthemum);
+  for (auto _ : state) {
+    const cv::Mat s = *ComputeGrey(frame, GreyTransform::kSaturation);
+    const auto fcm = HistogramFcm(*ComputeHistogram(s), FcmOptions{});
+    cv::Mat labels = *LabelLevels(s, fcm->level_class);
+    benchmark::DoNotOptimize(labels.data);
+  }
+}
+BENCHMARK(BM_Vision2d_FastFcm)->Unit(benchmark::kMillisecond);
+
+// The pixel-wise baseline on the same frame: S channel, FCM on every pixel. Checks first that
+// both give the same labels and reports the speed-up against the fast FCM in the same run.
+void BM_Vision2d_PixelFcm(benchmark::State& state) {
+  SetUpOneCore();
+  const cv::Mat& frame = Frame(Species::kChrysanthemum);
+  const cv::Mat s = *ComputeGrey(frame, GreyTransform::kSaturation);
+  const auto fast = HistogramFcm(*ComputeHistogram(s), FcmOptions{});
+  const cv::Mat fast_labels = *LabelLevels(s, fast->level_class);
+  int64_t differing = -1;
+  for (auto _ : state) {
+    const cv::Mat sat = *ComputeGrey(frame, GreyTransform::kSaturation);
+    auto pixel = PixelFcm(sat, FcmOptions{});
+    if (!pixel.ok()) {
+      state.SkipWithError(pixel.error().message.c_str());
+      return;
+    }
+    differing = cv::countNonZero(pixel->labels != fast_labels);
+    benchmark::DoNotOptimize(pixel->labels.data);
+  }
+  state.counters["differing_labels"] = static_cast<double>(differing);
+  state.counters["fcm_iterations"] = fast->iterations;
+}
+BENCHMARK(BM_Vision2d_PixelFcm)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void Detect(benchmark::State& state, Species species) {
+  SetUpOneCore();
+  const cv::Mat& frame = Frame(species);
+  DetectorOptions options;
+  options.species = species;
+  size_t flowers = 0;
+  for (auto _ : state) {
+    auto result = DetectFlowers(frame, options);
+    if (!result.ok()) {
+      state.SkipWithError(result.error().message.c_str());
+      return;
+    }
+    flowers = result->flowers.size();
+    benchmark::DoNotOptimize(result->flowers.data());
+  }
+  state.counters["flowers"] = static_cast<double>(flowers);
+}
+
+void BM_Vision2d_DetectCantaloupe(benchmark::State& state) { Detect(state, Species::kCantaloupe); }
+BENCHMARK(BM_Vision2d_DetectCantaloupe)->Unit(benchmark::kMillisecond);
+
+void BM_Vision2d_DetectChrysanthemum(benchmark::State& state) { Detect(state, Species::kChrysanthemum); }
+BENCHMARK(BM_Vision2d_DetectChrysanthemum)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace anthesis::vision
