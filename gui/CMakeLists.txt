@@ -9,6 +9,9 @@ set(CLI_COMMON_SOURCES
 
 # 2D vision and the simulated scene (issue 2).
 set(CLI_VISION_SOURCES
+  cli/detect_command.cc
+  cli/segment_command.cc
+  cli/vision_json.cc
 )
 
 # Depth and 3D localisation (issue 3).

@@ -9,6 +9,8 @@ void RegisterAllCommands(CLI::App& app) {
   scene->require_subcommand(1);
 
   // 2D vision and the simulated scene (issue 2).
+  RegisterSegmentCommand(app);
+  RegisterDetectCommand(app);
 
   // Depth and 3D localisation (issue 3).
 

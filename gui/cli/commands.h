@@ -11,6 +11,8 @@ namespace anthesis::cli {
 void RegisterVersionCommand(CLI::App& app);
 
 // 2D vision and the simulated scene (issue 2).
+void RegisterSegmentCommand(CLI::App& app);
+void RegisterDetectCommand(CLI::App& app);
 
 // Depth and 3D localisation (issue 3).
 

@@ -1,0 +1,74 @@
+#include "gui/cli/vision_json.h"
+
+#include <cmath>
+
+namespace anthesis::cli {
+
+using nlohmann::json;
+
+json NumberOrNull(double value) { return std::isfinite(value) ? json(value) : json(nullptr); }
+
+json PointJson(const cv::Point2d& p) { return json::array({p.x, p.y}); }
+
+json TimingsJson(const vision::StageTimings& timings, double total_ms) {
+  json j = json::object();
+  for (const auto& t : timings) j[t.stage] = t.ms;
+  j["total"] = total_ms >= 0.0 ? total_ms : vision::TotalMs(timings);
+  return j;
+}
+
+json FlowerJson(const vision::FlowerDetection& f, bool with_contour) {
+  json j = {
+      {"id", f.id},
+      {"bbox", {f.bbox.x, f.bbox.y, f.bbox.width, f.bbox.height}},
+      {"area_px", f.area_px},
+      {"pistil", PointJson(f.pistil)},
+      {"pistil_found", f.pistil_found},
+      {"ellipse",
+       {{"centre", PointJson(f.ellipse.centre)},
+        {"axes", {f.ellipse.semi_major_px, f.ellipse.semi_minor_px}},
+        {"angle_deg", f.ellipse.angle_deg}}},
+      {"orientation_deg", NumberOrNull(f.orientation_deg)},
+      {"tilt_deg", f.tilt_deg},
+      {"score", f.score},
+  };
+  if (f.stamen_centroid) {
+    j["stamen_centroid"] = PointJson(*f.stamen_centroid);
+    j["stamen_area_px"] = f.stamen_area_px;
+  }
+  if (with_contour) {
+    json contour = json::array();
+    for (const auto& p : f.contour) contour.push_back({p.x, p.y});
+    j["contour"] = std::move(contour);
+  }
+  return j;
+}
+
+json SegmentationJson(const vision::SegmentationResult& r) {
+  const double flower_px = static_cast<double>(cv::countNonZero(r.mask));
+  json j = {
+      {"method", vision::SegmentationMethodName(r.method)},
+      {"grey", vision::GreyTransformName(r.grey)},
+      {"threshold", NumberOrNull(r.threshold)},
+      {"flower_pixels", static_cast<int64_t>(flower_px)},
+      {"flower_fraction", r.mask.total() > 0 ? flower_px / static_cast<double>(r.mask.total()) : 0.0},
+      {"timings_ms", TimingsJson(r.timings)},
+  };
+  if (r.two_level) {
+    const auto& t = *r.two_level;
+    j["two_level"] = {{"lambda_a", t.lambda_a}, {"lambda_g", t.lambda_g}, {"mu1", t.mu1},
+                      {"mu2", t.mu2},           {"mass_lower", t.mass_lower},
+                      {"mass_upper", t.mass_upper}, {"global", t.global},
+                      {"global_is", t.global_is_mu1 ? "mu1" : "mu2"}};
+  } else {
+    j["two_level"] = nullptr;
+  }
+  if (!r.fcm_centres.empty()) {
+    j["fcm"] = {{"centres", r.fcm_centres}, {"iterations", r.fcm_iterations}, {"converged", r.fcm_converged}};
+  } else {
+    j["fcm"] = nullptr;
+  }
+  return j;
+}
+
+}  // namespace anthesis::cli
