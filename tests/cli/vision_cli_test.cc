@@ -1,0 +1,158 @@
+// End-to-end tests of `anthesis segment` and `anthesis detect` as a user runs them.
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "tests/support/test_data.h"
+#include "tests/vision/synthetic_flowers.h"
+
+namespace anthesis::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using vision::testing::DrawScene;
+using vision::testing::SyntheticFlower;
+
+std::vector<SyntheticFlower> TwoFlowers() {
+  SyntheticFlower a;
+  a.centre = {100, 90};
+  a.semi_major = 45;
+  a.semi_minor = 32;
+  a.angle_deg = 30;
+  a.pistil_offset = {-8, 0};
+  a.pistil_radius = 5;
+  SyntheticFlower b;
+  b.centre = {250, 170};
+  b.semi_major = 35;
+  b.semi_minor = 30;
+  b.pistil_offset = {0, 6};
+  return {a, b};
+}
+
+class VisionCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = MakeTempDir("vision-cli");
+    cv::Mat truth;
+    yellow_ = (dir_ / "yellow.png").string();
+    white_ = (dir_ / "white.jpg").string();
+    cv::imwrite(yellow_, DrawScene({320, 240}, TwoFlowers(), false, &truth));
+    cv::imwrite(white_, DrawScene({320, 240}, TwoFlowers(), true));
+    truth_ = truth;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  std::string Bin() const { return AnthesisBinary().string(); }
+
+  fs::path dir_;
+  std::string yellow_;
+  std::string white_;
+  cv::Mat truth_;
+};
+
+TEST_F(VisionCli, SegmentWritesAnEightBitMaskOfTheImageSize) {
+  for (std::string method : {"best", "twolevel", "otsu"}) {
+    const std::string mask = (dir_ / ("mask-" + method + ".png")).string();
+    const auto r = RunCommand(Bin() + " segment --method " + method + " " + yellow_ + " --mask-out " + mask, true);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const cv::Mat m = cv::imread(mask, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(m.type(), CV_8UC1) << method;
+    ASSERT_EQ(m.size(), cv::Size(320, 240));
+    EXPECT_EQ(cv::countNonZero((m != 0) & (m != 255)), 0) << "only 0 and 255";
+    const double overlap = cv::countNonZero(m & truth_) / static_cast<double>(cv::countNonZero(m | truth_));
+    if (method != "otsu") {
+      EXPECT_GT(overlap, 0.9) << method;
+    }
+  }
+}
+
+TEST_F(VisionCli, SegmentJsonReportsTheMethodAndItsThresholds) {
+  const std::string mask = (dir_ / "m.png").string();
+  const auto r = RunCommand(Bin() + " segment --species cantaloupe --method twolevel " + yellow_ + " --mask-out " + mask + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["method"], "twolevel");
+  EXPECT_EQ(j["grey"], "yellowness");
+  EXPECT_EQ(j["width"], 320);
+  EXPECT_LT(j["two_level"]["mu1"].get<double>(), j["two_level"]["mu2"].get<double>());
+  EXPECT_GT(j["flower_fraction"].get<double>(), 0.05);
+  EXPECT_TRUE(j["timings_ms"].contains("total"));
+  const auto fcm = RunCommand(Bin() + " segment --species chrysanthemum --method fcm " + white_ + " --mask-out " + mask + " --json");
+  ASSERT_EQ(fcm.exit_code, 0) << fcm.output;
+  EXPECT_EQ(nlohmann::json::parse(fcm.output)["fcm"]["centres"].size(), 3u);
+}
+
+TEST_F(VisionCli, DetectJsonListsEachFlowerWithItsKeyPoints) {
+  const std::string overlay = (dir_ / "overlay.png").string();
+  const auto r = RunCommand(Bin() + " detect --species cantaloupe " + yellow_ + " --overlay-out " + overlay + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  ASSERT_EQ(j["flowers"].size(), 2u);
+  const auto& f = j["flowers"][0];
+  EXPECT_EQ(f["id"], 1);
+  EXPECT_EQ(f["bbox"].size(), 4u);
+  EXPECT_NEAR(f["pistil"][0].get<double>(), 92.0, 1.0);
+  EXPECT_NEAR(f["pistil"][1].get<double>(), 90.0, 1.0);
+  EXPECT_NEAR(f["ellipse"]["centre"][0].get<double>(), 100.0, 1.0);
+  EXPECT_NEAR(f["ellipse"]["axes"][0].get<double>(), 45.0, 2.0);
+  const double orientation = f["orientation_deg"].get<double>();  // A -> B points right: 0 deg
+  EXPECT_LT(std::min(orientation, 360.0 - orientation), 4.0) << orientation;
+  EXPECT_GT(f["tilt_deg"].get<double>(), 30.0);
+  EXPECT_GT(f["score"].get<double>(), 0.5);
+  EXPECT_GT(f["contour"].size(), 50u);
+  EXPECT_FALSE(f.contains("stamen_centroid"));
+  for (const char* stage : {"segment.grey", "regions", "keypoints", "total"}) {
+    EXPECT_TRUE(j["timings_ms"].contains(stage)) << stage;
+  }
+  const cv::Mat o = cv::imread(overlay);
+  EXPECT_EQ(o.size(), cv::Size(320, 240));
+  const auto c = RunCommand(Bin() + " detect --species chrysanthemum " + white_ + " --json --no-contours");
+  ASSERT_EQ(c.exit_code, 0) << c.output;
+  const auto jc = nlohmann::json::parse(c.output);
+  ASSERT_EQ(jc["flowers"].size(), 2u);
+  EXPECT_TRUE(jc["flowers"][0].contains("stamen_centroid"));
+  EXPECT_FALSE(jc["flowers"][0].contains("contour"));
+}
+
+TEST_F(VisionCli, DetectPrintsATableWithoutJson) {
+  const auto r = RunCommand(Bin() + " detect --species cantaloupe " + yellow_);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 flower(s)"), std::string::npos) << r.output;
+}
+
+TEST_F(VisionCli, BadImagesGiveOneLineErrorsAndExitTwo) {
+  const std::string mask = (dir_ / "m.png").string();
+  std::ofstream(dir_ / "empty.png").close();
+  std::ofstream(dir_ / "text.png") << "not an image\n";
+  cv::imwrite((dir_ / "black.png").string(), cv::Mat(64, 64, CV_8UC3, cv::Scalar(0, 0, 0)));
+  cv::imwrite((dir_ / "tiny.png").string(), cv::Mat(4, 4, CV_8UC3, cv::Scalar(0, 90, 200)));
+  const std::vector<std::string> inputs = {
+      (dir_ / "missing.png").string(), (dir_ / "empty.png").string(), (dir_ / "text.png").string(),
+      dir_.string(), (dir_ / "black.png").string(), (dir_ / "tiny.png").string()};
+  for (const auto& input : inputs) {
+    for (const std::string& cmd : {Bin() + " segment " + input + " --mask-out " + mask,
+                                   Bin() + " detect --species chrysanthemum " + input}) {
+      const auto r = RunCommand(cmd, true);
+      EXPECT_EQ(r.exit_code, 2) << cmd << "\n" << r.output;
+      EXPECT_NE(r.output.find("error:"), std::string::npos) << r.output;
+      EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    }
+  }
+  EXPECT_FALSE(fs::exists(mask));
+}
+
+TEST_F(VisionCli, BadArgumentsExitTwo) {
+  const std::string mask = (dir_ / "m.png").string();
+  EXPECT_EQ(RunCommand(Bin() + " segment " + yellow_, true).exit_code, 2);  // no --mask-out
+  EXPECT_EQ(RunCommand(Bin() + " segment --species rose " + yellow_ + " --mask-out " + mask, true).exit_code, 2);
+  EXPECT_EQ(RunCommand(Bin() + " segment --method kmeans " + yellow_ + " --mask-out " + mask, true).exit_code, 2);
+  EXPECT_EQ(RunCommand(Bin() + " detect " + yellow_, true).exit_code, 2);  // no --species
+}
+
+}  // namespace
+}  // namespace anthesis::testing
