@@ -62,7 +62,9 @@ if(ANTHESIS_BUILD_GUI)
   set(GUI_APP_SOURCES
     app/action.cc
     app/app_state.cc
+    app/camera_service.cc
     app/controller.cc
+    app/frame_sources.cc
     app/persistence.cc
     app/rig_geometry.cc
     app/rig_state.cc
@@ -78,6 +80,7 @@ if(ANTHESIS_BUILD_GUI)
   set(GUI_SHELL_SOURCES
     shell/dock_layout.cc
     shell/shell_widgets.cc
+    shell/texture.cc
     shell/window.cc
     station.cc
   )
@@ -87,6 +90,7 @@ if(ANTHESIS_BUILD_GUI)
     vtk/vtk_viewport.cc
   )
   set(GUI_PANEL_SOURCES
+    panels/camera_panel.cc
     panels/log_panel.cc
     panels/panel_registry.cc
     panels/scene_panel.cc

@@ -13,7 +13,7 @@
 #include "gui/app/app_state.h"
 #include "gui/app/controller.h"
 #include "gui/app/persistence.h"
-#include "gui/app/task_runner.h"
+#include "gui/app/services.h"
 #include "gui/panels/panel_registry.h"
 #include "gui/script/script.h"
 #include "gui/script/script_runner.h"
@@ -121,7 +121,7 @@ class Station {
         state_.Notify(Severity::kWarning, warning);
       }
     }
-    controller_ = std::make_unique<Controller>(state_, infos, tasks_);
+    controller_ = std::make_unique<Controller>(state_, infos, services_);
     controller_->InstallRig(rig_profile);
     state_.Notify(Severity::kInfo,
                   "station started (" + window_->gl_renderer() + ", OpenGL " + window_->gl_version() + ")", false);
@@ -279,8 +279,8 @@ class Station {
   AppState state_;
   ConcurrentQueue<QueuedAction> queue_;
   ActionSink sink_;
-  TaskRunner tasks_;
   std::unique_ptr<Window> window_;
+  Services services_;  // after the window: workers stop before the GL context goes
   std::vector<std::unique_ptr<Panel>> panels_;
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<ScriptRunner> runner_;

@@ -162,6 +162,34 @@ struct LoadRig {
   }
 };
 
+struct OpenCamera {
+  static constexpr const char* kName = "camera_open";
+  static constexpr const char* kHelp = "open a camera source for the Camera panel";
+  std::string source;
+  template <class F> void Fields(F&& f) {
+    f("source", source, Need::kRequired, "sim[:CAMERA], v4l2:/dev/videoN, video:PATH or folder:PATH");
+  }
+};
+
+struct CloseCamera {
+  static constexpr const char* kName = "camera_close";
+  static constexpr const char* kHelp = "stop the camera";
+  template <class F> void Fields(F&&) {}
+};
+
+struct PauseCamera {
+  static constexpr const char* kName = "camera_pause";
+  static constexpr const char* kHelp = "freeze (or resume) the live frame";
+  bool paused = true;
+  template <class F> void Fields(F&& f) { f("paused", paused, Need::kOptional, "true freezes, false resumes"); }
+};
+
+struct StepCamera {
+  static constexpr const char* kName = "camera_step";
+  static constexpr const char* kHelp = "while frozen, take exactly one more frame";
+  template <class F> void Fields(F&&) {}
+};
+
 }  // namespace actions
 
 using Action = std::variant<actions::Quit,
@@ -179,7 +207,11 @@ using Action = std::variant<actions::Quit,
                             actions::CancelTask,
                             actions::DismissToasts,
                             actions::RunFrameBenchmark,
-                            actions::LoadRig>;
+                            actions::LoadRig,
+                            actions::OpenCamera,
+                            actions::CloseCamera,
+                            actions::PauseCamera,
+                            actions::StepCamera>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

@@ -1,5 +1,7 @@
 #include "gui/app/app_state.h"
 
+#include <cmath>
+
 namespace anthesis::gui {
 
 namespace {
@@ -58,6 +60,47 @@ nlohmann::json NoticeJson(const Notice& n) {
 
 }  // namespace
 
+nlohmann::json CameraView::ToJson() const {
+  nlohmann::json j;
+  j["source"] = source;
+  j["open"] = stats.open;
+  j["paused"] = stats.paused;
+  j["description"] = stats.description;
+  j["error"] = stats.error;
+  j["capture_fps"] = stats.capture_fps;
+  j["detect_fps"] = stats.detect_fps;
+  j["frames_captured"] = stats.frames_captured;
+  j["frames_processed"] = stats.frames_processed;
+  j["frames_dropped"] = stats.frames_dropped;
+  j["sequence"] = latest ? latest->sequence : 0;
+  j["frame_sequence"] = latest ? latest->frame.sequence : 0;
+  j["width"] = latest ? latest->frame.image.cols : 0;
+  j["height"] = latest ? latest->frame.image.rows : 0;
+  j["detect_ms"] = latest ? latest->detect_ms : 0.0;
+  j["detection_error"] = latest ? latest->detection_error : "";
+  nlohmann::json flowers = nlohmann::json::array();
+  if (latest && latest->detections) {
+    for (const auto& f : latest->detections->flowers) {
+      nlohmann::json flower = {{"id", f.id},
+                               {"bbox", {f.bbox.x, f.bbox.y, f.bbox.width, f.bbox.height}},
+                               {"area_px", f.area_px},
+                               {"pistil", {f.pistil.x, f.pistil.y}},
+                               {"pistil_found", f.pistil_found},
+                               {"centre", {f.ellipse.centre.x, f.ellipse.centre.y}},
+                               {"axes", {f.ellipse.semi_major_px, f.ellipse.semi_minor_px}},
+                               {"angle_deg", f.ellipse.angle_deg},
+                               {"orientation_deg", std::isfinite(f.orientation_deg) ? nlohmann::json(f.orientation_deg)
+                                                                                    : nlohmann::json(nullptr)},
+                               {"tilt_deg", f.tilt_deg},
+                               {"score", f.score}};
+      if (f.stamen_centroid) flower["stamen"] = {f.stamen_centroid->x, f.stamen_centroid->y};
+      flowers.push_back(flower);
+    }
+  }
+  j["flowers"] = flowers;
+  return j;
+}
+
 nlohmann::json AppState::ToJson() const {
   nlohmann::json j;
   j["clock_s"] = clock_s;
@@ -75,6 +118,7 @@ nlohmann::json AppState::ToJson() const {
   j["config_dir"] = config_dir;
   j["rig"] = rig.ToJson();
   j["scene"] = scene.ToJson();
+  j["camera"] = camera.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},
                 {"last_ms", frame.last_ms},

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calibration/base/expected.h"
+#include "gui/app/camera_service.h"
 #include "gui/app/rig_state.h"
 #include "gui/app/scene_content.h"
 #include "gui/app/settings.h"
@@ -112,6 +113,14 @@ struct Selection {
   int flower_id = -1;  // -1: none
 };
 
+// The Camera panel's source and latest processed frame.
+struct CameraView {
+  std::string source;  // as opened: "sim", "v4l2:/dev/video0", "video:PATH", "folder:PATH"
+  CameraStats stats;
+  std::shared_ptr<const CameraSnapshot> latest;  // null until the first frame
+  nlohmann::json ToJson() const;
+};
+
 struct AppState {
   double clock_s = 0.0;  // seconds since the station started
   Settings settings;
@@ -121,6 +130,7 @@ struct AppState {
 
   RigState rig;        // the machine: profile, controllers, positions
   SceneContent scene;  // what the 3D view shows
+  CameraView camera;   // live frames and detections
 
   FrameStats frame;
   FrameBenchmark benchmark;

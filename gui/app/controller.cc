@@ -4,7 +4,10 @@
 #include <cmath>
 
 #include "calibration/base/timing.h"
+#include "gui/app/frame_sources.h"
 #include "gui/app/rig_geometry.h"
+
+#include <opencv2/imgproc.hpp>
 
 namespace anthesis::gui {
 
@@ -26,8 +29,8 @@ void ResetLayoutState(AppState& state, const std::vector<PanelInfo>& panels) {
   }
 }
 
-Controller::Controller(AppState& state, std::vector<PanelInfo> panels, TaskRunner& tasks)
-    : state_(state), panels_(std::move(panels)), tasks_(tasks) {
+Controller::Controller(AppState& state, std::vector<PanelInfo> panels, Services& services)
+    : state_(state), panels_(std::move(panels)), services_(services), tasks_(services.tasks) {
   if (state_.panels.empty()) ResetLayoutState(state_, panels_);
 }
 
@@ -49,6 +52,7 @@ Status Controller::Apply(const Action& action, uint64_t sequence) {
 
 void Controller::Update() {
   tasks_.Pump(state_);
+  UpdateCamera();
   std::erase_if(state_.toasts, [&](const Notice& n) {
     const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
     return state_.clock_s - n.time_s > life;
@@ -207,8 +211,26 @@ Status Controller::Handle(const actions::SelectFlower& a) {
 }
 
 Status Controller::Handle(const actions::SelectFlowerAt& a) {
-  (void)a;
-  return MakeError(ErrorCode::kFailedPrecondition, "no detected flowers to select");
+  const auto& latest = state_.camera.latest;
+  if (!latest || !latest->detections) {
+    return MakeError(ErrorCode::kFailedPrecondition, "no detected flowers to select");
+  }
+  // The flower whose outline holds the point; a click just outside its outline (within 6 px)
+  // still counts, since outlines are thin; elsewhere the selection clears.
+  const cv::Point2f point(static_cast<float>(a.u), static_cast<float>(a.v));
+  int best = -1;
+  double best_distance = 6.0;
+  for (const auto& f : latest->detections->flowers) {
+    if (f.contour.size() < 3) continue;
+    const double signed_distance = cv::pointPolygonTest(f.contour, point, true);
+    const double outside = signed_distance >= 0 ? 0.0 : -signed_distance;
+    if (outside < best_distance || (outside == 0.0 && best_distance == 0.0)) {
+      best_distance = outside;
+      best = f.id;
+    }
+  }
+  state_.selection.flower_id = best;
+  return Status::Ok();
 }
 
 Status Controller::Handle(const actions::CancelTask& a) {
@@ -265,6 +287,73 @@ Status Controller::Handle(const actions::LoadRig& a) {
     auto shared = std::make_shared<const robot::RigProfile>(std::move(profile).value());
     return StateUpdate([this, shared](AppState&) { InstallRig(shared); });
   }, false);
+  return Status::Ok();
+}
+
+}  // namespace anthesis::gui
+
+namespace anthesis::gui {
+
+namespace {
+
+CameraOptions CameraOptionsFrom(const Settings& s) {
+  CameraOptions o;
+  o.detection = s.detection_enabled;
+  o.species = s.species == "chrysanthemum" ? vision::Species::kChrysanthemum : vision::Species::kCantaloupe;
+  o.overlay.mask_tint = s.show_mask;
+  o.overlay.stamen_tint = s.show_mask && s.show_stamens;
+  o.overlay.contours = s.show_contours;
+  o.overlay.ellipses = s.show_ellipses;
+  o.overlay.pistils = s.show_pistils;
+  o.overlay.arrows = s.show_arrows;
+  o.overlay.stamen_centroids = s.show_stamens;
+  o.overlay.labels = false;  // the panel draws ids and scores as text
+  return o;
+}
+
+}  // namespace
+
+void Controller::UpdateCamera() {
+  const CameraOptions wanted = CameraOptionsFrom(state_.settings);
+  if (!camera_options_sent_ || !wanted.SameDetection(sent_camera_options_) ||
+      !wanted.SameOverlay(sent_camera_options_)) {
+    services_.camera.SetOptions(wanted);
+    sent_camera_options_ = wanted;
+    camera_options_sent_ = true;
+  }
+  state_.camera.stats = services_.camera.Stats();
+  state_.camera.latest = services_.camera.Latest();
+  if (state_.camera.stats.error != reported_camera_error_) {
+    reported_camera_error_ = state_.camera.stats.error;
+    if (!reported_camera_error_.empty()) state_.Notify(Severity::kError, "camera: " + reported_camera_error_);
+  }
+}
+
+Status Controller::Handle(const actions::OpenCamera& a) {
+  auto source = MakeFrameSource(a.source, state_);
+  if (!source.ok()) return source.error();
+  services_.camera.Open(std::move(source).value());
+  state_.camera.source = a.source;
+  reported_camera_error_.clear();
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::CloseCamera&) {
+  services_.camera.Close();
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::PauseCamera& a) {
+  if (!services_.camera.Stats().open) return MakeError(ErrorCode::kFailedPrecondition, "no camera is open");
+  services_.camera.SetPaused(a.paused);
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::StepCamera&) {
+  const CameraStats stats = services_.camera.Stats();
+  if (!stats.open) return MakeError(ErrorCode::kFailedPrecondition, "no camera is open");
+  if (!stats.paused) return MakeError(ErrorCode::kFailedPrecondition, "freeze the camera before stepping");
+  services_.camera.Step();
   return Status::Ok();
 }
 

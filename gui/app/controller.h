@@ -10,7 +10,7 @@
 #include "gui/app/action.h"
 #include "gui/app/action_queue.h"
 #include "gui/app/app_state.h"
-#include "gui/app/task_runner.h"
+#include "gui/app/services.h"
 
 namespace anthesis::gui {
 
@@ -27,7 +27,7 @@ void ResetLayoutState(AppState& state, const std::vector<PanelInfo>& panels);
 
 class Controller {
  public:
-  Controller(AppState& state, std::vector<PanelInfo> panels, TaskRunner& tasks);
+  Controller(AppState& state, std::vector<PanelInfo> panels, Services& services);
 
   // Applies the queued actions in order and records their verdicts.
   void Process(std::vector<QueuedAction> queued);
@@ -63,12 +63,22 @@ class Controller {
   Status Handle(const actions::DismissToasts&);
   Status Handle(const actions::RunFrameBenchmark&);
   Status Handle(const actions::LoadRig&);
+  Status Handle(const actions::OpenCamera&);
+  Status Handle(const actions::CloseCamera&);
+  Status Handle(const actions::PauseCamera&);
+  Status Handle(const actions::StepCamera&);
+
+  void UpdateCamera();
 
   Status RequirePanel(const std::string& id) const;
 
   AppState& state_;
   std::vector<PanelInfo> panels_;
+  Services& services_;
   TaskRunner& tasks_;
+  CameraOptions sent_camera_options_;
+  bool camera_options_sent_ = false;
+  std::string reported_camera_error_;
   std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
 };
 

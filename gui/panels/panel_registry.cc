@@ -1,5 +1,6 @@
 #include "gui/panels/panel_registry.h"
 
+#include "gui/panels/camera_panel.h"
 #include "gui/panels/log_panel.h"
 #include "gui/panels/scene_panel.h"
 #include "gui/panels/settings_panel.h"
@@ -8,6 +9,7 @@ namespace anthesis::gui {
 
 std::vector<std::unique_ptr<Panel>> CreatePanels() {
   std::vector<std::unique_ptr<Panel>> panels;
+  panels.push_back(std::make_unique<CameraPanel>());
   panels.push_back(std::make_unique<ScenePanel>());
   panels.push_back(std::make_unique<LogPanel>());
   panels.push_back(std::make_unique<SettingsPanel>());

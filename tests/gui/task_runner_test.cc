@@ -73,9 +73,9 @@ TEST(TaskRunner, CancelStopsALongTaskAndFailuresBecomeErrors) {
 
 TEST(Controller, VerdictsAreRecordedAndRejectionsAreVisible) {
   AppState state;
-  TaskRunner tasks;
+  Services services;
   Controller controller(state, {{"scene", "3D Scene", DockArea::kRight, true}, {"log", "Log", DockArea::kBottomRight, true}},
-                        tasks);
+                        services);
   EXPECT_TRUE(controller.Apply(actions::MovePanel{"log", "left"}, 1).ok());
   EXPECT_EQ(state.panels["log"].area, DockArea::kLeft);
   EXPECT_EQ(state.layout.front_panel[DockArea::kLeft], "log");
@@ -92,8 +92,8 @@ TEST(Controller, VerdictsAreRecordedAndRejectionsAreVisible) {
 
 TEST(Controller, FrameBenchmarkReportsQuantiles) {
   AppState state;
-  TaskRunner tasks;
-  Controller controller(state, {}, tasks);
+  Services services;
+  Controller controller(state, {}, services);
   ASSERT_TRUE(controller.Apply(actions::RunFrameBenchmark{4}).ok());
   for (double ms : {10.0, 20.0, 30.0, 40.0}) controller.RecordFrame(ms, 1.0, 2.0);
   EXPECT_FALSE(state.benchmark.running);

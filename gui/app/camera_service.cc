@@ -1,0 +1,221 @@
+#include "gui/app/camera_service.h"
+
+#include <chrono>
+
+#include "calibration/base/timing.h"
+
+namespace anthesis::gui {
+
+namespace {
+
+constexpr size_t kFpsWindow = 30;
+
+double NowSeconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Frames per second over a window of event times; the newest time is pushed first.
+double PushAndRate(std::vector<double>& times, double now) {
+  times.push_back(now);
+  if (times.size() > kFpsWindow) times.erase(times.begin());
+  if (times.size() < 2) return 0.0;
+  const double span = times.back() - times.front();
+  return span > 0.0 ? static_cast<double>(times.size() - 1) / span : 0.0;
+}
+
+}  // namespace
+
+bool CameraOptions::SameDetection(const CameraOptions& o) const {
+  return detection == o.detection && species == o.species;
+}
+
+bool CameraOptions::SameOverlay(const CameraOptions& o) const {
+  const auto& a = overlay;
+  const auto& b = o.overlay;
+  return a.mask_tint == b.mask_tint && a.stamen_tint == b.stamen_tint && a.contours == b.contours &&
+         a.ellipses == b.ellipses && a.pistils == b.pistils && a.arrows == b.arrows &&
+         a.stamen_centroids == b.stamen_centroids && a.labels == b.labels && a.thickness_px == b.thickness_px;
+}
+
+CameraService::CameraService() { options_.overlay.labels = false; }
+
+CameraService::~CameraService() { Close(); }
+
+void CameraService::Open(std::unique_ptr<FrameSource> source) {
+  Close();
+  std::lock_guard lock(mutex_);
+  source_ = std::move(source);
+  running_ = true;
+  pending_frame_.reset();
+  steps_requested_ = 0;
+  capture_times_s_.clear();
+  detect_times_s_.clear();
+  stats_ = CameraStats{};
+  stats_.open = true;
+  stats_.paused = paused_;
+  stats_.description = source_->description();
+  capture_thread_ = std::thread([this] { CaptureLoop(); });
+  detect_thread_ = std::thread([this] { DetectLoop(); });
+}
+
+void CameraService::Close() {
+  {
+    std::lock_guard lock(mutex_);
+    if (!running_ && !capture_thread_.joinable()) return;
+    running_ = false;
+  }
+  capture_wake_.notify_all();
+  detect_wake_.notify_all();
+  if (capture_thread_.joinable()) capture_thread_.join();
+  if (detect_thread_.joinable()) detect_thread_.join();
+  std::lock_guard lock(mutex_);
+  source_.reset();
+  stats_.open = false;
+}
+
+void CameraService::SetOptions(const CameraOptions& options) {
+  {
+    std::lock_guard lock(mutex_);
+    options_ = options;
+    options_.overlay.labels = false;
+    ++options_revision_;
+  }
+  detect_wake_.notify_all();
+}
+
+void CameraService::SetPaused(bool paused) {
+  {
+    std::lock_guard lock(mutex_);
+    paused_ = paused;
+    stats_.paused = paused;
+  }
+  capture_wake_.notify_all();
+}
+
+void CameraService::Step() {
+  {
+    std::lock_guard lock(mutex_);
+    ++steps_requested_;
+  }
+  capture_wake_.notify_all();
+}
+
+std::shared_ptr<const CameraSnapshot> CameraService::Latest() const {
+  std::lock_guard lock(mutex_);
+  return latest_;
+}
+
+CameraStats CameraService::Stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+void CameraService::CaptureLoop() {
+  double next_due = NowSeconds();
+  while (true) {
+    FrameSource* source = nullptr;
+    double pace = 0.0;
+    {
+      std::unique_lock lock(mutex_);
+      capture_wake_.wait(lock, [this] { return !running_ || !paused_ || steps_requested_ > 0; });
+      if (!running_) return;
+      if (paused_) --steps_requested_;
+      source = source_.get();
+      pace = source->pace_fps();
+    }
+    if (pace > 0.0) {
+      // Files and the simulated camera are paced to their frame rate; a wait is cut short
+      // when the service closes.
+      const double now = NowSeconds();
+      if (next_due > now) {
+        std::unique_lock lock(mutex_);
+        capture_wake_.wait_for(lock, std::chrono::duration<double>(next_due - now), [this] { return !running_; });
+        if (!running_) return;
+      }
+      next_due = std::max(next_due + 1.0 / pace, NowSeconds() - 0.5 / pace);
+    }
+    Expected<robot::Frame> frame = source->Next();
+    std::lock_guard lock(mutex_);
+    if (!running_) return;
+    if (!frame.ok()) {
+      stats_.error = frame.error().message;
+      stats_.open = false;
+      running_ = false;  // the capture ends; the detection thread finishes its frame and stops
+      detect_wake_.notify_all();
+      return;
+    }
+    if (pending_frame_) ++stats_.frames_dropped;
+    pending_frame_ = std::move(frame).value();
+    ++stats_.frames_captured;
+    stats_.capture_fps = PushAndRate(capture_times_s_, NowSeconds());
+    detect_wake_.notify_all();
+  }
+}
+
+void CameraService::DetectLoop() {
+  std::optional<robot::Frame> frame;
+  std::shared_ptr<const vision::DetectionResult> detections;
+  std::string detection_error;
+  CameraOptions used;
+  bool have_result = false;
+  uint64_t seen_revision = ~0ull;
+  while (true) {
+    CameraOptions options;
+    bool new_frame = false;
+    {
+      std::unique_lock lock(mutex_);
+      detect_wake_.wait(lock, [&] {
+        return !running_ || pending_frame_.has_value() || (frame && options_revision_ != seen_revision);
+      });
+      if (!running_ && !pending_frame_) return;
+      if (pending_frame_) {
+        frame = std::move(*pending_frame_);
+        pending_frame_.reset();
+        new_frame = true;
+      }
+      seen_revision = options_revision_;
+      options = options_;
+    }
+    if (!frame) continue;
+    Stopwatch detect_clock;
+    if (new_frame || !have_result || !options.SameDetection(used)) {
+      detections.reset();
+      detection_error.clear();
+      if (options.detection) {
+        vision::DetectorOptions detector;
+        detector.species = options.species;
+        auto result = vision::DetectFlowers(frame->image, detector);
+        if (result.ok()) {
+          detections = std::make_shared<const vision::DetectionResult>(std::move(result).value());
+        } else {
+          detection_error = result.error().message;
+        }
+      }
+    } else if (options.SameOverlay(used)) {
+      continue;  // nothing changed for this frame
+    }
+    const double detect_ms = detect_clock.ElapsedMs();
+    Stopwatch overlay_clock;
+    auto snapshot = std::make_shared<CameraSnapshot>();
+    snapshot->frame = *frame;
+    snapshot->detections = detections;
+    snapshot->detection_error = detection_error;
+    snapshot->detect_ms = detect_ms;
+    if (detections) {
+      auto drawn = vision::RenderOverlay(frame->image, *detections, options.overlay);
+      snapshot->overlay_bgr = drawn.ok() ? std::move(drawn).value() : frame->image;
+    } else {
+      snapshot->overlay_bgr = frame->image;
+    }
+    snapshot->overlay_ms = overlay_clock.ElapsedMs();
+    used = options;
+    have_result = true;
+    std::lock_guard lock(mutex_);
+    snapshot->sequence = next_sequence_++;
+    latest_ = std::move(snapshot);
+    ++stats_.frames_processed;
+    if (new_frame) stats_.detect_fps = PushAndRate(detect_times_s_, NowSeconds());
+  }
+}
+
+}  // namespace anthesis::gui
