@@ -11,8 +11,17 @@ set(ROBOT_SIM_WORLD_SOURCES
 
 # Rig (issue 5): serial transport, GRBL client, emulator (sim/), kinematics, end-effectors, profiles.
 set(ROBOT_RIG_SOURCES
+  gcode.cc
+  grbl_protocol.cc
+  grbl_stream.cc
+  internal/custom_baud.cc
   internal/yaml_reader.cc
+  memory_transport.cc
   rig_profile.cc
+  serial_port.cc
+  sim/grbl_emulator.cc
+  sim/grbl_machine.cc
+  sim/pty.cc
 )
 # Built-in profiles (resources/rigs, resources/arms) are found here unless $ANTHESIS_RESOURCE_DIR says otherwise.
 set_source_files_properties(rig_profile.cc PROPERTIES
@@ -21,3 +30,7 @@ set_source_files_properties(rig_profile.cc PROPERTIES
 anthesis_add_library(NAME robot
   SOURCES ${ROBOT_COMMON_SOURCES} ${ROBOT_SIM_WORLD_SOURCES} ${ROBOT_RIG_SOURCES}
   PUBLIC_DEPS anthesis::vision anthesis::calibration opencv_imgcodecs yaml-cpp)
+# The rig's emulator opens pseudo-terminals (openpty lives in libutil).
+target_link_libraries(anthesis_robot PRIVATE util)
+# g++ 12 reports false -Wrestrict overlaps inside std::string concatenation at -O3 (GCC PR105329).
+set_source_files_properties(${ROBOT_RIG_SOURCES} PROPERTIES COMPILE_OPTIONS -Wno-restrict)

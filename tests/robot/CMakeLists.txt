@@ -5,5 +5,7 @@
 # Rig: serial, GRBL client, emulator, kinematics, end-effectors (issue 5): executable robot_rig_tests.
 anthesis_add_test(NAME robot_rig_tests
   SOURCES
+    grbl_machine_test.cc
     rig_profile_test.cc
   DEPS anthesis::robot)
+set_target_properties(robot_rig_tests PROPERTIES COMPILE_OPTIONS -Wno-restrict)
