@@ -12,6 +12,7 @@ set(ROBOT_SIM_WORLD_SOURCES
 # Rig (issue 5): serial transport, GRBL client, emulator (sim/), kinematics, end-effectors, profiles.
 set(ROBOT_RIG_SOURCES
   gcode.cc
+  grbl_client.cc
   grbl_protocol.cc
   grbl_stream.cc
   internal/custom_baud.cc

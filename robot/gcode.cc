@@ -230,6 +230,12 @@ void Interpreter::SetCoordinateSystem(int index, const AxisValues& offset) {
   if (index >= 0 && index < 6) wcs_offsets_[index] = offset;
 }
 
+void Interpreter::SetWorkOffset(const AxisValues& wco) {
+  g92_ = AxisValues{};
+  wcs_offsets_[wcs_] = wco;
+  if (setup_.axis_count > 2) wcs_offsets_[wcs_][2] -= tool_length_offset_;
+}
+
 void Interpreter::SetStoredPosition(int which, const AxisValues& machine_position) {
   (which == 28 ? g28_ : g30_) = machine_position;
 }

@@ -111,6 +111,8 @@ class Interpreter {
   void SetCoordinateSystem(int index /*0..5 = G54..G59*/, const AxisValues& offset);
   void SetG92Offset(const AxisValues& offset) { g92_ = offset; }
   void SetStoredPosition(int which /*28 or 30*/, const AxisValues& machine_position);
+  // Takes a reported WCO (work = machine - WCO) as the offset of the active system (G92 cleared).
+  void SetWorkOffset(const AxisValues& wco);
 
   // Back to power-up modal state (G0 G54 G17 G21 G90 G94 M5 M9 F0 S0), as after a soft reset.
   void ResetModal();

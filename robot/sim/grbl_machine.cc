@@ -13,7 +13,9 @@ using grbl::MachineState;
 
 namespace {
 
-constexpr double kSwitchEpsilon = 1e-6;  // a switch fires this far past the travel end
+// A switch closes this far past the travel end (homing snaps to that point), and a hard limit
+// fires only beyond twice that, so a move to exactly the travel end never trips it.
+constexpr double kSwitchEpsilon = 1e-6;
 constexpr double kMinSubstep = 0.0005;   // simulated seconds per motion integration step
 
 std::string Fixed(double value, int decimals) {
@@ -495,12 +497,13 @@ bool GrblMachine::ContinuePending() {
     ApplyOutputs(p);
     p.outputs_done = true;
     if (p.ex.program_flow && (*p.ex.program_flow == 0 || *p.ex.program_flow == 1)) {
-      // M0/M1: a feed hold from idle, waiting for cycle start.
+      // M0/M1: a feed hold from idle; GRBL answers the line only after the cycle start.
       state_ = MachineState::kHold;
       substate_ = 0;
       holding_ = true;
       hold_complete_ = true;
       program_pause_ = true;
+      return false;
     }
     if (p.ex.program_flow && (*p.ex.program_flow == 2 || *p.ex.program_flow == 30)) {
       Emit("[MSG:Pgm End]");
@@ -651,8 +654,8 @@ void GrblMachine::CheckSwitches() {
   for (int a = 0; a < axes_; ++a) {
     const MachineAxis& axis = options_.axes[a];
     const bool pressed = forced_switch_[a] != 0 ||
-                         (axis.has_switches && (p[a] > axis.max + kSwitchEpsilon ||
-                                                p[a] < axis.min - kSwitchEpsilon));
+                         (axis.has_switches && (p[a] > axis.max + 2 * kSwitchEpsilon ||
+                                                p[a] < axis.min - 2 * kSwitchEpsilon));
     const bool edge = pressed && !switch_was_pressed_[a];
     switch_was_pressed_[a] = pressed;
     if (edge && Setting(21) != 0.0 && state_ != MachineState::kHome && !critical_) {
@@ -666,8 +669,9 @@ void GrblMachine::CheckSwitches() {
 void GrblMachine::FinishMotionStop() {
   // End of a hold. Jog cancel flushes the queued jog motion and returns to idle.
   if (jog_cancel_) {
+    // GRBL flushes the planned jog motion; a jog line still waiting for planner room (or still
+    // in the RX buffer) is parsed afterwards and runs: senders must not leave any in flight.
     planner_.clear();
-      if (pending_ && pending_->jog) pending_.reset();
     interpreter_.SetPosition(machine_pos_);
     jog_cancel_ = false;
     holding_ = hold_complete_ = false;
@@ -708,8 +712,8 @@ void GrblMachine::ReportStatus() {
   for (int a = 0; a < axes_; ++a) {
     const MachineAxis& axis = options_.axes[a];
     const bool pressed = forced_switch_[a] != 0 ||
-                         (axis.has_switches && (p[a] > axis.max + kSwitchEpsilon ||
-                                                p[a] < axis.min - kSwitchEpsilon));
+                         (axis.has_switches && (p[a] > axis.max + 2 * kSwitchEpsilon ||
+                                                p[a] < axis.min - 2 * kSwitchEpsilon));
     if (pressed) pins.push_back(axis.letter);
   }
   if (!pins.empty()) s += "|Pn:" + pins;
@@ -980,8 +984,11 @@ void GrblMachine::StepHoming(double dt) {
   auto pressed = [&](int a) {
     const double p = machine_pos_[a] - offset_[a];
     const MachineAxis& axis = options_.axes[a];
-    return forced_switch_[a] != 0 || (axis.homing_positive ? p > axis.max + kSwitchEpsilon
-                                                           : p < axis.min - kSwitchEpsilon);
+    if (forced_switch_[a] != 0) return true;
+    const double at = axis.homing_positive ? axis.max + kSwitchEpsilon : axis.min - kSwitchEpsilon;
+    if (axis.homing_positive ? p < at - 1e-9 : p > at + 1e-9) return false;
+    machine_pos_[a] = at + offset_[a];  // the switch stops the carriage where it closes
+    return true;
   };
   auto move = [&](int a, double distance) { machine_pos_[a] += distance; };
   const double debounce = Setting(26) / 1000.0;
@@ -1065,6 +1072,8 @@ void GrblMachine::StepHoming(double dt) {
 
 void GrblMachine::ProcessLines() {
   if (critical_ || state_ == MachineState::kHome || state_ == MachineState::kSleep) return;
+  // A hold (feed hold, jog cancel, M0) suspends GRBL's main loop: lines wait in the RX buffer.
+  if (holding_) return;
   while (true) {
     if (pending_) {
       if (!ContinuePending()) return;

@@ -8,4 +8,12 @@ anthesis_add_test(NAME robot_rig_tests
     grbl_machine_test.cc
     rig_profile_test.cc
   DEPS anthesis::robot)
-set_target_properties(robot_rig_tests PROPERTIES COMPILE_OPTIONS -Wno-restrict)
+# Client <-> emulator over real pseudo-terminals.
+anthesis_add_test(NAME robot_rig_integration_tests
+  SOURCES
+    grbl_integration_test.cc
+  DEPS anthesis::robot
+  LABELS integration
+  TIMEOUT 120)
+# g++ 12 reports false -Wrestrict overlaps inside std::string concatenation at -O3 (GCC PR105329).
+set_target_properties(robot_rig_tests robot_rig_integration_tests PROPERTIES COMPILE_OPTIONS -Wno-restrict)

@@ -1,0 +1,456 @@
+// The GRBL client against the emulator over real pseudo-terminals (label: integration).
+// Simulated time runs faster than real time (EmulatorOptions::time_scale) to keep runs short;
+// every wait has a timeout.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <set>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "calibration/base/timing.h"
+#include "robot/frame.h"
+#include "robot/grbl_client.h"
+#include "robot/serial_port.h"
+#include "robot/sim/grbl_emulator.h"
+#include "tests/support/test_data.h"
+
+namespace anthesis::robot {
+namespace {
+
+using grbl::LineOutcome;
+using grbl::MachineState;
+using sim::GrblEmulator;
+
+bool WaitFor(const std::function<bool()>& done, int timeout_ms) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return done();
+}
+
+CommandResult Await(const CommandFuture& f, int timeout_ms = 20000) {
+  if (f.wait_for(std::chrono::milliseconds(timeout_ms)) != std::future_status::ready) {
+    CommandResult r;
+    r.failure = MakeError(ErrorCode::kTimeout, "test wait timed out");
+    return r;
+  }
+  return f.get();
+}
+
+ControllerProfile Gantry() {
+  auto rig = LoadRigProfile(testing::SourceDir() / "resources" / "rigs" / "harvester.yaml");
+  EXPECT_TRUE(rig.ok());
+  return *rig->FindController("gantry");
+}
+
+class GrblIntegration : public ::testing::Test {
+ protected:
+  void StartEmulator(double time_scale, const ControllerProfile& profile = Gantry()) {
+    profile_ = profile;
+    sim::EmulatorOptions options;
+    options.machine = sim::MachineOptions::FromProfile(profile_);
+    options.time_scale = time_scale;
+    dir_ = testing::MakeTempDir("grbl");
+    options.pty_link = (dir_ / "gantry.pty").string();
+    emulator_ = std::make_unique<GrblEmulator>(options);
+    ASSERT_TRUE(emulator_->Start().ok());
+  }
+
+  void Connect(int response_timeout_ms = 3000) {
+    GrblClientOptions options = GrblClientOptions::FromProfile(profile_, emulator_->port());
+    options.response_timeout_ms = response_timeout_ms;
+    auto client = GrblClient::Open(options);
+    ASSERT_TRUE(client.ok()) << client.error().ToString();
+    client_ = std::move(client).value();
+    const Status ready = client_->WaitReady(5000);
+    ASSERT_TRUE(ready.ok()) << ready.error().ToString();
+  }
+
+  void HomeMachine() {
+    const CommandResult homed = Await(client_->Home(), 30000);
+    ASSERT_TRUE(homed.ok) << homed.Describe() << " " << client_->Snapshot().messages.back();
+    ASSERT_TRUE(client_->WaitIdle(5000).ok());
+  }
+
+  void TearDown() override {
+    if (client_) client_->Close();
+    if (emulator_) emulator_->Stop();
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+
+  ControllerProfile profile_;
+  std::filesystem::path dir_;
+  std::unique_ptr<GrblEmulator> emulator_;
+  std::unique_ptr<GrblClient> client_;
+};
+
+TEST_F(GrblIntegration, ConnectsToALockedControllerAndHomes) {
+  StartEmulator(40.0);
+  Connect();
+  MachineSnapshot s = client_->Snapshot();
+  EXPECT_EQ(s.link, LinkState::kReady);
+  EXPECT_EQ(s.state, MachineState::kAlarm);  // homing enabled: alarm lock at power-up
+  EXPECT_NE(s.firmware.find("Grbl 1.1"), std::string::npos) << s.firmware;
+  EXPECT_FALSE(s.homed);
+  // Nothing moves before homing.
+  const CommandResult refused = Await(client_->MoveTo({{'X', -100.0}}));
+  EXPECT_FALSE(refused.ok);
+  EXPECT_EQ(refused.outcome, LineOutcome::kNotSent);
+  HomeMachine();
+  s = client_->Snapshot();
+  EXPECT_TRUE(s.homed);
+  EXPECT_EQ(s.state, MachineState::kIdle);
+  ASSERT_EQ(s.mpos.size(), 3u);
+  for (double v : s.mpos) EXPECT_NEAR(v, -2.0, 1e-3);
+  EXPECT_EQ(s.rx_buffer_bytes, 128);  // learnt from [OPT:VM,15,128]
+  const CommandResult moved = Await(client_->MoveTo({{'X', -300.0}, {'Y', -200.0}}, 4000.0));
+  ASSERT_TRUE(moved.ok) << moved.Describe();
+  ASSERT_TRUE(client_->WaitIdle(10000).ok());
+  s = client_->Snapshot();
+  EXPECT_NEAR(s.mpos[0], -300.0, 1e-3);
+  EXPECT_NEAR(s.mpos[1], -200.0, 1e-3);
+}
+
+TEST_F(GrblIntegration, ReadsAndWritesSettings) {
+  StartEmulator(40.0);
+  Connect();
+  auto settings = ParseSettings(Await(client_->ReadSettings()));
+  ASSERT_TRUE(settings.ok()) << settings.error().ToString();
+  EXPECT_EQ(settings->at(130), "1200.000");
+  EXPECT_EQ(settings->at(22), "1");
+  const CommandResult written = Await(client_->WriteSetting(110, 4500));
+  ASSERT_TRUE(written.ok) << written.Describe();
+  settings = ParseSettings(Await(client_->ReadSettings()));
+  ASSERT_TRUE(settings.ok());
+  EXPECT_EQ(settings->at(110), "4500.000");
+  const CommandResult bad = Await(client_->Send("$999=1"));
+  EXPECT_EQ(bad.error_code, 3);
+  const CommandResult params = Await(client_->ReadParameters());
+  ASSERT_TRUE(params.ok);
+  EXPECT_GE(params.lines.size(), 10u);
+  EXPECT_EQ(params.lines.front().rfind("[G54:", 0), 0u);
+  const CommandResult gc = Await(client_->ReadParserState());
+  ASSERT_TRUE(gc.ok);
+  ASSERT_EQ(gc.lines.size(), 1u);
+  EXPECT_EQ(gc.lines[0].rfind("[GC:G0 G54 G17 G21 G90 G94", 0), 0u) << gc.lines[0];
+}
+
+TEST_F(GrblIntegration, StreamsFiveHundredLinesWithoutOverflowOrLoss) {
+  StartEmulator(50.0);
+  Connect();
+  HomeMachine();
+  std::vector<std::string> program;
+  for (int i = 1; i <= 500; ++i) {
+    char line[96];
+    if (i % 50 == 0) {
+      std::snprintf(line, sizeof(line), "N%d M8 (spray on)", i);
+    } else if (i % 50 == 1 && i > 1) {
+      std::snprintf(line, sizeof(line), "N%d M9", i);
+    } else {
+      const double x = -20.0 - 0.5 * i;
+      const double y = -20.0 - 30.0 * ((i % 4) / 3.0);
+      std::snprintf(line, sizeof(line), "N%d G1 X%.3f Y%.3f F6000", i, x, y);
+    }
+    program.push_back(line);
+  }
+  auto id = client_->StreamProgram(program);
+  ASSERT_TRUE(id.ok()) << id.error().ToString();
+  ASSERT_TRUE(WaitFor([&] {
+    auto p = client_->GetProgram(*id);
+    return p && p->state != ProgramState::kRunning;
+  }, 60000));
+  const ProgramStatus status = *client_->GetProgram(*id);
+  EXPECT_EQ(status.state, ProgramState::kDone) << status.message;
+  EXPECT_EQ(status.answered, 500u);
+  ASSERT_TRUE(client_->WaitIdle(20000).ok());
+  const auto snap = emulator_->Snapshot();
+  EXPECT_EQ(snap.counters.rx_overflow_bytes, 0u);
+  EXPECT_LE(snap.counters.max_rx_used, 127u);
+  const MachineSnapshot s = client_->Snapshot();
+  EXPECT_LE(s.max_bytes_in_flight, 127u);
+  EXPECT_GT(s.max_bytes_in_flight, 80u);  // the buffer was really kept full (not line by line)
+  // Every line ran once, in order.
+  std::vector<long> numbers;
+  for (const auto& e : emulator_->Executed()) {
+    if (e.line_number > 0) numbers.push_back(e.line_number);
+  }
+  ASSERT_EQ(numbers.size(), 500u);
+  for (int i = 0; i < 500; ++i) EXPECT_EQ(numbers[i], i + 1);
+  EXPECT_NEAR(s.mpos[0], -20.0 - 0.5 * 499, 1e-3);
+}
+
+TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat) {
+  StartEmulator(5.0);
+  Connect();
+  HomeMachine();
+  std::vector<double> release_latency_ms;
+  std::vector<double> heartbeat_latency_ms;
+  double direction = -1.0;
+  for (int trial = 0; trial < 10; ++trial) {
+    // Release: the GUI's key-up.
+    const double before = emulator_->Snapshot().last_jog_cancel_s;
+    ASSERT_TRUE(client_->JogStart({{'X', direction}}).ok());
+    const int64_t start = NowUs();
+    while (NowUs() - start < 250000) {
+      client_->JogHeartbeat();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    EXPECT_EQ(client_->Snapshot().state, MachineState::kJog);
+    const int64_t released = NowUs();
+    client_->JogStop();
+    ASSERT_TRUE(WaitFor([&] { return emulator_->Snapshot().last_jog_cancel_s > before; }, 1000));
+    release_latency_ms.push_back((emulator_->Snapshot().last_jog_cancel_s * 1e6 - released) / 1000.0);
+    ASSERT_TRUE(client_->WaitIdle(5000).ok());
+    // Stopped for good: no jog increment left in GRBL's buffer restarts the motion.
+    const double stopped_at = emulator_->Snapshot().machine_position[0];
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    EXPECT_DOUBLE_EQ(emulator_->Snapshot().machine_position[0], stopped_at);
+    EXPECT_EQ(emulator_->Snapshot().state, MachineState::kIdle);
+    ASSERT_TRUE(WaitFor([&] { return client_->JogStart({{'X', direction}}).ok(); }, 2000));
+    // Missed heartbeat: the GUI froze; the jog must stop by itself.
+    const double before_hb = emulator_->Snapshot().last_jog_cancel_s;
+    const int64_t last_beat = NowUs();
+    ASSERT_TRUE(WaitFor([&] { return emulator_->Snapshot().last_jog_cancel_s > before_hb; }, 2000));
+    const double deadline_us = last_beat + profile_.jog.heartbeat_timeout_ms * 1000.0;
+    heartbeat_latency_ms.push_back((emulator_->Snapshot().last_jog_cancel_s * 1e6 - deadline_us) / 1000.0);
+    ASSERT_TRUE(client_->WaitIdle(5000).ok());
+    direction = -direction * 1.0;
+    if (trial % 2 == 1) direction = -1.0;
+  }
+  const double release_max = *std::max_element(release_latency_ms.begin(), release_latency_ms.end());
+  const double heartbeat_max = *std::max_element(heartbeat_latency_ms.begin(), heartbeat_latency_ms.end());
+  std::printf("[ measured ] jog cancel after release: median %.2f ms, max %.2f ms (n=%zu)\n",
+              Median(release_latency_ms), release_max, release_latency_ms.size());
+  std::printf("[ measured ] jog cancel after missed heartbeat: median %.2f ms, max %.2f ms (n=%zu)\n",
+              Median(heartbeat_latency_ms), heartbeat_max, heartbeat_latency_ms.size());
+  EXPECT_LT(release_max, 50.0);
+  EXPECT_LT(heartbeat_max, 50.0);
+  EXPECT_GE(*std::min_element(heartbeat_latency_ms.begin(), heartbeat_latency_ms.end()), -1.0);
+}
+
+TEST_F(GrblIntegration, StepJogIsClampedToTheSoftLimits) {
+  StartEmulator(40.0);
+  Connect();
+  HomeMachine();
+  // From X=-2, +100 would leave the travel [-1200, 0]: the client sends +2 instead.
+  const CommandResult jog = Await(client_->JogStep({{'X', 100.0}}));
+  ASSERT_TRUE(jog.ok) << jog.Describe();
+  EXPECT_NE(jog.sent.find("X2F"), std::string::npos) << jog.sent;
+  ASSERT_TRUE(client_->WaitIdle(5000).ok());
+  EXPECT_NEAR(client_->Snapshot().mpos[0], 0.0, 1e-3);
+  EXPECT_EQ(client_->Snapshot().state, MachineState::kIdle);  // no hard limit tripped
+  const CommandResult again = Await(client_->JogStep({{'X', 10.0}}));
+  EXPECT_FALSE(again.ok);
+  EXPECT_EQ(again.failure.code, ErrorCode::kUnreachable);
+}
+
+TEST_F(GrblIntegration, RefusesSoftLimitViolationsBeforeSending) {
+  StartEmulator(40.0);
+  Connect();
+  HomeMachine();
+  const uint64_t received = emulator_->Snapshot().counters.lines_received;
+  const CommandResult move = Await(client_->MoveTo({{'X', -1300.0}}));
+  EXPECT_FALSE(move.ok);
+  EXPECT_EQ(move.failure.code, ErrorCode::kUnreachable);
+  EXPECT_NE(move.failure.message.find("soft limit"), std::string::npos) << move.failure.message;
+  const CommandResult relative = Await(client_->Send("G91 G0 Z10"));
+  EXPECT_FALSE(relative.ok);
+  // A whole program is checked before its first line goes out.
+  auto program = client_->StreamProgram({"G90 G1 X-100 F3000", "G1 X-200", "G1 Y-900", "G1 X-10"});
+  ASSERT_FALSE(program.ok());
+  EXPECT_NE(program.error().message.find("line 3"), std::string::npos) << program.error().message;
+  // A line holding a real-time byte would be executed by GRBL as a command: refused.
+  const CommandResult sneaky = Await(client_->Send("G1 X-10 F100 !"));
+  EXPECT_FALSE(sneaky.ok);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  EXPECT_EQ(emulator_->Snapshot().counters.lines_received, received);  // nothing reached GRBL
+}
+
+TEST_F(GrblIntegration, FeedHoldAndResume) {
+  StartEmulator(10.0);
+  Connect();
+  HomeMachine();
+  const CommandResult move = Await(client_->MoveTo({{'X', -800.0}}, 3000.0));
+  ASSERT_TRUE(move.ok);
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().state == MachineState::kRun; }, 2000));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  client_->FeedHold();
+  ASSERT_TRUE(WaitFor([&] {
+    const auto s = client_->Snapshot();
+    return s.state == MachineState::kHold && s.substate == 0;
+  }, 3000));
+  const double held = client_->Snapshot().mpos[0];
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_NEAR(client_->Snapshot().mpos[0], held, 1e-6);
+  EXPECT_GT(held, -800.0);
+  client_->CycleStart();
+  ASSERT_TRUE(client_->WaitIdle(20000).ok());
+  EXPECT_NEAR(client_->Snapshot().mpos[0], -800.0, 1e-3);
+}
+
+TEST_F(GrblIntegration, RecoversFromAHardLimitAlarm) {
+  StartEmulator(20.0);
+  Connect();
+  HomeMachine();
+  ASSERT_TRUE(Await(client_->MoveTo({{'Y', -400.0}}, 3000.0)).ok);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  emulator_->TripLimit('Y', false);  // an obstacle presses the Y switch mid-move
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().alarm == 1; }, 2000));
+  MachineSnapshot s = client_->Snapshot();
+  EXPECT_TRUE(s.reset_required);
+  EXPECT_FALSE(s.homed);
+  EXPECT_NE(s.alarm_text.find("hard limit"), std::string::npos);
+  EXPECT_FALSE(Await(client_->MoveTo({{'Y', -100.0}})).ok);
+  emulator_->ReleaseLimits();
+  client_->SoftReset();
+  ASSERT_TRUE(WaitFor([&] { return !client_->Snapshot().reset_required; }, 3000));
+  ASSERT_TRUE(client_->WaitReady(3000).ok());
+  EXPECT_EQ(client_->Snapshot().state, MachineState::kAlarm);
+  ASSERT_TRUE(Await(client_->Unlock()).ok);
+  EXPECT_FALSE(Await(client_->MoveTo({{'Y', -100.0}})).ok);  // unlocked is not homed
+  HomeMachine();
+  const CommandResult moved = Await(client_->MoveTo({{'Y', -100.0}}, 3000.0));
+  EXPECT_TRUE(moved.ok) << moved.Describe();
+  EXPECT_TRUE(client_->WaitIdle(10000).ok());
+}
+
+TEST_F(GrblIntegration, UnplugMidProgramLosesAndRepeatsNothing) {
+  StartEmulator(20.0);
+  Connect();
+  HomeMachine();
+  // Spray pulses at 40 positions: move, valve on, dwell, valve off.
+  std::vector<std::string> program = {"G21 G90"};
+  int n = 1;
+  for (int k = 0; k < 40; ++k) {
+    char line[64];
+    std::snprintf(line, sizeof(line), "N%d G1 X%.1f Y%.1f F6000", n++, -50.0 - 20.0 * k, -50.0 - 5.0 * (k % 3));
+    program.push_back(line);
+    std::snprintf(line, sizeof(line), "N%d M8", n++);
+    program.push_back(line);
+    std::snprintf(line, sizeof(line), "N%d G4 P0.2", n++);
+    program.push_back(line);
+    std::snprintf(line, sizeof(line), "N%d M9", n++);
+    program.push_back(line);
+  }
+  auto id = client_->StreamProgram(program);
+  ASSERT_TRUE(id.ok()) << id.error().ToString();
+  // Pull the plug once about a third of the pulses ran.
+  ASSERT_TRUE(WaitFor([&] {
+    int on = 0;
+    for (const auto& e : emulator_->Outputs()) on += e.output == "flood" && e.value == "on";
+    return on >= 13;
+  }, 30000));
+  emulator_->Unplug(300);
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().link == LinkState::kLost; }, 3000));
+  ProgramStatus status = *client_->GetProgram(*id);
+  EXPECT_EQ(status.state, ProgramState::kInterrupted);
+  ASSERT_GE(status.first_unanswered, 0);
+  EXPECT_LE(status.suggested_resume, status.first_unanswered);
+  // Lines answered before the unplug, lines sent without answer, lines never sent.
+  size_t ok = 0, unconfirmed = 0, not_sent = 0;
+  for (auto o : status.outcomes) {
+    ok += o == LineOutcome::kOk;
+    unconfirmed += o == LineOutcome::kUnconfirmed;
+    not_sent += o == LineOutcome::kNotSent;
+  }
+  EXPECT_GT(ok, 0u);
+  EXPECT_GT(not_sent, 0u);
+  EXPECT_EQ(ok + unconfirmed + not_sent, program.size());
+  // Reconnect: the emulator's new pty appears behind the same link after its delay.
+  ASSERT_TRUE(WaitFor([&] {
+    if (client_->Snapshot().link != LinkState::kReady) {
+      (void)client_->Reconnect();
+      client_->WaitReady(500).ok();
+    }
+    return client_->Snapshot().link == LinkState::kReady;
+  }, 10000));
+  EXPECT_FALSE(client_->Snapshot().homed);
+  // No blind resume, and none before homing.
+  EXPECT_FALSE(client_->ResumeProgram(*id, {}).ok());
+  EXPECT_FALSE(client_->ResumeProgram(*id, {status.suggested_resume, true}).ok());
+  HomeMachine();
+  const Status resumed = client_->ResumeProgram(*id, {status.suggested_resume, true});
+  ASSERT_TRUE(resumed.ok()) << resumed.error().ToString();
+  ASSERT_TRUE(WaitFor([&] { return client_->GetProgram(*id)->state != ProgramState::kRunning; }, 60000));
+  EXPECT_EQ(client_->GetProgram(*id)->state, ProgramState::kDone) << client_->GetProgram(*id)->message;
+  ASSERT_TRUE(client_->WaitIdle(10000).ok());
+  // Every spray pulse happened exactly once across both power-on sessions.
+  std::vector<long> on_lines;
+  for (const auto& e : emulator_->Outputs()) {
+    if (e.output == "flood" && e.value == "on") on_lines.push_back(e.line_number);
+  }
+  std::set<long> unique(on_lines.begin(), on_lines.end());
+  EXPECT_EQ(on_lines.size(), 40u);
+  EXPECT_EQ(unique.size(), 40u);
+  EXPECT_TRUE(std::is_sorted(on_lines.begin(), on_lines.end()));
+  EXPECT_NEAR(client_->Snapshot().mpos[0], -50.0 - 20.0 * 39, 1e-3);
+}
+
+TEST_F(GrblIntegration, SurvivesGarbageAndADroppedOk) {
+  StartEmulator(40.0);
+  Connect();
+  emulator_->SendGarbage();
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().garbage_lines > 0; }, 2000));
+  EXPECT_EQ(client_->Snapshot().link, LinkState::kReady);
+  const CommandResult gc = Await(client_->ReadParserState());
+  EXPECT_TRUE(gc.ok) << gc.Describe();
+  HomeMachine();
+  emulator_->DropOks(1);
+  const CommandResult dwell = Await(client_->Send("G4 P0.1"), 10000);
+  EXPECT_TRUE(dwell.ok) << dwell.Describe();
+  EXPECT_EQ(dwell.outcome, LineOutcome::kReplyLost);
+  EXPECT_EQ(client_->Snapshot().lost_replies, 1u);
+  EXPECT_TRUE(Await(client_->ReadParserState()).ok);  // and the stream is in step again
+}
+
+TEST_F(GrblIntegration, NoticesAStalledControllerAndItsReturn) {
+  StartEmulator(40.0);
+  Connect(/*response_timeout_ms=*/600);
+  emulator_->Stall(1500);
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().link == LinkState::kUnresponsive; }, 3000));
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().link == LinkState::kReady; }, 5000));
+  EXPECT_TRUE(Await(client_->ReadParserState()).ok);
+}
+
+TEST_F(GrblIntegration, CheckModeParsesAProgramWithoutMoving) {
+  StartEmulator(40.0);
+  Connect();
+  HomeMachine();
+  ASSERT_TRUE(Await(client_->SetCheckMode(true)).ok);
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().state == MachineState::kCheck; }, 2000));
+  auto id = client_->StreamProgram({"G1 X-100 F3000", "G1 Y-100", "M8", "M9"});
+  ASSERT_TRUE(id.ok()) << id.error().ToString();
+  ASSERT_TRUE(WaitFor([&] { return client_->GetProgram(*id)->state == ProgramState::kDone; }, 5000));
+  EXPECT_NEAR(emulator_->Snapshot().machine_position[0], -2.0, 1e-6);
+  EXPECT_TRUE(emulator_->Outputs().empty());
+  ASSERT_TRUE(Await(client_->SetCheckMode(false)).ok);
+  ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().state == MachineState::kIdle; }, 3000));
+}
+
+TEST(GrblSerialPort, MissingPortIsAClearError) {
+  auto port = OpenSerialPort("/dev/does-not-exist-anthesis");
+  ASSERT_FALSE(port.ok());
+  EXPECT_EQ(port.error().code, ErrorCode::kNotFound);
+  auto not_tty = OpenSerialPort("/dev/null");
+  ASSERT_FALSE(not_tty.ok());
+  EXPECT_NE(not_tty.error().message.find("not a serial device"), std::string::npos);
+}
+
+TEST(GrblSerialPort, NonStandardBaudRateOnAPty) {
+  auto pty = sim::PseudoTerminal::Open();
+  ASSERT_TRUE(pty.ok());
+  SerialOptions options;
+  options.baud = 250000;  // not in termios' list: set through termios2/BOTHER
+  auto port = OpenSerialPort((*pty)->slave_path(), options);
+  ASSERT_TRUE(port.ok()) << port.error().ToString();
+  EXPECT_NE((*port)->Describe().find("250000"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace anthesis::robot
