@@ -64,7 +64,9 @@ if(ANTHESIS_BUILD_GUI)
     app/app_state.cc
     app/camera_service.cc
     app/controller.cc
+    app/controller_machine.cc
     app/frame_sources.cc
+    app/machine_service.cc
     app/persistence.cc
     app/rig_geometry.cc
     app/rig_state.cc
@@ -92,6 +94,7 @@ if(ANTHESIS_BUILD_GUI)
   set(GUI_PANEL_SOURCES
     panels/camera_panel.cc
     panels/log_panel.cc
+    panels/machine_panel.cc
     panels/panel_registry.cc
     panels/scene_panel.cc
     panels/settings_panel.cc

@@ -1,5 +1,7 @@
 #include "gui/station.h"
 
+#include <imgui.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -76,6 +78,10 @@ class Station {
     if (!rig.ok()) return BadInput(rig.error().message);
     auto rig_profile = std::make_shared<const robot::RigProfile>(std::move(rig).value());
     if (options_.timeout_s <= 0.0) return BadInput("--timeout must be positive");
+    if (!(options_.sim_speed > 0.0 && options_.sim_speed <= 1000.0)) {
+      return BadInput("--sim-speed must be within (0, 1000]");
+    }
+    services_.sim_time_scale = options_.sim_speed;
     WindowPlacement placement;
     if (options_.offscreen) {
       placement.width = 1280;
@@ -172,7 +178,9 @@ class Station {
   int Loop() {
     Stopwatch session_clock;
     bool show_help = false;
+    bool was_focused = window_->focused();
     DockLayout layout;
+    KeyboardJog keyboard_jog;
     const std::vector<PanelInfo> infos = PanelInfos(panels_);
     while (true) {
       Stopwatch frame_clock;
@@ -180,17 +188,34 @@ class Station {
       state_.clock_s = session_clock.ElapsedMs() / 1000.0;
       if (window_->ShouldClose()) state_.quit_requested = true;
 
+      // Losing the focus is the dead-man's "hands off": every jog stops.
+      const bool focused = window_->focused();
+      if (was_focused && !focused) sink_.Post(actions::WindowFocus{false});
+      if (!was_focused && focused) sink_.Post(actions::WindowFocus{true});
+      was_focused = focused;
+
       controller_->Update();
       if (runner_) runner_->BeforeFrame(state_, sink_);
       controller_->Process(queue_.DrainAll());
       window_->UpdateScale(state_.settings.ui_scale);
 
+      if (runner_) {
+        // Script keys go where the GLFW callbacks put real ones.
+        ImGuiIO& io = ImGui::GetIO();
+        for (const auto& [key, down] : runner_->TakeKeyEvents()) {
+          if (key >= 0 && key < static_cast<int>(IM_ARRAYSIZE(io.KeysDown))) io.KeysDown[key] = down;
+          if (key == 340) io.KeyShift = down;
+          if (key == 341) io.KeyCtrl = down;
+          if (key == 342) io.KeyAlt = down;
+        }
+      }
       Stopwatch ui_clock;
       double scene_ms = 0.0;
       ui_ = nlohmann::json::object();
       window_->BeginFrame();
       PanelContext context{state_, sink_, ui_, window_->fonts(), scene_ms};
       HandleShortcuts(context, infos, &show_help);
+      keyboard_jog.Handle(context);
       const float menu_height = DrawMenuBar(context, infos, &show_help);
       const float status_height = DrawStatusBar(context);
       layout.Draw(context, panels_, menu_height, status_height);
@@ -301,11 +326,13 @@ void AddStationOptions(CLI::App& app, StationOptions& options) {
                  "Settings folder (default ~/.config/anthesis; none off-screen)");
   app.add_option("--size", options.size, "Window size WxH (off-screen default 1280x800)");
   app.add_option("--timeout", options.timeout_s, "Off-screen: fail after this many seconds in all (default 900)");
+  app.add_option("--sim-speed", options.sim_speed,
+                 "Simulated rig: run the GRBL emulators this many times faster than real time (default 1)");
 }
 
 bool AnyStationOption(const CLI::App& app) {
   for (const char* name : {"--offscreen", "--script", "--out", "--frames", "--rig", "--config-dir", "--size",
-                           "--timeout"}) {
+                           "--timeout", "--sim-speed"}) {
     if (app.count(name) > 0) return true;
   }
   return false;

@@ -18,6 +18,7 @@ struct StationOptions {
   std::string config_dir;   // settings folder; default ~/.config/anthesis (none off-screen)
   std::string size;         // window size WxH (off-screen default 1280x800)
   double timeout_s = 900.0; // off-screen: give up (exit 1) after this long in all
+  double sim_speed = 1.0;   // simulated rig: emulator time scale (tests run it faster)
 };
 
 // Adds the station's options to the top-level app (they apply when no subcommand is given).

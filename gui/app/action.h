@@ -190,6 +190,138 @@ struct StepCamera {
   template <class F> void Fields(F&&) {}
 };
 
+// The machine. `controller` names a controller of the rig profile ("gantry", "arm"); "all"
+// where it says so.
+struct ConnectMachine {
+  static constexpr const char* kName = "connect";
+  static constexpr const char* kHelp = "open a controller's serial port and talk GRBL to it";
+  std::string controller = "gantry";
+  std::string port;
+  template <class F> void Fields(F&& f) {
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+    f("port", port, Need::kOptional, "serial device; default: the emulator's pty, else the profile's port");
+  }
+};
+
+struct DisconnectMachine {
+  static constexpr const char* kName = "disconnect";
+  static constexpr const char* kHelp = "close a controller's port";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct HomeMachine {
+  static constexpr const char* kName = "home";
+  static constexpr const char* kHelp = "run the homing cycle ($H)";
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name"); }
+};
+
+struct UnlockMachine {
+  static constexpr const char* kName = "unlock";
+  static constexpr const char* kHelp = "clear an alarm lock ($X); the position must be re-established";
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name"); }
+};
+
+struct FeedHold {
+  static constexpr const char* kName = "feed_hold";
+  static constexpr const char* kHelp = "decelerate to a controlled stop (!); resume continues";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct ResumeMachine {
+  static constexpr const char* kName = "resume";
+  static constexpr const char* kHelp = "resume after a feed hold or STOP (~)";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct SoftReset {
+  static constexpr const char* kName = "soft_reset";
+  static constexpr const char* kHelp = "reset the controller (0x18): stops everything, drops queued lines";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct JogStep {
+  static constexpr const char* kName = "jog_step";
+  static constexpr const char* kHelp = "jog one axis by a distance (clamped to the soft limits)";
+  std::string axis;
+  double distance = 0.0;
+  std::string controller = "gantry";
+  double feed = 0.0;
+  template <class F> void Fields(F&& f) {
+    f("axis", axis, Need::kRequired, "axis letter, e.g. X");
+    f("distance", distance, Need::kRequired, "signed distance in the axis' units (mm or deg)");
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+    f("feed", feed, Need::kOptional, "units/min; 0 = the jog setting");
+  }
+};
+
+struct JogStart {
+  static constexpr const char* kName = "jog_start";
+  static constexpr const char* kHelp = "start a continuous jog; it stops on jog_stop, focus loss or a stalled UI";
+  std::string axis;
+  double direction = 1.0;
+  std::string controller = "gantry";
+  double feed = 0.0;
+  template <class F> void Fields(F&& f) {
+    f("axis", axis, Need::kRequired, "axis letter");
+    f("direction", direction, Need::kOptional, "+1 or -1");
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+    f("feed", feed, Need::kOptional, "units/min; 0 = the jog setting");
+  }
+};
+
+struct JogStop {
+  static constexpr const char* kName = "jog_stop";
+  static constexpr const char* kHelp = "stop continuous jogging (the key or button was released)";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct StopAll {
+  static constexpr const char* kName = "stop";
+  static constexpr const char* kHelp = "STOP: hold every controller at once and stop every jog and program";
+  template <class F> void Fields(F&&) {}
+};
+
+struct SendLine {
+  static constexpr const char* kName = "send";
+  static constexpr const char* kHelp = "send one G-code or $ line (checked against the soft limits)";
+  std::string line;
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) {
+    f("line", line, Need::kRequired, "the line, e.g. \"G0 X-100\"");
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+  }
+};
+
+struct TrustPosition {
+  static constexpr const char* kName = "trust_position";
+  static constexpr const char* kHelp = "vouch for the machine position without homing";
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name"); }
+};
+
+struct EndEffector {
+  static constexpr const char* kName = "end_effector";
+  static constexpr const char* kHelp = "run one of the end-effector's actions or sequences from the rig profile";
+  std::string name;
+  template <class F> void Fields(F&& f) {
+    f("name", name, Need::kRequired, "an action (spray_pulse, claws_close...) or sequence (grip...)");
+  }
+};
+
+struct WindowFocus {
+  static constexpr const char* kName = "window_focus";
+  static constexpr const char* kHelp = "the window gained or lost the keyboard focus (losing it stops jogs)";
+  bool focused = false;
+  template <class F> void Fields(F&& f) { f("focused", focused, Need::kRequired, "true or false"); }
+};
+
 }  // namespace actions
 
 using Action = std::variant<actions::Quit,
@@ -211,7 +343,22 @@ using Action = std::variant<actions::Quit,
                             actions::OpenCamera,
                             actions::CloseCamera,
                             actions::PauseCamera,
-                            actions::StepCamera>;
+                            actions::StepCamera,
+                            actions::ConnectMachine,
+                            actions::DisconnectMachine,
+                            actions::HomeMachine,
+                            actions::UnlockMachine,
+                            actions::FeedHold,
+                            actions::ResumeMachine,
+                            actions::SoftReset,
+                            actions::JogStep,
+                            actions::JogStart,
+                            actions::JogStop,
+                            actions::StopAll,
+                            actions::SendLine,
+                            actions::TrustPosition,
+                            actions::EndEffector,
+                            actions::WindowFocus>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

@@ -172,6 +172,7 @@ nlohmann::json AppState::ToJson() const {
   }
   j["actions"] = actions_json;
   j["quit_requested"] = quit_requested;
+  j["window_focused"] = window_focused;
   return j;
 }
 

@@ -33,7 +33,7 @@ struct PanelState {
 
 struct LayoutState {
   double left_fraction = 0.52;  // width of the left column, of the window's width
-  double top_fraction = 0.66;   // height of the upper row, of the space between bars
+  double top_fraction = 0.58;   // height of the upper row, of the space between bars
   std::map<DockArea, std::string> front_panel;  // the tab shown in each area
 };
 
@@ -145,6 +145,7 @@ struct AppState {
 
   std::deque<ActionRecord> action_log;  // the latest verdicts, newest last (bounded)
 
+  bool window_focused = true;  // losing the focus stops every jog (the dead-man)
   bool quit_requested = false;
   bool save_requested = false;  // the station writes the settings file at the end of the frame
 

@@ -53,6 +53,7 @@ Status Controller::Apply(const Action& action, uint64_t sequence) {
 void Controller::Update() {
   tasks_.Pump(state_);
   UpdateCamera();
+  UpdateMachine();
   std::erase_if(state_.toasts, [&](const Notice& n) {
     const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
     return state_.clock_s - n.time_s > life;
@@ -262,8 +263,19 @@ Status Controller::Handle(const actions::RunFrameBenchmark& a) {
 namespace anthesis::gui {
 
 void Controller::InstallRig(std::shared_ptr<const robot::RigProfile> profile) {
+  jogs_held_.clear();
+  reported_link_.clear();
+  reported_alarm_.clear();
+  services_.machine.Reset();
   state_.rig = MakeRigState(profile);
   if (!profile) return;
+  // The simulated rig: GRBL emulators on ptys, reached through the real serial driver.
+  const Status simulated = services_.machine.StartSimulation(*profile, services_.sim_time_scale);
+  if (!simulated.ok()) state_.Notify(Severity::kError, simulated.error().message);
+  for (auto& c : state_.rig.controllers) {
+    const std::string port = services_.machine.EmulatorPort(c.name);
+    if (!port.empty()) c.port = port;
+  }
   const AxisPositions home = HomePositions(*profile);
   for (auto& c : state_.rig.controllers) {
     if (c.role != "gantry") continue;

@@ -4,6 +4,9 @@
 // rejected one also raises a visible notice.
 #pragma once
 
+#include <map>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -70,6 +73,34 @@ class Controller {
 
   void UpdateCamera();
 
+  Status Handle(const actions::ConnectMachine&);
+  Status Handle(const actions::DisconnectMachine&);
+  Status Handle(const actions::HomeMachine&);
+  Status Handle(const actions::UnlockMachine&);
+  Status Handle(const actions::FeedHold&);
+  Status Handle(const actions::ResumeMachine&);
+  Status Handle(const actions::SoftReset&);
+  Status Handle(const actions::JogStep&);
+  Status Handle(const actions::JogStart&);
+  Status Handle(const actions::JogStop&);
+  Status Handle(const actions::StopAll&);
+  Status Handle(const actions::SendLine&);
+  Status Handle(const actions::TrustPosition&);
+  Status Handle(const actions::EndEffector&);
+  Status Handle(const actions::WindowFocus&);
+
+  void UpdateMachine();
+  // The controller's profile entry, or an error naming the known ones.
+  Expected<const robot::ControllerProfile*> ControllerProfile(const std::string& name) const;
+  // A connected client, or why not.
+  Expected<robot::GrblClient*> ConnectedClient(const std::string& name);
+  // The controllers an action addresses ("all" = every connected one).
+  Expected<std::vector<std::string>> Addressed(const std::string& name, bool connected_only);
+  double JogFeed(const robot::ControllerProfile& controller, char axis, double requested) const;
+  // The arm's joint origins (base -> flange, then the tool point) in the carriage frame for the
+  // current joints, from the kinematics; nullopt without an arm or kinematics.
+  std::optional<std::vector<Eigen::Vector3d>> ArmPointsInCarriage() const;
+
   Status RequirePanel(const std::string& id) const;
 
   AppState& state_;
@@ -79,6 +110,11 @@ class Controller {
   CameraOptions sent_camera_options_;
   bool camera_options_sent_ = false;
   std::string reported_camera_error_;
+  std::set<std::string> jogs_held_;                  // continuous jogs the operator is holding
+  std::map<std::string, std::string> reported_link_;  // last link state told, per controller
+  std::map<std::string, int> reported_alarm_;
+  uint64_t posed_status_total_ = 0;                   // status reports behind the scene's pose
+  double ports_listed_at_s_ = -1e9;
   std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
 };
 

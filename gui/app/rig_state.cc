@@ -56,6 +56,7 @@ nlohmann::json RigState::ToJson() const {
   j["simulated"] = simulated;
   j["stopped"] = stopped;
   j["arm_joints_deg"] = arm_joints_deg;
+  j["ports"] = ports;
   for (const auto& c : controllers) {
     nlohmann::json axes = nlohmann::json::object();
     for (const auto& a : c.axes) {
@@ -73,6 +74,9 @@ nlohmann::json RigState::ToJson() const {
                  {"state", c.state},
                  {"version", c.version},
                  {"homed", c.homed},
+                 {"position_trusted", c.position_trusted},
+                 {"reset_required", c.reset_required},
+                 {"messages", c.messages},
                  {"alarm_code", c.alarm_code},
                  {"alarm_text", c.alarm_text},
                  {"alarm_remedy", c.alarm_remedy},

@@ -35,6 +35,8 @@ struct ControllerView {
   std::string state = "Disconnected";  // GRBL state: Idle, Run, Hold, Jog, Alarm, Door, Check, Home, Sleep
   std::string version;                 // from the banner
   bool homed = false;
+  bool position_trusted = false;       // homed, or vouched for by the operator
+  bool reset_required = false;         // a limit alarm waits for a soft reset
   int alarm_code = 0;                  // 0: none
   std::string alarm_text;              // what the alarm means
   std::string alarm_remedy;            // the way out (unlock, home, reset...)
@@ -46,6 +48,7 @@ struct ControllerView {
   int rx_free = -1;                    // Bf: RX bytes free
   bool jogging = false;
   uint64_t status_count = 0;           // status reports received
+  std::vector<std::string> messages;   // the controller's recent messages, newest last
 };
 
 struct RigState {
@@ -57,6 +60,7 @@ struct RigState {
   std::vector<ControllerView> controllers;
   std::array<double, 6> arm_joints_deg{};  // current joints (from the arm controller)
   bool stopped = false;                    // STOP was pressed and not yet cleared
+  std::vector<std::string> ports;          // serial ports to offer (emulator ptys first)
 
   ControllerView* Find(const std::string& name);
   const ControllerView* Find(const std::string& name) const;

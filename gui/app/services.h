@@ -4,6 +4,7 @@
 #pragma once
 
 #include "gui/app/camera_service.h"
+#include "gui/app/machine_service.h"
 #include "gui/app/task_runner.h"
 
 namespace anthesis::gui {
@@ -11,6 +12,8 @@ namespace anthesis::gui {
 struct Services {
   TaskRunner tasks;
   CameraService camera;
+  MachineService machine;
+  double sim_time_scale = 1.0;  // the simulated rig's motion speed-up (tests run faster)
 };
 
 }  // namespace anthesis::gui

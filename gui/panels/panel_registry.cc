@@ -2,6 +2,7 @@
 
 #include "gui/panels/camera_panel.h"
 #include "gui/panels/log_panel.h"
+#include "gui/panels/machine_panel.h"
 #include "gui/panels/scene_panel.h"
 #include "gui/panels/settings_panel.h"
 
@@ -11,6 +12,7 @@ std::vector<std::unique_ptr<Panel>> CreatePanels() {
   std::vector<std::unique_ptr<Panel>> panels;
   panels.push_back(std::make_unique<CameraPanel>());
   panels.push_back(std::make_unique<ScenePanel>());
+  panels.push_back(std::make_unique<MachinePanel>());
   panels.push_back(std::make_unique<LogPanel>());
   panels.push_back(std::make_unique<SettingsPanel>());
   return panels;

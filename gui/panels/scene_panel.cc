@@ -48,8 +48,12 @@ void ScenePanel::ApplyPreset(const AppState& state, const std::string& preset) {
     return;
   }
   const Eigen::Vector3d centre = 0.5 * (scene.bounds_min + scene.bounds_max);
-  const double diagonal = (scene.bounds_max - scene.bounds_min).norm();
-  const double distance = std::max(300.0, 1.25 * diagonal);
+  // Far enough that the bounding sphere fits the narrower of the two fields of view.
+  const double radius = 0.5 * (scene.bounds_max - scene.bounds_min).norm();
+  const double aspect = viewport_->height() > 0 ? static_cast<double>(viewport_->width()) / viewport_->height() : 1.5;
+  const double half_v = 15.0 * M_PI / 180.0;
+  const double half_h = std::atan(std::tan(half_v) * aspect);
+  const double distance = std::max(300.0, 1.05 * radius / std::sin(std::min(half_v, half_h)));
   Eigen::Vector3d direction(1.0, -1.3, 0.9);  // iso: from the front right, above
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   if (preset == "top") {

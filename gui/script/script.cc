@@ -13,8 +13,8 @@ namespace anthesis::gui {
 namespace {
 
 const std::vector<std::string>& ControlCommands() {
-  static const std::vector<std::string> names = {"wait_until", "expect", "wait_frames",
-                                                 "wait_seconds", "screenshot", "try"};
+  static const std::vector<std::string> names = {"wait_until", "expect", "wait_frames", "wait_seconds",
+                                                 "screenshot", "try", "key_down", "key_up"};
   return names;
 }
 
@@ -128,6 +128,18 @@ Status ParseStep(std::vector<std::string> tokens, ScriptStep& step) {
     step.seconds = *s;
     return Status::Ok();
   }
+  if (command == "key_down" || command == "key_up") {
+    step.kind = ScriptStep::Kind::kKey;
+    if (tokens.size() != 2) return MakeError(ErrorCode::kInvalidArgument, command + " expects KEY");
+    step.key = ScriptKeyCode(tokens[1]);
+    if (step.key < 0) {
+      return MakeError(ErrorCode::kInvalidArgument,
+                       "unknown key '" + tokens[1] + "' (Right, Left, Up, Down, PageUp, PageDown, Escape, Pause, "
+                       "Shift, Ctrl, Space, Enter, F1..F12, A..Z, 0..9)");
+    }
+    step.key_down = command == "key_down";
+    return Status::Ok();
+  }
   if (command == "screenshot") {
     step.kind = ScriptStep::Kind::kScreenshot;
     if (tokens.size() != 2) return MakeError(ErrorCode::kInvalidArgument, "screenshot expects NAME");
@@ -171,6 +183,26 @@ Status ParseStep(std::vector<std::string> tokens, ScriptStep& step) {
 }
 
 }  // namespace
+
+int ScriptKeyCode(const std::string& name) {
+  // GLFW's key codes (glfw3.h), written out so the script parser needs no GLFW header.
+  static const std::vector<std::pair<std::string, int>> named = {
+      {"Space", 32},     {"Escape", 256},   {"Enter", 257},     {"Tab", 258},    {"Backspace", 259},
+      {"Right", 262},    {"Left", 263},     {"Down", 264},      {"Up", 265},     {"PageUp", 266},
+      {"PageDown", 267}, {"Home", 268},     {"End", 269},       {"Pause", 284},  {"Shift", 340},
+      {"Ctrl", 341},     {"Alt", 342},
+  };
+  for (const auto& [key_name, code] : named) {
+    if (key_name == name) return code;
+  }
+  if (name.size() >= 2 && name[0] == 'F') {
+    char* end = nullptr;
+    const long n = std::strtol(name.c_str() + 1, &end, 10);
+    if (*end == '\0' && n >= 1 && n <= 12) return 290 + static_cast<int>(n) - 1;
+  }
+  if (name.size() == 1 && ((name[0] >= 'A' && name[0] <= 'Z') || (name[0] >= '0' && name[0] <= '9'))) return name[0];
+  return -1;
+}
 
 Expected<std::vector<std::string>> TokenizeScriptLine(const std::string& line) {
   std::vector<std::string> tokens;

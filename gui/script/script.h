@@ -17,7 +17,7 @@
 namespace anthesis::gui {
 
 struct ScriptStep {
-  enum class Kind { kAction, kWaitUntil, kExpect, kWaitFrames, kWaitSeconds, kScreenshot };
+  enum class Kind { kAction, kWaitUntil, kExpect, kWaitFrames, kWaitSeconds, kScreenshot, kKey };
   Kind kind = Kind::kAction;
   int line = 0;       // 1-based line in the script
   std::string text;   // the line as written (trimmed)
@@ -29,7 +29,12 @@ struct ScriptStep {
   int frames = 0;                // kWaitFrames
   double seconds = 0.0;          // kWaitSeconds
   std::string name;              // kScreenshot: NAME.png / NAME.json
+  int key = 0;                   // kKey: GLFW key code
+  bool key_down = false;         // kKey: pressed (true) or released
 };
+
+// GLFW key codes by script name ("Right", "PageUp", "Escape", "F1", "A", "1"...); -1 if unknown.
+int ScriptKeyCode(const std::string& name);
 
 struct Script {
   std::string source;  // file name, for messages

@@ -32,7 +32,14 @@ void ScriptRunner::BeforeFrame(const AppState& state, ActionSink& sink) {
   detail_.clear();
   phase_ = Phase::kRunning;
   if (step.kind == ScriptStep::Kind::kAction) posted_sequence_ = sink.Post(*step.action);
+  if (step.kind == ScriptStep::Kind::kKey) key_events_.emplace_back(step.key, step.key_down);
   (void)state;
+}
+
+std::vector<std::pair<int, bool>> ScriptRunner::TakeKeyEvents() {
+  std::vector<std::pair<int, bool>> events;
+  events.swap(key_events_);
+  return events;
 }
 
 bool ScriptRunner::WantsDump() const {
@@ -136,6 +143,9 @@ void ScriptRunner::AfterFrame(const AppState& state,
       break;
     case ScriptStep::Kind::kScreenshot:
       Complete("captured as " + step.name + ".png");
+      break;
+    case ScriptStep::Kind::kKey:
+      Complete(step.key_down ? "key pressed" : "key released");
       break;
   }
   if (failed_) {

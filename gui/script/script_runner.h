@@ -24,6 +24,9 @@ class ScriptRunner {
 
   // Start of a frame, before the Controller applies actions: starts the current step.
   void BeforeFrame(const AppState& state, ActionSink& sink);
+  // Key presses and releases the current step injects, for the station to apply to the
+  // input state before the next UI frame (GLFW key code, down).
+  std::vector<std::pair<int, bool>> TakeKeyEvents();
   // Whether AfterFrame needs the state dump this frame (building it is not free).
   bool WantsDump() const;
   // End of a frame (drawn, not yet swapped): checks the current step and, when a step has
@@ -62,6 +65,7 @@ class ScriptRunner {
   std::string error_;
   size_t completed_ = 0;
   nlohmann::json step_log_ = nlohmann::json::array();
+  std::vector<std::pair<int, bool>> key_events_;
 };
 
 }  // namespace anthesis::gui

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "gui/panels/machine_panel.h"
+
 #include <GLFW/glfw3.h>
 #include <imgui.h>
 
@@ -34,6 +36,9 @@ const std::vector<Shortcut>& ShortcutTable() {
       {"Ctrl+Q", "quit (settings and layout are saved)"},
       {"Ctrl+Shift+R", "reset the layout"},
       {"Ctrl+Shift+X", "dismiss all notifications"},
+      {"Esc or Pause", "STOP: hold every controller (Esc only when not typing)"},
+      {"Arrows, PageUp/PageDown (held)", "jog the gantry's X, Y, Z continuously; releasing the key stops it"},
+      {"Shift + arrows, PageUp/PageDown", "one step jog of the jog step"},
       {"1 ... 5 (over the 3D view)", "view presets: iso, top, front, side, through the rig camera"},
       {"Mouse over the 3D view", "left drag turns, middle or Shift+left drag pans, wheel or right drag zooms"},
   };
@@ -53,6 +58,44 @@ void HandleShortcuts(PanelContext& context, const std::vector<PanelInfo>& panels
   if (CtrlPressed(GLFW_KEY_Q)) context.actions.Post(actions::Quit{});
   if (CtrlPressed(GLFW_KEY_R) && io.KeyShift) context.actions.Post(actions::ResetLayout{});
   if (CtrlPressed(GLFW_KEY_X) && io.KeyShift) context.actions.Post(actions::DismissToasts{});
+}
+
+void KeyboardJog::Handle(PanelContext& context) {
+  const AppState& state = context.state;
+  const ImGuiIO& io = ImGui::GetIO();
+  if (ImGui::IsKeyPressed(GLFW_KEY_PAUSE, false) || (!io.WantTextInput && ImGui::IsKeyPressed(GLFW_KEY_ESCAPE, false))) {
+    context.actions.Post(actions::StopAll{});
+  }
+  struct Binding {
+    int key;
+    const char* axis;
+    double direction;
+  };
+  static constexpr Binding kBindings[] = {{GLFW_KEY_RIGHT, "X", 1.0},    {GLFW_KEY_LEFT, "X", -1.0},
+                                          {GLFW_KEY_UP, "Y", 1.0},       {GLFW_KEY_DOWN, "Y", -1.0},
+                                          {GLFW_KEY_PAGE_UP, "Z", 1.0},  {GLFW_KEY_PAGE_DOWN, "Z", -1.0}};
+  const ControllerView* gantry = nullptr;
+  for (const auto& c : state.rig.controllers) {
+    if (c.role == "gantry") gantry = &c;
+  }
+  for (const Binding& b : kBindings) {
+    // Releases always stop, whatever else changed since the press.
+    if (held_[b.key] && !ImGui::IsKeyDown(b.key)) {
+      held_[b.key] = false;
+      if (gantry != nullptr) context.actions.Post(actions::JogStop{gantry->name});
+      continue;
+    }
+    if (!state.settings.keyboard_jog || io.WantTextInput || gantry == nullptr || !gantry->connected) continue;
+    const bool has_axis = std::any_of(gantry->axes.begin(), gantry->axes.end(),
+                                      [&](const AxisView& a) { return a.letter == b.axis[0]; });
+    if (!has_axis || !ImGui::IsKeyPressed(b.key, false)) continue;
+    if (io.KeyShift) {
+      context.actions.Post(actions::JogStep{b.axis, b.direction * state.settings.jog_step_mm, gantry->name});
+    } else {
+      held_[b.key] = true;
+      context.actions.Post(actions::JogStart{b.axis, b.direction, gantry->name});
+    }
+  }
 }
 
 float DrawMenuBar(PanelContext& context, const std::vector<PanelInfo>& panels, bool* show_help) {
@@ -101,6 +144,12 @@ float DrawMenuBar(PanelContext& context, const std::vector<PanelInfo>& panels, b
     if (ImGui::MenuItem("Keyboard shortcuts", "F1", *show_help)) *show_help = !*show_help;
     ImGui::EndMenu();
   }
+  // The STOP is always on screen, at the right end of the menu bar.
+  const float stop_width = 110.0f * context.fonts.scale;
+  ImGui::SetCursorPosX(ImGui::GetWindowWidth() - stop_width - ImGui::GetStyle().WindowPadding.x);
+  const ImVec2 stop_pos = ImGui::GetCursorScreenPos();
+  StopButton(context, stop_width, 0.0f);
+  context.ui["menu_stop_rect"] = {stop_pos.x, stop_pos.y, stop_width, ImGui::GetItemRectSize().y};
   ImGui::EndMainMenuBar();
   return height;
 }

@@ -3,6 +3,7 @@
 // post actions.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,6 +21,16 @@ const std::vector<Shortcut>& ShortcutTable();
 
 // Global shortcuts (panel toggles, save, quit, help); ignored while a text field has focus.
 void HandleShortcuts(PanelContext& context, const std::vector<PanelInfo>& panels, bool* show_help);
+
+// The machine's keys: Esc / Pause = STOP; with machine.keyboard_jog, the arrows and
+// PageUp/PageDown jog the gantry's X, Y and Z while held (released = stopped), Shift+key steps.
+class KeyboardJog {
+ public:
+  void Handle(PanelContext& context);
+
+ private:
+  std::map<int, bool> held_;  // GLFW key -> jog started by it
+};
 
 // Returns the bar's height.
 float DrawMenuBar(PanelContext& context, const std::vector<PanelInfo>& panels, bool* show_help);
