@@ -67,8 +67,11 @@ TEST(TaskRunner, CancelStopsALongTaskAndFailuresBecomeErrors) {
   }
   EXPECT_TRUE(saw_cancel);
   EXPECT_TRUE(saw_error);
-  ASSERT_FALSE(state.toasts.empty());
-  EXPECT_EQ(state.toasts.back().severity, Severity::kError);
+  bool error_toast = false;
+  for (const auto& t : state.toasts) {
+    error_toast = error_toast || (t.severity == Severity::kError && t.text.find("bad board size") != std::string::npos);
+  }
+  EXPECT_TRUE(error_toast);
 }
 
 TEST(Controller, VerdictsAreRecordedAndRejectionsAreVisible) {
