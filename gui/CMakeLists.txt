@@ -9,6 +9,7 @@ set(CLI_COMMON_SOURCES
 
 # 2D vision and the simulated scene (issue 2).
 set(CLI_VISION_SOURCES
+  cli/scene_command.cc
 )
 
 # Depth and 3D localisation (issue 3).

@@ -9,6 +9,7 @@ void RegisterAllCommands(CLI::App& app) {
   scene->require_subcommand(1);
 
   // 2D vision and the simulated scene (issue 2).
+  RegisterSceneRenderCommand(*scene);
 
   // Depth and 3D localisation (issue 3).
 

@@ -11,6 +11,7 @@ namespace anthesis::cli {
 void RegisterVersionCommand(CLI::App& app);
 
 // 2D vision and the simulated scene (issue 2).
+void RegisterSceneRenderCommand(CLI::App& scene);  // `scene render`
 
 // Depth and 3D localisation (issue 3).
 

@@ -5,6 +5,7 @@ set(CLI_TEST_COMMON_SOURCES
   version_test.cc
 )
 set(CLI_TEST_VISION_SOURCES
+  scene_cli_test.cc
 )
 set(CLI_TEST_STEREO_SOURCES
 )
