@@ -12,6 +12,7 @@ set(CLI_VISION_SOURCES
   cli/detect_command.cc
   cli/segment_command.cc
   cli/vision_json.cc
+  cli/scene_command.cc
 )
 
 # Depth and 3D localisation (issue 3).
