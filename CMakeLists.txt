@@ -49,7 +49,7 @@ if(ANTHESIS_NATIVE)
 endif()
 
 find_package(Threads REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d videoio)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
