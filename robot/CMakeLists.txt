@@ -20,6 +20,13 @@ set(ROBOT_SIM_WORLD_SOURCES
   sim/internal/ray_table.cc
 )
 
+# Camera sources (issue 2/6): simulated camera, V4L2 device, video file, image folder.
+set(ROBOT_CAMERA_SOURCES
+  camera_source.cc
+  sim_camera_source.cc
+  capture_camera_sources.cc
+)
+
 # Rig (issue 5): serial transport, GRBL client, emulator (sim/), kinematics, end-effectors, profiles.
 set(ROBOT_RIG_SOURCES
 )
@@ -28,5 +35,6 @@ anthesis_add_library(NAME robot
   SOURCES ${ROBOT_COMMON_SOURCES} ${ROBOT_SIM_WORLD_SOURCES} ${ROBOT_RIG_SOURCES}
   PUBLIC_DEPS anthesis::vision anthesis::calibration opencv_imgcodecs yaml-cpp)
 
-# Simulated world: ground truth as JSON.
-target_link_libraries(anthesis_robot PUBLIC nlohmann_json::nlohmann_json)
+# Simulated world (ground truth as JSON) and camera sources (OpenCV videoio with V4L2/FFmpeg).
+target_sources(anthesis_robot PRIVATE ${ROBOT_CAMERA_SOURCES})
+target_link_libraries(anthesis_robot PUBLIC nlohmann_json::nlohmann_json opencv_videoio)

@@ -10,4 +10,10 @@ anthesis_add_test(NAME robot_sim_world_tests
     truth_json_test.cc
   DEPS anthesis::robot opencv_calib3d)
 
+# Camera sources: simulated camera, V4L2 device, video file, image folder.
+anthesis_add_test(NAME robot_camera_tests
+  SOURCES
+    camera_source_test.cc
+  DEPS anthesis::robot)
+
 # Rig: serial, GRBL client, emulator, kinematics, end-effectors (issue 5): executable robot_rig_tests.
