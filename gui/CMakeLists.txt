@@ -73,6 +73,7 @@ if(ANTHESIS_BUILD_GUI)
     app/rig_state.cc
     app/scene_content.cc
     app/settings.cc
+    app/sim_world.cc
     app/task_runner.cc
   )
   set(GUI_SCRIPT_SOURCES

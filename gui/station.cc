@@ -129,6 +129,9 @@ class Station {
     }
     controller_ = std::make_unique<Controller>(state_, infos, services_);
     controller_->InstallRig(rig_profile);
+    // An operator's session starts with the camera running (the simulated one by default);
+    // off-screen scripts open what they test.
+    if (!options_.offscreen) sink_.Post(actions::OpenCamera{state_.settings.camera_source});
     state_.Notify(Severity::kInfo,
                   "station started (" + window_->gl_renderer() + ", OpenGL " + window_->gl_version() + ")", false);
 

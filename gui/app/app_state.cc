@@ -78,6 +78,17 @@ nlohmann::json CameraView::ToJson() const {
   j["height"] = latest ? latest->frame.image.rows : 0;
   j["detect_ms"] = latest ? latest->detect_ms : 0.0;
   j["detection_error"] = latest ? latest->detection_error : "";
+  if (latest) {
+    const auto& o = latest->drawn_with;
+    j["drawn_with"] = {{"detection", o.detection},
+                       {"species", vision::SpeciesName(o.species)},
+                       {"mask", o.overlay.mask_tint},
+                       {"contours", o.overlay.contours},
+                       {"ellipses", o.overlay.ellipses},
+                       {"pistils", o.overlay.pistils},
+                       {"arrows", o.overlay.arrows},
+                       {"stamens", o.overlay.stamen_centroids}};
+  }
   nlohmann::json flowers = nlohmann::json::array();
   if (latest && latest->detections) {
     for (const auto& f : latest->detections->flowers) {

@@ -41,7 +41,7 @@ CameraService::CameraService() { options_.overlay.labels = false; }
 
 CameraService::~CameraService() { Close(); }
 
-void CameraService::Open(std::unique_ptr<FrameSource> source) {
+void CameraService::Open(std::unique_ptr<robot::CameraSource> source) {
   Close();
   std::lock_guard lock(mutex_);
   source_ = std::move(source);
@@ -53,7 +53,7 @@ void CameraService::Open(std::unique_ptr<FrameSource> source) {
   stats_ = CameraStats{};
   stats_.open = true;
   stats_.paused = paused_;
-  stats_.description = source_->description();
+  stats_.description = source_->Describe();
   capture_thread_ = std::thread([this] { CaptureLoop(); });
   detect_thread_ = std::thread([this] { DetectLoop(); });
 }
@@ -111,39 +111,44 @@ CameraStats CameraService::Stats() const {
 }
 
 void CameraService::CaptureLoop() {
-  double next_due = NowSeconds();
+  // Sources pace themselves; each wait is bounded so that Close() is never kept waiting long.
+  constexpr std::chrono::milliseconds kWait(200);
+  constexpr int kStalledAfter = 5;  // consecutive timeouts before the camera counts as stalled
+  int consecutive_timeouts = 0;
   while (true) {
-    FrameSource* source = nullptr;
-    double pace = 0.0;
+    robot::CameraSource* source = nullptr;
     {
       std::unique_lock lock(mutex_);
       capture_wake_.wait(lock, [this] { return !running_ || !paused_ || steps_requested_ > 0; });
       if (!running_) return;
       if (paused_) --steps_requested_;
       source = source_.get();
-      pace = source->pace_fps();
     }
-    if (pace > 0.0) {
-      // Files and the simulated camera are paced to their frame rate; a wait is cut short
-      // when the service closes.
-      const double now = NowSeconds();
-      if (next_due > now) {
-        std::unique_lock lock(mutex_);
-        capture_wake_.wait_for(lock, std::chrono::duration<double>(next_due - now), [this] { return !running_; });
-        if (!running_) return;
-      }
-      next_due = std::max(next_due + 1.0 / pace, NowSeconds() - 0.5 / pace);
-    }
-    Expected<robot::Frame> frame = source->Next();
+    Expected<robot::Frame> frame = source->Next(kWait);
     std::lock_guard lock(mutex_);
     if (!running_) return;
     if (!frame.ok()) {
+      const ErrorCode code = frame.error().code;
+      if (code == ErrorCode::kTimeout) {
+        ++stats_.timeouts;
+        stats_.stalled = ++consecutive_timeouts >= kStalledAfter;
+        if (paused_) ++steps_requested_;  // a step that got no frame is retried
+        continue;
+      }
+      if (code == ErrorCode::kParseError) {
+        ++stats_.unreadable;  // the source moves on to its next file
+        continue;
+      }
+      // The end of a video or folder, or a device that went away: the capture ends, the last
+      // frame stays on screen.
       stats_.error = frame.error().message;
       stats_.open = false;
-      running_ = false;  // the capture ends; the detection thread finishes its frame and stops
+      running_ = false;
       detect_wake_.notify_all();
       return;
     }
+    consecutive_timeouts = 0;
+    stats_.stalled = false;
     if (pending_frame_) ++stats_.frames_dropped;
     pending_frame_ = std::move(frame).value();
     ++stats_.frames_captured;
@@ -159,6 +164,7 @@ void CameraService::DetectLoop() {
   CameraOptions used;
   bool have_result = false;
   uint64_t seen_revision = ~0ull;
+  double detect_ms = 0.0;  // of the last detection actually run
   while (true) {
     CameraOptions options;
     bool new_frame = false;
@@ -179,6 +185,7 @@ void CameraService::DetectLoop() {
     if (!frame) continue;
     Stopwatch detect_clock;
     if (new_frame || !have_result || !options.SameDetection(used)) {
+      detect_clock.Restart();
       detections.reset();
       detection_error.clear();
       if (options.detection) {
@@ -191,10 +198,10 @@ void CameraService::DetectLoop() {
           detection_error = result.error().message;
         }
       }
+      detect_ms = detect_clock.ElapsedMs();
     } else if (options.SameOverlay(used)) {
       continue;  // nothing changed for this frame
     }
-    const double detect_ms = detect_clock.ElapsedMs();
     Stopwatch overlay_clock;
     auto snapshot = std::make_shared<CameraSnapshot>();
     snapshot->frame = *frame;
@@ -208,6 +215,7 @@ void CameraService::DetectLoop() {
       snapshot->overlay_bgr = frame->image;
     }
     snapshot->overlay_ms = overlay_clock.ElapsedMs();
+    snapshot->drawn_with = options;
     used = options;
     have_result = true;
     std::lock_guard lock(mutex_);

@@ -16,23 +16,12 @@
 #include <opencv2/core.hpp>
 
 #include "calibration/base/expected.h"
+#include "robot/camera_source.h"
 #include "robot/frame.h"
 #include "vision/detector.h"
 #include "vision/overlay.h"
 
 namespace anthesis::gui {
-
-// A source of frames for the service (the robot module's camera sources are wrapped in it).
-class FrameSource {
- public:
-  virtual ~FrameSource() = default;
-  // The next frame; may block for up to about a frame period. An error ends the capture
-  // (end of a video, a device that went away) and is shown to the operator.
-  virtual Expected<robot::Frame> Next() = 0;
-  virtual std::string description() const = 0;
-  // Frames per second to pace at; 0 = as fast as Next() returns (live devices pace themselves).
-  virtual double pace_fps() const = 0;
-};
 
 struct CameraOptions {
   bool detection = true;
@@ -53,6 +42,7 @@ struct CameraSnapshot {
   std::string detection_error;  // the detector's error for this frame, if any
   double detect_ms = 0.0;
   double overlay_ms = 0.0;
+  CameraOptions drawn_with;  // the options this snapshot was made with
 };
 
 struct CameraStats {
@@ -65,6 +55,9 @@ struct CameraStats {
   int64_t frames_captured = 0;
   int64_t frames_processed = 0;
   int64_t frames_dropped = 0;  // grabbed but superseded before detection took them
+  int64_t timeouts = 0;        // waits for a frame that ran out (a camera that stalls)
+  int64_t unreadable = 0;      // frames the source could not decode (skipped)
+  bool stalled = false;        // the last few waits all timed out
 };
 
 class CameraService {
@@ -75,8 +68,8 @@ class CameraService {
   CameraService& operator=(const CameraService&) = delete;
 
   // Starts capturing from `source` (closing the previous one first; the join is short because
-  // sources return within about a frame period).
-  void Open(std::unique_ptr<FrameSource> source);
+  // every wait for a frame is bounded).
+  void Open(std::unique_ptr<robot::CameraSource> source);
   void Close();
   void SetOptions(const CameraOptions& options);
   void SetPaused(bool paused);
@@ -92,7 +85,7 @@ class CameraService {
   mutable std::mutex mutex_;
   std::condition_variable capture_wake_;
   std::condition_variable detect_wake_;
-  std::unique_ptr<FrameSource> source_;
+  std::unique_ptr<robot::CameraSource> source_;
   std::thread capture_thread_;
   std::thread detect_thread_;
   bool running_ = false;  // both threads run while true

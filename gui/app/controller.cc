@@ -267,6 +267,7 @@ void Controller::InstallRig(std::shared_ptr<const robot::RigProfile> profile) {
   reported_link_.clear();
   reported_alarm_.clear();
   services_.machine.Reset();
+  services_.camera.Close();  // a simulated camera belongs to the old rig
   state_.rig = MakeRigState(profile);
   if (!profile) return;
   // The simulated rig: GRBL emulators on ptys, reached through the real serial driver.
@@ -285,6 +286,7 @@ void Controller::InstallRig(std::shared_ptr<const robot::RigProfile> profile) {
   }
   BuildRigStructure(*profile, state_.scene);
   UpdateRigPose(*profile, home, std::nullopt, state_.scene);
+  services_.gantry_position->Set(home);
   state_.scene_view.revision++;  // frame the new rig with the current preset
   state_.scene_view.is_orbit = false;
   state_.Notify(Severity::kInfo, "rig '" + profile->name + "' loaded from " + profile->source.string(), false);
@@ -342,11 +344,34 @@ void Controller::UpdateCamera() {
 }
 
 Status Controller::Handle(const actions::OpenCamera& a) {
-  auto source = MakeFrameSource(a.source, state_);
-  if (!source.ok()) return source.error();
-  services_.camera.Open(std::move(source).value());
-  state_.camera.source = a.source;
-  reported_camera_error_.clear();
+  ANTHESIS_RETURN_IF_ERROR(CheckSourceSpec(a.source));
+  if (tasks_.AnyRunning("Open camera")) return MakeError(ErrorCode::kFailedPrecondition, "a camera is already opening");
+  SimCameraRequest request;
+  request.profile = state_.rig.profile;
+  request.camera = SimulatedCameraName(a.source);
+  request.species = CameraOptionsFrom(state_.settings).species;
+  request.seed = static_cast<uint64_t>(state_.settings.sim_seed);
+  request.fps = state_.settings.sim_camera_fps;
+  request.position = services_.gantry_position;
+  const std::string spec = a.source;
+  // Opening can take a moment (a device, a renderer's ray table, a new world): on a worker.
+  tasks_.Start("Open camera", [this, spec, request](const Progress& progress) -> Expected<StateUpdate> {
+    progress.Report(0.2, spec);
+    std::unique_ptr<robot::CameraSource> source;
+    {
+      std::lock_guard lock(services_.sim_world_mutex);
+      auto opened = OpenFrameSource(spec, request, &services_.sim_world);
+      if (!opened.ok()) return opened.error();
+      source = std::move(opened).value();
+    }
+    auto holder = std::make_shared<std::unique_ptr<robot::CameraSource>>(std::move(source));
+    return StateUpdate([this, holder, spec](AppState& state) {
+      services_.camera.Open(std::move(*holder));
+      state.camera.source = spec;
+      state.settings.camera_source = spec;  // remembered for the next session
+      reported_camera_error_.clear();
+    });
+  }, false);
   return Status::Ok();
 }
 

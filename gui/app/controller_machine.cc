@@ -381,10 +381,12 @@ void Controller::UpdateMachine() {
       }
     }
   }
-  // The 3D view follows the machine: a new pose whenever new status reports came in.
+  // The 3D view and the simulated camera follow the machine: a new pose whenever new status
+  // reports came in.
   if (state_.rig.profile && status_total != posed_status_total_) {
     posed_status_total_ = status_total;
     if (!have_gantry) gantry_position = HomePositions(*state_.rig.profile);
+    services_.gantry_position->Set(gantry_position);
     UpdateRigPose(*state_.rig.profile, gantry_position, ArmPointsInCarriage(), state_.scene);
   }
 }

@@ -1,16 +1,36 @@
-// Camera sources for the Camera panel from a source text: "sim" (the simulated rig's camera,
-// rendered from the gantry's current pose), "v4l2:/dev/videoN", "video:PATH", "folder:PATH".
+// Camera sources for the Camera panel from a source text: "sim" or "sim:CAMERA" (the simulated
+// rig's camera, rendered from the gantry's current position), "v4l2:/dev/videoN", "video:PATH",
+// "folder:PATH" (with robot/camera_source.h's ?loop&fps=N&size=WxH options).
 #pragma once
 
 #include <memory>
 #include <string>
 
 #include "calibration/base/expected.h"
-#include "gui/app/app_state.h"
-#include "gui/app/camera_service.h"
+#include "gui/app/sim_world.h"
+#include "robot/camera_source.h"
+#include "robot/rig_profile.h"
 
 namespace anthesis::gui {
 
-Expected<std::unique_ptr<FrameSource>> MakeFrameSource(const std::string& spec, const AppState& state);
+struct SimCameraRequest {
+  std::shared_ptr<const robot::RigProfile> profile;
+  std::string camera;  // profile camera name; empty = the first
+  vision::Species species = vision::Species::kCantaloupe;
+  uint64_t seed = 1;
+  double fps = 15.0;
+  std::shared_ptr<PositionBoard> position;  // where the gantry is, read at every frame
+};
+
+// Checks the text without opening anything (fast, on the UI thread).
+Status CheckSourceSpec(const std::string& spec);
+bool IsSimulatedSpec(const std::string& spec);
+std::string SimulatedCameraName(const std::string& spec);  // "" for "sim"
+
+// Opens the source (may take a moment: a V4L2 device, a renderer's ray table): call it from a
+// worker. `world` is reused when it fits the request, else regenerated into it.
+Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string& spec,
+                                                               const SimCameraRequest& sim,
+                                                               SimWorld* world);
 
 }  // namespace anthesis::gui

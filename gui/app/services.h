@@ -3,8 +3,12 @@
 // Controller so that panels never reach them.
 #pragma once
 
+#include <memory>
+#include <mutex>
+
 #include "gui/app/camera_service.h"
 #include "gui/app/machine_service.h"
+#include "gui/app/sim_world.h"
 #include "gui/app/task_runner.h"
 
 namespace anthesis::gui {
@@ -14,6 +18,9 @@ struct Services {
   CameraService camera;
   MachineService machine;
   double sim_time_scale = 1.0;  // the simulated rig's motion speed-up (tests run faster)
+  std::shared_ptr<PositionBoard> gantry_position = std::make_shared<PositionBoard>();
+  std::mutex sim_world_mutex;   // the world is (re)generated on a worker
+  SimWorld sim_world;
 };
 
 }  // namespace anthesis::gui

@@ -58,6 +58,8 @@ const std::vector<SettingField>& SettingFields() {
       Bool("camera.show_ids", &Settings::show_ids, "label flowers with their ids"),
       Bool("camera.show_scores", &Settings::show_scores, "label flowers with their scores"),
       Bool("camera.show_depth", &Settings::show_depth, "show the disparity/depth view"),
+      Number("sim.seed", &Settings::sim_seed, 0.0, 1e9, "simulated rig: seed of the world (plants, flowers, light)"),
+      Number("sim.camera_fps", &Settings::sim_camera_fps, 1.0, 60.0, "simulated rig: camera frames per second"),
       Bool("scene.show_rig", &Settings::scene_show_rig, "gantry, carriage, arm and tool"),
       Bool("scene.show_frustums", &Settings::scene_show_frustums, "camera frustums"),
       Bool("scene.show_point_cloud", &Settings::scene_show_point_cloud,

@@ -33,6 +33,8 @@ struct Settings {
   bool show_ids = true;                // flower ids
   bool show_scores = false;            // detection scores
   bool show_depth = false;             // show the disparity/depth view beside the frame
+  double sim_seed = 1.0;               // simulated rig: the world's seed (plants, flowers, light)
+  double sim_camera_fps = 15.0;        // simulated rig: frames per second the camera renders
 
   // 3D scene.
   bool scene_show_rig = true;           // gantry frame, carriage, arm, tool

@@ -77,26 +77,28 @@ void CameraPanel::DrawToolbar(PanelContext& context) {
     }
     ImGui::EndCombo();
   }
-  ImGui::SameLine();
-  Toggle(context, "Detect", "camera.detection", s.detection_enabled);
 
-  Toggle(context, "Mask", "camera.show_mask", s.show_mask);
-  ImGui::SameLine();
-  Toggle(context, "Contours", "camera.show_contours", s.show_contours);
-  ImGui::SameLine();
-  Toggle(context, "Ellipses", "camera.show_ellipses", s.show_ellipses);
-  ImGui::SameLine();
-  Toggle(context, "Pistils", "camera.show_pistils", s.show_pistils);
-  ImGui::SameLine();
-  Toggle(context, "Arrows", "camera.show_arrows", s.show_arrows);
-  ImGui::SameLine();
-  Toggle(context, "Stamens", "camera.show_stamens", s.show_stamens);
-  ImGui::SameLine();
-  Toggle(context, "Ids", "camera.show_ids", s.show_ids);
-  ImGui::SameLine();
-  Toggle(context, "Scores", "camera.show_scores", s.show_scores);
-  ImGui::SameLine();
-  Toggle(context, "Depth", "camera.show_depth", s.show_depth);
+  // The layer toggles wrap onto the next line when the panel is narrow.
+  const struct {
+    const char* label;
+    const char* key;
+    bool value;
+  } toggles[] = {{"Detect", "camera.detection", s.detection_enabled}, {"Mask", "camera.show_mask", s.show_mask},
+                 {"Contours", "camera.show_contours", s.show_contours},
+                 {"Ellipses", "camera.show_ellipses", s.show_ellipses},
+                 {"Pistils", "camera.show_pistils", s.show_pistils}, {"Arrows", "camera.show_arrows", s.show_arrows},
+                 {"Stamens", "camera.show_stamens", s.show_stamens}, {"Ids", "camera.show_ids", s.show_ids},
+                 {"Scores", "camera.show_scores", s.show_scores}, {"Depth", "camera.show_depth", s.show_depth}};
+  const float right_edge = ImGui::GetWindowPos().x + ImGui::GetWindowContentRegionMax().x;
+  for (size_t i = 0; i < std::size(toggles); ++i) {
+    if (i > 0) {
+      const float width = ImGui::GetFrameHeight() + ImGui::GetStyle().ItemInnerSpacing.x +
+                          ImGui::CalcTextSize(toggles[i].label).x;
+      ImGui::SameLine();
+      if (ImGui::GetCursorScreenPos().x + width > right_edge) ImGui::NewLine();
+    }
+    Toggle(context, toggles[i].label, toggles[i].key, toggles[i].value);
+  }
 }
 
 void CameraPanel::DrawFlowerTable(PanelContext& context) {
@@ -104,15 +106,16 @@ void CameraPanel::DrawFlowerTable(PanelContext& context) {
   const auto& latest = state.camera.latest;
   if (!latest || !latest->detections || latest->detections->flowers.empty()) return;
   const auto& flowers = latest->detections->flowers;
-  const float height = std::min(ImGui::GetContentRegionAvail().y, ImGui::GetTextLineHeightWithSpacing() * 6.5f);
-  if (!ImGui::BeginTable("##flowers", 7,
+  const float height = std::min(ImGui::GetContentRegionAvail().y,
+                                ImGui::GetTextLineHeightWithSpacing() * std::min<float>(5.5f, flowers.size() + 1.5f));
+  if (!ImGui::BeginTable("##flowers", 6,
                          ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_BordersInnerV |
                              ImGuiTableFlags_SizingStretchProp,
                          ImVec2(0, height))) {
     return;
   }
   ImGui::TableSetupScrollFreeze(0, 1);
-  for (const char* column : {"id", "score", "pistil A (px)", "centre B (px)", "orientation", "tilt", "area"}) {
+  for (const char* column : {"id", "score", "pistil A", "centre B", "orient.", "tilt"}) {
     ImGui::TableSetupColumn(column);
   }
   ImGui::TableHeadersRow();
@@ -128,22 +131,20 @@ void CameraPanel::DrawFlowerTable(PanelContext& context) {
     ImGui::Text("%.2f", f.score);
     ImGui::TableSetColumnIndex(2);
     if (f.pistil_found) {
-      ImGui::Text("%.1f, %.1f", f.pistil.x, f.pistil.y);
+      ImGui::Text("%.0f, %.0f", f.pistil.x, f.pistil.y);
     } else {
       ImGui::TextDisabled("not found");
     }
     ImGui::TableSetColumnIndex(3);
-    ImGui::Text("%.1f, %.1f", f.ellipse.centre.x, f.ellipse.centre.y);
+    ImGui::Text("%.0f, %.0f", f.ellipse.centre.x, f.ellipse.centre.y);
     ImGui::TableSetColumnIndex(4);
     if (std::isfinite(f.orientation_deg)) {
-      ImGui::Text("%.1f deg", f.orientation_deg);
+      ImGui::Text("%.0f", f.orientation_deg);
     } else {
       ImGui::TextDisabled("-");
     }
     ImGui::TableSetColumnIndex(5);
-    ImGui::Text("%.1f deg", f.tilt_deg);
-    ImGui::TableSetColumnIndex(6);
-    ImGui::Text("%d px", f.area_px);
+    ImGui::Text("%.0f", f.tilt_deg);
   }
   ImGui::EndTable();
 }
@@ -162,10 +163,15 @@ void CameraPanel::Draw(PanelContext& context) {
   }
   if (latest) {
     const int flowers = latest->detections ? static_cast<int>(latest->detections->flowers.size()) : 0;
-    ImGui::Text("%s  %dx%d  camera %.1f fps  detection %.1f fps (%.1f ms)  %d flower%s  dropped %lld",
-                stats.description.c_str(), latest->frame.image.cols, latest->frame.image.rows, stats.capture_fps,
-                stats.detect_fps, latest->detect_ms, flowers, flowers == 1 ? "" : "s",
-                static_cast<long long>(stats.frames_dropped));
+    ImGui::Text("%dx%d  camera %.1f fps  detection %.1f fps (%.0f ms)  %d flower%s%s", latest->frame.image.cols,
+                latest->frame.image.rows, stats.capture_fps, stats.detect_fps, latest->detect_ms, flowers,
+                flowers == 1 ? "" : "s", stats.paused ? "  frozen" : stats.stalled ? "  no frames" : "");
+    if (ImGui::IsItemHovered()) {
+      ImGui::SetTooltip("%s\nframes: %lld captured, %lld processed, %lld dropped, %lld timeouts, %lld unreadable",
+                        stats.description.c_str(), static_cast<long long>(stats.frames_captured),
+                        static_cast<long long>(stats.frames_processed), static_cast<long long>(stats.frames_dropped),
+                        static_cast<long long>(stats.timeouts), static_cast<long long>(stats.unreadable));
+    }
     if (!latest->detection_error.empty()) {
       ImGui::TextColored(ImVec4(1.0f, 0.7f, 0.3f, 1.0f), "detection: %s", latest->detection_error.c_str());
     }
@@ -178,8 +184,15 @@ void CameraPanel::Draw(PanelContext& context) {
     uploaded_sequence_ = latest->sequence;
   }
   const bool has_table = latest->detections && !latest->detections->flowers.empty();
+  const float table_rows = std::min<float>(5.5f, has_table ? latest->detections->flowers.size() + 1.5f : 0.0f);
+  const float table_height = has_table ? ImGui::GetTextLineHeightWithSpacing() * table_rows + ImGui::GetStyle().ItemSpacing.y : 0.0f;
   ImVec2 avail = ImGui::GetContentRegionAvail();
-  if (has_table) avail.y -= ImGui::GetTextLineHeightWithSpacing() * 6.5f + ImGui::GetStyle().ItemSpacing.y;
+  // The flower table goes beside the frame when the panel is wide enough, else below it.
+  const float side_table_width = 330.0f * context.fonts.scale;
+  const float frame_aspect = static_cast<float>(frame_texture_.width()) / std::max(1, frame_texture_.height());
+  const bool table_beside = has_table && avail.x - avail.y * frame_aspect > side_table_width;
+  if (has_table && !table_beside) avail.y -= table_height;
+  if (table_beside) avail.x -= side_table_width;
   const bool depth_shown = s.show_depth && depth_texture_.valid();
   ImVec2 image_area = depth_shown ? ImVec2(0.5f * avail.x - 4.0f, avail.y) : avail;
   image_area.y = std::max(image_area.y, 40.0f);
@@ -248,8 +261,15 @@ void CameraPanel::Draw(PanelContext& context) {
     ImGui::Image(depth_texture_.imgui_id(), depth_fit.size);
     ui["depth_rect"] = {depth_fit.origin.x, depth_fit.origin.y, depth_fit.size.x, depth_fit.size.y};
   }
-  ImGui::SetCursorScreenPos(ImVec2(origin.x, origin.y + image_area.y + ImGui::GetStyle().ItemSpacing.y));
-  DrawFlowerTable(context);
+  if (table_beside) {
+    ImGui::SetCursorScreenPos(ImVec2(origin.x + avail.x + 8.0f, origin.y));
+    ImGui::BeginChild("##flower_side", ImVec2(side_table_width - 8.0f, image_area.y));
+    DrawFlowerTable(context);
+    ImGui::EndChild();
+  } else {
+    ImGui::SetCursorScreenPos(ImVec2(origin.x, origin.y + image_area.y + ImGui::GetStyle().ItemSpacing.y));
+    DrawFlowerTable(context);
+  }
 }
 
 }  // namespace anthesis::gui
