@@ -108,3 +108,35 @@ TEST(Controller, FrameBenchmarkReportsQuantiles) {
 
 }  // namespace
 }  // namespace anthesis::gui
+
+namespace anthesis::gui {
+namespace {
+
+TEST(Controller, ClickSelectsTheFlowerUnderTheCursor) {
+  AppState state;
+  Services services;
+  Controller controller(state, {}, services);
+  EXPECT_FALSE(controller.Apply(actions::SelectFlowerAt{10, 10}).ok()) << "nothing detected yet";
+  auto detections = std::make_shared<vision::DetectionResult>();
+  vision::FlowerDetection a;
+  a.id = 1;
+  a.contour = {{100, 100}, {140, 100}, {140, 140}, {100, 140}};
+  vision::FlowerDetection b;
+  b.id = 2;
+  b.contour = {{200, 50}, {260, 50}, {260, 90}, {200, 90}};
+  detections->flowers = {a, b};
+  auto snapshot = std::make_shared<CameraSnapshot>();
+  snapshot->detections = detections;
+  state.camera.latest = snapshot;
+  ASSERT_TRUE(controller.Apply(actions::SelectFlowerAt{120, 120}).ok());
+  EXPECT_EQ(state.selection.flower_id, 1);
+  ASSERT_TRUE(controller.Apply(actions::SelectFlowerAt{230, 70}).ok());
+  EXPECT_EQ(state.selection.flower_id, 2);
+  ASSERT_TRUE(controller.Apply(actions::SelectFlowerAt{263, 70}).ok());
+  EXPECT_EQ(state.selection.flower_id, 2) << "a click just outside an outline still selects it";
+  ASSERT_TRUE(controller.Apply(actions::SelectFlowerAt{400, 400}).ok());
+  EXPECT_EQ(state.selection.flower_id, -1) << "a click on nothing clears the selection";
+}
+
+}  // namespace
+}  // namespace anthesis::gui
