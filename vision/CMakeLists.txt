@@ -11,6 +11,11 @@ set(VISION_2D_SOURCES
 
 # Depth and 3D (issue 3): census/SGM disparity, feature matching, triangulation, flower pose.
 set(VISION_STEREO_SOURCES
+  census.cc
+  disparity.cc
+  disparity_metrics.cc
+  internal/sgm.cc
+  internal/stereo_kernels.cc
 )
 
 anthesis_add_library(NAME vision

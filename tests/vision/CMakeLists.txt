@@ -3,3 +3,11 @@
 # 2D vision (issue 2): executable vision_2d_tests.
 
 # Depth and 3D localisation (issue 3): executable vision_stereo_tests.
+set(VISION_STEREO_TEST_SOURCES
+  census_test.cc
+  disparity_test.cc
+  disparity_metrics_test.cc
+)
+anthesis_add_test(NAME vision_stereo_tests
+  SOURCES ${VISION_STEREO_TEST_SOURCES}
+  DEPS anthesis::vision opencv_imgcodecs)

@@ -1,0 +1,123 @@
+#include "vision/census.h"
+
+#include <array>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "vision/image_checks.h"
+#include "vision/internal/parallel.h"
+#include "vision/internal/stereo_kernels.h"
+
+namespace anthesis::vision {
+
+Status CensusOptions::Validate() const {
+  auto bad = [](const std::string& m) { return MakeError(ErrorCode::kInvalidArgument, m); };
+  if (window_width < 3 || window_width % 2 == 0 || window_height < 3 || window_height % 2 == 0) {
+    return bad("census window must have odd sides of at least 3 (got " + std::to_string(window_width) +
+               "x" + std::to_string(window_height) + ")");
+  }
+  if (BitCount() > 64) {
+    return bad("census window " + std::to_string(window_width) + "x" + std::to_string(window_height) +
+               " needs " + std::to_string(BitCount()) + " bits; descriptors hold 64 (e.g. 9x7)");
+  }
+  if (threads < 0) return bad("census threads must be >= 0");
+  return Status::Ok();
+}
+
+namespace {
+
+// Eight comparisons of the centre row against eight neighbour rows, one bit each, for a row
+// of pixels: written so the compiler vectorises it over x (64 pixels per AVX-512 op).
+void CompareGroup(const uint8_t* centre, const std::array<const uint8_t*, 8>& n, uint8_t mask,
+                  int width, uint8_t* out) {
+  const uint8_t* n0 = n[0];
+  const uint8_t* n1 = n[1];
+  const uint8_t* n2 = n[2];
+  const uint8_t* n3 = n[3];
+  const uint8_t* n4 = n[4];
+  const uint8_t* n5 = n[5];
+  const uint8_t* n6 = n[6];
+  const uint8_t* n7 = n[7];
+  for (int x = 0; x < width; ++x) {
+    const uint8_t c = centre[x];
+    const uint8_t b = static_cast<uint8_t>((c <= n0[x]) | (c <= n1[x]) << 1 | (c <= n2[x]) << 2 |
+                                           (c <= n3[x]) << 3 | (c <= n4[x]) << 4 | (c <= n5[x]) << 5 |
+                                           (c <= n6[x]) << 6 | (c <= n7[x]) << 7);
+    out[x] = b & mask;
+  }
+}
+
+}  // namespace
+
+namespace internal {
+
+void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result) {
+  const int rx = options.window_width / 2;
+  const int ry = options.window_height / 2;
+  const int width = gray.cols;
+  const int height = gray.rows;
+  cv::copyMakeBorder(gray, padded, ry, ry, rx, rx, cv::BORDER_REPLICATE);
+
+  // Neighbour offsets in row-major window order without the centre.
+  std::vector<cv::Point> offsets;
+  for (int dy = -ry; dy <= ry; ++dy) {
+    for (int dx = -rx; dx <= rx; ++dx) {
+      if (dx != 0 || dy != 0) offsets.emplace_back(dx, dy);
+    }
+  }
+  const int groups = static_cast<int>((offsets.size() + 7) / 8);
+
+  result.width = width;
+  result.height = height;
+  result.bit_count = options.BitCount();
+  result.bits.resize(static_cast<size_t>(width) * height);
+
+  ParallelRanges(height, options.threads, [&](int y_begin, int y_end, int) {
+    std::vector<uint8_t> planes(static_cast<size_t>(8) * width, 0);
+    for (int y = y_begin; y < y_end; ++y) {
+      const uint8_t* centre = padded.ptr<uint8_t>(y + ry) + rx;
+      for (int g = 0; g < groups; ++g) {
+        std::array<const uint8_t*, 8> n{};
+        uint8_t mask = 0;
+        for (int j = 0; j < 8; ++j) {
+          const size_t k = static_cast<size_t>(g) * 8 + j;
+          if (k < offsets.size()) {
+            n[j] = padded.ptr<uint8_t>(y + ry + offsets[k].y) + rx + offsets[k].x;
+            mask = static_cast<uint8_t>(mask | (1u << j));
+          } else {
+            n[j] = centre;  // padding comparisons, masked off below
+          }
+        }
+        CompareGroup(centre, n, mask, width, planes.data() + static_cast<size_t>(g) * width);
+      }
+      // Interleave the byte planes: plane g holds bits 8g .. 8g+7 of every descriptor.
+      uint64_t* out = result.bits.data() + static_cast<size_t>(y) * width;
+      const uint8_t* p[8];
+      for (int g = 0; g < 8; ++g) p[g] = planes.data() + static_cast<size_t>(g) * width;
+      for (int x = 0; x < width; ++x) {
+        out[x] = static_cast<uint64_t>(p[0][x]) | static_cast<uint64_t>(p[1][x]) << 8 |
+                 static_cast<uint64_t>(p[2][x]) << 16 | static_cast<uint64_t>(p[3][x]) << 24 |
+                 static_cast<uint64_t>(p[4][x]) << 32 | static_cast<uint64_t>(p[5][x]) << 40 |
+                 static_cast<uint64_t>(p[6][x]) << 48 | static_cast<uint64_t>(p[7][x]) << 56;
+      }
+    }
+  });
+}
+
+}  // namespace internal
+
+Expected<CensusImage> CensusTransform(const cv::Mat& gray, const CensusOptions& options) {
+  ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  ANTHESIS_RETURN_IF_ERROR(CheckImage(gray, CV_8UC1, "census input image"));
+  CensusImage result;
+  cv::Mat padded;
+  try {
+    internal::CensusInto(gray, options, padded, result);
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("census transform failed: ") + e.what());
+  }
+  return result;
+}
+
+}  // namespace anthesis::vision

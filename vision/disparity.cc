@@ -1,0 +1,405 @@
+#include "vision/disparity.h"
+
+#include <algorithm>
+#include <limits>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "calibration/base/timing.h"
+#include "vision/census.h"
+#include "vision/image_checks.h"
+#include "vision/internal/parallel.h"
+#include "vision/internal/sgm.h"
+#include "vision/internal/stereo_kernels.h"
+
+namespace anthesis::vision {
+
+const char* DisparityMethodName(DisparityMethod method) {
+  return method == DisparityMethod::kCensus ? "census" : "sgm";
+}
+
+Expected<DisparityMethod> ParseDisparityMethod(const std::string& name) {
+  if (name == "census") return DisparityMethod::kCensus;
+  if (name == "sgm") return DisparityMethod::kSgm;
+  return MakeError(ErrorCode::kInvalidArgument, "unknown disparity method '" + name + "' (use census or sgm)");
+}
+
+const char* SubpixelFitName(SubpixelFit fit) {
+  switch (fit) {
+    case SubpixelFit::kNone: return "none";
+    case SubpixelFit::kParabola: return "parabola";
+    case SubpixelFit::kEquiangular: return "equiangular";
+  }
+  return "none";
+}
+
+Expected<SubpixelFit> ParseSubpixelFit(const std::string& name) {
+  if (name == "none") return SubpixelFit::kNone;
+  if (name == "parabola") return SubpixelFit::kParabola;
+  if (name == "equiangular") return SubpixelFit::kEquiangular;
+  return MakeError(ErrorCode::kInvalidArgument,
+                   "unknown subpixel fit '" + name + "' (use none, parabola or equiangular)");
+}
+
+DisparityOptions DisparityOptions::PaperCensus(int max_disparity) {
+  DisparityOptions o;
+  o.method = DisparityMethod::kCensus;
+  o.max_disparity = max_disparity;
+  o.aggregation_window = 1;
+  o.subpixel = SubpixelFit::kNone;
+  o.left_right_check = false;
+  o.median_filter = false;
+  return o;
+}
+
+Status DisparityOptions::Validate() const {
+  auto bad = [](const std::string& m) -> Status { return MakeError(ErrorCode::kInvalidArgument, m); };
+  if (max_disparity < 1 || max_disparity >= internal::kMaxDisparities) {
+    return bad("max disparity must be in 1.." + std::to_string(internal::kMaxDisparities - 1) + " (got " +
+               std::to_string(max_disparity) + ")");
+  }
+  ANTHESIS_RETURN_IF_ERROR((CensusOptions{census_width, census_height, threads}.Validate()));
+  if (aggregation_window < 1 || aggregation_window > 15 || aggregation_window % 2 == 0) {
+    return bad("aggregation window must be odd and in 1..15 (got " + std::to_string(aggregation_window) + ")");
+  }
+  if (left_right_tolerance < 0) return bad("left-right tolerance must be >= 0");
+  if (!(uniqueness_ratio >= 0.0 && uniqueness_ratio < 1.0)) return bad("uniqueness ratio must be in [0, 1)");
+  if (sgm_paths != 4 && sgm_paths != 8) {
+    return bad("SGM paths must be 4 or 8 (got " + std::to_string(sgm_paths) + ")");
+  }
+  if (sgm_subpixel_window < 0 || sgm_subpixel_window > 15 ||
+      (sgm_subpixel_window > 0 && sgm_subpixel_window % 2 == 0)) {
+    return bad("SGM subpixel window must be 0 or odd in 1..15 (got " + std::to_string(sgm_subpixel_window) + ")");
+  }
+  if (sgm_p1 < 0 || sgm_p2 < sgm_p1 || sgm_p2 > 1000) {
+    return bad("SGM penalties must satisfy 0 <= P1 <= P2 <= 1000 (got P1 " + std::to_string(sgm_p1) +
+               ", P2 " + std::to_string(sgm_p2) + ")");
+  }
+  if (threads < 0) return bad("threads must be >= 0");
+  return Status::Ok();
+}
+
+double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
+  if (disparity.empty() || disparity.type() != CV_32FC1) return 0.0;
+  size_t valid = 0;
+  size_t total = 0;
+  for (int y = 0; y < disparity.rows; ++y) {
+    const float* d = disparity.ptr<float>(y);
+    const uint8_t* m = mask.empty() ? nullptr : mask.ptr<uint8_t>(y);
+    for (int x = 0; x < disparity.cols; ++x) {
+      if (m != nullptr && m[x] == 0) continue;
+      ++total;
+      if (std::isfinite(d[x])) ++valid;
+    }
+  }
+  return total == 0 ? 0.0 : static_cast<double>(valid) / static_cast<double>(total);
+}
+
+namespace {
+
+void ReverseRows(const CensusImage& census, std::vector<uint64_t>& reversed) {
+  reversed.resize(census.bits.size());
+  for (int y = 0; y < census.height; ++y) {
+    const uint64_t* src = census.Row(y);
+    uint64_t* dst = reversed.data() + static_cast<size_t>(y) * census.width;
+    for (int x = 0; x < census.width; ++x) dst[x] = src[census.width - 1 - x];
+  }
+}
+
+internal::WinnerOptions WinnerFrom(const DisparityOptions& o, int num_disparities) {
+  internal::WinnerOptions w;
+  w.num_disparities = num_disparities;
+  w.subpixel = o.subpixel;
+  w.left_right_check = o.left_right_check;
+  w.left_right_tolerance = o.left_right_tolerance;
+  w.uniqueness_ratio = o.uniqueness_ratio;
+  return w;
+}
+
+}  // namespace
+
+namespace internal {
+
+// Scratch of the local method for one band of rows.
+struct LocalBandBuffers {
+  CostWindow window;  // the cost rows inside the vertical window and their sums
+  std::vector<uint16_t> box;
+  WinnerScratch winner;
+};
+
+// All the memory one disparity computation needs, kept between calls.
+struct DisparityWorkspace {
+  cv::Mat gray_left;
+  cv::Mat gray_right;
+  cv::Mat padded;
+  CensusImage census_left;
+  CensusImage census_right;
+  std::vector<uint64_t> right_reversed;
+  LocalBandBuffers bands[2];
+  SgmWorkspace sgm;
+  WinnerScratch sgm_winner[2];
+};
+
+}  // namespace internal
+
+namespace {
+
+// Local method: box-aggregated Hamming costs, winner-takes-all. Rows are split into bands,
+// one per worker; each band slides a vertical window of cost rows and a horizontal box.
+void CensusLocal(internal::DisparityWorkspace& ws, const DisparityOptions& options, int num_disparities,
+                 int threads, cv::Mat& disparity) {
+  const CensusImage& left = ws.census_left;
+  const int w = left.width;
+  const int h = left.height;
+  const int stride = internal::CostStride(num_disparities);
+  const int r = options.aggregation_window / 2;
+  const internal::WinnerOptions winner = WinnerFrom(options, num_disparities);
+  const size_t row_size = static_cast<size_t>(w) * stride;
+
+  internal::ParallelRanges(h, std::min(threads, 2), [&](int y_begin, int y_end, int worker) {
+    internal::LocalBandBuffers& b = ws.bands[worker];
+    b.window.Start(left, ws.right_reversed, num_disparities, r, y_begin, 1);
+    b.box.resize(row_size);
+    for (int y = y_begin; y < y_end; ++y) {
+      const uint16_t* vertical = b.window.Vertical();
+      // Horizontal box over the vertical sums, borders replicated.
+      if (r == 0) {
+        std::copy(vertical, vertical + row_size, b.box.begin());
+      } else {
+        uint16_t* __restrict acc = b.box.data();
+        std::fill(acc, acc + stride, uint16_t{0});
+        for (int k = -r; k <= r; ++k) {
+          const uint16_t* v = vertical + static_cast<size_t>(std::clamp(k, 0, w - 1)) * stride;
+          for (int d = 0; d < stride; ++d) acc[d] = static_cast<uint16_t>(acc[d] + v[d]);
+        }
+        for (int x = 1; x < w; ++x) {
+          const uint16_t* __restrict before = b.box.data() + static_cast<size_t>(x - 1) * stride;
+          uint16_t* __restrict out = b.box.data() + static_cast<size_t>(x) * stride;
+          const uint16_t* __restrict add = vertical + static_cast<size_t>(std::min(x + r, w - 1)) * stride;
+          const uint16_t* __restrict sub = vertical + static_cast<size_t>(std::max(x - r - 1, 0)) * stride;
+          for (int d = 0; d < stride; ++d) out[d] = static_cast<uint16_t>(before[d] + add[d] - sub[d]);
+        }
+      }
+      internal::SelectDisparityRow(b.box.data(), w, stride, winner, b.winner, disparity.ptr<float>(y));
+      if (y + 1 < y_end) b.window.Advance();
+    }
+  });
+}
+
+void Sgm(internal::DisparityWorkspace& ws, const DisparityOptions& options, int num_disparities, int threads,
+         cv::Mat& disparity) {
+  internal::SgmParams params;
+  params.num_disparities = num_disparities;
+  params.paths = options.sgm_paths;
+  params.p1 = options.sgm_p1;
+  params.p2 = options.sgm_p2;
+  params.local_radius = options.sgm_subpixel_window > 0 ? options.sgm_subpixel_window / 2 : -1;
+  params.threads = threads;
+  const internal::WinnerOptions winner = WinnerFrom(options, num_disparities);
+  const int stride = internal::CostStride(num_disparities);
+  const int width = ws.census_left.width;
+  const int local_radius = std::max(params.local_radius, 0);
+  internal::SgmAggregate(ws.census_left, ws.right_reversed, params, ws.sgm,
+                         [&](int y, const uint16_t* sums, const uint16_t* local_vertical, int worker) {
+                           internal::SelectDisparityRow(sums, width, stride, winner, ws.sgm_winner[worker],
+                                                        disparity.ptr<float>(y), local_vertical, local_radius);
+                         });
+}
+
+// Background filling along rows: an invalid run takes the smaller of the valid disparities
+// at its two ends (one end when it touches the border); rows with no valid pixel stay invalid.
+void FillInvalid(cv::Mat& disparity) {
+  for (int y = 0; y < disparity.rows; ++y) {
+    float* d = disparity.ptr<float>(y);
+    const int w = disparity.cols;
+    int x = 0;
+    while (x < w) {
+      if (std::isfinite(d[x])) {
+        ++x;
+        continue;
+      }
+      const int start = x;
+      while (x < w && !std::isfinite(d[x])) ++x;
+      const float left = start > 0 ? d[start - 1] : std::numeric_limits<float>::infinity();
+      const float right = x < w ? d[x] : std::numeric_limits<float>::infinity();
+      const float fill = std::min(left, right);
+      if (std::isfinite(fill)) std::fill(d + start, d + x, fill);
+    }
+  }
+}
+
+// Disparity of two grey images of the same size (no range check against the width: pixels
+// closer than d to the left border simply have fewer candidates).
+DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
+                              const DisparityOptions& options, int threads) {
+  DisparityResult result;
+  Stopwatch stage;
+  const CensusOptions census_options{options.census_width, options.census_height, threads};
+  internal::CensusInto(left, census_options, ws.padded, ws.census_left);
+  internal::CensusInto(right, census_options, ws.padded, ws.census_right);
+  ReverseRows(ws.census_right, ws.right_reversed);
+  result.timings.census_ms = stage.ElapsedMs();
+
+  stage.Restart();
+  const int n = std::min(options.max_disparity + 1, left.cols);
+  result.disparity.create(left.size(), CV_32FC1);
+  if (options.method == DisparityMethod::kCensus) {
+    CensusLocal(ws, options, n, threads, result.disparity);
+  } else {
+    Sgm(ws, options, n, threads, result.disparity);
+  }
+  result.timings.matching_ms = stage.ElapsedMs();
+
+  stage.Restart();
+  if (options.median_filter) {
+    cv::Mat filtered;
+    cv::medianBlur(result.disparity, filtered, 3);
+    result.disparity = filtered;
+  }
+  if (options.fill_invalid) FillInvalid(result.disparity);
+  result.timings.postprocess_ms = stage.ElapsedMs();
+  return result;
+}
+
+Status CheckPair(const cv::Mat& left, const cv::Mat& right) {
+  if (left.empty()) return MakeError(ErrorCode::kInvalidArgument, "left image is empty");
+  if (right.empty()) return MakeError(ErrorCode::kInvalidArgument, "right image is empty");
+  for (const auto& [image, what] : {std::pair{&left, "left image"}, std::pair{&right, "right image"}}) {
+    if (image->type() != CV_8UC1 && image->type() != CV_8UC3) {
+      return MakeError(ErrorCode::kUnsupported, std::string(what) + " has type " + TypeName(image->type()) +
+                                                    ", expected 8UC1 grey or 8UC3 BGR");
+    }
+  }
+  if (left.type() != right.type()) {
+    return MakeError(ErrorCode::kInvalidArgument, "left and right images differ in type: " +
+                                                      TypeName(left.type()) + " vs " + TypeName(right.type()));
+  }
+  return CheckSameSize(left, right, "left and right images");
+}
+
+// Grey version of an 8-bit image, converted into `storage` when it is BGR.
+const cv::Mat& Gray(const cv::Mat& image, cv::Mat& storage) {
+  if (image.type() == CV_8UC1) return image;
+  cv::cvtColor(image, storage, cv::COLOR_BGR2GRAY);
+  return storage;
+}
+
+}  // namespace
+
+StereoMatcher::StereoMatcher(const DisparityOptions& options) : options_(options) {}
+StereoMatcher::StereoMatcher(StereoMatcher&&) noexcept = default;
+StereoMatcher& StereoMatcher::operator=(StereoMatcher&&) noexcept = default;
+StereoMatcher::~StereoMatcher() = default;
+
+Expected<StereoMatcher> StereoMatcher::Create(const DisparityOptions& options) {
+  ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  return StereoMatcher(options);
+}
+
+internal::DisparityWorkspace& StereoMatcher::Workspace(size_t index) {
+  while (workspaces_.size() <= index) workspaces_.push_back(std::make_unique<internal::DisparityWorkspace>());
+  return *workspaces_[index];
+}
+
+Expected<DisparityResult> StereoMatcher::Compute(const cv::Mat& left, const cv::Mat& right) {
+  Stopwatch total;
+  ANTHESIS_RETURN_IF_ERROR(CheckPair(left, right));
+  if (options_.max_disparity >= left.cols) {
+    return MakeError(ErrorCode::kInvalidArgument, "max disparity " + std::to_string(options_.max_disparity) +
+                                                      " is not smaller than the image width " +
+                                                      std::to_string(left.cols));
+  }
+  try {
+    internal::DisparityWorkspace& ws = Workspace(0);
+    const cv::Mat& gl = Gray(left, ws.gray_left);
+    const cv::Mat& gr = Gray(right, ws.gray_right);
+    DisparityResult result = ComputeOnGray(ws, gl, gr, options_, options_.threads);
+    result.density = DisparityDensity(result.disparity);
+    result.timings.total_ms = total.ElapsedMs();
+    return result;
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("disparity failed: ") + e.what());
+  }
+}
+
+Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, const cv::Mat& right,
+                                                       const std::vector<cv::Rect>& rois) {
+  Stopwatch total;
+  ANTHESIS_RETURN_IF_ERROR(CheckPair(left, right));
+  const cv::Rect image(0, 0, left.cols, left.rows);
+  std::vector<cv::Rect> clipped;
+  for (const cv::Rect& roi : rois) {
+    const cv::Rect c = roi & image;
+    if (c.empty()) {
+      return MakeError(ErrorCode::kInvalidArgument, "ROI " + std::to_string(roi.x) + "," + std::to_string(roi.y) +
+                                                        " " + std::to_string(roi.width) + "x" +
+                                                        std::to_string(roi.height) + " is empty or outside the image");
+    }
+    clipped.push_back(c);
+  }
+  // Context around each ROI: the census and aggregation windows, a run-in for SGM paths, and
+  // the disparity range to the left (where the right-image matches are).
+  const int run_in = options_.method == DisparityMethod::kSgm ? 16 : 0;
+  const int context_x = options_.census_width / 2 + options_.aggregation_window / 2 + 2 + run_in;
+  const int context_y = options_.census_height / 2 + options_.aggregation_window / 2 + 2 + run_in;
+
+  DisparityResult result;
+  result.disparity = cv::Mat(left.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
+  cv::Mat roi_mask(left.size(), CV_8UC1, cv::Scalar(0));
+  std::vector<DisparityResult> parts(clipped.size());
+  std::vector<cv::Rect> crops(clipped.size());
+  for (size_t i = 0; i < clipped.size(); ++i) {
+    const cv::Rect& c = clipped[i];
+    const int x0 = std::max(0, c.x - options_.max_disparity - context_x);
+    const int x1 = std::min(left.cols, c.x + c.width + context_x);
+    const int y0 = std::max(0, c.y - context_y);
+    const int y1 = std::min(left.rows, c.y + c.height + context_y);
+    crops[i] = cv::Rect(x0, y0, x1 - x0, y1 - y0);
+    roi_mask(c).setTo(255);
+  }
+  try {
+    // Several ROIs: one ROI at a time per worker; a single ROI: split it between the workers.
+    const bool several = clipped.size() > 1;
+    const int workers = several ? internal::WorkerCount(options_.threads, static_cast<int>(clipped.size())) : 1;
+    Workspace(static_cast<size_t>(workers - 1));  // one workspace per worker
+    const cv::Mat& gl = Gray(left, workspaces_[0]->gray_left);
+    const cv::Mat& gr = Gray(right, workspaces_[0]->gray_right);
+    internal::ParallelRanges(static_cast<int>(clipped.size()), workers, [&](int begin, int end, int worker) {
+      internal::DisparityWorkspace& ws = *workspaces_[static_cast<size_t>(worker)];
+      for (int i = begin; i < end; ++i) {
+        parts[i] = ComputeOnGray(ws, gl(crops[i]), gr(crops[i]), options_, several ? 1 : options_.threads);
+      }
+    });
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("disparity failed: ") + e.what());
+  }
+  for (size_t i = 0; i < clipped.size(); ++i) {
+    const cv::Rect& c = clipped[i];
+    const cv::Rect local(c.x - crops[i].x, c.y - crops[i].y, c.width, c.height);
+    parts[i].disparity(local).copyTo(result.disparity(c));
+    result.timings.census_ms += parts[i].timings.census_ms;
+    result.timings.matching_ms += parts[i].timings.matching_ms;
+    result.timings.postprocess_ms += parts[i].timings.postprocess_ms;
+  }
+  result.density = DisparityDensity(result.disparity, roi_mask);
+  result.timings.total_ms = total.ElapsedMs();
+  return result;
+}
+
+Expected<DisparityResult> ComputeDisparity(const cv::Mat& left, const cv::Mat& right,
+                                           const DisparityOptions& options) {
+  auto matcher = StereoMatcher::Create(options);
+  if (!matcher.ok()) return matcher.error();
+  return matcher->Compute(left, right);
+}
+
+Expected<DisparityResult> ComputeDisparityInRois(const cv::Mat& left, const cv::Mat& right,
+                                                 const std::vector<cv::Rect>& rois,
+                                                 const DisparityOptions& options) {
+  auto matcher = StereoMatcher::Create(options);
+  if (!matcher.ok()) return matcher.error();
+  return matcher->ComputeInRois(left, right, rois);
+}
+
+}  // namespace anthesis::vision

@@ -1,0 +1,45 @@
+// Splitting work between the machine's cores. Uses OpenCV's persistent thread pool
+// (cv::parallel_for_), so repeated calls pay no thread start-up. Tasks handed to RunWorkers
+// must be independent: the pool may run them one after the other.
+#pragma once
+
+#include <algorithm>
+#include <functional>
+#include <thread>
+
+#include <opencv2/core.hpp>
+
+namespace anthesis::vision::internal {
+
+// Number of workers to use for `requested` threads (0 = all cores), never more than `jobs`.
+inline int WorkerCount(int requested, int jobs) {
+  int n = requested > 0 ? requested : static_cast<int>(std::thread::hardware_concurrency());
+  return std::clamp(n, 1, std::max(jobs, 1));
+}
+
+// Runs task(worker) for worker = 0 .. workers-1, in parallel where the pool allows, and waits.
+inline void RunWorkers(int workers, const std::function<void(int worker)>& task) {
+  if (workers <= 1) {
+    task(0);
+    return;
+  }
+  cv::parallel_for_(
+      cv::Range(0, workers),
+      [&](const cv::Range& range) {
+        for (int w = range.start; w < range.end; ++w) task(w);
+      },
+      workers);
+}
+
+// Splits [0, count) into `workers` contiguous chunks and runs body(begin, end, worker) on each.
+inline void ParallelRanges(int count, int requested_threads,
+                           const std::function<void(int begin, int end, int worker)>& body) {
+  const int workers = WorkerCount(requested_threads, count);
+  RunWorkers(workers, [&](int w) {
+    const int begin = static_cast<int>(static_cast<long>(count) * w / workers);
+    const int end = static_cast<int>(static_cast<long>(count) * (w + 1) / workers);
+    if (begin < end) body(begin, end, w);
+  });
+}
+
+}  // namespace anthesis::vision::internal

@@ -1,0 +1,62 @@
+// Semi-global aggregation (Hirschmueller 2008) of census Hamming costs along 4 or 8 paths.
+// Two passes: the forward one (paths from the left and from above) and the backward one
+// (from the right and from below). With two workers they run at the same time from opposite
+// ends, each storing its half of the aggregated volume, and then finish the other half on the
+// fly, so no worker ever waits for the other inside a phase.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "vision/census.h"
+#include "vision/internal/stereo_kernels.h"
+
+namespace anthesis::vision::internal {
+
+struct SgmParams {
+  int num_disparities = 64;
+  int paths = 8;  // 4 or 8
+  int p1 = 7;
+  int p2 = 100;
+  int local_radius = 2;  // radius of the box of local costs handed to finish_row (-1 = none)
+  int threads = 2;
+};
+
+// Path costs of one row: per pixel a padded vector of path costs and its minimum.
+struct SgmPathRow {
+  int lstride = 0;
+  std::vector<int16_t> values;
+  std::vector<int16_t> minima;
+};
+
+// What one pass keeps between rows.
+struct SgmPassBuffers {
+  std::vector<uint8_t> costs;
+  std::vector<int16_t> zero;
+  SgmPathRow horizontal[2];
+  SgmPathRow vertical[2];
+  SgmPathRow diagonal_minus[2];
+  SgmPathRow diagonal_plus[2];
+};
+
+// Memory of one SGM run, kept by the caller so repeated runs allocate nothing.
+struct SgmWorkspace {
+  SgmPassBuffers forward;
+  SgmPassBuffers backward;
+  std::vector<uint16_t> stored;   // per row, the sums of the pass that reached it first
+  std::vector<uint16_t> sums[2];  // one row per worker
+  CostWindow windows[2];          // cost rows of the finishing phase, one per worker
+};
+
+// Called once per row with the summed path costs sums[x * CostStride(n) + d] and, when
+// params.local_radius >= 0, the column sums of the raw costs over rows y - r .. y + r (same
+// layout); `worker` is 0 or 1, for per-worker scratch.
+using SgmRowCallback =
+    std::function<void(int y, const uint16_t* sums, const uint16_t* local_vertical, int worker)>;
+
+// Aggregates the costs of left vs right (right_reversed: each row of the right census reversed).
+void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_reversed,
+                  const SgmParams& params, SgmWorkspace& workspace, const SgmRowCallback& finish_row);
+
+}  // namespace anthesis::vision::internal

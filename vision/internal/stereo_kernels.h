@@ -1,0 +1,88 @@
+// Hot loops shared by the census and SGM disparity modes: rows of Hamming costs, a sliding
+// vertical window of them, and the winner-takes-all of one row of aggregated costs (subpixel,
+// uniqueness, left-right check). Cost rows are laid out [x][d] with a per-pixel stride that is
+// a multiple of 16 and >= the number of disparities, so the compiler vectorises over d.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vision/census.h"
+#include "vision/disparity.h"
+
+namespace anthesis::vision::internal {
+
+// Costs and disparities are packed as (cost << kDisparityBits | d) so one vectorised min finds
+// both; this bounds the number of disparities.
+inline constexpr int kDisparityBits = 10;
+inline constexpr int kMaxDisparities = 1 << kDisparityBits;
+
+inline int RoundUp(int value, int multiple) { return (value + multiple - 1) / multiple * multiple; }
+// Entries per pixel in cost rows.
+inline int CostStride(int num_disparities) { return RoundUp(num_disparities, 16); }
+
+// Census transform into `result` (its memory reused), with `padded` as scratch. Inputs are
+// already validated.
+void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result);
+
+// costs[x * stride + d] = Hamming(left[x], right[x - d]) for d <= x, `invalid_cost` for d > x
+// (no right pixel), d in [0, num_disparities). `right_reversed[i]` = right[width - 1 - i], so
+// the right descriptors for increasing d are contiguous.
+void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
+                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs);
+
+// The Hamming cost rows y - r .. y + r (rows clamped to the image) and their sum, sliding up or
+// down the image one row at a time. Memory is kept between uses.
+class CostWindow {
+ public:
+  // Starts at row y; `step` (+1 or -1) is the direction Advance() moves in.
+  void Start(const CensusImage& left, const std::vector<uint64_t>& right_reversed, int num_disparities,
+             int radius, int y, int step);
+  void Advance();
+  int y() const { return y_; }
+  const uint8_t* Centre() const { return Slot(y_); }  // the costs of row y
+  const uint16_t* Vertical() const { return vertical_.data(); }  // sum over the window
+
+ private:
+  uint8_t* Slot(int k) const;
+  void Compute(int k);
+
+  const CensusImage* left_ = nullptr;
+  const std::vector<uint64_t>* right_reversed_ = nullptr;
+  int n_ = 0;
+  int stride_ = 0;
+  int radius_ = 0;
+  int y_ = 0;
+  int step_ = 1;
+  uint8_t invalid_cost_ = 0;
+  mutable std::vector<uint8_t> ring_;
+  std::vector<uint16_t> vertical_;
+};
+
+// What the winner-takes-all keeps of the options.
+struct WinnerOptions {
+  int num_disparities = 64;
+  SubpixelFit subpixel = SubpixelFit::kEquiangular;
+  bool left_right_check = true;
+  int left_right_tolerance = 1;
+  double uniqueness_ratio = 0.0;
+};
+
+// Per-thread scratch for SelectDisparityRow.
+struct WinnerScratch {
+  std::vector<uint32_t> right_best;    // packed (cost << kDisparityBits | d) per right pixel, reversed
+  std::vector<uint16_t> left_best;     // integer disparity per left pixel
+  std::vector<uint32_t> packed_index;  // d, or all ones for padding disparities
+};
+
+// Disparities of one row from aggregated costs agg[x * stride + d] (entries num_disparities ..
+// stride - 1 are ignored): writes disparity_row[x] in px, +inf where invalid. The subpixel fit
+// uses agg itself, or, when `local_vertical` is given, box sums of local costs over
+// x - local_radius .. x + local_radius of those column sums (same layout as agg).
+void SelectDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
+                        WinnerScratch& scratch, float* disparity_row,
+                        const uint16_t* local_vertical = nullptr, int local_radius = 0);
+
+}  // namespace anthesis::vision::internal
