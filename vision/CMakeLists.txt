@@ -14,9 +14,13 @@ set(VISION_STEREO_SOURCES
   census.cc
   disparity.cc
   disparity_metrics.cc
+  disparity_visual.cc
   internal/sgm.cc
   internal/stereo_kernels.cc
 )
+# GCC 12's AVX-512 intrinsics trip a false -Wmaybe-uninitialized (GCC bug 105593, fixed in 13).
+set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc PROPERTIES
+  COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 
 anthesis_add_library(NAME vision
   SOURCES ${VISION_COMMON_SOURCES} ${VISION_2D_SOURCES} ${VISION_STEREO_SOURCES}

@@ -11,6 +11,8 @@ void RegisterAllCommands(CLI::App& app) {
   // 2D vision and the simulated scene (issue 2).
 
   // Depth and 3D localisation (issue 3).
+  RegisterDisparityCommand(app);
+  RegisterBenchStereoCommand(*bench);
 
   // Calibration (issue 4).
 

@@ -13,6 +13,8 @@ void RegisterVersionCommand(CLI::App& app);
 // 2D vision and the simulated scene (issue 2).
 
 // Depth and 3D localisation (issue 3).
+void RegisterDisparityCommand(CLI::App& app);
+void RegisterBenchStereoCommand(CLI::App& bench);
 
 // Calibration (issue 4).
 

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+#include <immintrin.h>
+#endif
+
 #include "vision/internal/parallel.h"
 
 namespace anthesis::vision::internal {
@@ -33,15 +37,100 @@ inline int16_t PathStep(const uint8_t* __restrict c, const int16_t* __restrict p
   return m;
 }
 
-void InitPathRow(SgmPathRow& row, int width, int n) {
-  row.lstride = RoundUp(n + 2, 16);
-  row.values.assign(static_cast<size_t>(width) * row.lstride, kInfinity);
+void InitPathRow(SgmPathRow& row, int width, int lstride, int offset) {
+  row.lstride = lstride;
+  row.offset = offset;
+  row.values.assign(static_cast<size_t>(width) * lstride, kInfinity);
   row.minima.assign(static_cast<size_t>(width), 0);
 }
 
 inline int16_t* PathAt(SgmPathRow& row, int x) {
-  return row.values.data() + static_cast<size_t>(x) * row.lstride + 1;
+  return row.values.data() + static_cast<size_t>(x) * row.lstride + row.offset;
 }
+
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+
+// AVX-512 version for up to 32 * kBlocks disparities: 32 path costs per register, the
+// along-the-row path kept in registers (reloading it would stall on store forwarding every
+// pixel), lanes beyond n held at infinity so the disparity range stays exact.
+template <int kBlocks>
+class Avx512Row {
+ public:
+  Avx512Row(int n, int p1, int p2)
+      : p1_(_mm512_set1_epi16(static_cast<int16_t>(p1))),
+        p2_(_mm512_set1_epi16(static_cast<int16_t>(p2))),
+        inf_(_mm512_set1_epi16(kInfinity)) {
+    const int tail = n - 32 * (kBlocks - 1);
+    tail_ = tail >= 32 ? 0xFFFFFFFFu : ((1u << tail) - 1u);
+    alignas(64) int16_t left[32];
+    alignas(64) int16_t right[32];
+    for (int i = 0; i < 32; ++i) {
+      left[i] = static_cast<int16_t>(i == 0 ? 32 + 31 : i - 1);   // lane i takes lane i - 1
+      right[i] = static_cast<int16_t>(i == 31 ? 32 + 0 : i + 1);  // lane i takes lane i + 1
+    }
+    shift_left_ = _mm512_load_si512(left);
+    shift_right_ = _mm512_load_si512(right);
+  }
+
+  // Minimum of the lanes (all in 0 .. kInfinity), as a scalar.
+  static int16_t Min(__m512i m) {
+    const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_castsi512_si256(_mm512_shuffle_i64x2(m, m, 0xEE)));
+    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
+    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  }
+
+  // v = C + min(P, min(L, R) + P1, min_prev + P2) - min_prev, lanes >= n at infinity.
+  __m512i Step(__m512i c, __m512i p, __m512i l, __m512i r, __m512i prev_min, __m512i jump, int block) const {
+    const __m512i t = _mm512_add_epi16(_mm512_min_epi16(l, r), p1_);
+    const __m512i best = _mm512_min_epi16(_mm512_min_epi16(p, jump), t);
+    const __m512i v = _mm512_add_epi16(_mm512_sub_epi16(best, prev_min), c);
+    return block == kBlocks - 1 ? _mm512_mask_blend_epi16(tail_, inf_, v) : v;
+  }
+
+  // A path whose predecessor is in memory (previous row): writes cur, adds into sums.
+  int16_t FromMemory(const __m512i* c, const int16_t* prev, int16_t prev_min_scalar, int16_t* cur,
+                     __m512i* sums) const {
+    const __m512i prev_min = _mm512_set1_epi16(prev_min_scalar);
+    const __m512i jump = _mm512_add_epi16(prev_min, p2_);
+    __m512i m = inf_;
+    for (int b = 0; b < kBlocks; ++b) {
+      const int16_t* q = prev + 32 * b;
+      const __m512i v = Step(c[b], _mm512_loadu_si512(q), _mm512_loadu_si512(q - 1), _mm512_loadu_si512(q + 1),
+                             prev_min, jump, b);
+      _mm512_storeu_si512(cur + 32 * b, v);
+      sums[b] = _mm512_add_epi16(sums[b], v);
+      m = _mm512_min_epu16(m, v);
+    }
+    return Min(m);
+  }
+
+  // The along-the-row path: h holds the previous pixel's costs and becomes this pixel's.
+  int16_t InRegisters(const __m512i* c, __m512i* h, int16_t prev_min_scalar, __m512i* sums) const {
+    const __m512i prev_min = _mm512_set1_epi16(prev_min_scalar);
+    const __m512i jump = _mm512_add_epi16(prev_min, p2_);
+    __m512i next[kBlocks];
+    __m512i m = inf_;
+    for (int b = 0; b < kBlocks; ++b) {
+      const __m512i l = _mm512_permutex2var_epi16(h[b], shift_left_, b == 0 ? inf_ : h[b - 1]);
+      const __m512i r = _mm512_permutex2var_epi16(h[b], shift_right_, b == kBlocks - 1 ? inf_ : h[b + 1]);
+      next[b] = Step(c[b], h[b], l, r, prev_min, jump, b);
+      sums[b] = next[b];  // the first path of the pixel
+      m = _mm512_min_epu16(m, next[b]);
+    }
+    for (int b = 0; b < kBlocks; ++b) h[b] = next[b];
+    return Min(m);
+  }
+
+ private:
+  __m512i p1_;
+  __m512i p2_;
+  __m512i inf_;
+  __m512i shift_left_;
+  __m512i shift_right_;
+  __mmask32 tail_ = 0;
+};
+
+#endif
 
 // One aggregation pass over the rows in order (forward: top to bottom, pixels left to right;
 // backward: bottom to top, right to left). Its buffers hold the previous row between calls.
@@ -51,24 +140,43 @@ class SgmPass {
       : width_(width), params_(params), forward_(forward), b_(buffers) {
     const int n = params.num_disparities;
     stride_ = CostStride(n);
+    blocks_ = (n + 31) / 32;
+    const bool vector_layout = kHaveAvx512 && blocks_ <= 4 && !params.portable;
+    const int lstride = vector_layout ? 32 * (blocks_ + 1) : RoundUp(n + 2, 16);
+    const int offset = vector_layout ? 16 : 1;
     b_.costs.resize(static_cast<size_t>(width) * stride_);
-    b_.zero.assign(static_cast<size_t>(RoundUp(n + 2, 16)), 0);
-    InitPathRow(b_.horizontal[0], 1, n);
-    InitPathRow(b_.horizontal[1], 1, n);
+    b_.zero.assign(static_cast<size_t>(lstride), 0);
+    InitPathRow(b_.horizontal[0], 1, lstride, offset);
+    InitPathRow(b_.horizontal[1], 1, lstride, offset);
     for (int k = 0; k < 2; ++k) {
-      InitPathRow(b_.vertical[k], width, n);
+      InitPathRow(b_.vertical[k], width, lstride, offset);
       if (params.paths == 8) {
-        InitPathRow(b_.diagonal_minus[k], width, n);
-        InitPathRow(b_.diagonal_plus[k], width, n);
+        InitPathRow(b_.diagonal_minus[k], width, lstride, offset);
+        InitPathRow(b_.diagonal_plus[k], width, lstride, offset);
       }
     }
+    zero_offset_ = offset;
   }
 
   uint8_t* CostBuffer() { return b_.costs.data(); }
 
   // Aggregates the next row (rows must come in pass order) from its costs c[x * stride + d]
-  // into sums[x * stride + d].
-  void ProcessRow(const uint8_t* costs, uint16_t* sums) {
+  // into sums[x * stride + d], plus add[x * stride + d] when `add` is given.
+  void ProcessRow(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+    switch (params_.portable ? 0 : blocks_) {
+      case 1: return ProcessRowAvx512<1>(costs, sums, add);
+      case 2: return ProcessRowAvx512<2>(costs, sums, add);
+      case 3: return ProcessRowAvx512<3>(costs, sums, add);
+      case 4: return ProcessRowAvx512<4>(costs, sums, add);
+      default: break;
+    }
+#endif
+    ProcessRowPortable(costs, sums, add);
+  }
+
+ private:
+  void ProcessRowPortable(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     const int w = width_;
     const int n = params_.num_disparities;
     const int p1 = params_.p1;
@@ -76,7 +184,7 @@ class SgmPass {
     const int prev = row_count_ % 2;
     const int cur = 1 - prev;
     const bool first_row = row_count_ == 0;
-    const int16_t* zero = b_.zero.data() + 1;
+    const int16_t* zero = b_.zero.data() + zero_offset_;
     const bool eight = params_.paths == 8;
     SgmPathRow* vertical = b_.vertical;
     SgmPathRow* dminus = b_.diagonal_minus;
@@ -106,16 +214,69 @@ class SgmPass {
             PathStep<false>(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
                             has_plus ? dplus[prev].minima[x + 1] : 0, n, p1, p2, PathAt(dplus[cur], x), s);
       }
+      if (add != nullptr) {
+        const uint16_t* __restrict o = add + static_cast<size_t>(x) * stride_;
+        for (int d = 0; d < n; ++d) s[d] = static_cast<uint16_t>(s[d] + o[d]);
+      }
     }
     ++row_count_;
   }
 
- private:
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  template <int kBlocks>
+  void ProcessRowAvx512(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
+    const Avx512Row<kBlocks> k(params_.num_disparities, params_.p1, params_.p2);
+    const int w = width_;
+    const int prev = row_count_ % 2;
+    const int cur = 1 - prev;
+    const bool first_row = row_count_ == 0;
+    const int16_t* zero = b_.zero.data() + zero_offset_;
+    const bool eight = params_.paths == 8;
+    SgmPathRow* vertical = b_.vertical;
+    SgmPathRow* dminus = b_.diagonal_minus;
+    SgmPathRow* dplus = b_.diagonal_plus;
+    __m512i h[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) h[b] = _mm512_setzero_si512();  // before the first pixel: L = C
+    int16_t h_min = 0;
+
+    for (int i = 0; i < w; ++i) {
+      const int x = forward_ ? i : w - 1 - i;
+      const uint8_t* cp = costs + static_cast<size_t>(x) * stride_;
+      __m512i c[kBlocks];
+      __m512i s[kBlocks];
+      for (int b = 0; b < kBlocks; ++b) {
+        c[b] = _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(cp + 32 * b)));
+      }
+      h_min = k.InRegisters(c, h, h_min, s);
+      vertical[cur].minima[x] =
+          k.FromMemory(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : vertical[prev].minima[x],
+                       PathAt(vertical[cur], x), s);
+      if (eight) {
+        const bool has_minus = !first_row && x > 0;
+        const bool has_plus = !first_row && x + 1 < w;
+        dminus[cur].minima[x] = k.FromMemory(c, has_minus ? PathAt(dminus[prev], x - 1) : zero,
+                                             has_minus ? dminus[prev].minima[x - 1] : 0, PathAt(dminus[cur], x), s);
+        dplus[cur].minima[x] = k.FromMemory(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
+                                            has_plus ? dplus[prev].minima[x + 1] : 0, PathAt(dplus[cur], x), s);
+      }
+      uint16_t* out = sums + static_cast<size_t>(x) * stride_;
+      if (add != nullptr) {
+        const uint16_t* o = add + static_cast<size_t>(x) * stride_;
+        for (int b = 0; b < kBlocks; ++b) s[b] = _mm512_add_epi16(s[b], _mm512_loadu_si512(o + 32 * b));
+      }
+      for (int b = 0; b < kBlocks; ++b) _mm512_storeu_si512(out + 32 * b, s[b]);
+    }
+    ++row_count_;
+  }
+#endif
+
   int width_;
   SgmParams params_;
   bool forward_;
   SgmPassBuffers& b_;
   int stride_ = 0;
+  int blocks_ = 0;
+  int zero_offset_ = 1;
   int row_count_ = 0;
 };
 
@@ -142,7 +303,7 @@ void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_re
     for (int y = begin; y != end; y += step) {
       HammingCostRow(left.Row(y), right_reversed.data() + static_cast<size_t>(y) * w, w, n, stride, invalid_cost,
                      pass.CostBuffer());
-      pass.ProcessRow(pass.CostBuffer(), ws.stored.data() + row_size * y);
+      pass.ProcessRow(pass.CostBuffer(), ws.stored.data() + row_size * y, nullptr);
     }
   };
   // Rows [begin, end) in pass order, adding the stored sums of the other pass and finishing.
@@ -151,9 +312,7 @@ void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_re
     window.Start(left, right_reversed, n, local_radius, begin, step);
     uint16_t* __restrict s = ws.sums[worker].data();
     for (int y = begin; y != end; y += step) {
-      pass.ProcessRow(window.Centre(), s);
-      const uint16_t* __restrict other = ws.stored.data() + row_size * y;
-      for (size_t i = 0; i < row_size; ++i) s[i] = static_cast<uint16_t>(s[i] + other[i]);
+      pass.ProcessRow(window.Centre(), s, ws.stored.data() + row_size * y);
       finish_row(y, s, params.local_radius >= 0 ? window.Vertical() : nullptr, worker);
       if (y + step != end) window.Advance();
     }

@@ -21,11 +21,14 @@ struct SgmParams {
   int p2 = 100;
   int local_radius = 2;  // radius of the box of local costs handed to finish_row (-1 = none)
   int threads = 2;
+  bool portable = false;  // force the portable loops (tests compare them with the AVX-512 ones)
 };
 
-// Path costs of one row: per pixel a padded vector of path costs and its minimum.
+// Path costs of one row: per pixel a padded vector of path costs (entries offset-1 and
+// offset+n.. hold "infinity") and its minimum.
 struct SgmPathRow {
   int lstride = 0;
+  int offset = 0;
   std::vector<int16_t> values;
   std::vector<int16_t> minima;
 };

@@ -4,6 +4,10 @@
 #include <bit>
 #include <limits>
 
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+#include <immintrin.h>
+#endif
+
 namespace anthesis::vision::internal {
 
 void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
@@ -90,83 +94,135 @@ inline float SubpixelOffset(SubpixelFit fit, float c_minus, float c0, float c_pl
 
 }  // namespace
 
+void LeftWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint16_t* left_best) {
+  int x = 0;
+  // Left border: only d <= x has a right pixel.
+  for (; x < std::min(n - 1, width); ++x) {
+    const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+    int best = 0;
+    for (int d = 1; d <= x; ++d) {
+      if (a[d] < a[best]) best = d;
+    }
+    left_best[x] = static_cast<uint16_t>(best);
+  }
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  if (vectorised && stride % 32 == 0) {
+    const int blocks = stride / 32;
+    const int tail = n - 32 * (blocks - 1);  // real lanes in the last block, 1..32
+    const __mmask32 tail_mask = tail >= 32 ? 0xFFFFFFFFu : ((1u << tail) - 1u);
+    const __m512i never = _mm512_set1_epi16(-1);
+    for (; x < width; ++x) {
+      const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+      __m512i m = blocks == 1 ? _mm512_mask_loadu_epi16(never, tail_mask, a) : _mm512_loadu_si512(a);
+      for (int b = 1; b < blocks; ++b) {
+        const __m512i v = b == blocks - 1 ? _mm512_mask_loadu_epi16(never, tail_mask, a + 32 * b)
+                                          : _mm512_loadu_si512(a + 32 * b);
+        m = _mm512_min_epu16(m, v);
+      }
+      const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_castsi512_si256(_mm512_shuffle_i64x2(m, m, 0xEE)));
+      const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
+      const __m512i target = _mm512_set1_epi16(static_cast<int16_t>(_mm_cvtsi128_si32(q)));
+      int best = 0;
+      for (int b = 0; b < blocks; ++b) {
+        const __mmask32 hit = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(a + 32 * b), target) &
+                              (b == blocks - 1 ? tail_mask : 0xFFFFFFFFu);
+        if (hit != 0) {
+          best = 32 * b + __builtin_ctz(hit);
+          break;
+        }
+      }
+      left_best[x] = static_cast<uint16_t>(best);
+    }
+  }
+#else
+  (void)vectorised;
+#endif
+  for (; x < width; ++x) {
+    const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
+    uint32_t best = std::numeric_limits<uint32_t>::max();
+    for (int d = 0; d < n; ++d) best = std::min(best, (static_cast<uint32_t>(a[d]) << kDisparityBits) | d);
+    left_best[x] = static_cast<uint16_t>(best & (kMaxDisparities - 1));
+  }
+}
+
+void RightWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint32_t* right_best) {
+  // Right pixel x - d sees left pixel x at disparity d. Consecutive left pixels update windows
+  // of right_best shifted by one entry, which would stall every load on the previous store;
+  // visiting x in steps of 16 shifts the windows by whole 16-entry blocks instead, so each
+  // load meets a store of exactly its own block.
+  const int first = std::max(n - 1, 0);  // from here on, every d has a right pixel
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  if (vectorised && stride % 32 == 0) {
+    const int quads = (n + 15) / 16;
+    const int tail = n - 16 * (quads - 1);
+    const __mmask16 tail_mask = tail >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << tail) - 1u);
+    const __m512i lanes = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    for (int phase = 0; phase < 16; ++phase) {
+      for (int x = first + ((phase - first) % 16 + 16) % 16; x < width; x += 16) {
+        const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+        uint32_t* rb = right_best + (width - 1 - x);  // rb[d] = right pixel x - d
+        for (int q = 0; q < quads; ++q) {
+          const __mmask16 mask = q == quads - 1 ? tail_mask : static_cast<__mmask16>(0xFFFF);
+          const __m512i cost = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + 16 * q)));
+          const __m512i packed = _mm512_or_si512(_mm512_slli_epi32(cost, kDisparityBits),
+                                                 _mm512_add_epi32(lanes, _mm512_set1_epi32(16 * q)));
+          const __m512i old = _mm512_loadu_si512(rb + 16 * q);
+          _mm512_mask_storeu_epi32(rb + 16 * q, mask, _mm512_min_epu32(old, packed));
+        }
+      }
+    }
+  } else
+#else
+  (void)vectorised;
+#endif
+  {
+    for (int phase = 0; phase < 16; ++phase) {
+      for (int x = first + ((phase - first) % 16 + 16) % 16; x < width; x += 16) {
+        const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
+        uint32_t* __restrict rb = right_best + (width - 1 - x);
+        for (int d = 0; d < n; ++d) {
+          rb[d] = std::min(rb[d], (static_cast<uint32_t>(a[d]) << kDisparityBits) | static_cast<uint32_t>(d));
+        }
+      }
+    }
+  }
+  // Left border (x < n - 1): only d <= x has a right pixel.
+  for (int x = 0; x < std::min(first, width); ++x) {
+    const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+    for (int d = 0; d <= x; ++d) {
+      uint32_t& r = right_best[width - 1 - x + d];
+      r = std::min(r, (static_cast<uint32_t>(a[d]) << kDisparityBits) | static_cast<uint32_t>(d));
+    }
+  }
+}
+
 void SelectDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
                         WinnerScratch& scratch, float* disparity_row, const uint16_t* local_vertical,
                         int local_radius) {
   const int n = options.num_disparities;
   constexpr uint32_t kNever = std::numeric_limits<uint32_t>::max();
   const float kInvalid = std::numeric_limits<float>::infinity();
-  // Packing (cost << kDisparityBits | d) makes one vectorised min give both the cost and its
-  // d (ties go to the smaller disparity). Padding disparities (d >= n) are ORed to kNever.
-  scratch.packed_index.resize(static_cast<size_t>(stride));
-  for (int d = 0; d < stride; ++d) scratch.packed_index[d] = d < n ? static_cast<uint32_t>(d) : kNever;
-  scratch.left_best.resize(static_cast<size_t>(width));
   const bool lr = options.left_right_check;
-  // One entry per right pixel in reversed order (index width - 1 - x_right), plus `stride`
-  // spare entries that absorb the impossible d > x of the left border.
-  if (lr) scratch.right_best.assign(static_cast<size_t>(width + stride), kNever);
-  const uint32_t* __restrict index = scratch.packed_index.data();
-  uint32_t* __restrict right_best = scratch.right_best.data();
-
+  scratch.left_best.resize(static_cast<size_t>(width));
+  LeftWinners(agg, width, stride, n, true, scratch.left_best.data());
   if (lr) {
-    // Best disparity of every right pixel: right pixel x - d sees left pixel x at disparity d.
-    // Consecutive left pixels update windows of right_best shifted by one entry, which would
-    // stall every load on the previous store; visiting x in steps of 16 shifts the windows by
-    // whole 16-entry blocks instead, so each load meets a store of exactly its own block.
-    for (int phase = 0; phase < 16; ++phase) {
-      for (int x = std::max(phase, n - 1 + ((phase - (n - 1)) % 16 + 16) % 16); x < width; x += 16) {
-        const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
-        uint32_t* __restrict rb = right_best + (width - 1 - x);  // rb[d] = right pixel x - d
-        for (int d0 = 0; d0 < stride; d0 += 16) {
-          for (int k = 0; k < 16; ++k) {
-            const uint32_t packed = (static_cast<uint32_t>(a[d0 + k]) << kDisparityBits) | index[d0 + k];
-            rb[d0 + k] = std::min(rb[d0 + k], packed);
-          }
-        }
-      }
-    }
-    // Left border (x < n - 1): only d <= x has a right pixel.
-    for (int x = 0; x < std::min(n - 1, width); ++x) {
-      const uint16_t* a = agg + static_cast<size_t>(x) * stride;
-      for (int d = 0; d <= x; ++d) {
-        uint32_t& r = right_best[width - 1 - x + d];
-        r = std::min(r, (static_cast<uint32_t>(a[d]) << kDisparityBits) | static_cast<uint32_t>(d));
-      }
-    }
+    // One entry per right pixel in reversed order (index width - 1 - x_right), plus `stride`
+    // spare entries that absorb the impossible d > x of the left border.
+    scratch.right_best.assign(static_cast<size_t>(width + stride), kNever);
+    RightWinners(agg, width, stride, n, true, scratch.right_best.data());
   }
 
   for (int x = 0; x < width; ++x) {
     const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
-    uint32_t best = kNever;
-    if (x + 1 >= n) {
-      // All disparities have a right pixel: fixed-size blocks the compiler unrolls.
-      uint32_t lane[16];
-      for (int k = 0; k < 16; ++k) lane[k] = kNever;
-      for (int d0 = 0; d0 < stride; d0 += 16) {
-        for (int k = 0; k < 16; ++k) {
-          const uint32_t packed = (static_cast<uint32_t>(a[d0 + k]) << kDisparityBits) | index[d0 + k];
-          lane[k] = std::min(lane[k], packed);
-        }
-      }
-      for (int k = 0; k < 16; ++k) best = std::min(best, lane[k]);
-    } else {
-      // Left border: only d <= x has a right pixel.
-      for (int d = 0; d <= x; ++d) {
-        best = std::min(best, (static_cast<uint32_t>(a[d]) << kDisparityBits) | static_cast<uint32_t>(d));
-      }
-    }
-    const int d0 = static_cast<int>(best & (kMaxDisparities - 1));
+    const int d0 = scratch.left_best[x];
     const int valid = std::min(x + 1, n);
-    scratch.left_best[x] = static_cast<uint16_t>(d0);
-
     float disparity = static_cast<float>(d0);
     if (options.uniqueness_ratio > 0.0) {
       uint32_t second = kNever;
       for (int d = 0; d < valid; ++d) {
         if (d < d0 - 1 || d > d0 + 1) second = std::min<uint32_t>(second, a[d]);
       }
-      const double best_cost = static_cast<double>(best >> kDisparityBits);
-      if (second != kNever && best_cost > (1.0 - options.uniqueness_ratio) * static_cast<double>(second)) {
+      if (second != kNever && a[d0] > (1.0 - options.uniqueness_ratio) * static_cast<double>(second)) {
         disparity = kInvalid;
       }
     }
@@ -188,6 +244,7 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
   }
 
   if (lr) {
+    const uint32_t* right_best = scratch.right_best.data();
     for (int x = 0; x < width; ++x) {
       const int d0 = scratch.left_best[x];
       const int dr = static_cast<int>(right_best[width - 1 - (x - d0)] & (kMaxDisparities - 1));

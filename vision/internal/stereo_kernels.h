@@ -20,8 +20,20 @@ inline constexpr int kDisparityBits = 10;
 inline constexpr int kMaxDisparities = 1 << kDisparityBits;
 
 inline int RoundUp(int value, int multiple) { return (value + multiple - 1) / multiple * multiple; }
+
+// AVX-512 kernels (hand-written where the compiler's vectorisation was 3-4x slower) when the
+// build targets a CPU with AVX-512BW; portable loops otherwise. Cost rows are padded to the
+// vector width in 16-bit lanes.
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+inline constexpr bool kHaveAvx512 = true;
+inline constexpr int kCostLanes = 32;
+#else
+inline constexpr bool kHaveAvx512 = false;
+inline constexpr int kCostLanes = 16;
+#endif
+
 // Entries per pixel in cost rows.
-inline int CostStride(int num_disparities) { return RoundUp(num_disparities, 16); }
+inline int CostStride(int num_disparities) { return RoundUp(num_disparities, kCostLanes); }
 
 // Census transform into `result` (its memory reused), with `padded` as scratch. Inputs are
 // already validated.
@@ -74,7 +86,6 @@ struct WinnerOptions {
 struct WinnerScratch {
   std::vector<uint32_t> right_best;    // packed (cost << kDisparityBits | d) per right pixel, reversed
   std::vector<uint16_t> left_best;     // integer disparity per left pixel
-  std::vector<uint32_t> packed_index;  // d, or all ones for padding disparities
 };
 
 // Disparities of one row from aggregated costs agg[x * stride + d] (entries num_disparities ..
@@ -84,5 +95,13 @@ struct WinnerScratch {
 void SelectDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
                         WinnerScratch& scratch, float* disparity_row,
                         const uint16_t* local_vertical = nullptr, int local_radius = 0);
+
+// The two halves of SelectDisparityRow's search, in a portable and (when built with AVX-512)
+// a vectorised version, exposed so tests can check they agree.
+// left_best[x] = argmin over d < min(x + 1, n) of agg[x][d] (ties: the smaller d).
+void LeftWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint16_t* left_best);
+// right_best[width - 1 - xr] = min over d of (agg[xr + d][d] << kDisparityBits | d); needs
+// width + stride entries, initialised to all ones.
+void RightWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint32_t* right_best);
 
 }  // namespace anthesis::vision::internal

@@ -1,0 +1,90 @@
+// The hand-vectorised kernels against their portable versions on random costs (on a machine
+// without AVX-512 both calls take the portable path and the test is trivially true).
+#include "vision/internal/stereo_kernels.h"
+
+#include "vision/internal/sgm.h"
+
+#include <limits>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace anthesis::vision::internal {
+namespace {
+
+TEST(StereoKernels, VectorisedWinnersMatchThePortableOnes) {
+  std::mt19937 rng(7);
+  for (int n : {1, 5, 16, 17, 31, 32, 33, 64, 100, 128, 200}) {
+    const int width = 300;
+    const int stride = CostStride(n);
+    std::vector<uint16_t> agg(static_cast<size_t>(width) * stride);
+    // Few distinct values so ties are common; padding entries get small values that must be
+    // ignored.
+    std::uniform_int_distribution<int> value(0, 12);
+    for (int x = 0; x < width; ++x) {
+      for (int d = 0; d < stride; ++d) agg[x * stride + d] = static_cast<uint16_t>(d < n ? 3 + value(rng) : 0);
+    }
+    std::vector<uint16_t> left_fast(width);
+    std::vector<uint16_t> left_portable(width);
+    LeftWinners(agg.data(), width, stride, n, true, left_fast.data());
+    LeftWinners(agg.data(), width, stride, n, false, left_portable.data());
+    EXPECT_EQ(left_fast, left_portable) << "n " << n;
+    for (int x = 0; x < width; ++x) {
+      ASSERT_LT(left_fast[x], std::min(x + 1, n)) << "n " << n << " x " << x;
+    }
+
+    std::vector<uint32_t> right_fast(width + stride, std::numeric_limits<uint32_t>::max());
+    std::vector<uint32_t> right_portable = right_fast;
+    RightWinners(agg.data(), width, stride, n, true, right_fast.data());
+    RightWinners(agg.data(), width, stride, n, false, right_portable.data());
+    for (int i = 0; i < width; ++i) ASSERT_EQ(right_fast[i], right_portable[i]) << "n " << n << " i " << i;
+    // And against the definition: right pixel xr's best over left pixels xr + d.
+    for (int xr = 0; xr < width; ++xr) {
+      uint32_t best = std::numeric_limits<uint32_t>::max();
+      for (int d = 0; d < n && xr + d < width; ++d) {
+        best = std::min(best, static_cast<uint32_t>(agg[(xr + d) * stride + d]) << kDisparityBits | d);
+      }
+      ASSERT_EQ(right_fast[width - 1 - xr], best) << "n " << n << " xr " << xr;
+    }
+  }
+}
+
+TEST(StereoKernels, VectorisedSgmMatchesThePortableLoops) {
+  cv::Mat left(37, 90, CV_8UC1);
+  cv::Mat right(37, 90, CV_8UC1);
+  cv::RNG rng(9);
+  rng.fill(left, cv::RNG::UNIFORM, 0, 256);
+  rng.fill(right, cv::RNG::UNIFORM, 0, 256);
+  const CensusImage cl = *CensusTransform(left, {7, 5, 1});
+  const CensusImage cr = *CensusTransform(right, {7, 5, 1});
+  std::vector<uint64_t> reversed(cr.bits.size());
+  for (int y = 0; y < cr.height; ++y) {
+    for (int x = 0; x < cr.width; ++x) reversed[y * cr.width + x] = cr.At(cr.width - 1 - x, y);
+  }
+  for (int n : {9, 32, 45, 64}) {
+    for (int paths : {4, 8}) {
+      for (int threads : {1, 2}) {
+        std::vector<std::vector<uint16_t>> sums[2];
+        for (int variant = 0; variant < 2; ++variant) {
+          SgmParams params;
+          params.num_disparities = n;
+          params.paths = paths;
+          params.threads = threads;
+          params.portable = variant == 1;
+          SgmWorkspace ws;
+          sums[variant].resize(cl.height);
+          const int stride = CostStride(n);
+          SgmAggregate(cl, reversed, params, ws, [&](int y, const uint16_t* s, const uint16_t*, int) {
+            for (int x = 0; x < cl.width; ++x) {
+              for (int d = 0; d < n; ++d) sums[variant][y].push_back(s[x * stride + d]);
+            }
+          });
+        }
+        EXPECT_EQ(sums[0], sums[1]) << "n " << n << " paths " << paths << " threads " << threads;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace anthesis::vision::internal
