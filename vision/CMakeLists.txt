@@ -15,6 +15,10 @@ set(VISION_STEREO_SOURCES
   disparity.cc
   disparity_metrics.cc
   disparity_visual.cc
+  region_depth.cc
+  stereo_matching.cc
+  stereo_rectification.cc
+  triangulation.cc
   internal/sgm.cc
   internal/stereo_kernels.cc
 )

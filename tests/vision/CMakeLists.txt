@@ -7,7 +7,11 @@ set(VISION_STEREO_TEST_SOURCES
   census_test.cc
   disparity_test.cc
   disparity_metrics_test.cc
+  region_depth_test.cc
   stereo_kernels_test.cc
+  stereo_matching_test.cc
+  stereo_rectification_test.cc
+  triangulation_test.cc
 )
 anthesis_add_test(NAME vision_stereo_tests
   SOURCES ${VISION_STEREO_TEST_SOURCES}

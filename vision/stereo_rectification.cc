@@ -1,0 +1,231 @@
+#include "vision/stereo_rectification.h"
+
+#include <cmath>
+
+#include <Eigen/Geometry>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace anthesis::vision {
+
+using calibration::CameraModel;
+using calibration::LensModel;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+bool DistortionFree(const CameraModel& c) {
+  for (double k : c.distortion) {
+    if (k != 0.0) return false;
+  }
+  return true;
+}
+
+double AngleDeg(const Eigen::Matrix3d& r) {
+  return Eigen::AngleAxisd(r).angle() * 180.0 / kPi;
+}
+
+// Maps for one view: rectified pixel -> source pixel of `camera`, with rect_from_camera.
+void BuildMaps(const CameraModel& camera, const Eigen::Matrix3d& rect_from_camera, const RectifiedRig& rig,
+               cv::Size size, bool mirrored, cv::Mat& map_x, cv::Mat& map_y) {
+  cv::Matx33d r;
+  cv::Matx33d k_new(rig.focal_px, 0, rig.cx, 0, rig.focal_px, rig.cy, 0, 0, 1);
+  cv::eigen2cv(rect_from_camera, r);
+  if (camera.lens == LensModel::kFisheye) {
+    cv::fisheye::initUndistortRectifyMap(camera.K(), camera.DistortionMat(), r, k_new, size, CV_32FC1, map_x, map_y);
+  } else {
+    cv::initUndistortRectifyMap(camera.K(), camera.DistortionMat(), r, k_new, size, CV_32FC1, map_x, map_y);
+  }
+  if (mirrored) {
+    cv::flip(map_x, map_x, 1);
+    cv::flip(map_y, map_y, 1);
+  }
+}
+
+}  // namespace
+
+Status RectificationOptions::Validate() const {
+  if (!(max_out_of_plane_deg > 0.0 && max_out_of_plane_deg < 90.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "max out-of-plane angle must be in (0, 90) degrees");
+  }
+  if (!(identity_tolerance_deg >= 0.0)) return MakeError(ErrorCode::kInvalidArgument, "identity tolerance must be >= 0");
+  if (!(max_size_factor >= 1.0)) return MakeError(ErrorCode::kInvalidArgument, "max size factor must be >= 1");
+  return Status::Ok();
+}
+
+Expected<RectifiedStereo> RectifiedStereo::Create(const CameraModel& left, const CameraModel& right,
+                                                  const Rigid3& right_from_left, const RectificationOptions& options) {
+  ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  ANTHESIS_RETURN_IF_ERROR(left.Validate());
+  ANTHESIS_RETURN_IF_ERROR(right.Validate());
+  if (left.width != right.width || left.height != right.height) {
+    return MakeError(ErrorCode::kInvalidArgument, "left and right cameras have different image sizes");
+  }
+  if (!right_from_left.translation.allFinite() || !right_from_left.rotation.coeffs().allFinite()) {
+    return MakeError(ErrorCode::kInvalidArgument, "camera motion is not finite");
+  }
+  const Eigen::Matrix3d right_rot = right_from_left.RotationMatrix();
+  // The right optical centre in the left camera frame.
+  const Eigen::Vector3d centre = -(right_rot.transpose() * right_from_left.translation);
+  const double baseline = centre.norm();
+  if (!(baseline > 1e-6)) {
+    return MakeError(ErrorCode::kInvalidArgument, "zero baseline: the two views share an optical centre");
+  }
+  const Eigen::Vector3d along = centre / baseline;
+  const double out_of_plane = std::asin(std::min(1.0, std::abs(along.z()))) * 180.0 / kPi;
+  if (out_of_plane > options.max_out_of_plane_deg) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "the camera moved " + std::to_string(static_cast<int>(std::lround(out_of_plane))) +
+                         " degrees out of the image plane (mostly along the optical axis); stereo needs a "
+                         "sideways move (limit " + std::to_string(options.max_out_of_plane_deg) + ")");
+  }
+
+  RectifiedStereo s;
+  s.left_ = left;
+  s.right_ = right;
+  // Rectified x along the baseline, pointing to the image's right where it can (else the pair
+  // is mirrored); z closest to the left optical axis; y = z x x completes a right-handed frame.
+  s.mirrored_ = along.x() < 0.0;
+  const Eigen::Vector3d x_axis = s.mirrored_ ? -along : along;
+  Eigen::Vector3d z_axis = Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ().dot(x_axis) * x_axis;
+  z_axis.normalize();
+  const Eigen::Vector3d y_axis = z_axis.cross(x_axis);
+  s.rect_from_left_.row(0) = x_axis.transpose();
+  s.rect_from_left_.row(1) = y_axis.transpose();
+  s.rect_from_left_.row(2) = z_axis.transpose();
+  s.rect_from_right_ = s.rect_from_left_ * right_rot.transpose();
+  s.rotation_deg_ = std::max(AngleDeg(s.rect_from_left_), AngleDeg(s.rect_from_right_));
+
+  // One focal length (the left camera's mean); the principal point keeps every corner of
+  // both undistorted images inside the rectified frame, within max_size_factor.
+  const double f = 0.5 * (left.fx + left.fy);
+  double min_x = 1e300, min_y = 1e300, max_x = -1e300, max_y = -1e300;
+  for (int view = 0; view < 2; ++view) {
+    const CameraModel& cam = view == 0 ? left : right;
+    const Eigen::Matrix3d& rot = view == 0 ? s.rect_from_left_ : s.rect_from_right_;
+    for (int i = 0; i <= 8; ++i) {
+      for (int j = 0; j <= 8; ++j) {
+        if (i != 0 && i != 8 && j != 0 && j != 8) continue;  // the border only
+        const Eigen::Vector2d px(-0.5 + cam.width * i / 8.0, -0.5 + cam.height * j / 8.0);
+        const Eigen::Vector3d ray = rot * cam.PixelRay(px);
+        if (!(ray.z() > 1e-6)) continue;
+        min_x = std::min(min_x, f * ray.x() / ray.z());
+        max_x = std::max(max_x, f * ray.x() / ray.z());
+        min_y = std::min(min_y, f * ray.y() / ray.z());
+        max_y = std::max(max_y, f * ray.y() / ray.z());
+      }
+    }
+  }
+  const int max_w = static_cast<int>(left.width * options.max_size_factor);
+  const int max_h = static_cast<int>(left.height * options.max_size_factor);
+  const double span_x = std::min(max_x - min_x, static_cast<double>(max_w));
+  const double span_y = std::min(max_y - min_y, static_cast<double>(max_h));
+  s.size_ = cv::Size(std::max(1, static_cast<int>(std::ceil(span_x))), std::max(1, static_cast<int>(std::ceil(span_y))));
+  const double mid_x = 0.5 * (min_x + max_x);
+  const double mid_y = 0.5 * (min_y + max_y);
+  s.rig_.focal_px = f;
+  s.rig_.cx = 0.5 * (s.size_.width - 1) - mid_x;
+  s.rig_.cy = 0.5 * (s.size_.height - 1) - mid_y;
+  s.rig_.baseline_mm = baseline;
+
+  const bool same_intrinsics = left.fx == right.fx && left.fy == right.fy && left.cx == right.cx && left.cy == right.cy;
+  s.identity_ = !s.mirrored_ && s.rotation_deg_ <= options.identity_tolerance_deg && DistortionFree(left) &&
+                DistortionFree(right) && same_intrinsics && left.fx == left.fy;
+  if (s.identity_) {
+    // Already rectified: keep the images and their own intrinsics.
+    s.size_ = cv::Size(left.width, left.height);
+    s.rig_.focal_px = left.fx;
+    s.rig_.cx = left.cx;
+    s.rig_.cy = left.cy;
+    s.rect_from_left_.setIdentity();
+    s.rect_from_right_ = right_rot.transpose();
+    return s;
+  }
+  try {
+    BuildMaps(left, s.rect_from_left_, s.rig_, s.size_, s.mirrored_, s.left_map_x_, s.left_map_y_);
+    BuildMaps(right, s.rect_from_right_, s.rig_, s.size_, s.mirrored_, s.right_map_x_, s.right_map_y_);
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("rectification maps failed: ") + e.what());
+  }
+  return s;
+}
+
+Expected<RectifiedStereo> RectifiedStereo::FromMotion(const CameraModel& camera,
+                                                      const Eigen::Vector3d& motion_in_camera_mm,
+                                                      const Eigen::Matrix3d& second_from_first,
+                                                      const RectificationOptions& options) {
+  if (!motion_in_camera_mm.allFinite() || !second_from_first.allFinite()) {
+    return MakeError(ErrorCode::kInvalidArgument, "camera motion is not finite");
+  }
+  // second_from_first * (p - c) = p in the second view, with c the second optical centre.
+  const Rigid3 second_from_first_pose(second_from_first, -(second_from_first * motion_in_camera_mm));
+  return Create(camera, camera, second_from_first_pose, options);
+}
+
+Status RectifiedStereo::Rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat& left_rectified,
+                                cv::Mat& right_rectified) const {
+  if (left.empty() || right.empty()) return MakeError(ErrorCode::kInvalidArgument, "cannot rectify an empty image");
+  if (left.cols != left_.width || left.rows != left_.height || right.size() != left.size()) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "images are " + std::to_string(left.cols) + "x" + std::to_string(left.rows) + " / " +
+                         std::to_string(right.cols) + "x" + std::to_string(right.rows) + ", the cameras " +
+                         std::to_string(left_.width) + "x" + std::to_string(left_.height));
+  }
+  if (identity_) {
+    left_rectified = left;
+    right_rectified = right;
+    return Status::Ok();
+  }
+  try {
+    cv::remap(left, left_rectified, left_map_x_, left_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    cv::remap(right, right_rectified, right_map_x_, right_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
+  }
+  return Status::Ok();
+}
+
+cv::Mat RectifiedStereo::RectifyLeftMask(const cv::Mat& mask) const {
+  if (identity_ || mask.empty()) return mask;
+  cv::Mat out;
+  cv::remap(mask, out, left_map_x_, left_map_y_, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  return out;
+}
+
+Eigen::Vector2d RectifiedStereo::ToRectified(const calibration::CameraModel& camera,
+                                             const Eigen::Matrix3d& rect_from_camera, const Eigen::Vector2d& px) const {
+  if (identity_) return px;
+  const Eigen::Vector3d ray = rect_from_camera * camera.PixelRay(px);
+  if (!(ray.z() > 0.0)) return {std::nan(""), std::nan("")};
+  Eigen::Vector2d p(rig_.focal_px * ray.x() / ray.z() + rig_.cx, rig_.focal_px * ray.y() / ray.z() + rig_.cy);
+  if (mirrored_) p.x() = size_.width - 1 - p.x();
+  return p;
+}
+
+Eigen::Vector2d RectifiedStereo::LeftToRectified(const Eigen::Vector2d& left_px) const {
+  return ToRectified(left_, rect_from_left_, left_px);
+}
+
+Eigen::Vector2d RectifiedStereo::RightToRectified(const Eigen::Vector2d& right_px) const {
+  return ToRectified(right_, rect_from_right_, right_px);
+}
+
+Expected<Eigen::Vector3d> RectifiedStereo::RectifiedToLeft(const Eigen::Vector2d& rectified_px,
+                                                           double disparity_px) const {
+  Eigen::Vector2d p = rectified_px;
+  if (mirrored_) p.x() = size_.width - 1 - p.x();
+  auto point = TriangulateRectified(rig_, p, disparity_px);
+  if (!point.ok()) return point.error();
+  return Eigen::Vector3d(rect_from_left_.transpose() * *point);
+}
+
+Expected<RectifiedObservation> RectifiedStereo::LeftPointToRectified(const Eigen::Vector3d& point_in_left_mm) const {
+  auto o = ProjectRectified(rig_, rect_from_left_ * point_in_left_mm);
+  if (!o.ok()) return o.error();
+  if (mirrored_) o->left_px.x() = size_.width - 1 - o->left_px.x();
+  return o;
+}
+
+}  // namespace anthesis::vision
