@@ -68,6 +68,9 @@ Status DisparityOptions::Validate() const {
   if (sgm_paths != 4 && sgm_paths != 8) {
     return bad("SGM paths must be 4 or 8 (got " + std::to_string(sgm_paths) + ")");
   }
+  if (sgm_p2_intensity_scale < 0 || sgm_p2_intensity_scale > 255) {
+    return bad("SGM P2 intensity scale must be in 0..255");
+  }
   if (sgm_subpixel_window < 0 || sgm_subpixel_window > 15 ||
       (sgm_subpixel_window > 0 && sgm_subpixel_window % 2 == 0)) {
     return bad("SGM subpixel window must be 0 or odd in 1..15 (got " + std::to_string(sgm_subpixel_window) + ")");
@@ -187,14 +190,16 @@ void CensusLocal(internal::DisparityWorkspace& ws, const DisparityOptions& optio
   });
 }
 
-void Sgm(internal::DisparityWorkspace& ws, const DisparityOptions& options, int num_disparities, int threads,
-         cv::Mat& disparity) {
+void Sgm(internal::DisparityWorkspace& ws, const cv::Mat& gray, const DisparityOptions& options, int num_disparities,
+         int threads, cv::Mat& disparity) {
   internal::SgmParams params;
   params.num_disparities = num_disparities;
   params.paths = options.sgm_paths;
   params.p1 = options.sgm_p1;
   params.p2 = options.sgm_p2;
   params.local_radius = options.sgm_subpixel_window > 0 ? options.sgm_subpixel_window / 2 : -1;
+  params.p2_intensity_scale = options.sgm_p2_intensity_scale;
+  params.gray = options.sgm_p2_intensity_scale > 0 ? gray.ptr<uint8_t>(0) : nullptr;
   params.threads = threads;
   const internal::WinnerOptions winner = WinnerFrom(options, num_disparities);
   const int stride = internal::CostStride(num_disparities);
@@ -207,12 +212,24 @@ void Sgm(internal::DisparityWorkspace& ws, const DisparityOptions& options, int 
                          });
 }
 
-// Background filling along rows: an invalid run takes the smaller of the valid disparities
-// at its two ends (one end when it touches the border); rows with no valid pixel stay invalid.
+// Background filling along rows: an invalid run takes the smaller of the disparities at its
+// two ends (one end at the border); each end is the median of up to three valid pixels
+// there, since the pixel right at an occlusion edge is often off. Rows with no valid pixel
+// stay invalid.
 void FillInvalid(cv::Mat& disparity) {
+  const float inf = std::numeric_limits<float>::infinity();
   for (int y = 0; y < disparity.rows; ++y) {
     float* d = disparity.ptr<float>(y);
     const int w = disparity.cols;
+    auto end_value = [&](int from, int step) {
+      float v[3];
+      int n = 0;
+      for (int x = from; x >= 0 && x < w && n < 3 && std::isfinite(d[x]); x += step) v[n++] = d[x];
+      if (n == 0) return inf;
+      if (n == 1) return v[0];
+      if (n == 2) return std::min(v[0], v[1]);
+      return std::max(std::min(v[0], v[1]), std::min(std::max(v[0], v[1]), v[2]));
+    };
     int x = 0;
     while (x < w) {
       if (std::isfinite(d[x])) {
@@ -221,9 +238,7 @@ void FillInvalid(cv::Mat& disparity) {
       }
       const int start = x;
       while (x < w && !std::isfinite(d[x])) ++x;
-      const float left = start > 0 ? d[start - 1] : std::numeric_limits<float>::infinity();
-      const float right = x < w ? d[x] : std::numeric_limits<float>::infinity();
-      const float fill = std::min(left, right);
+      const float fill = std::min(end_value(start - 1, -1), end_value(x, 1));
       if (std::isfinite(fill)) std::fill(d + start, d + x, fill);
     }
   }
@@ -247,14 +262,16 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   if (options.method == DisparityMethod::kCensus) {
     CensusLocal(ws, options, n, threads, result.disparity);
   } else {
-    Sgm(ws, options, n, threads, result.disparity);
+    // The intensity-adaptive penalty reads the left image row by row: make it continuous.
+    const cv::Mat gray = left.isContinuous() ? left : left.clone();
+    Sgm(ws, gray, options, n, threads, result.disparity);
   }
   result.timings.matching_ms = stage.ElapsedMs();
 
   stage.Restart();
   if (options.median_filter) {
     cv::Mat filtered;
-    cv::medianBlur(result.disparity, filtered, 3);
+    internal::Median3x3(result.disparity, filtered);
     result.disparity = filtered;
   }
   if (options.fill_invalid) FillInvalid(result.disparity);

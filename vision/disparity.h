@@ -48,7 +48,9 @@ struct DisparityOptions {
                                   // d +- 1 (0 = off; OpenCV's uniquenessRatio is 100x this)
   int sgm_paths = 8;           // SGM: 4 (horizontal + vertical) or 8 (plus diagonals)
   int sgm_p1 = 12;             // SGM: penalty for a disparity change of 1, Hamming units
-  int sgm_p2 = 50;             // SGM: penalty for larger changes, Hamming units (>= p1)
+  int sgm_p2 = 120;            // SGM: penalty for larger changes, Hamming units (>= p1)
+  int sgm_p2_intensity_scale = 8;  // SGM: > 0 lowers P2 across intensity steps of g grey levels
+                                   // to P2 / (1 + g / scale) (depth edges are image edges)
   int sgm_subpixel_window = 5;  // SGM: fit the subpixel offset to box sums of the raw Hamming
                                 // costs over this odd window (SGM's own sums are flattened near
                                 // their minimum by P1 and bias the fit); 0 = fit the SGM sums

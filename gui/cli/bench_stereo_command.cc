@@ -4,6 +4,7 @@
 // disparities, and the targets. Fields: docs/json/bench-stereo.md.
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <iostream>
 #include <memory>
@@ -71,6 +72,7 @@ json OptionsJson(const vision::DisparityOptions& o) {
     j["sgm_paths"] = o.sgm_paths;
     j["sgm_p1"] = o.sgm_p1;
     j["sgm_p2"] = o.sgm_p2;
+    j["sgm_p2_intensity_scale"] = o.sgm_p2_intensity_scale;
     j["sgm_subpixel_window"] = o.sgm_subpixel_window;
   }
   return j;
@@ -218,6 +220,15 @@ Expected<std::vector<cv::Mat>> TimeRunners(std::vector<Runner>& runners, int rep
   return outputs;
 }
 
+// The machine's 1-minute load average when the run started (timings on a shared machine
+// depend on it); -1 when unknown.
+double LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  double load = -1.0;
+  if (in) in >> load;
+  return load;
+}
+
 json Target(const std::string& name, double value, double limit, bool met, const std::string& unit) {
   return {{"name", name}, {"value", value}, {"limit", limit}, {"met", met}, {"unit", unit}};
 }
@@ -271,6 +282,7 @@ void Run(const BenchArgs& a) {
   out["repeat"] = a.repeat;
   out["threads"] = cv::getNumThreads();
   out["hardware_threads"] = static_cast<int>(std::thread::hardware_concurrency());
+  out["load_average"] = LoadAverage();
   out["opencv_tuned_here"] = a.tune_opencv;
   if (a.tune_opencv) {
     out["opencv_tuning"] = {{"bm_candidates", tuned.bm_candidates},

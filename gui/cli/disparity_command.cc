@@ -30,6 +30,7 @@ struct DisparityArgs {
   int paths = 8;
   int p1 = -1;
   int p2 = -1;
+  int p2_scale = -1;
   int threads = 2;
   bool no_lr_check = false;
   bool fill = false;
@@ -88,6 +89,7 @@ Expected<vision::DisparityOptions> OptionsFrom(const DisparityArgs& a) {
   o.sgm_paths = a.paths;
   if (a.p1 >= 0) o.sgm_p1 = a.p1;
   if (a.p2 >= 0) o.sgm_p2 = a.p2;
+  if (a.p2_scale >= 0) o.sgm_p2_intensity_scale = a.p2_scale;
   o.left_right_check = !a.no_lr_check;
   o.fill_invalid = a.fill;
   o.median_filter = !a.no_median;
@@ -126,6 +128,7 @@ void Run(const DisparityArgs& a) {
         {"sgm_paths", options.method == vision::DisparityMethod::kSgm ? options.sgm_paths : 0},
         {"sgm_p1", options.sgm_p1},
         {"sgm_p2", options.sgm_p2},
+        {"sgm_p2_intensity_scale", options.sgm_p2_intensity_scale},
         {"subpixel", vision::SubpixelFitName(options.subpixel)},
         {"left_right_check", options.left_right_check},
         {"fill_invalid", options.fill_invalid},
@@ -165,7 +168,9 @@ void RegisterDisparityCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--paths", args->paths, "sgm: 4 or 8 aggregation paths")->capture_default_str();
   cmd->add_option("--p1", args->p1, "sgm: penalty for a 1 px disparity change (default 12)");
-  cmd->add_option("--p2", args->p2, "sgm: penalty for larger changes (default 50)");
+  cmd->add_option("--p2", args->p2, "sgm: penalty for larger changes (default 120)");
+  cmd->add_option("--p2-scale", args->p2_scale,
+                  "sgm: P2 drops to P2 / (1 + g / scale) across a step of g grey levels (0 = constant; default 8)");
   cmd->add_option("--subpixel", args->subpixel, "none, parabola or equiangular")->capture_default_str();
   cmd->add_flag("--no-lr-check", args->no_lr_check, "Keep pixels whose left-right match disagrees");
   cmd->add_flag("--no-median", args->no_median, "Skip the 3x3 median of the final map");

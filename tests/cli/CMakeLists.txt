@@ -7,6 +7,7 @@ set(CLI_TEST_COMMON_SOURCES
 set(CLI_TEST_VISION_SOURCES
 )
 set(CLI_TEST_STEREO_SOURCES
+  stereo_cli_test.cc
 )
 set(CLI_TEST_CALIBRATION_SOURCES
 )
@@ -19,3 +20,8 @@ anthesis_add_test(NAME cli_tests
   DEPS anthesis::calibration nlohmann_json::nlohmann_json opencv_imgcodecs
   LABELS integration)
 add_dependencies(cli_tests anthesis)
+
+# Stereo helpers of the CLI library (PFM files): unit tests against anthesis::cli.
+anthesis_add_test(NAME stereo_cli_unit_tests
+  SOURCES pfm_io_test.cc
+  DEPS anthesis::cli opencv_imgcodecs)

@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 namespace anthesis::vision::internal {
 namespace {
 
@@ -47,6 +49,18 @@ TEST(StereoKernels, VectorisedWinnersMatchThePortableOnes) {
       ASSERT_EQ(right_fast[width - 1 - xr], best) << "n " << n << " xr " << xr;
     }
   }
+}
+
+TEST(StereoKernels, MedianMatchesOpenCvIncludingInvalidPixels) {
+  cv::Mat d(53, 71, CV_32FC1);
+  cv::RNG rng(13);
+  rng.fill(d, cv::RNG::UNIFORM, 0.0f, 40.0f);
+  for (int i = 0; i < 600; ++i) d.at<float>(rng.uniform(0, 53), rng.uniform(0, 71)) = std::numeric_limits<float>::infinity();
+  cv::Mat ours;
+  cv::Mat theirs;
+  Median3x3(d, ours);
+  cv::medianBlur(d, theirs, 3);
+  EXPECT_EQ(cv::countNonZero(ours != theirs), 0);
 }
 
 TEST(StereoKernels, VectorisedSgmMatchesThePortableLoops) {

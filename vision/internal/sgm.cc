@@ -56,10 +56,8 @@ inline int16_t* PathAt(SgmPathRow& row, int x) {
 template <int kBlocks>
 class Avx512Row {
  public:
-  Avx512Row(int n, int p1, int p2)
-      : p1_(_mm512_set1_epi16(static_cast<int16_t>(p1))),
-        p2_(_mm512_set1_epi16(static_cast<int16_t>(p2))),
-        inf_(_mm512_set1_epi16(kInfinity)) {
+  Avx512Row(int n, int p1)
+      : p1_(_mm512_set1_epi16(static_cast<int16_t>(p1))), inf_(_mm512_set1_epi16(kInfinity)) {
     const int tail = n - 32 * (kBlocks - 1);
     tail_ = tail >= 32 ? 0xFFFFFFFFu : ((1u << tail) - 1u);
     alignas(64) int16_t left[32];
@@ -88,10 +86,10 @@ class Avx512Row {
   }
 
   // A path whose predecessor is in memory (previous row): writes cur, adds into sums.
-  int16_t FromMemory(const __m512i* c, const int16_t* prev, int16_t prev_min_scalar, int16_t* cur,
+  int16_t FromMemory(const __m512i* c, const int16_t* prev, int16_t prev_min_scalar, int16_t p2, int16_t* cur,
                      __m512i* sums) const {
     const __m512i prev_min = _mm512_set1_epi16(prev_min_scalar);
-    const __m512i jump = _mm512_add_epi16(prev_min, p2_);
+    const __m512i jump = _mm512_set1_epi16(static_cast<int16_t>(prev_min_scalar + p2));
     __m512i m = inf_;
     for (int b = 0; b < kBlocks; ++b) {
       const int16_t* q = prev + 32 * b;
@@ -105,9 +103,9 @@ class Avx512Row {
   }
 
   // The along-the-row path: h holds the previous pixel's costs and becomes this pixel's.
-  int16_t InRegisters(const __m512i* c, __m512i* h, int16_t prev_min_scalar, __m512i* sums) const {
+  int16_t InRegisters(const __m512i* c, __m512i* h, int16_t prev_min_scalar, int16_t p2, __m512i* sums) const {
     const __m512i prev_min = _mm512_set1_epi16(prev_min_scalar);
-    const __m512i jump = _mm512_add_epi16(prev_min, p2_);
+    const __m512i jump = _mm512_set1_epi16(static_cast<int16_t>(prev_min_scalar + p2));
     __m512i next[kBlocks];
     __m512i m = inf_;
     for (int b = 0; b < kBlocks; ++b) {
@@ -123,7 +121,6 @@ class Avx512Row {
 
  private:
   __m512i p1_;
-  __m512i p2_;
   __m512i inf_;
   __m512i shift_left_;
   __m512i shift_right_;
@@ -156,13 +153,20 @@ class SgmPass {
       }
     }
     zero_offset_ = offset;
+    for (int g = 0; g < 256; ++g) {
+      const double scale = params.p2_intensity_scale;
+      const int p2 = scale > 0 && params.gray != nullptr ? static_cast<int>(std::lround(params.p2 / (1.0 + g / scale)))
+                                                          : params.p2;
+      p2_lut_[g] = static_cast<int16_t>(std::max(p2, std::min(params.p1 + 1, params.p2)));
+    }
   }
 
   uint8_t* CostBuffer() { return b_.costs.data(); }
 
-  // Aggregates the next row (rows must come in pass order) from its costs c[x * stride + d]
-  // into sums[x * stride + d], plus add[x * stride + d] when `add` is given.
-  void ProcessRow(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
+  // Aggregates row y (rows must come in pass order) from its costs c[x * stride + d] into
+  // sums[x * stride + d], plus add[x * stride + d] when `add` is given.
+  void ProcessRow(int y, const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
+    SetIntensityRows(y);
 #if defined(__AVX512F__) && defined(__AVX512BW__)
     switch (params_.portable ? 0 : blocks_) {
       case 1: return ProcessRowAvx512<1>(costs, sums, add);
@@ -176,11 +180,27 @@ class SgmPass {
   }
 
  private:
+  // The P2 for the step from neighbour (grey level a) to this pixel (grey level b).
+  int16_t P2(const uint8_t* row_a, int xa, const uint8_t* row_b, int xb) const {
+    if (row_a == nullptr) return p2_lut_[0];
+    return p2_lut_[std::abs(static_cast<int>(row_a[xa]) - static_cast<int>(row_b[xb]))];
+  }
+
+  void SetIntensityRows(int y) {
+    if (params_.gray == nullptr || params_.p2_intensity_scale <= 0) {
+      gray_row_ = nullptr;
+      gray_prev_ = nullptr;
+      return;
+    }
+    gray_row_ = params_.gray + static_cast<size_t>(y) * width_;
+    const int prev_y = forward_ ? y - 1 : y + 1;
+    gray_prev_ = row_count_ == 0 ? gray_row_ : params_.gray + static_cast<size_t>(prev_y) * width_;
+  }
+
   void ProcessRowPortable(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     const int w = width_;
     const int n = params_.num_disparities;
     const int p1 = params_.p1;
-    const int p2 = params_.p2;
     const int prev = row_count_ % 2;
     const int cur = 1 - prev;
     const bool first_row = row_count_ == 0;
@@ -198,21 +218,24 @@ class SgmPass {
       // Along the row: from the previous pixel in pass order.
       SgmPathRow& h_prev = b_.horizontal[i % 2];
       SgmPathRow& h_cur = b_.horizontal[1 - i % 2];
+      const int x_before = forward_ ? x - 1 : x + 1;
       h_cur.minima[0] = PathStep<true>(c, i == 0 ? zero : PathAt(h_prev, 0), i == 0 ? 0 : h_prev.minima[0], n,
-                                       p1, p2, PathAt(h_cur, 0), s);
+                                       p1, i == 0 ? 0 : P2(gray_row_, x_before, gray_row_, x), PathAt(h_cur, 0), s);
       // Across rows: from the same column of the previous row.
       vertical[cur].minima[x] =
-          PathStep<false>(c, first_row ? zero : PathAt(vertical[prev], x),
-                          first_row ? 0 : vertical[prev].minima[x], n, p1, p2, PathAt(vertical[cur], x), s);
+          PathStep<false>(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : vertical[prev].minima[x],
+                          n, p1, P2(gray_prev_, x, gray_row_, x), PathAt(vertical[cur], x), s);
       if (eight) {
         const bool has_minus = !first_row && x > 0;
         const bool has_plus = !first_row && x + 1 < w;
         dminus[cur].minima[x] =
             PathStep<false>(c, has_minus ? PathAt(dminus[prev], x - 1) : zero,
-                            has_minus ? dminus[prev].minima[x - 1] : 0, n, p1, p2, PathAt(dminus[cur], x), s);
+                            has_minus ? dminus[prev].minima[x - 1] : 0, n, p1,
+                            has_minus ? P2(gray_prev_, x - 1, gray_row_, x) : 0, PathAt(dminus[cur], x), s);
         dplus[cur].minima[x] =
             PathStep<false>(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
-                            has_plus ? dplus[prev].minima[x + 1] : 0, n, p1, p2, PathAt(dplus[cur], x), s);
+                            has_plus ? dplus[prev].minima[x + 1] : 0, n, p1,
+                            has_plus ? P2(gray_prev_, x + 1, gray_row_, x) : 0, PathAt(dplus[cur], x), s);
       }
       if (add != nullptr) {
         const uint16_t* __restrict o = add + static_cast<size_t>(x) * stride_;
@@ -225,7 +248,7 @@ class SgmPass {
 #if defined(__AVX512F__) && defined(__AVX512BW__)
   template <int kBlocks>
   void ProcessRowAvx512(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
-    const Avx512Row<kBlocks> k(params_.num_disparities, params_.p1, params_.p2);
+    const Avx512Row<kBlocks> k(params_.num_disparities, params_.p1);
     const int w = width_;
     const int prev = row_count_ % 2;
     const int cur = 1 - prev;
@@ -247,17 +270,20 @@ class SgmPass {
       for (int b = 0; b < kBlocks; ++b) {
         c[b] = _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(cp + 32 * b)));
       }
-      h_min = k.InRegisters(c, h, h_min, s);
+      const int x_before = forward_ ? x - 1 : x + 1;
+      h_min = k.InRegisters(c, h, h_min, i == 0 ? 0 : P2(gray_row_, x_before, gray_row_, x), s);
       vertical[cur].minima[x] =
           k.FromMemory(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : vertical[prev].minima[x],
-                       PathAt(vertical[cur], x), s);
+                       P2(gray_prev_, x, gray_row_, x), PathAt(vertical[cur], x), s);
       if (eight) {
         const bool has_minus = !first_row && x > 0;
         const bool has_plus = !first_row && x + 1 < w;
         dminus[cur].minima[x] = k.FromMemory(c, has_minus ? PathAt(dminus[prev], x - 1) : zero,
-                                             has_minus ? dminus[prev].minima[x - 1] : 0, PathAt(dminus[cur], x), s);
+                                             has_minus ? dminus[prev].minima[x - 1] : 0,
+                                             has_minus ? P2(gray_prev_, x - 1, gray_row_, x) : 0, PathAt(dminus[cur], x), s);
         dplus[cur].minima[x] = k.FromMemory(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
-                                            has_plus ? dplus[prev].minima[x + 1] : 0, PathAt(dplus[cur], x), s);
+                                            has_plus ? dplus[prev].minima[x + 1] : 0,
+                                            has_plus ? P2(gray_prev_, x + 1, gray_row_, x) : 0, PathAt(dplus[cur], x), s);
       }
       uint16_t* out = sums + static_cast<size_t>(x) * stride_;
       if (add != nullptr) {
@@ -278,6 +304,9 @@ class SgmPass {
   int blocks_ = 0;
   int zero_offset_ = 1;
   int row_count_ = 0;
+  int16_t p2_lut_[256] = {};
+  const uint8_t* gray_row_ = nullptr;
+  const uint8_t* gray_prev_ = nullptr;
 };
 
 }  // namespace
@@ -303,7 +332,7 @@ void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_re
     for (int y = begin; y != end; y += step) {
       HammingCostRow(left.Row(y), right_reversed.data() + static_cast<size_t>(y) * w, w, n, stride, invalid_cost,
                      pass.CostBuffer());
-      pass.ProcessRow(pass.CostBuffer(), ws.stored.data() + row_size * y, nullptr);
+      pass.ProcessRow(y, pass.CostBuffer(), ws.stored.data() + row_size * y, nullptr);
     }
   };
   // Rows [begin, end) in pass order, adding the stored sums of the other pass and finishing.
@@ -312,7 +341,7 @@ void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_re
     window.Start(left, right_reversed, n, local_radius, begin, step);
     uint16_t* __restrict s = ws.sums[worker].data();
     for (int y = begin; y != end; y += step) {
-      pass.ProcessRow(window.Centre(), s, ws.stored.data() + row_size * y);
+      pass.ProcessRow(y, window.Centre(), s, ws.stored.data() + row_size * y);
       finish_row(y, s, params.local_radius >= 0 ? window.Vertical() : nullptr, worker);
       if (y + step != end) window.Advance();
     }

@@ -19,6 +19,11 @@ struct SgmParams {
   int paths = 8;  // 4 or 8
   int p1 = 7;
   int p2 = 100;
+  // Intensity-adaptive P2: across an intensity step of g grey levels the penalty for a jump
+  // drops to max(P1 + 1, P2 / (1 + g / scale)), since depth edges tend to be image edges.
+  // 0 = constant P2. Needs `gray` (the left image, CV_8UC1 size of the census, continuous).
+  int p2_intensity_scale = 0;
+  const uint8_t* gray = nullptr;
   int local_radius = 2;  // radius of the box of local costs handed to finish_row (-1 = none)
   int threads = 2;
   bool portable = false;  // force the portable loops (tests compare them with the AVX-512 ones)

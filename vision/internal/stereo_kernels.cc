@@ -4,6 +4,8 @@
 #include <bit>
 #include <limits>
 
+#include <opencv2/core.hpp>
+
 #if defined(__AVX512F__) && defined(__AVX512BW__)
 #include <immintrin.h>
 #endif
@@ -19,6 +21,44 @@ void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int wi
     const int valid = std::min(x + 1, num_disparities);
     for (int d = 0; d < valid; ++d) c[d] = static_cast<uint8_t>(std::popcount(l ^ r[d]));
     for (int d = valid; d < num_disparities; ++d) c[d] = invalid_cost;
+  }
+}
+
+namespace {
+
+inline void Sort2(float& a, float& b) {
+  const float lo = std::min(a, b);
+  b = std::max(a, b);
+  a = lo;
+}
+
+// Median of nine (Devillard's 19 compare-exchanges), branch-free so it vectorises over x.
+inline float Median9(float p0, float p1, float p2, float p3, float p4, float p5, float p6, float p7, float p8) {
+  Sort2(p1, p2); Sort2(p4, p5); Sort2(p7, p8);
+  Sort2(p0, p1); Sort2(p3, p4); Sort2(p6, p7);
+  Sort2(p1, p2); Sort2(p4, p5); Sort2(p7, p8);
+  Sort2(p0, p3); Sort2(p5, p8); Sort2(p4, p7);
+  Sort2(p3, p6); Sort2(p1, p4); Sort2(p2, p5);
+  Sort2(p4, p7); Sort2(p4, p2); Sort2(p6, p4);
+  Sort2(p4, p2);
+  return p4;
+}
+
+}  // namespace
+
+void Median3x3(const cv::Mat& in, cv::Mat& out) {
+  cv::Mat padded;
+  cv::copyMakeBorder(in, padded, 1, 1, 1, 1, cv::BORDER_REPLICATE);
+  out.create(in.size(), CV_32FC1);
+  const int w = in.cols;
+  for (int y = 0; y < in.rows; ++y) {
+    const float* __restrict a = padded.ptr<float>(y);
+    const float* __restrict b = padded.ptr<float>(y + 1);
+    const float* __restrict c = padded.ptr<float>(y + 2);
+    float* __restrict o = out.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      o[x] = Median9(a[x], a[x + 1], a[x + 2], b[x], b[x + 1], b[x + 2], c[x], c[x + 1], c[x + 2]);
+    }
   }
 }
 

@@ -73,6 +73,10 @@ class CostWindow {
   std::vector<uint16_t> vertical_;
 };
 
+// 3x3 median of a CV_32FC1 map with replicated borders (cv::medianBlur's result, which is
+// not vectorised for floats and was the slowest step of the census mode). +inf sorts last.
+void Median3x3(const cv::Mat& in, cv::Mat& out);
+
 // What the winner-takes-all keeps of the options.
 struct WinnerOptions {
   int num_disparities = 64;

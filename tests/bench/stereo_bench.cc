@@ -1,0 +1,167 @@
+// Stereo: census, disparity (ours and OpenCV's on the same pair), rectification and feature
+// matching at the sizes the station uses (640x480, 64 disparities). Real time: the matchers
+// use both cores.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "vision/census.h"
+#include "vision/disparity.h"
+#include "vision/stereo_matching.h"
+#include "vision/stereo_rectification.h"
+
+namespace anthesis::vision {
+namespace {
+
+// A leaf-like textured scene: background at disparity 12, a "flower" disc at 40.
+struct Pair {
+  cv::Mat left;
+  cv::Mat right;
+};
+
+const Pair& TexturedPair() {
+  static const Pair pair = [] {
+    auto texture = [](uint64_t seed) {
+      cv::Mat noise(960, 1280, CV_32F);
+      cv::RNG rng(seed);
+      rng.fill(noise, cv::RNG::UNIFORM, 0, 255);
+      cv::GaussianBlur(noise, noise, cv::Size(0, 0), 3.0);
+      cv::normalize(noise, noise, 0, 255, cv::NORM_MINMAX);
+      cv::Mat t;
+      cv::resize(noise, t, cv::Size(640, 480), 0, 0, cv::INTER_AREA);
+      return t;
+    };
+    const cv::Mat back = texture(1);
+    const cv::Mat front = texture(2);
+    auto shifted = [](const cv::Mat& t, double d) {
+      cv::Mat out;
+      const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, d, 0, 1, 0);
+      cv::warpAffine(t, out, m, t.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REFLECT);
+      return out;
+    };
+    cv::Mat left = back.clone();
+    cv::Mat right = shifted(back, 12.0);
+    cv::Mat disc(480, 640, CV_8UC1, cv::Scalar(0));
+    cv::circle(disc, {320, 240}, 90, cv::Scalar(255), cv::FILLED);
+    front.copyTo(left, disc);
+    cv::Mat disc_right;
+    cv::Mat move = (cv::Mat_<double>(2, 3) << 1, 0, -40, 0, 1, 0);
+    cv::warpAffine(disc, disc_right, move, disc.size(), cv::INTER_NEAREST);
+    shifted(front, 40.0).copyTo(right, disc_right);
+    Pair p;
+    left.convertTo(p.left, CV_8U);
+    right.convertTo(p.right, CV_8U);
+    return p;
+  }();
+  return pair;
+}
+
+void BM_StereoCensusTransform9x7(benchmark::State& state) {
+  const Pair& p = TexturedPair();
+  CensusOptions options;
+  options.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(CensusTransform(p.left, options));
+}
+BENCHMARK(BM_StereoCensusTransform9x7)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void RunMatcher(benchmark::State& state, DisparityOptions options) {
+  const Pair& p = TexturedPair();
+  options.max_disparity = 63;
+  options.threads = static_cast<int>(state.range(0));
+  auto matcher = StereoMatcher::Create(options);
+  if (!matcher.ok()) {
+    state.SkipWithError(matcher.error().message.c_str());
+    return;
+  }
+  (void)matcher->Compute(p.left, p.right);  // first call sizes the working memory
+  for (auto _ : state) benchmark::DoNotOptimize(matcher->Compute(p.left, p.right));
+}
+
+void BM_StereoCensusWta640x480x64(benchmark::State& state) {
+  DisparityOptions o;
+  o.method = DisparityMethod::kCensus;
+  RunMatcher(state, o);
+}
+BENCHMARK(BM_StereoCensusWta640x480x64)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoPaperCensus640x480x64(benchmark::State& state) { RunMatcher(state, DisparityOptions::PaperCensus(63)); }
+BENCHMARK(BM_StereoPaperCensus640x480x64)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoSgm8Paths640x480x64(benchmark::State& state) { RunMatcher(state, DisparityOptions{}); }
+BENCHMARK(BM_StereoSgm8Paths640x480x64)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoSgm4Paths640x480x64(benchmark::State& state) {
+  DisparityOptions o;
+  o.sgm_paths = 4;
+  RunMatcher(state, o);
+}
+BENCHMARK(BM_StereoSgm4Paths640x480x64)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoSgmFlowerRois640x480(benchmark::State& state) {
+  // Three flower ROIs of ~120x120 px: what locating needs instead of the whole frame.
+  const Pair& p = TexturedPair();
+  DisparityOptions o;
+  o.max_disparity = 63;
+  auto matcher = StereoMatcher::Create(o).value();
+  const std::vector<cv::Rect> rois = {{260, 180, 120, 120}, {60, 60, 110, 110}, {450, 300, 120, 120}};
+  (void)matcher.ComputeInRois(p.left, p.right, rois);
+  for (auto _ : state) benchmark::DoNotOptimize(matcher.ComputeInRois(p.left, p.right, rois));
+}
+BENCHMARK(BM_StereoSgmFlowerRois640x480)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// OpenCV's matchers on the same pair, with the bench's default parameters.
+void BM_StereoOpenCvBm640x480x64(benchmark::State& state) {
+  const Pair& p = TexturedPair();
+  auto bm = cv::StereoBM::create(64, 15);
+  cv::Mat d;
+  bm->compute(p.left, p.right, d);
+  for (auto _ : state) bm->compute(p.left, p.right, d);
+}
+BENCHMARK(BM_StereoOpenCvBm640x480x64)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoOpenCvSgbm640x480x64(benchmark::State& state) {
+  const Pair& p = TexturedPair();
+  const int mode = static_cast<int>(state.range(0));
+  auto sgbm = cv::StereoSGBM::create(0, 64, 5, 8 * 25, 32 * 25, 1, 63, 10, 100, 2, mode);
+  cv::Mat d;
+  sgbm->compute(p.left, p.right, d);
+  for (auto _ : state) sgbm->compute(p.left, p.right, d);
+}
+BENCHMARK(BM_StereoOpenCvSgbm640x480x64)
+    ->Arg(cv::StereoSGBM::MODE_SGBM)
+    ->Arg(cv::StereoSGBM::MODE_SGBM_3WAY)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_StereoRectifyMotionPair(benchmark::State& state) {
+  const Pair& p = TexturedPair();
+  const calibration::CameraModel camera = calibration::CameraModel::PaperC();
+  const auto rect = *RectifiedStereo::FromMotion(camera, Eigen::Vector3d(20.0, 3.0, 1.0));
+  cv::Mat l, r;
+  for (auto _ : state) benchmark::DoNotOptimize(rect.Rectify(p.left, p.right, l, r));
+}
+BENCHMARK(BM_StereoRectifyMotionPair)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoFeatureMatching(benchmark::State& state) {
+  // A field of `n` stamen centroids on one 48.49 mm rig.
+  const int n = static_cast<int>(state.range(0));
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 640), v(0, 480), d(50, 190);
+  std::vector<StereoFeature> left, right;
+  for (int i = 0; i < n; ++i) {
+    const double x = u(rng), y = v(rng), disparity = d(rng);
+    left.push_back({{x, y}, 0.0});
+    right.push_back({{x - disparity, y + 0.3}, 0.0});
+  }
+  FeatureMatchOptions options;
+  options.min_disparity_px = 40;
+  options.max_disparity_px = 200;
+  for (auto _ : state) benchmark::DoNotOptimize(MatchStereoFeatures(left, right, options));
+}
+BENCHMARK(BM_StereoFeatureMatching)->Arg(10)->Arg(40)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace anthesis::vision
