@@ -22,8 +22,9 @@ set(VISION_STEREO_SOURCES
   internal/sgm.cc
   internal/stereo_kernels.cc
 )
-# GCC 12's AVX-512 intrinsics trip a false -Wmaybe-uninitialized (GCC bug 105593, fixed in 13).
-set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc PROPERTIES
+# GCC 12's AVX-512 intrinsics (ours, and Eigen's in -O2 sanitizer builds) trip a false
+# -Wmaybe-uninitialized (GCC bug 105593, fixed in 13).
+set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc stereo_rectification.cc PROPERTIES
   COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 
 anthesis_add_library(NAME vision

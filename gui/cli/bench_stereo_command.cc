@@ -144,41 +144,33 @@ Tuned TuneOpenCv(const std::vector<LoadedStereoScene>& scenes) {
   const std::function<OpenCvStereo(const SgbmParams&, int)> sgbm = [](const SgbmParams& p, int n) {
     return OpenCvStereo::Sgbm(p, n);
   };
-  const auto bm_grid = BmTuningGrid();
-  auto sgbm_grid = SgbmTuningGrid();
+  std::vector<SgbmParams> sgbm_grid = SgbmTuningGrid();
+  const std::vector<BmParams> bm_grid = BmTuningGrid();
   ProgressBar bar("tuning OpenCV");
   const double total = static_cast<double>(bm_grid.size() + sgbm_grid.size() + 3);
   double done = 0;
+  // Keeps the candidate with the lowest mean bad-2.
+  auto search = [&](const auto& grid, const auto& create, auto& best, double& best_bad2, const char* stage) {
+    for (const auto& p : grid) {
+      const double v = MeanBad2(scenes, p, create);
+      if (v < best_bad2) {
+        best_bad2 = v;
+        best = p;
+      }
+      bar.Update(++done / total, stage);
+    }
+  };
   t.bm_bad2 = 1e9;
-  for (const BmParams& p : bm_grid) {
-    const double v = MeanBad2(scenes, p, bm);
-    if (v < t.bm_bad2) {
-      t.bm_bad2 = v;
-      t.bm = p;
-    }
-    bar.Update(++done / total, "StereoBM");
-  }
+  search(bm_grid, bm, t.bm, t.bm_bad2, "StereoBM");
   t.sgbm_bad2 = 1e9;
-  for (const SgbmParams& p : sgbm_grid) {
-    const double v = MeanBad2(scenes, p, sgbm);
-    if (v < t.sgbm_bad2) {
-      t.sgbm_bad2 = v;
-      t.sgbm = p;
-    }
-    bar.Update(++done / total, "StereoSGBM");
-  }
+  search(sgbm_grid, sgbm, t.sgbm, t.sgbm_bad2, "StereoSGBM");
   // Then the other path modes with the best parameters.
-  const SgbmParams best = t.sgbm;
+  std::vector<SgbmParams> modes;
   for (int mode : {cv::StereoSGBM::MODE_HH, cv::StereoSGBM::MODE_SGBM_3WAY, cv::StereoSGBM::MODE_HH4}) {
-    SgbmParams p = best;
-    p.mode = mode;
-    const double v = MeanBad2(scenes, p, sgbm);
-    if (v < t.sgbm_bad2) {
-      t.sgbm_bad2 = v;
-      t.sgbm = p;
-    }
-    bar.Update(++done / total, "StereoSGBM modes");
+    modes.push_back(t.sgbm);
+    modes.back().mode = mode;
   }
+  search(modes, sgbm, t.sgbm, t.sgbm_bad2, "StereoSGBM modes");
   t.bm_candidates = bm_grid.size();
   t.sgbm_candidates = sgbm_grid.size() + 3;
   return t;
@@ -188,10 +180,25 @@ Tuned TuneOpenCv(const std::vector<LoadedStereoScene>& scenes) {
 // with `anthesis bench stereo --data ../shared/data/middlebury --tune-opencv`.
 BmParams DefaultBm() {
   BmParams p;
+  p.block_size = 11;
+  p.prefilter_cap = 31;
+  p.texture_threshold = 0;
+  p.uniqueness_ratio = 0;
+  p.speckle_window = 0;
+  p.disp12_max_diff = -1;
   return p;
 }
 SgbmParams DefaultSgbm() {
   SgbmParams p;
+  p.block_size = 1;
+  p.p1_factor = 4;
+  p.p2_factor = 16;
+  p.prefilter_cap = 63;
+  p.uniqueness_ratio = 0;
+  p.speckle_window = 0;
+  p.disp12_max_diff = -1;
+  p.mode = cv::StereoSGBM::MODE_HH;
+  p.colour = false;
   return p;
 }
 
