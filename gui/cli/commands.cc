@@ -14,6 +14,8 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterSceneRenderCommand(*scene);
 
   // Depth and 3D localisation (issue 3).
+  RegisterDisparityCommand(app);
+  RegisterBenchStereoCommand(*bench);
 
   // Calibration (issue 4).
 

@@ -16,6 +16,8 @@ void RegisterDetectCommand(CLI::App& app);
 void RegisterSceneRenderCommand(CLI::App& scene);  // `scene render`
 
 // Depth and 3D localisation (issue 3).
+void RegisterDisparityCommand(CLI::App& app);
+void RegisterBenchStereoCommand(CLI::App& bench);
 
 // Calibration (issue 4).
 
