@@ -72,8 +72,10 @@ if(ANTHESIS_BUILD_GUI)
     app/camera_service.cc
     app/controller.cc
     app/controller_machine.cc
+    app/controller_pair.cc
     app/frame_sources.cc
     app/machine_service.cc
+    app/pair_locator.cc
     app/persistence.cc
     app/rig_geometry.cc
     app/rig_state.cc

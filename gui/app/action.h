@@ -96,7 +96,8 @@ struct SetViewPreset {
   static constexpr const char* kHelp = "put the 3D view's camera at a preset";
   std::string preset;
   template <class F> void Fields(F&& f) {
-    f("preset", preset, Need::kRequired, "iso, top, front, side or camera (through the rig camera)");
+    f("preset", preset, Need::kRequired,
+      "iso, top, front, side, camera (through the rig camera) or flowers (the located flowers)");
   }
 };
 
@@ -322,6 +323,16 @@ struct WindowFocus {
   template <class F> void Fields(F&& f) { f("focused", focused, Need::kRequired, "true or false"); }
 };
 
+struct CapturePair {
+  static constexpr const char* kName = "capture_pair";
+  static constexpr const char* kHelp = "take a view pair (binocular, or a gantry move of one camera) and locate the flowers in 3D";
+  double baseline_mm = 0.0;
+  template <class F> void Fields(F&& f) {
+    f("baseline_mm", baseline_mm, Need::kOptional,
+      "one-camera rigs: gantry move between the views; 0 = the rig profile's two_view_baseline_mm");
+  }
+};
+
 }  // namespace actions
 
 using Action = std::variant<actions::Quit,
@@ -358,7 +369,8 @@ using Action = std::variant<actions::Quit,
                             actions::SendLine,
                             actions::TrustPosition,
                             actions::EndEffector,
-                            actions::WindowFocus>;
+                            actions::WindowFocus,
+                            actions::CapturePair>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

@@ -77,6 +77,10 @@ nlohmann::json CameraView::ToJson() const {
   j["width"] = latest ? latest->frame.image.cols : 0;
   j["height"] = latest ? latest->frame.image.rows : 0;
   j["detect_ms"] = latest ? latest->detect_ms : 0.0;
+  if (latest) {
+    const Eigen::Vector3d c = latest->frame.camera_from_world.Inverse().translation;
+    j["camera_in_world_mm"] = {c.x(), c.y(), c.z()};
+  }
   j["detection_error"] = latest ? latest->detection_error : "";
   if (latest) {
     const auto& o = latest->drawn_with;
@@ -112,6 +116,39 @@ nlohmann::json CameraView::ToJson() const {
   return j;
 }
 
+nlohmann::json PairView::ToJson() const {
+  nlohmann::json j = {{"phase", phase},
+                      {"fraction", fraction},
+                      {"error", error},
+                      {"binocular", binocular},
+                      {"revision", revision},
+                      {"baseline_mm", baseline_mm},
+                      {"density", density},
+                      {"max_disparity_px", max_disparity_px},
+                      {"disparity_ms", disparity_ms},
+                      {"total_ms", total_ms},
+                      {"cloud_points", cloud_points},
+                      {"depth_width", depth_bgr.cols},
+                      {"depth_height", depth_bgr.rows}};
+  nlohmann::json list = nlohmann::json::array();
+  int located = 0;
+  for (const auto& f : flowers) {
+    located += f.located ? 1 : 0;
+    list.push_back({{"id", f.id},
+                    {"located", f.located},
+                    {"status", f.status},
+                    {"pistil_mm", {f.pistil.x(), f.pistil.y(), f.pistil.z()}},
+                    {"growth_axis", {f.growth_axis.x(), f.growth_axis.y(), f.growth_axis.z()}},
+                    {"sigma_mm", {std::sqrt(f.covariance(0, 0)), std::sqrt(f.covariance(1, 1)), std::sqrt(f.covariance(2, 2))}},
+                    {"depth_mm", f.depth_mm},
+                    {"disparity_px", f.disparity_px},
+                    {"disparity_sigma_px", f.disparity_sigma_px}});
+  }
+  j["flowers"] = list;
+  j["located"] = located;
+  return j;
+}
+
 nlohmann::json AppState::ToJson() const {
   nlohmann::json j;
   j["clock_s"] = clock_s;
@@ -130,6 +167,7 @@ nlohmann::json AppState::ToJson() const {
   j["rig"] = rig.ToJson();
   j["scene"] = scene.ToJson();
   j["camera"] = camera.ToJson();
+  j["pair"] = pair.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},
                 {"last_ms", frame.last_ms},

@@ -13,6 +13,7 @@
 
 #include "calibration/base/expected.h"
 #include "gui/app/camera_service.h"
+#include "gui/app/pair_locator.h"
 #include "gui/app/rig_state.h"
 #include "gui/app/scene_content.h"
 #include "gui/app/settings.h"
@@ -121,6 +122,24 @@ struct CameraView {
   nlohmann::json ToJson() const;
 };
 
+// The last view pair: its depth view and the flowers located in 3D.
+struct PairView {
+  std::string phase = "idle";  // idle, first_view, moving, second_view, computing, done, failed
+  double fraction = 0.0;
+  std::string error;
+  bool binocular = false;
+  uint64_t revision = 0;  // increases with every new result
+  cv::Mat depth_bgr;      // colour disparity of the rectified first view
+  std::vector<LocatedFlower> flowers;
+  double baseline_mm = 0.0;
+  double density = 0.0;
+  int max_disparity_px = 0;
+  double disparity_ms = 0.0;
+  double total_ms = 0.0;
+  size_t cloud_points = 0;
+  nlohmann::json ToJson() const;
+};
+
 struct AppState {
   double clock_s = 0.0;  // seconds since the station started
   Settings settings;
@@ -131,6 +150,7 @@ struct AppState {
   RigState rig;        // the machine: profile, controllers, positions
   SceneContent scene;  // what the 3D view shows
   CameraView camera;   // live frames and detections
+  PairView pair;       // the last view pair's depth and 3D flowers
 
   FrameStats frame;
   FrameBenchmark benchmark;

@@ -54,6 +54,7 @@ void Controller::Update() {
   tasks_.Pump(state_);
   UpdateCamera();
   UpdateMachine();
+  UpdatePair();
   std::erase_if(state_.toasts, [&](const Notice& n) {
     const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
     return state_.clock_s - n.time_s > life;
@@ -181,11 +182,11 @@ Status Controller::Handle(const actions::SaveSettings&) {
 }
 
 Status Controller::Handle(const actions::SetViewPreset& a) {
-  static const char* kPresets[] = {"iso", "top", "front", "side", "camera"};
+  static const char* kPresets[] = {"iso", "top", "front", "side", "camera", "flowers"};
   if (std::find_if(std::begin(kPresets), std::end(kPresets),
                    [&](const char* p) { return a.preset == p; }) == std::end(kPresets)) {
     return MakeError(ErrorCode::kInvalidArgument,
-                     "unknown view preset '" + a.preset + "' (iso, top, front, side, camera)");
+                     "unknown view preset '" + a.preset + "' (iso, top, front, side, camera, flowers)");
   }
   state_.scene_view.revision++;
   state_.scene_view.preset = a.preset;
@@ -363,6 +364,10 @@ Status Controller::Handle(const actions::OpenCamera& a) {
       auto opened = OpenFrameSource(spec, request, &services_.sim_world);
       if (!opened.ok()) return opened.error();
       source = std::move(opened).value();
+      if (IsSimulatedSpec(spec)) {
+        std::lock_guard frame_lock(services_.sim_frame_mutex);
+        services_.sim_gantry_from_world = services_.sim_world.gantry_from_world;
+      }
     }
     auto holder = std::make_shared<std::unique_ptr<robot::CameraSource>>(std::move(source));
     return StateUpdate([this, holder, spec](AppState& state) {

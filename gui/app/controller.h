@@ -90,6 +90,15 @@ class Controller {
   Status Handle(const actions::WindowFocus&);
 
   void UpdateMachine();
+
+  Status Handle(const actions::CapturePair&);
+  void UpdatePair();
+  void FailPair(const std::string& why);
+  // Whether a frame was taken with the gantry at `position` (exact for simulated frames).
+  bool FrameAt(const robot::Frame& frame, const robot::CameraProfile& camera, const std::map<char, double>& position);
+  void StartPairCompute(PairInput input, const std::string& second_view_spec);
+  // The 3D markers, reachability and the selected flower's approach path from the pair's flowers.
+  void RefreshSceneFlowers();
   // The controller's profile entry, or an error naming the known ones.
   Expected<const robot::ControllerProfile*> ControllerProfile(const std::string& name) const;
   // A connected client, or why not.
@@ -115,6 +124,23 @@ class Controller {
   std::map<std::string, int> reported_alarm_;
   uint64_t posed_status_total_ = 0;                   // status reports behind the scene's pose
   double ports_listed_at_s_ = -1e9;
+
+  // The view-pair capture, stepped once a frame (never waiting on the UI thread).
+  struct PairCapture {
+    enum class Phase { kIdle, kFirstView, kMoving, kSecondView, kComputing };
+    Phase phase = Phase::kIdle;
+    double phase_started_s = 0.0;
+    int64_t wait_after_us = 0;  // the next frame must be newer than this
+    bool binocular = false;
+    std::string camera;         // profile camera of the first view
+    std::shared_ptr<const CameraSnapshot> first;
+    std::map<char, double> first_position;
+    std::map<char, double> target;
+    std::optional<robot::CommandFuture> move;
+    double last_pose_gap_mm = 0.0;  // between the move and the newest frame's pose
+  };
+  PairCapture pair_;
+  int selected_for_path_ = -2;
   std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
 };
 

@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <mutex>
+#include <optional>
 
 #include "gui/app/camera_service.h"
 #include "gui/app/machine_service.h"
@@ -21,6 +22,10 @@ struct Services {
   std::shared_ptr<PositionBoard> gantry_position = std::make_shared<PositionBoard>();
   std::mutex sim_world_mutex;   // the world is (re)generated on a worker
   SimWorld sim_world;
+  // A copy of sim_world.gantry_from_world for the UI thread (which must not wait on the
+  // generation lock): where simulated frames' poses sit in the gantry frame.
+  std::mutex sim_frame_mutex;
+  std::optional<Rigid3> sim_gantry_from_world;
 };
 
 }  // namespace anthesis::gui

@@ -77,6 +77,19 @@ void CameraPanel::DrawToolbar(PanelContext& context) {
     }
     ImGui::EndCombo();
   }
+  ImGui::SameLine();
+  const bool pair_busy = state.pair.phase != "idle" && state.pair.phase != "done" && state.pair.phase != "failed";
+  ImGui::BeginDisabled(!open || pair_busy);
+  if (ImGui::Button("Depth")) context.actions.Post(actions::CapturePair{});
+  ImGui::EndDisabled();
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
+    ImGui::SetTooltip("Take a view pair (the second camera, or a gantry move of the baseline) and locate the flowers in 3D");
+  }
+  if (pair_busy) {
+    ImGui::SameLine();
+    ImGui::ProgressBar(static_cast<float>(state.pair.fraction), ImVec2(140.0f * context.fonts.scale, 0),
+                       state.pair.phase.c_str());
+  }
 
   // The layer toggles wrap onto the next line when the panel is narrow.
   const struct {
@@ -88,7 +101,7 @@ void CameraPanel::DrawToolbar(PanelContext& context) {
                  {"Ellipses", "camera.show_ellipses", s.show_ellipses},
                  {"Pistils", "camera.show_pistils", s.show_pistils}, {"Arrows", "camera.show_arrows", s.show_arrows},
                  {"Stamens", "camera.show_stamens", s.show_stamens}, {"Ids", "camera.show_ids", s.show_ids},
-                 {"Scores", "camera.show_scores", s.show_scores}, {"Depth", "camera.show_depth", s.show_depth}};
+                 {"Scores", "camera.show_scores", s.show_scores}, {"Depth view", "camera.show_depth", s.show_depth}};
   const float right_edge = ImGui::GetWindowPos().x + ImGui::GetWindowContentRegionMax().x;
   for (size_t i = 0; i < std::size(toggles); ++i) {
     if (i > 0) {
@@ -182,6 +195,10 @@ void CameraPanel::Draw(PanelContext& context) {
   if (latest->sequence != uploaded_sequence_) {
     frame_texture_.Upload(latest->overlay_bgr);
     uploaded_sequence_ = latest->sequence;
+  }
+  if (static_cast<int64_t>(state.pair.revision) != uploaded_depth_revision_ && !state.pair.depth_bgr.empty()) {
+    depth_texture_.Upload(state.pair.depth_bgr);
+    uploaded_depth_revision_ = static_cast<int64_t>(state.pair.revision);
   }
   const bool has_table = latest->detections && !latest->detections->flowers.empty();
   const float table_rows = std::min<float>(5.5f, has_table ? latest->detections->flowers.size() + 1.5f : 0.0f);

@@ -47,9 +47,24 @@ void ScenePanel::ApplyPreset(const AppState& state, const std::string& preset) {
     viewport_->renderer()->ResetCameraClippingRange();
     return;
   }
-  const Eigen::Vector3d centre = 0.5 * (scene.bounds_min + scene.bounds_max);
+  Eigen::Vector3d lo = scene.bounds_min, hi = scene.bounds_max;
+  if (preset == "flowers" && !scene.flowers.empty()) {
+    // The located flowers and the camera that saw them, seen from beside that camera.
+    lo = hi = scene.flowers.front().pistil;
+    for (const auto& f : scene.flowers) {
+      lo = lo.cwiseMin(f.pistil);
+      hi = hi.cwiseMax(f.pistil);
+    }
+    if (!scene.frustums.empty()) {
+      lo = lo.cwiseMin(scene.frustums.front().apex);
+      hi = hi.cwiseMax(scene.frustums.front().apex);
+    }
+    lo -= Eigen::Vector3d::Constant(60.0);
+    hi += Eigen::Vector3d::Constant(60.0);
+  }
+  const Eigen::Vector3d centre = 0.5 * (lo + hi);
   // Far enough that the bounding sphere fits the narrower of the two fields of view.
-  const double radius = 0.5 * (scene.bounds_max - scene.bounds_min).norm();
+  const double radius = 0.5 * (hi - lo).norm();
   const double aspect = viewport_->height() > 0 ? static_cast<double>(viewport_->width()) / viewport_->height() : 1.5;
   const double half_v = 15.0 * M_PI / 180.0;
   const double half_h = std::atan(std::tan(half_v) * aspect);
@@ -59,6 +74,10 @@ void ScenePanel::ApplyPreset(const AppState& state, const std::string& preset) {
   if (preset == "top") {
     direction = Eigen::Vector3d(0, 0, 1);
     up = Eigen::Vector3d::UnitY();
+  } else if (preset == "flowers" && !scene.frustums.empty()) {
+    // From behind and above the camera, turned a little to the side.
+    const SceneFrustum& f = scene.frustums.front();
+    direction = -f.optical_axis + 0.6 * f.image_up + 0.4 * f.optical_axis.cross(f.image_up);
   } else if (preset == "front") {
     direction = Eigen::Vector3d(0, -1, 0.05);
   } else if (preset == "side") {
@@ -120,8 +139,8 @@ void ScenePanel::Draw(PanelContext& context) {
   const Settings& s = state.settings;
 
   // Toolbar: presets and layers.
-  const char* presets[][2] = {{"Iso", "iso"}, {"Top", "top"}, {"Front", "front"}, {"Side", "side"},
-                              {"Camera", "camera"}};
+  const char* presets[][2] = {{"Iso", "iso"},       {"Top", "top"},       {"Front", "front"},
+                              {"Side", "side"},     {"Camera", "camera"}, {"Flowers", "flowers"}};
   for (const auto& preset : presets) {
     if (ImGui::SmallButton(preset[0])) context.actions.Post(actions::SetViewPreset{preset[1]});
     ImGui::SameLine();
@@ -165,8 +184,8 @@ void ScenePanel::Draw(PanelContext& context) {
 
   // Keys while the view is hovered: presets, as in most 3D tools.
   if (hovered && !ImGui::GetIO().WantTextInput) {
-    const char* keyed[] = {"iso", "top", "front", "side", "camera"};
-    for (int i = 0; i < 5; ++i) {
+    const char* keyed[] = {"iso", "top", "front", "side", "camera", "flowers"};
+    for (int i = 0; i < 6; ++i) {
       if (ImGui::IsKeyPressed(static_cast<ImGuiKey>('1' + i), false)) {
         context.actions.Post(actions::SetViewPreset{keyed[i]});
       }

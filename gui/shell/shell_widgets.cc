@@ -39,7 +39,7 @@ const std::vector<Shortcut>& ShortcutTable() {
       {"Esc or Pause", "STOP: hold every controller (Esc only when not typing)"},
       {"Arrows, PageUp/PageDown (held)", "jog the gantry's X, Y, Z continuously; releasing the key stops it"},
       {"Shift + arrows, PageUp/PageDown", "one step jog of the jog step"},
-      {"1 ... 5 (over the 3D view)", "view presets: iso, top, front, side, through the rig camera"},
+      {"1 ... 6 (over the 3D view)", "view presets: iso, top, front, side, through the rig camera, the flowers"},
       {"Mouse over the 3D view", "left drag turns, middle or Shift+left drag pans, wheel or right drag zooms"},
   };
   return table;
@@ -123,7 +123,7 @@ float DrawMenuBar(PanelContext& context, const std::vector<PanelInfo>& panels, b
     }
     ImGui::Separator();
     if (ImGui::BeginMenu("3D view")) {
-      for (const char* preset : {"iso", "top", "front", "side", "camera"}) {
+      for (const char* preset : {"iso", "top", "front", "side", "camera", "flowers"}) {
         if (ImGui::MenuItem(preset)) context.actions.Post(actions::SetViewPreset{preset});
       }
       ImGui::EndMenu();
