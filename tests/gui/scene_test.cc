@@ -1,0 +1,110 @@
+// The 3D scene off-screen with markers: a two-view pair taken by moving the simulated rig's
+// camera with the emulated gantry, its depth view, the located flowers as markers where the
+// dump says they project, their reachability colour and the selected flower's approach path.
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/gui/gui_test_support.h"
+
+namespace anthesis::testing {
+namespace {
+
+cv::Mat ChangedPixels(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  std::vector<cv::Mat> channels;
+  cv::split(diff, channels);
+  return cv::max(cv::max(channels[0], channels[1]), channels[2]) > 20;
+}
+
+cv::Rect RectOf(const nlohmann::json& r) {
+  return cv::Rect(static_cast<int>(r[0].get<double>()), static_cast<int>(r[1].get<double>()),
+                  static_cast<int>(r[2].get<double>()), static_cast<int>(r[3].get<double>()));
+}
+
+TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
+  ANTHESIS_REQUIRE_XVFB();
+  const StationRun run = RunOffscreen(GuiScript("scene.script"), "scene");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto on = ReadJson(run.out_dir / "markers_on.json");
+  const auto off = ReadJson(run.out_dir / "markers_off.json");
+
+  // The pair: the profile's 30 mm gantry baseline, flowers located at working depths with
+  // sub-centimetre uncertainty.
+  const auto& pair = on["pair"];
+  EXPECT_EQ(pair["phase"], "done");
+  EXPECT_FALSE(pair["binocular"].get<bool>());
+  EXPECT_NEAR(pair["baseline_mm"].get<double>(), 30.0, 0.5);
+  EXPECT_GT(pair["density"].get<double>(), 0.4);
+  EXPECT_GT(pair["cloud_points"].get<int>(), 5000);
+  int located = 0;
+  for (const auto& f : pair["flowers"]) {
+    if (!f["located"].get<bool>()) continue;
+    ++located;
+    EXPECT_GT(f["depth_mm"].get<double>(), 150.0) << f.dump();
+    EXPECT_LT(f["depth_mm"].get<double>(), 1000.0) << f.dump();
+    for (const auto& s : f["sigma_mm"]) EXPECT_LT(s.get<double>(), 15.0) << f.dump();
+    const auto& a = f["growth_axis"];
+    const double norm = std::hypot(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+    EXPECT_NEAR(norm, 1.0, 1e-6);
+  }
+  EXPECT_GE(located, 2);
+  EXPECT_EQ(on["scene"]["flowers"].size(), static_cast<size_t>(located));
+
+  const cv::Mat png_on = ReadPng(run.out_dir / "markers_on.png");
+  const cv::Mat png_off = ReadPng(run.out_dir / "markers_off.png");
+
+  // The depth view beside the camera image is a colour disparity map, not a blank square.
+  const cv::Mat depth = Crop(png_on, on["ui"]["camera"]["depth_rect"]);
+  ASSERT_GT(depth.cols * depth.rows, 80 * 60);
+  cv::Mat grey, mean, stddev;
+  cv::cvtColor(depth, grey, cv::COLOR_BGR2GRAY);
+  cv::meanStdDev(depth, mean, stddev);
+  EXPECT_GT(stddev.at<double>(0) + stddev.at<double>(1) + stddev.at<double>(2), 60.0);
+  EXPECT_GT(cv::countNonZero(grey > 30), depth.cols * depth.rows / 3) << "the depth view is mostly black";
+
+  // The markers are drawn where the dump says the flowers project, in the reachable colour.
+  const auto& scene_ui = on["ui"]["scene"];
+  EXPECT_TRUE(scene_ui["rendered"].get<bool>());
+  EXPECT_EQ(scene_ui["layers"]["flowers"].get<int>(), 3 * located) << "a disc, an arrow and an ellipsoid each";
+  const cv::Rect viewport = RectOf(scene_ui["viewport_rect"]);
+  const cv::Mat changed = ChangedPixels(png_on, png_off);
+  int changed_total = 0;
+  for (const auto& marker : scene_ui["markers"]) {
+    const cv::Point p(static_cast<int>(marker["screen"][0].get<double>()),
+                      static_cast<int>(marker["screen"][1].get<double>()));
+    if (!viewport.contains(p)) continue;
+    const cv::Rect around = cv::Rect(p.x - 12, p.y - 12, 25, 25) & viewport;
+    const int n = cv::countNonZero(changed(around));
+    EXPECT_GT(n, 10) << "nothing drawn at flower " << marker["flower_id"];
+    changed_total += n;
+    // Reachable markers are green.
+    const cv::Mat region = png_on(around);
+    int green = 0;
+    for (int y = 0; y < region.rows; ++y) {
+      for (int x = 0; x < region.cols; ++x) {
+        if (!changed(around).at<uchar>(y, x)) continue;
+        const cv::Vec3b c = region.at<cv::Vec3b>(y, x);
+        green += c[1] > c[2] + 10 && c[1] > c[0] + 10;
+      }
+    }
+    if (marker["reachable"].get<bool>()) {
+      EXPECT_GT(green, n / 4) << "flower " << marker["flower_id"];
+    }
+  }
+  EXPECT_GT(changed_total, 0);
+  // The selected flower has its approach path drawn.
+  const auto selected = ReadJson(run.out_dir / "selected.json");
+  EXPECT_EQ(selected["selection"]["flower_id"], 1);
+  EXPECT_GE(selected["scene"]["approach_path_points"].get<int>(), 2);
+  EXPECT_GE(selected["ui"]["scene"]["layers"]["path"].get<int>(), 1);
+  bool flagged = false;
+  for (const auto& f : selected["scene"]["flowers"]) flagged = flagged || (f["id"] == 1 && f["selected"] == true);
+  EXPECT_TRUE(flagged);
+
+  const auto summary = ReadJson(run.out_dir / "summary.json");
+  EXPECT_TRUE(summary["ok"].get<bool>());
+}
+
+}  // namespace
+}  // namespace anthesis::testing
