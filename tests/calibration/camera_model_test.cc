@@ -37,7 +37,8 @@ TEST_P(CameraModelLensTest, ProjectThenBackProjectRoundTrips) {
 
 INSTANTIATE_TEST_SUITE_P(AllLenses, CameraModelLensTest,
                          ::testing::Values(LensModel::kPinhole5, LensModel::kPinhole8,
-                                           LensModel::kFisheye));
+                                           LensModel::kFisheye),
+                         [](const auto& info) { return std::string(LensModelName(info.param)); });
 
 TEST(CameraModel, IdealPinholeProjectsByHand) {
   const CameraModel camera = CameraModel::Ideal(640, 480, 800.0, 320.0, 240.0);
