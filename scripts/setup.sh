@@ -66,7 +66,9 @@ case "$mode" in
     ctest --test-dir build "${label_filter[@]}" -j "$jobs" --output-on-failure --timeout 600
     if [ "${CI:-}" = "true" ]; then
       # Sanitizer build: core modules and the CLI, no GUI or benchmarks; unit tests only.
-      build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANTHESIS_SANITIZE=ON \
+      # GCC 12 reports false -Wmaybe-uninitialized under the sanitizers, so no -Werror here:
+      # the release build above already turns warnings into errors.
+      build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANTHESIS_SANITIZE=ON -DANTHESIS_WERROR=OFF \
         -DANTHESIS_BUILD_GUI=OFF -DANTHESIS_BUILD_BENCHMARKS=OFF
       ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
         ctest --test-dir build-asan -L unit -j "$jobs" --output-on-failure --timeout 900
