@@ -254,12 +254,15 @@ Status GrblClient::WaitReady(int timeout_ms) {
   changed_.wait_until(lock, deadline, [&] { return snapshot_.link != LinkState::kConnecting; });
   if (snapshot_.link == LinkState::kReady) {
     // And the first report after it, so the snapshot (and the planned position) is current.
-    const uint64_t reports = snapshot_.status_reports;
-    changed_.wait_until(lock, deadline, [&] {
-      return snapshot_.link != LinkState::kReady || (snapshot_.status_reports > reports && !resync_pending_) ||
+    const bool current = changed_.wait_until(lock, deadline, [&] {
+      return snapshot_.link != LinkState::kReady || (snapshot_.status_reports > 0 && !resync_pending_) ||
              snapshot_.reset_required;
     });
-    if (snapshot_.link == LinkState::kReady) return Status::Ok();
+    if (snapshot_.link == LinkState::kReady && current) return Status::Ok();
+    if (snapshot_.link == LinkState::kReady) {
+      return MakeError(ErrorCode::kTimeout, options_.port + ": connected but no status report within " +
+                                                std::to_string(timeout_ms) + " ms");
+    }
   }
   if (snapshot_.link == LinkState::kConnecting) {
     return MakeError(ErrorCode::kTimeout, options_.port + ": no banner or version answer within " +

@@ -5,7 +5,10 @@
 # Rig: serial, GRBL client, emulator, kinematics, end-effectors (issue 5): executable robot_rig_tests.
 anthesis_add_test(NAME robot_rig_tests
   SOURCES
+    grbl_client_test.cc
     grbl_machine_test.cc
+    grbl_protocol_test.cc
+    grbl_stream_test.cc
     rig_profile_test.cc
   DEPS anthesis::robot)
 # Client <-> emulator over real pseudo-terminals.
