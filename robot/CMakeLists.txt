@@ -11,6 +11,7 @@ set(ROBOT_SIM_WORLD_SOURCES
 
 # Rig (issue 5): serial transport, GRBL client, emulator (sim/), kinematics, end-effectors, profiles.
 set(ROBOT_RIG_SOURCES
+  arm_kinematics.cc
   gcode.cc
   grbl_client.cc
   grbl_protocol.cc

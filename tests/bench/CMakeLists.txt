@@ -12,6 +12,7 @@ set(BENCH_STEREO_SOURCES
 set(BENCH_CALIBRATION_SOURCES
 )
 set(BENCH_ROBOT_SOURCES
+  robot_bench.cc
 )
 
 anthesis_add_benchmark(NAME anthesis_benchmarks

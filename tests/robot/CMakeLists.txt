@@ -5,6 +5,7 @@
 # Rig: serial, GRBL client, emulator, kinematics, end-effectors (issue 5): executable robot_rig_tests.
 anthesis_add_test(NAME robot_rig_tests
   SOURCES
+    arm_kinematics_test.cc
     grbl_client_test.cc
     grbl_machine_test.cc
     grbl_protocol_test.cc
