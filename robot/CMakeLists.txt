@@ -11,7 +11,9 @@ set(ROBOT_SIM_WORLD_SOURCES
 
 # Rig (issue 5): serial transport, GRBL client, emulator (sim/), kinematics, end-effectors, profiles.
 set(ROBOT_RIG_SOURCES
+  approach_planner.cc
   arm_kinematics.cc
+  end_effector.cc
   gcode.cc
   grbl_client.cc
   grbl_protocol.cc

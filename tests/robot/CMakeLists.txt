@@ -5,7 +5,9 @@
 # Rig: serial, GRBL client, emulator, kinematics, end-effectors (issue 5): executable robot_rig_tests.
 anthesis_add_test(NAME robot_rig_tests
   SOURCES
+    approach_planner_test.cc
     arm_kinematics_test.cc
+    end_effector_test.cc
     grbl_client_test.cc
     grbl_machine_test.cc
     grbl_protocol_test.cc
