@@ -21,7 +21,13 @@ set(CLI_CALIBRATION_SOURCES
 
 # Rig: gantry, arm, emulators (issue 5).
 set(CLI_RIG_SOURCES
+  cli/arm_command.cc
+  cli/gantry_command.cc
+  cli/rig_cli.cc
+  cli/sim_command.cc
 )
+# g++ 12 reports false -Wrestrict overlaps inside std::string concatenation at -O3 (GCC PR105329).
+set_source_files_properties(${CLI_RIG_SOURCES} PROPERTIES COMPILE_OPTIONS -Wno-restrict)
 
 anthesis_add_library(NAME cli
   SOURCES ${CLI_COMMON_SOURCES} ${CLI_VISION_SOURCES} ${CLI_STEREO_SOURCES}

@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
 
 #include "robot/rig_profile.h"
@@ -251,9 +252,13 @@ std::optional<GcodeError> Interpreter::CheckLimits(const std::vector<Segment>& s
       const double v = s.target[a];
       // A hair of tolerance so a target printed with 3 decimals at the limit is accepted.
       if (v < setup_.travel_min[a] - 1e-6 || v > setup_.travel_max[a] + 1e-6) {
-        return Err(code, std::string("target ") + kGrblAxisOrder[a] + "=" + std::to_string(v) +
-                             " is outside the travel [" + std::to_string(setup_.travel_min[a]) + ", " +
-                             std::to_string(setup_.travel_max[a]) + "]");
+        auto num = [](double x) {
+          char buffer[32];
+          std::snprintf(buffer, sizeof(buffer), "%.3f", x);
+          return std::string(buffer);
+        };
+        return Err(code, std::string("target ") + kGrblAxisOrder[a] + "=" + num(v) + " is outside the travel [" +
+                             num(setup_.travel_min[a]) + ", " + num(setup_.travel_max[a]) + "]");
       }
     }
   }

@@ -309,6 +309,7 @@ void GrblClient::StartConnecting() {
   stream_.set_rx_buffer_bytes(static_cast<size_t>(options_.rx_buffer_bytes));
   version_asked_ = false;
   reset_expected_ = false;
+  connect_reset_sent_ = false;
   connect_started_us_ = NowUs();
   last_rx_us_ = connect_started_us_;
   last_query_us_ = 0;
@@ -602,6 +603,18 @@ void GrblClient::TrustPosition() {
     snapshot_.position_trusted = true;
     AddMessage("operator vouched for the machine position (not homed)");
   }
+}
+
+GrblClientOptions GrblClient::options() const {
+  std::lock_guard lock(mutex_);
+  return options_;
+}
+
+void GrblClient::SetAxes(const std::vector<AxisProfile>& axes, bool soft_limits) {
+  std::lock_guard lock(mutex_);
+  options_.axes = axes;
+  options_.soft_limits = soft_limits;
+  planned_.set_setup(InterpreterSetup());
 }
 
 Status GrblClient::Reconnect() {
@@ -958,6 +971,16 @@ void GrblClient::CheckLiveness(int64_t now) {
     if (now - last_query_us_ > 250 * kUs) {
       realtime_.push_back(grbl::realtime::kStatusQuery);  // a booting board drops early bytes
       last_query_us_ = now;
+    }
+    // Silent to `?`: GRBL ignores everything but a reset after a limit alarm. A soft reset
+    // brings the banner (and leaves the machine locked in alarm, so nothing can move).
+    if (!connect_reset_sent_ && last_rx_us_ == connect_started_us_ &&
+        now - connect_started_us_ > static_cast<int64_t>(options_.connect_timeout_ms) * kUs / 3) {
+      connect_reset_sent_ = true;
+      reset_expected_ = true;
+      reset_sent_us_ = now;
+      realtime_.push_front(grbl::realtime::kSoftReset);
+      AddMessage("no answer to status queries: sent a soft reset to get the banner");
     }
     if (now - connect_started_us_ > static_cast<int64_t>(options_.connect_timeout_ms) * kUs) {
       snapshot_.link = LinkState::kFailed;

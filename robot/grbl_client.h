@@ -166,7 +166,7 @@ class GrblClient {
   GrblClient& operator=(const GrblClient&) = delete;
 
   MachineSnapshot Snapshot() const;
-  const GrblClientOptions& options() const { return options_; }
+  GrblClientOptions options() const;
   // Blocks until the link is ready or failed (CLI and tests only, never a UI thread).
   Status WaitReady(int timeout_ms);
   // Blocks until the machine reports Idle with nothing queued or in flight (or the timeout).
@@ -212,6 +212,9 @@ class GrblClient {
   // modal state (units, distance mode, feed) of that line restored first. Requires a homed
   // machine and an absolute (G90) distance mode at that line.
   Status ResumeProgram(uint64_t id, const ResumeOptions& options);
+
+  // New axes and soft limits (e.g. learnt from the controller's $$ when there is no rig profile).
+  void SetAxes(const std::vector<AxisProfile>& axes, bool soft_limits);
 
   // The operator confirms the machine position is valid without homing (e.g. homed by an
   // earlier session, power kept). Cleared by any alarm, reset or reconnect.
@@ -268,6 +271,7 @@ class GrblClient {
   int64_t last_rx_us_ = 0;
   int64_t idle_with_lines_since_us_ = -1;
   bool version_asked_ = false;
+  bool connect_reset_sent_ = false;
   bool resync_pending_ = true;     // planned_ may differ from the machine until the next idle report
   std::string outgoing_;           // lines taken from the stream, to write this loop
   int64_t last_send_us_ = 0;

@@ -15,6 +15,9 @@ void RegisterAllCommands(CLI::App& app) {
   // Calibration (issue 4).
 
   // Rig: gantry, arm, emulators (issue 5).
+  RegisterGantryCommand(app);
+  RegisterArmCommand(app);
+  RegisterSimCommand(app);
 
   RegisterVersionCommand(app);
   (void)bench;

@@ -17,6 +17,9 @@ void RegisterVersionCommand(CLI::App& app);
 // Calibration (issue 4).
 
 // Rig: gantry, arm, emulators (issue 5).
+void RegisterGantryCommand(CLI::App& app);
+void RegisterArmCommand(CLI::App& app);
+void RegisterSimCommand(CLI::App& app);
 
 void RegisterAllCommands(CLI::App& app);
 

@@ -11,6 +11,7 @@ set(CLI_TEST_STEREO_SOURCES
 set(CLI_TEST_CALIBRATION_SOURCES
 )
 set(CLI_TEST_RIG_SOURCES
+  rig_cli_test.cc
 )
 
 anthesis_add_test(NAME cli_tests
