@@ -22,7 +22,7 @@ void AccessoryState::Apply(const std::string& prepared_line) {
     if (c == 9) mist = flood = false;
   }
   for (int m : b.aux) {
-    if (!b.p) continue;
+    if (!b.p || *b.p > 31) continue;
     const auto bit = 1u << (static_cast<int>(*b.p) & 31);
     aux = (m == 62 || m == 64) ? (aux | bit) : (aux & ~bit);
   }

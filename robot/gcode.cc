@@ -1,18 +1,26 @@
 #include "robot/gcode.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <cstring>
 
-#include "robot/rig_profile.h"
 
 namespace anthesis::robot::gcode {
 
 namespace {
 
 constexpr double kMmPerInch = 25.4;
+constexpr const char* kAxisLetters = "XYZABC";  // GRBL order; U V W are not axes here
+
+int AxisIndex(char letter) {
+  for (int i = 0; kAxisLetters[i] != '\0'; ++i) {
+    if (kAxisLetters[i] == letter) return i;
+  }
+  return -1;
+}
 
 GcodeError Err(int code, std::string message) { return GcodeError{code, std::move(message)}; }
 
@@ -71,6 +79,9 @@ std::variant<Block, GcodeError> ParseBlock(std::string_view line, const ParseOpt
     double value = 0.0;
     if (!ReadNumber(line, i, &value)) return Err(2, std::string("bad number after '") + letter + "'");
     int mantissa = 0;
+    if ((letter == 'G' || letter == 'M') && !(std::fabs(value) < 1000.0)) {
+      return Err(20, std::string("unsupported command ") + letter + " with value beyond 1000");
+    }
     if (letter == 'G') {
       const int code = CodeOf(value, &mantissa);
       Group group = kMotion;
@@ -157,8 +168,8 @@ std::variant<Block, GcodeError> ParseBlock(std::string_view line, const ParseOpt
     // Value words.
     if (seen[letter - 'A']) return Err(25, std::string("word '") + letter + "' repeated");
     seen[letter - 'A'] = true;
-    const int axis = GrblAxisIndex(letter);
-    if (axis >= 0 && letter != 'U' && letter != 'V' && letter != 'W') {
+    const int axis = AxisIndex(letter);
+    if (axis >= 0) {
       if (axis >= options.axis_count) return Err(20, std::string("no ") + letter + " axis on this controller");
       b.axes[axis] = value;
       continue;
@@ -257,7 +268,7 @@ std::optional<GcodeError> Interpreter::CheckLimits(const std::vector<Segment>& s
           std::snprintf(buffer, sizeof(buffer), "%.3f", x);
           return std::string(buffer);
         };
-        return Err(code, std::string("target ") + kGrblAxisOrder[a] + "=" + num(v) + " is outside the travel [" +
+        return Err(code, std::string("target ") + "XYZABCUVW"[a] + "=" + num(v) + " is outside the travel [" +
                              num(setup_.travel_min[a]) + ", " + num(setup_.travel_max[a]) + "]");
       }
     }
@@ -322,6 +333,7 @@ std::variant<Execution, GcodeError> Interpreter::ArcSegments(const Block& block,
   }
   const double radius = std::hypot(x0 - cx, y0 - cy);
   if (radius < 1e-9) return Err(33, "arc radius is zero");
+  if (!std::isfinite(radius) || radius > 1e7) return Err(33, "arc radius is too large");
   double start = std::atan2(y0 - cy, x0 - cx);
   double end = std::atan2(y1 - cy, x1 - cx);
   double sweep = end - start;
@@ -419,6 +431,7 @@ std::variant<Execution, GcodeError> Interpreter::Execute(const Block& block) {
   for (int m : block.aux) {
     // M62/M63 switch with the next motion, M64/M65 at once; both need P (the output number).
     if (!block.p) return Err(28, "M" + std::to_string(m) + " needs P (output number)");
+    if (*block.p > 255 || *block.p != std::trunc(*block.p)) return Err(20, "output number must be 0..255");
     ex.aux_changes.emplace_back(static_cast<int>(*block.p), m == 62 || m == 64);
     ex.synchronise = true;
   }
@@ -458,8 +471,8 @@ std::variant<Execution, GcodeError> Interpreter::Execute(const Block& block) {
   switch (non_modal) {
     case 10: {
       if (!block.l || !block.p) return Err(28, "G10 needs L and P");
+      if (*block.l != 2.0 && *block.l != 20.0) return Err(20, "G10 supports L2 and L20");
       const int l = static_cast<int>(*block.l);
-      if (l != 2 && l != 20) return Err(20, "G10 supports L2 and L20");
       if (*block.p > 6 || *block.p != std::trunc(*block.p)) return Err(29, "G10 P must be 0..6");
       if (!has_axes) return Err(26, "G10 needs axis words");
       const int index = *block.p == 0 ? next.wcs_ : static_cast<int>(*block.p) - 1;

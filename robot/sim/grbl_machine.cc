@@ -801,6 +801,10 @@ void GrblMachine::ExecuteSetting(const std::string& line) {
     SendError(4);
     return;
   }
+  if (id > 255) {
+    SendError(3);
+    return;
+  }
   const bool axis_setting = id >= 100 && id < 140 && (id % 10) < axes_;
   if (settings_.count(static_cast<int>(id)) == 0 && !axis_setting) {
     SendError(3);
@@ -814,7 +818,9 @@ void GrblMachine::ExecuteSetting(const std::string& line) {
     SendError(10);
     return;
   }
-  settings_[static_cast<int>(id)] = IsIntegerSetting(static_cast<int>(id)) ? std::trunc(value) : value;
+  // GRBL stores the integer settings in one byte.
+  settings_[static_cast<int>(id)] =
+      IsIntegerSetting(static_cast<int>(id)) ? std::fmod(std::trunc(std::min(value, 1e9)), 256.0) : value;
   if (axis_setting) {
     MachineAxis& axis = options_.axes[id % 10];
     if (id / 10 == 11) axis.max_rate = std::max(value, 1e-3);
@@ -823,7 +829,8 @@ void GrblMachine::ExecuteSetting(const std::string& line) {
     if (id / 10 == 10) axis.steps_per_unit = value;
   }
   if (id == 23) {
-    for (int a = 0; a < axes_; ++a) options_.axes[a].homing_positive = ((static_cast<int>(value) >> a) & 1) == 0;
+    const int mask = static_cast<int>(Setting(23));
+    for (int a = 0; a < axes_; ++a) options_.axes[a].homing_positive = ((mask >> a) & 1) == 0;
   }
   interpreter_.set_setup(InterpreterSetup());
   SendOk();
