@@ -10,6 +10,7 @@ option(ANTHESIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ANTHESIS_BUILD_BENCHMARKS "Build the Google Benchmark executable" ON)
 option(ANTHESIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ANTHESIS_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(ANTHESIS_FUZZ "Build the libFuzzer targets and their short runs (label fuzz; needs clang)" OFF)
 set(ANTHESIS_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the real test data (chessboard-stereo, middlebury, flowers-real); tests skip when absent")
 
