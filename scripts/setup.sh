@@ -70,6 +70,14 @@ case "$mode" in
         -DANTHESIS_BUILD_GUI=OFF -DANTHESIS_BUILD_BENCHMARKS=OFF
       ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
         ctest --test-dir build-asan -L unit -j "$jobs" --output-on-failure --timeout 900
+      # Short libFuzzer runs (label fuzz) when clang is there: only the fuzz targets are built.
+      if command -v clang++-14 >/dev/null 2>&1; then
+        cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANTHESIS_FUZZ=ON \
+          -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+          -DANTHESIS_BUILD_GUI=OFF -DANTHESIS_BUILD_BENCHMARKS=OFF
+        cmake --build build-fuzz -j "$jobs" --target grbl_parser_fuzz
+        ctest --test-dir build-fuzz -L fuzz --output-on-failure --timeout 300
+      fi
     fi
     ;;
   *)
