@@ -1095,6 +1095,17 @@ void GrblMachine::ProcessLines() {
 }
 
 void GrblMachine::Advance(double dt_s) {
+  // In chunks of at most 2 ms of simulated time, so dwells, line answers and output events are
+  // timed to that resolution whatever the time scale.
+  constexpr double kChunk = 0.002;
+  while (dt_s > 1e-12) {
+    const double chunk = std::min(dt_s, kChunk);
+    AdvanceChunk(chunk);
+    dt_s -= chunk;
+  }
+}
+
+void GrblMachine::AdvanceChunk(double dt_s) {
   time_s_ += dt_s;
   // Real-time requests, in GRBL's priority order.
   if (reset_requested_) {

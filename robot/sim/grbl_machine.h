@@ -157,6 +157,7 @@ class GrblMachine {
   enum class HomingPhase { kSeek, kPulloff, kLocate, kFinalPulloff, kDone };
 
   void Emit(const std::string& line) { output_ += line + "\r\n"; }
+  void AdvanceChunk(double dt_s);
   void SendOk();
   void SendError(int code);
   void Reset(bool from_power_up);

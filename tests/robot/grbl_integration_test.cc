@@ -12,6 +12,8 @@
 
 #include "calibration/base/timing.h"
 #include "robot/frame.h"
+#include "robot/approach_planner.h"
+#include "robot/end_effector.h"
 #include "robot/grbl_client.h"
 #include "robot/serial_port.h"
 #include "robot/sim/grbl_emulator.h"
@@ -431,6 +433,44 @@ TEST_F(GrblIntegration, CheckModeParsesAProgramWithoutMoving) {
   EXPECT_TRUE(emulator_->Outputs().empty());
   ASSERT_TRUE(Await(client_->SetCheckMode(false)).ok);
   ASSERT_TRUE(WaitFor([&] { return client_->Snapshot().state == MachineState::kIdle; }, 3000));
+}
+
+TEST_F(GrblIntegration, ArmSpraysAFlowerThroughThePlannedApproach) {
+  auto rig = LoadRigProfile(testing::SourceDir() / "resources" / "rigs" / "pollinator.yaml");
+  ASSERT_TRUE(rig.ok());
+  StartEmulator(40.0, *rig->FindController("arm"));
+  Connect();
+  EXPECT_EQ(client_->Snapshot().rx_buffer_bytes, 1024);  // grblHAL's, from [OPT:]
+  HomeMachine();
+  auto arm = ArmKinematics::Create(rig->arm->arm);
+  ASSERT_TRUE(arm.ok());
+  const JointAngles current = JointsFromAxes(client_->Snapshot().mpos, *rig->arm);
+  FlowerTarget flower;
+  flower.pistil_mm = Eigen::Vector3d(-450.0, -150.0, 50.0);
+  flower.growth_axis = Eigen::Vector3d(0.3, 0.2, 1.0).normalized();
+  auto plan = PlanApproach(*arm, flower, {}, current, ApproachOptions::FromProfile(*rig->pollination));
+  ASSERT_TRUE(plan.ok()) << plan.error().ToString();
+  auto nozzle = EndEffector::Create(*rig->end_effector);
+  ASSERT_TRUE(nozzle.ok());
+  auto spray = nozzle->ActionLines("spray_pulse");
+  ASSERT_TRUE(spray.ok());
+  auto program = ApproachProgram(*plan, *rig->arm, *rig->FindController("arm"), *spray, 3600.0);
+  ASSERT_TRUE(program.ok()) << program.error().ToString();
+  auto id = client_->StreamProgram(*program);
+  ASSERT_TRUE(id.ok()) << id.error().ToString();
+  ASSERT_TRUE(WaitFor([&] { return client_->GetProgram(*id)->state != ProgramState::kRunning; }, 60000));
+  ASSERT_EQ(client_->GetProgram(*id)->state, ProgramState::kDone) << client_->GetProgram(*id)->message;
+  ASSERT_TRUE(client_->WaitIdle(10000).ok());
+  // One pollen puff of the profile's 0.25 s, with the nozzle at the spray pose.
+  const auto outputs = emulator_->Outputs();
+  ASSERT_EQ(outputs.size(), 2u);
+  EXPECT_EQ(outputs[0].output, "flood");
+  EXPECT_EQ(outputs[0].value, "on");
+  EXPECT_EQ(outputs[1].value, "off");
+  EXPECT_NEAR(outputs[1].time_s - outputs[0].time_s, 0.25, 0.01);
+  // Back at the approach start after the retreat.
+  const JointAngles final_joints = JointsFromAxes(client_->Snapshot().mpos, *rig->arm);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(final_joints[i], plan->approach.front()[i], 1e-4);
 }
 
 TEST(GrblSerialPort, MissingPortIsAClearError) {
