@@ -49,6 +49,7 @@ controllers:
 #   suction nozzle                   mist coolant M7
 #   air cylinder (pushes the nozzle) flood coolant M8
 # GRBL's M9 switches both coolant outputs off: releasing suction also retracts the cylinder.
+# M7 needs a GRBL built with ENABLE_M7 (its `$I` answer shows `M` in [OPT:...]).
 end_effector:
   kind: picking_head
   controller: gantry
