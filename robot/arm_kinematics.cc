@@ -48,9 +48,15 @@ double WrapPi(double a) {
 }
 
 // Orientation error as a rotation vector (base frame): rotate `current` by it to get `target`.
+// From the quaternion directly (Eigen's AngleAxis falls back to stableNorm, which g++ 12 warns
+// about under -O2 with AVX-512).
 Eigen::Vector3d RotationError(const Eigen::Matrix3d& target, const Eigen::Matrix3d& current) {
-  const Eigen::AngleAxisd aa(target * current.transpose());
-  return aa.axis() * aa.angle();
+  Eigen::Quaterniond q(target * current.transpose());
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();  // the short way round
+  const double x = q.x(), y = q.y(), z = q.z();
+  const double s = std::sqrt(x * x + y * y + z * z);
+  const double scale = s < 1e-12 ? 2.0 : 2.0 * std::atan2(s, q.w()) / s;
+  return Eigen::Vector3d(x * scale, y * scale, z * scale);
 }
 
 }  // namespace

@@ -1,9 +1,10 @@
 #include "robot/end_effector.h"
 
-#include <regex>
+#include <cmath>
 
 #include "robot/gcode.h"
 #include "robot/grbl_protocol.h"
+#include "robot/internal/placeholders.h"
 
 namespace anthesis::robot {
 
@@ -59,21 +60,19 @@ Status CheckActionLine(const std::string& prepared, const std::string& action) {
 }  // namespace
 
 Expected<std::string> EndEffector::Expand(const std::string& line, const Parameters& parameters) const {
-  static const std::regex placeholder(R"(\{([A-Za-z_][A-Za-z0-9_]*)\})");
   std::string out;
-  auto last = line.cbegin();
-  for (std::sregex_iterator it(line.begin(), line.end(), placeholder), end; it != end; ++it) {
-    const std::string name = (*it)[1].str();
-    const auto p = parameters.find(name);
-    if (p == parameters.end()) return MakeError(ErrorCode::kInvalidArgument, "unknown parameter {" + name + "}");
-    if (!(p->second >= 0.0) || !std::isfinite(p->second)) {
-      return MakeError(ErrorCode::kInvalidArgument, "parameter " + name + " must be a finite value >= 0");
+  size_t last = 0;
+  for (const internal::Placeholder& p : internal::FindPlaceholders(line)) {
+    const auto value = parameters.find(p.name);
+    if (value == parameters.end()) return MakeError(ErrorCode::kInvalidArgument, "unknown parameter {" + p.name + "}");
+    if (!(value->second >= 0.0) || !std::isfinite(value->second)) {
+      return MakeError(ErrorCode::kInvalidArgument, "parameter " + p.name + " must be a finite value >= 0");
     }
-    out.append(last, line.cbegin() + it->position());
-    out += grbl::FormatNumber(p->second, 3);
-    last = line.cbegin() + it->position() + it->length();
+    out.append(line, last, p.position - last);
+    out += grbl::FormatNumber(value->second, 3);
+    last = p.position + p.length;
   }
-  out.append(last, line.cend());
+  out.append(line, last, std::string::npos);
   auto prepared = grbl::PrepareLine(out, 79);
   if (!prepared.ok()) return MakeError(ErrorCode::kInvalidArgument, "line '" + out + "': " + prepared.error().message);
   return prepared->text;

@@ -136,6 +136,7 @@ struct GrblClient::Pending {
   std::promise<CommandResult> promise;
   CommandResult result;
   int64_t deadline_us = -1;
+  int timeout_ms = -1;
   bool resolved = false;
   bool homing = false;
   bool unlock = false;
@@ -225,7 +226,10 @@ void GrblClient::Close() {
   if (thread_.joinable()) thread_.join();
   std::lock_guard lock(mutex_);
   for (const auto& done : stream_.DropAll()) FinishLine(done);
-  transport_.reset();
+  {
+    std::lock_guard transport_lock(transport_mutex_);
+    transport_.reset();
+  }
   snapshot_.link = LinkState::kClosed;
   snapshot_.link_message = "closed";
   changed_.notify_all();
@@ -245,6 +249,7 @@ MachineSnapshot GrblClient::Snapshot() const {
   s.max_bytes_in_flight = stream_.max_in_flight_bytes();
   s.rx_buffer_bytes = static_cast<int>(stream_.rx_buffer_bytes());
   s.jogging = jog_active_;
+  s.last_jog_cancel_sent_us = last_jog_cancel_sent_us_.load();
   return s;
 }
 
@@ -340,6 +345,7 @@ CommandFuture GrblClient::Enqueue(const std::string& prepared, int timeout_ms, u
   auto pending = std::make_shared<Pending>();
   pending->result.sent = prepared;
   pending->deadline_us = timeout_ms > 0 ? NowUs() + static_cast<int64_t>(timeout_ms) * kUs : -1;
+  pending->timeout_ms = timeout_ms;
   pending->homing = prepared == "$H";
   pending->unlock = prepared == "$X";
   pending->check_mode_off = prepared == "$C" && snapshot_.check_mode;
@@ -496,6 +502,7 @@ CommandFuture GrblClient::JogStep(const std::map<char, double>& delta, double fe
     std::lock_guard lock(mutex_);
     const Status allowed = CheckMotionAllowed();
     if (!allowed.ok()) return Refuse(allowed.error().code, "refused: " + allowed.error().message);
+    if (jog_active_) return Refuse(ErrorCode::kFailedPrecondition, "refused: a continuous jog is running");
     if (feed <= 0.0 || feed > options_.jog.max_rate) feed = options_.jog.max_rate;
     const std::vector<double> from = CurrentPosition();
     bool any = false;
@@ -556,17 +563,38 @@ void GrblClient::JogHeartbeat() {
 }
 
 void GrblClient::JogStop() {
+  // The byte first, without waiting for the client's lock (the I/O thread may hold it, or be
+  // descheduled holding it); GRBL ignores 0x85 when it is not jogging.
+  const bool written = WriteUrgent(grbl::realtime::kJogCancel);
   std::lock_guard lock(mutex_);
+  if (!written) realtime_.push_front(grbl::realtime::kJogCancel);
   if (!jog_active_) return;
   jog_active_ = false;
   jog_cancelling_ = true;
   for (const auto& done : stream_.DropQueued(kJogOwner)) FinishLine(done);  // never send them now
-  realtime_.push_front(grbl::realtime::kJogCancel);
+}
+
+bool GrblClient::WriteUrgent(uint8_t byte) {
+  // One non-blocking byte from the calling thread; GRBL picks real-time bytes out of the stream
+  // wherever they land, even between the bytes of a line.
+  std::lock_guard lock(transport_mutex_);
+  if (!transport_) return false;
+  const char c = static_cast<char>(byte);
+  if (!transport_->Write(std::string_view(&c, 1), 0).ok()) return false;
+  if (byte == grbl::realtime::kJogCancel) last_jog_cancel_sent_us_ = NowUs();
+  return true;
+}
+
+void GrblClient::UrgentRealtime(uint8_t byte) {
+  // Stops must not wait for the I/O thread to be scheduled; fall back to its queue if the port
+  // cannot take the byte at once.
+  if (!WriteUrgent(byte)) realtime_.push_front(byte);
 }
 
 void GrblClient::FeedHold() {
+  if (WriteUrgent(grbl::realtime::kFeedHold)) return;
   std::lock_guard lock(mutex_);
-  realtime_.push_back(grbl::realtime::kFeedHold);
+  realtime_.push_front(grbl::realtime::kFeedHold);
 }
 
 void GrblClient::CycleStart() {
@@ -575,10 +603,11 @@ void GrblClient::CycleStart() {
 }
 
 void GrblClient::JogCancel() {
+  const bool written = WriteUrgent(grbl::realtime::kJogCancel);
   std::lock_guard lock(mutex_);
+  if (!written) realtime_.push_front(grbl::realtime::kJogCancel);
   jog_active_ = false;
   for (const auto& done : stream_.DropQueued(kJogOwner)) FinishLine(done);
-  realtime_.push_front(grbl::realtime::kJogCancel);
 }
 
 void GrblClient::SoftReset() {
@@ -586,7 +615,7 @@ void GrblClient::SoftReset() {
   jog_active_ = false;
   reset_expected_ = true;  // stop sending lines: the controller flushes its buffer
   reset_sent_us_ = NowUs();
-  realtime_.push_front(grbl::realtime::kSoftReset);
+  UrgentRealtime(grbl::realtime::kSoftReset);
 }
 
 void GrblClient::SendRealtime(uint8_t byte) {
@@ -850,7 +879,10 @@ void GrblClient::Run() {
       auto opened = OpenSerialPort(options_.port, serial);
       std::lock_guard lock(mutex_);
       if (opened.ok()) {
-        transport_ = std::move(opened).value();
+        {
+          std::lock_guard transport_lock(transport_mutex_);
+          transport_ = std::move(opened).value();
+        }
         StartConnecting();
         AddMessage("reconnected to " + options_.port);
       } else {
@@ -866,7 +898,12 @@ void GrblClient::Run() {
     }
     // Real-time bytes first: they must never wait behind a line.
     Status written = Status::Ok();
-    if (!realtime.empty()) written = transport->Write(realtime, 200);
+    if (!realtime.empty()) {
+      written = transport->Write(realtime, 200);
+      if (written.ok() && realtime.find(static_cast<char>(grbl::realtime::kJogCancel)) != std::string::npos) {
+        last_jog_cancel_sent_us_ = NowUs();
+      }
+    }
     if (written.ok() && !lines.empty()) written = transport->Write(lines, 1000);
     if (!written.ok()) {
       std::lock_guard lock(mutex_);
@@ -1007,8 +1044,7 @@ void GrblClient::CheckLiveness(int64_t now) {
     if (!p.resolved && p.deadline_us > 0 && now > p.deadline_us) {
       p.resolved = true;
       p.result.failure = MakeError(ErrorCode::kTimeout, "no answer to '" + Trim(p.result.sent) + "' within " +
-                                                            std::to_string((p.deadline_us - last_send_us_) / 1000) +
-                                                            " ms");
+                                                            std::to_string(p.timeout_ms) + " ms");
       p.result.outcome = LineOutcome::kUnconfirmed;
       p.promise.set_value(p.result);
       AddMessage(p.result.failure.message);
@@ -1076,7 +1112,10 @@ void GrblClient::LinkLost(const std::string& why) {
       UpdateProgramSummary(*p);
     }
   }
-  transport_.reset();
+  {
+    std::lock_guard transport_lock(transport_mutex_);
+    transport_.reset();
+  }
   realtime_.clear();
   outgoing_.clear();
   changed_.notify_all();

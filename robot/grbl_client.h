@@ -5,6 +5,10 @@
 // safe from any thread (a GUI's UI thread included): state comes back as snapshots, answers
 // as futures (poll them with wait_for(0)) or as an optional callback on the client's thread.
 //
+// Stop bytes (jog cancel, feed hold, soft reset) are written at once from the calling thread
+// (one non-blocking byte) as well as never waiting behind lines, so a stop does not depend on the
+// I/O thread being scheduled.
+//
 // Safety, before anything is sent:
 //   - every line is cleaned (comments, spaces) and refused if it holds a real-time character;
 //   - every motion (lines, programs, jogs) is interpreted against the soft limits from the rig
@@ -106,6 +110,7 @@ struct MachineSnapshot {
   uint64_t garbage_lines = 0;      // unparseable lines received
   uint64_t unexpected_answers = 0; // `ok`/`error` with nothing in flight
   uint64_t lost_replies = 0;       // lines presumed done because their `ok` never came
+  int64_t last_jog_cancel_sent_us = 0;  // robot::NowUs() when the last 0x85 went out
   std::vector<std::string> messages;  // recent [MSG:], alarms, errors, warnings (newest last)
 };
 
@@ -171,7 +176,8 @@ class GrblClient {
   Status WaitReady(int timeout_ms);
   // Blocks until the machine reports Idle with nothing queued or in flight (or the timeout).
   Status WaitIdle(int timeout_ms);
-  // Called on the client's thread for every parsed message (keep it short).
+  // Called on the client's thread for every parsed message, with the client's lock held: keep
+  // it short and do not call back into the client from it (queue the work instead).
   void SetMessageCallback(MessageCallback callback);
 
   // Any line: G-code or `$` command. Checked (cleaning, soft limits, homing) before queuing.
@@ -242,6 +248,8 @@ class GrblClient {
   void CheckLiveness(int64_t now_us);
   void SyncPlanned();
   void AddMessage(const std::string& text);
+  void UrgentRealtime(uint8_t byte);  // write a stop byte at once (caller holds the lock)
+  bool WriteUrgent(uint8_t byte);     // the write itself (takes only transport_mutex_)
   CommandFuture Refuse(ErrorCode code, const std::string& message);
   CommandFuture Enqueue(const std::string& prepared, int timeout_ms, uint64_t program = 0, int64_t index = -1);
   Status CheckMotionAllowed() const;
@@ -252,7 +260,9 @@ class GrblClient {
   GrblClientOptions options_;
   mutable std::mutex mutex_;
   std::condition_variable changed_;
-  std::unique_ptr<Transport> transport_;
+  std::unique_ptr<Transport> transport_;  // replaced only by the I/O thread, under both locks
+  std::mutex transport_mutex_;            // for stop bytes written from other threads
+  std::atomic<int64_t> last_jog_cancel_sent_us_{0};
   std::thread thread_;
   std::atomic<bool> stop_{false};
   MachineSnapshot snapshot_;

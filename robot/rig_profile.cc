@@ -5,9 +5,9 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
+#include "robot/internal/placeholders.h"
 #include "robot/internal/status_macros.h"
 #include "robot/internal/yaml_reader.h"
 
@@ -281,15 +281,14 @@ Expected<EndEffectorProfile> ParseEndEffector(const YamlReader& r) {
   }
   auto actions = r.Map("actions");
   if (!actions.ok()) return actions.error();
-  static const std::regex placeholder(R"(\{([A-Za-z_][A-Za-z0-9_]*)\})");
   for (const auto& name : actions->Keys()) {
     std::vector<std::string> lines;
     ASSIGN_OR_RETURN(lines, actions->Strings(name));
     if (lines.empty()) return actions->Fail(name, "an action needs at least one line");
     for (const auto& line : lines) {
-      for (std::sregex_iterator it(line.begin(), line.end(), placeholder), end; it != end; ++it) {
-        if (e.parameters.count((*it)[1].str()) == 0) {
-          return actions->Fail(name, "line '" + line + "' uses unknown parameter {" + (*it)[1].str() + "}");
+      for (const internal::Placeholder& p : internal::FindPlaceholders(line)) {
+        if (e.parameters.count(p.name) == 0) {
+          return actions->Fail(name, "line '" + line + "' uses unknown parameter {" + p.name + "}");
         }
       }
     }

@@ -6,6 +6,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -141,7 +142,7 @@ class SerialPort final : public Transport {
   int fd_ = -1;
   std::string path_;
   int baud_ = 0;
-  bool dead_ = false;
+  std::atomic<bool> dead_{false};  // a stop byte may be written from another thread
 };
 
 Error OpenError(const std::string& path, int err) {

@@ -302,6 +302,18 @@ std::string GrblMachine::StateText() const {
 }
 
 void GrblMachine::Receive(const std::string& bytes, double now_s) {
+  // Overrides: GRBL's limits are 10..200 % (feed, spindle); rapids take 25, 50 or 100 %.
+  auto set_override = [this](int& value, int wanted) {
+    value = std::clamp(wanted, 10, 200);
+    overrides_changed_ = true;
+  };
+  // Coolant toggles act in idle, run and hold only.
+  auto toggle = [this](bool& output, const char* name) {
+    if (state_ != MachineState::kIdle && state_ != MachineState::kRun && state_ != MachineState::kHold) return;
+    output = !output;
+    outputs_.push_back({time_s_, name, output ? "on" : "off", 0, "override", session_});
+    overrides_changed_ = true;
+  };
   for (const char ch : bytes) {
     const auto c = static_cast<uint8_t>(ch);
     if (grbl::IsRealtimeByte(c) || c == grbl::realtime::kSafetyDoor) {
@@ -316,33 +328,21 @@ void GrblMachine::Receive(const std::string& bytes, double now_s) {
           jog_cancel_requested_ = true;
           last_jog_cancel_s_ = now_s;
           break;
-        case grbl::realtime::kFeedOverrideReset: feed_override_ = 100; overrides_changed_ = true; break;
-        case grbl::realtime::kFeedOverridePlus10: feed_override_ = std::min(200, feed_override_ + 10); overrides_changed_ = true; break;
-        case grbl::realtime::kFeedOverrideMinus10: feed_override_ = std::max(10, feed_override_ - 10); overrides_changed_ = true; break;
-        case grbl::realtime::kFeedOverridePlus1: feed_override_ = std::min(200, feed_override_ + 1); overrides_changed_ = true; break;
-        case grbl::realtime::kFeedOverrideMinus1: feed_override_ = std::max(10, feed_override_ - 1); overrides_changed_ = true; break;
-        case grbl::realtime::kRapidOverride100: rapid_override_ = 100; overrides_changed_ = true; break;
-        case grbl::realtime::kRapidOverride50: rapid_override_ = 50; overrides_changed_ = true; break;
-        case grbl::realtime::kRapidOverride25: rapid_override_ = 25; overrides_changed_ = true; break;
-        case grbl::realtime::kSpindleOverrideReset: spindle_override_ = 100; overrides_changed_ = true; break;
-        case grbl::realtime::kSpindleOverridePlus10: spindle_override_ = std::min(200, spindle_override_ + 10); overrides_changed_ = true; break;
-        case grbl::realtime::kSpindleOverrideMinus10: spindle_override_ = std::max(10, spindle_override_ - 10); overrides_changed_ = true; break;
-        case grbl::realtime::kSpindleOverridePlus1: spindle_override_ = std::min(200, spindle_override_ + 1); overrides_changed_ = true; break;
-        case grbl::realtime::kSpindleOverrideMinus1: spindle_override_ = std::max(10, spindle_override_ - 1); overrides_changed_ = true; break;
-        case grbl::realtime::kFloodToggle:
-          if (state_ == MachineState::kIdle || state_ == MachineState::kRun || state_ == MachineState::kHold) {
-            flood_ = !flood_;
-            outputs_.push_back({time_s_, "flood", flood_ ? "on" : "off", 0, "override", session_});
-            overrides_changed_ = true;
-          }
-          break;
-        case grbl::realtime::kMistToggle:
-          if (state_ == MachineState::kIdle || state_ == MachineState::kRun || state_ == MachineState::kHold) {
-            mist_ = !mist_;
-            outputs_.push_back({time_s_, "mist", mist_ ? "on" : "off", 0, "override", session_});
-            overrides_changed_ = true;
-          }
-          break;
+        case grbl::realtime::kFeedOverrideReset: set_override(feed_override_, 100); break;
+        case grbl::realtime::kFeedOverridePlus10: set_override(feed_override_, feed_override_ + 10); break;
+        case grbl::realtime::kFeedOverrideMinus10: set_override(feed_override_, feed_override_ - 10); break;
+        case grbl::realtime::kFeedOverridePlus1: set_override(feed_override_, feed_override_ + 1); break;
+        case grbl::realtime::kFeedOverrideMinus1: set_override(feed_override_, feed_override_ - 1); break;
+        case grbl::realtime::kRapidOverride100: set_override(rapid_override_, 100); break;
+        case grbl::realtime::kRapidOverride50: set_override(rapid_override_, 50); break;
+        case grbl::realtime::kRapidOverride25: set_override(rapid_override_, 25); break;
+        case grbl::realtime::kSpindleOverrideReset: set_override(spindle_override_, 100); break;
+        case grbl::realtime::kSpindleOverridePlus10: set_override(spindle_override_, spindle_override_ + 10); break;
+        case grbl::realtime::kSpindleOverrideMinus10: set_override(spindle_override_, spindle_override_ - 10); break;
+        case grbl::realtime::kSpindleOverridePlus1: set_override(spindle_override_, spindle_override_ + 1); break;
+        case grbl::realtime::kSpindleOverrideMinus1: set_override(spindle_override_, spindle_override_ - 1); break;
+        case grbl::realtime::kFloodToggle: toggle(flood_, "flood"); break;
+        case grbl::realtime::kMistToggle: toggle(mist_, "mist"); break;
         default: break;  // other extended bytes are ignored by GRBL
       }
       continue;
@@ -649,13 +649,16 @@ void GrblMachine::StepMotion(double dt) {
   }
 }
 
+bool GrblMachine::SwitchPressed(int a) const {
+  const MachineAxis& axis = options_.axes[a];
+  const double p = machine_pos_[a] - offset_[a];
+  return forced_switch_[a] != 0 ||
+         (axis.has_switches && (p > axis.max + 2 * kSwitchEpsilon || p < axis.min - 2 * kSwitchEpsilon));
+}
+
 void GrblMachine::CheckSwitches() {
-  const gcode::AxisValues p = physical_position();
   for (int a = 0; a < axes_; ++a) {
-    const MachineAxis& axis = options_.axes[a];
-    const bool pressed = forced_switch_[a] != 0 ||
-                         (axis.has_switches && (p[a] > axis.max + 2 * kSwitchEpsilon ||
-                                                p[a] < axis.min - 2 * kSwitchEpsilon));
+    const bool pressed = SwitchPressed(a);
     const bool edge = pressed && !switch_was_pressed_[a];
     switch_was_pressed_[a] = pressed;
     if (edge && Setting(21) != 0.0 && state_ != MachineState::kHome && !critical_) {
@@ -708,13 +711,8 @@ void GrblMachine::ReportStatus() {
   s += "|FS:" + Fixed(speed_ * 60.0 / (inches ? 25.4 : 1.0), 0) + "," +
        Fixed(spindle_ != 5 ? spindle_speed_ * spindle_override_ / 100.0 : 0.0, 0);
   std::string pins;
-  const gcode::AxisValues p = physical_position();
   for (int a = 0; a < axes_; ++a) {
-    const MachineAxis& axis = options_.axes[a];
-    const bool pressed = forced_switch_[a] != 0 ||
-                         (axis.has_switches && (p[a] > axis.max + 2 * kSwitchEpsilon ||
-                                                p[a] < axis.min - 2 * kSwitchEpsilon));
-    if (pressed) pins.push_back(axis.letter);
+    if (SwitchPressed(a)) pins.push_back(options_.axes[a].letter);
   }
   if (!pins.empty()) s += "|Pn:" + pins;
   // WCO every 10 (idle) or 30 (busy) reports, or at once after a change; Ov likewise but

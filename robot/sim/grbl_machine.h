@@ -177,6 +177,7 @@ class GrblMachine {
   void Replan();
   void StepMotion(double dt);
   void CheckSwitches();
+  bool SwitchPressed(int axis) const;  // beyond the travel end (or pressed by a fault)
   void StartHoming();
   void StepHoming(double dt);
   void FinishMotionStop();

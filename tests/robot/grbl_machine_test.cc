@@ -17,6 +17,17 @@ MachineOptions HarvesterOptions() {
   return MachineOptions::FromProfile(*rig->FindController("gantry"));
 }
 
+// A powered-up machine without homing or soft limits, its banner already read.
+GrblMachine FreeMachine() {
+  MachineOptions o = HarvesterOptions();
+  o.homing_enabled = false;
+  o.soft_limits = false;
+  GrblMachine m(o);
+  m.PowerUp(0);
+  m.TakeOutput();
+  return m;
+}
+
 // Runs the machine for `seconds` of simulated time in 1 ms steps and returns its output lines.
 std::vector<std::string> RunFor(GrblMachine& m, double seconds) {
   for (double t = 0; t < seconds; t += 0.001) m.Advance(0.001);
@@ -67,12 +78,7 @@ TEST(GrblMachine, HomesToTheSwitchesAndReportsMinusPulloff) {
 }
 
 TEST(GrblMachine, MovesWithAccelerationLimitedTiming) {
-  MachineOptions o = HarvesterOptions();
-  o.homing_enabled = false;
-  o.soft_limits = false;
-  GrblMachine m(o);
-  m.PowerUp(0);
-  RunFor(m, 0.01);
+  GrblMachine m = FreeMachine();
   // 100 mm at 3000 mm/min (50 mm/s) with 250 mm/s^2: 0.2 s accelerating over 5 mm, 1.8 s
   // cruising, 0.2 s braking: 2.2 s in all.
   m.Receive("G1X-100F3000\n", 0);
@@ -87,12 +93,7 @@ TEST(GrblMachine, MovesWithAccelerationLimitedTiming) {
 }
 
 TEST(GrblMachine, FeedHoldDeceleratesAndResumes) {
-  MachineOptions o = HarvesterOptions();
-  o.homing_enabled = false;
-  o.soft_limits = false;
-  GrblMachine m(o);
-  m.PowerUp(0);
-  RunFor(m, 0.01);
+  GrblMachine m = FreeMachine();
   m.Receive("G1X-200F3000\n", 0);
   RunFor(m, 1.0);
   m.Receive("!", 0);
@@ -115,12 +116,7 @@ TEST(GrblMachine, FeedHoldDeceleratesAndResumes) {
 }
 
 TEST(GrblMachine, JogCancelStopsAndFlushesQueuedJogs) {
-  MachineOptions o = HarvesterOptions();
-  o.homing_enabled = false;
-  o.soft_limits = false;
-  GrblMachine m(o);
-  m.PowerUp(0);
-  RunFor(m, 0.01);
+  GrblMachine m = FreeMachine();
   m.Receive("$J=G91G21X-50F3000\n$J=G91G21X-50F3000\n", 0);
   RunFor(m, 0.5);
   EXPECT_EQ(m.state(), MachineState::kJog);
@@ -192,12 +188,7 @@ TEST(GrblMachine, DropsBytesBeyondTheRxBuffer) {
 }
 
 TEST(GrblMachine, SynchronisedMCodesRunAfterMotion) {
-  MachineOptions o = HarvesterOptions();
-  o.homing_enabled = false;
-  o.soft_limits = false;
-  GrblMachine m(o);
-  m.PowerUp(0);
-  RunFor(m, 0.01);
+  GrblMachine m = FreeMachine();
   m.Receive("G1X-50F3000\nM8\nG4P0.5\nM9\n", 0);
   auto lines = RunFor(m, 0.3);
   int oks = 0;
