@@ -19,6 +19,9 @@ void RegisterDetectCommand(CLI::App& app);
 // Calibration (issue 4).
 
 // Rig: gantry, arm, emulators (issue 5).
+void RegisterGantryCommand(CLI::App& app);
+void RegisterArmCommand(CLI::App& app);
+void RegisterSimCommand(CLI::App& app);
 
 void RegisterAllCommands(CLI::App& app);
 
