@@ -15,20 +15,21 @@ Status SimulatedCameraOptions::Validate() const {
   return render.Validate();
 }
 
-SimulatedCameraSource::SimulatedCameraSource(sim::World world, sim::SceneRenderer renderer,
+SimulatedCameraSource::SimulatedCameraSource(sim::PreparedScene scene, sim::SceneRenderer renderer,
                                              const Rigid3& pose,
                                              const SimulatedCameraOptions& options)
-    : world_(std::move(world)), renderer_(std::move(renderer)), options_(options), pose_(pose) {}
+    : scene_(std::move(scene)), renderer_(std::move(renderer)), options_(options), pose_(pose) {}
 
 Expected<std::unique_ptr<SimulatedCameraSource>> SimulatedCameraSource::Create(
     sim::World world, const calibration::CameraModel& camera, const Rigid3& camera_from_world,
     const SimulatedCameraOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
-  ANTHESIS_RETURN_IF_ERROR(world.Validate());
   auto renderer = sim::SceneRenderer::Create(camera, options.render);
   if (!renderer.ok()) return renderer.error();
+  auto scene = renderer->Prepare(world);
+  if (!scene.ok()) return scene.error();
   return std::unique_ptr<SimulatedCameraSource>(new SimulatedCameraSource(
-      std::move(world), std::move(renderer).value(), camera_from_world, options));
+      std::move(scene).value(), std::move(renderer).value(), camera_from_world, options));
 }
 
 void SimulatedCameraSource::SetPose(const Rigid3& camera_from_world) {
@@ -78,7 +79,7 @@ Expected<Frame> SimulatedCameraSource::Next(std::chrono::milliseconds timeout) {
     return MakeError(ErrorCode::kTimeout, "simulated camera: next frame not due within " +
                                               std::to_string(timeout.count()) + " ms");
   }
-  auto view = renderer_.Render(world_, pose);
+  auto view = renderer_.Render(scene_, pose);
   if (!view.ok()) return view.error();
   Frame frame;
   frame.image = view->image;
@@ -95,8 +96,8 @@ Expected<Frame> SimulatedCameraSource::Next(std::chrono::milliseconds timeout) {
 std::string SimulatedCameraSource::Describe() const {
   const calibration::CameraModel& c = renderer_.camera();
   return "simulated camera (" + std::to_string(c.width) + "x" + std::to_string(c.height) + ", " +
-         std::to_string(world_.flowers.size()) + " flowers, " +
-         std::string(vision::SpeciesName(world_.species)) + ")";
+         std::to_string(world().flowers.size()) + " flowers, " +
+         std::string(vision::SpeciesName(world().species)) + ")";
 }
 
 }  // namespace anthesis::robot

@@ -42,13 +42,13 @@ class SimulatedCameraSource : public CameraSource {
 
   // Ground truth of the last delivered frame (empty before the first).
   std::optional<sim::ViewTruth> LastTruth() const;
-  const sim::World& world() const { return world_; }
+  const sim::World& world() const { return scene_.world(); }
 
  private:
-  SimulatedCameraSource(sim::World world, sim::SceneRenderer renderer, const Rigid3& pose,
+  SimulatedCameraSource(sim::PreparedScene scene, sim::SceneRenderer renderer, const Rigid3& pose,
                         const SimulatedCameraOptions& options);
 
-  const sim::World world_;
+  const sim::PreparedScene scene_;  // prepared once: the world does not change between frames
   const sim::SceneRenderer renderer_;
   const SimulatedCameraOptions options_;
   mutable std::mutex mutex_;  // guards the fields below

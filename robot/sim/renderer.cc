@@ -14,6 +14,19 @@
 
 namespace anthesis::robot::sim {
 
+namespace internal {
+// What PreparedScene holds. Never moved once made (scene points into world).
+struct PreparedData {
+  explicit PreparedData(const World& w) : world(w) {}
+  PreparedData(const PreparedData&) = delete;
+  PreparedData& operator=(const PreparedData&) = delete;
+  World world;
+  CompiledScene scene;
+  ShadowMap shadows;
+};
+}  // namespace internal
+
+using internal::Candidate;
 using internal::CompiledScene;
 using internal::Hit;
 using internal::PrimKind;
@@ -61,27 +74,14 @@ uint64_t HashPose(uint64_t seed, const Rigid3& pose) {
   return h;
 }
 
-// Normalised-plane interval [lo, hi] covered by a sphere (centre (c, cz), radius r) seen from the
-// origin, for one image axis. Exact for a sphere in front of the camera (cz > r).
-void SphereInterval(float c, float cz, float r, float* lo, float* hi) {
-  const float d = std::sqrt(c * c + cz * cz);
-  const float beta = std::asin(std::min(1.f, r / d));
-  const float alpha = std::atan2(c, cz);
-  *lo = std::tan(alpha - beta);
-  *hi = std::tan(alpha + beta);
-}
-
 struct FlowerCounts {
   std::vector<int64_t> unoccluded, visible, stamen, stamen_x, stamen_y;
   explicit FlowerCounts(size_t n)
       : unoccluded(n, 0), visible(n, 0), stamen(n, 0), stamen_x(n, 0), stamen_y(n, 0) {}
 };
 
-// A primitive to test for one tile, with a lower bound of its distance from the camera.
-struct Candidate {
-  int prim;
-  float near;
-};
+// Flowers tested per tile (more than this overlapping one 16 x 16 px tile are not drawn there).
+constexpr int kMaxFlowersPerTile = 256;
 
 // Everything one view needs to cast rays.
 struct ViewSetup {
@@ -106,24 +106,16 @@ struct ViewSetup {
     const Vec3 d_cam(nx * inv, ny * inv, inv);
     *dir = camera_to_world.Rotate(d_cam);
     *z_per_t = inv;
+    const auto& flowers = tile_flowers[static_cast<size_t>(tile)];
+    const auto& others = tile_others[static_cast<size_t>(tile)];
+    int hit_flowers[kMaxFlowersPerTile];
+    int n_hit = 0;
+    const int n_flowers = std::min(static_cast<int>(flowers.size()), kMaxFlowersPerTile);
+    internal::TraceCandidates(*scene, flowers.data(), n_flowers, others.data(),
+                              static_cast<int>(others.size()), origin, *dir, 1e-3f, kCountFlowers,
+                              hit, hit_flowers, &n_hit);
     if constexpr (kCountFlowers) {
-      for (const Candidate& c : tile_flowers[static_cast<size_t>(tile)]) {
-        Hit fh;
-        if (internal::IntersectPrim(*scene, c.prim, origin, *dir, 1e-3f, &fh)) {
-          on_flower(scene->prims[static_cast<size_t>(c.prim)].index);
-          if (fh.t < hit->t) *hit = fh;
-        }
-      }
-    }
-    for (const Candidate& c : tile_others[static_cast<size_t>(tile)]) {
-      if (c.near >= hit->t) break;
-      internal::IntersectPrim(*scene, c.prim, origin, *dir, 1e-3f, hit);
-    }
-    if constexpr (!kCountFlowers) {
-      for (const Candidate& c : tile_flowers[static_cast<size_t>(tile)]) {
-        if (c.near >= hit->t) break;
-        internal::IntersectPrim(*scene, c.prim, origin, *dir, 1e-3f, hit);
-      }
+      for (int i = 0; i < n_hit; ++i) on_flower(hit_flowers[i]);
     }
     return true;
   }
@@ -143,39 +135,22 @@ ViewSetup SetUpView(const CompiledScene& scene, const RayTable& rays,
   view.tile_flowers.resize(rays.tiles.size());
   view.tile_others.resize(rays.tiles.size());
   const Eigen::Matrix3d r_cw = camera_from_world.RotationMatrix();
+  internal::Frame3 camera_from_world_f;
+  camera_from_world_f.r0 = Vec3(Eigen::Vector3d(r_cw.row(0).transpose()));
+  camera_from_world_f.r1 = Vec3(Eigen::Vector3d(r_cw.row(1).transpose()));
+  camera_from_world_f.r2 = Vec3(Eigen::Vector3d(r_cw.row(2).transpose()));
+  camera_from_world_f.t = Vec3(camera_from_world.translation);
   for (int i = 0; i < static_cast<int>(scene.prims.size()); ++i) {
-    const internal::Prim& prim = scene.prims[static_cast<size_t>(i)];
-    const bool flower = prim.kind == PrimKind::kFlower;
-    auto add = [&](size_t tile, float near) {
-      if (flower) {
-        view.tile_flowers[tile].push_back({i, near});
-      } else {
-        view.tile_others[tile].push_back({i, near});
-      }
-    };
-    if (prim.bound_radius < 0.f) {  // unbounded: every tile
-      for (size_t t = 0; t < rays.tiles.size(); ++t) add(t, -1.f);
-      continue;
-    }
-    const Eigen::Vector3d centre(prim.bound_centre.x, prim.bound_centre.y, prim.bound_centre.z);
-    const Eigen::Vector3d c = r_cw * centre + camera_from_world.translation;
-    const auto r = prim.bound_radius;
-    const auto cx = static_cast<float>(c.x()), cy = static_cast<float>(c.y()),
-               cz = static_cast<float>(c.z());
-    const float near = static_cast<float>(c.norm()) - r;
-    if (cz + r <= 0.f) continue;  // wholly behind the camera
-    if (cz - r <= 1e-3f) {
-      for (size_t t = 0; t < rays.tiles.size(); ++t) add(t, near);
-      continue;
-    }
-    float x_lo, x_hi, y_lo, y_hi;
-    SphereInterval(cx, cz, r, &x_lo, &x_hi);
-    SphereInterval(cy, cz, r, &y_lo, &y_hi);
+    const internal::ImageBounds b = internal::PrimImageBounds(scene, i, camera_from_world_f);
+    if (b.nowhere) continue;
+    const bool flower = scene.prims[static_cast<size_t>(i)].kind == PrimKind::kFlower;
     for (size_t t = 0; t < rays.tiles.size(); ++t) {
-      const internal::TileBounds& b = rays.tiles[t];
-      if (b.valid && b.x_hi >= x_lo && b.x_lo <= x_hi && b.y_hi >= y_lo && b.y_lo <= y_hi) {
-        add(t, near);
+      const internal::TileBounds& tb = rays.tiles[t];
+      if (!b.everywhere && !(tb.valid && tb.x_hi >= b.x_lo && tb.x_lo <= b.x_hi &&
+                             tb.y_hi >= b.y_lo && tb.y_lo <= b.y_hi)) {
+        continue;
       }
+      (flower ? view.tile_flowers : view.tile_others)[t].push_back({i, b.near});
     }
   }
   auto by_distance = [](const Candidate& a, const Candidate& b) {
@@ -197,6 +172,8 @@ double OrientationDeg(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
 }
 
 }  // namespace
+
+const World& PreparedScene::world() const { return data_->world; }
 
 SceneRenderer::SceneRenderer(const calibration::CameraModel& camera, const RenderOptions& options,
                              std::shared_ptr<const internal::RayTable> rays)
@@ -259,24 +236,41 @@ ViewTruth SceneRenderer::ProjectTruth(const World& world, const Rigid3& camera_f
   return truth;
 }
 
+Expected<PreparedScene> SceneRenderer::Prepare(const World& world) const {
+  ANTHESIS_RETURN_IF_ERROR(world.Validate());
+  auto data = std::make_shared<internal::PreparedData>(world);
+  data->scene = internal::CompileScene(data->world);
+  const Lighting& light = data->world.lighting;
+  const Vec3 to_sun = internal::Normalized(Vec3(light.direction_to_sun_in_world));
+  const float sun_level = std::max({light.sun.r, light.sun.g, light.sun.b});
+  if (sun_level > 0.f && options_.shadow_map_size > 0) {
+    data->shadows = internal::ShadowMap::Build(data->scene, to_sun, options_.shadow_map_size,
+                                               static_cast<float>(light.shadow_softness_mm),
+                                               options_.threads);
+  }
+  PreparedScene prepared;
+  prepared.data_ = std::move(data);
+  return prepared;
+}
+
 Expected<RenderedView> SceneRenderer::Render(const World& world,
                                              const Rigid3& camera_from_world) const {
-  ANTHESIS_RETURN_IF_ERROR(world.Validate());
+  auto prepared = Prepare(world);
+  if (!prepared.ok()) return prepared.error();
+  return Render(*prepared, camera_from_world);
+}
+
+Expected<RenderedView> SceneRenderer::Render(const PreparedScene& prepared,
+                                             const Rigid3& camera_from_world) const {
+  if (!prepared.data_) return MakeError(ErrorCode::kInvalidArgument, "scene was not prepared");
   if (!PoseIsFinite(camera_from_world)) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "camera_from_world must have a finite translation and a unit quaternion");
   }
-  const CompiledScene scene = internal::CompileScene(world);
-  const Lighting& light = world.lighting;
-  const Vec3 to_sun = internal::Normalized(Vec3(light.direction_to_sun_in_world));
-  const float sun_level = std::max({light.sun.r, light.sun.g, light.sun.b});
-  const internal::ShadowMap shadows =
-      sun_level > 0.f && options_.shadow_map_size > 0
-          ? internal::ShadowMap::Build(scene, to_sun, options_.shadow_map_size,
-                                       static_cast<float>(light.shadow_softness_mm),
-                                       options_.threads)
-          : internal::ShadowMap();
-  const internal::ShadeContext ctx = internal::ShadeContext::FromWorld(scene, shadows);
+  const World& world = prepared.data_->world;
+  const CompiledScene& scene = prepared.data_->scene;
+  const internal::ShadeContext ctx =
+      internal::ShadeContext::FromWorld(scene, prepared.data_->shadows);
   const RayTable& rays = *rays_;
   const ViewSetup view = SetUpView(scene, rays, camera_from_world);
 

@@ -114,7 +114,20 @@ struct RenderOptions {
 
 namespace internal {
 struct RayTable;
-}
+struct PreparedData;
+}  // namespace internal
+
+// A world made ready for rendering: its primitives compiled and the sun's shadow map cast. All
+// of this is independent of the camera pose, so a live camera that renders one world from many
+// poses prepares it once (SceneRenderer::Prepare) and renders the prepared scene.
+class PreparedScene {
+ public:
+  const World& world() const;
+
+ private:
+  friend class SceneRenderer;
+  std::shared_ptr<const internal::PreparedData> data_;  // immutable, shared by copies
+};
 
 // Renders worlds through one camera model. Construction precomputes the lens rays of every
 // pixel corner (about 0.1 s for 640x480), so keep one renderer per camera and reuse it.
@@ -126,8 +139,13 @@ class SceneRenderer {
   const calibration::CameraModel& camera() const { return camera_; }
   const RenderOptions& options() const { return options_; }
 
-  // Renders `world` seen from `camera_from_world`. Fails on an invalid world.
+  // Renders `world` seen from `camera_from_world`. Fails on an invalid world or pose.
   Expected<RenderedView> Render(const World& world, const Rigid3& camera_from_world) const;
+
+  // The pose-independent half of Render (copies the world). Fails on an invalid world.
+  Expected<PreparedScene> Prepare(const World& world) const;
+  // Same result as Render(scene.world(), camera_from_world), without redoing the preparation.
+  Expected<RenderedView> Render(const PreparedScene& scene, const Rigid3& camera_from_world) const;
 
   // Ground truth alone (no image): projections and 3D poses; pixel counts stay 0 and
   // pistil_visible false. Cheap: for planning views.

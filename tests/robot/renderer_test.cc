@@ -81,6 +81,23 @@ TEST_F(Renderer, SameSeedGivesTheSameBytesForAnyThreadCount) {
   EXPECT_GT(MaxAbsDiff(views[0].image, Render(*other, other->framing_camera_from_world).image), 0.0);
 }
 
+TEST_F(Renderer, APreparedSceneRendersTheSameBytes) {
+  auto world = GenerateWorld(SceneOptions{}, 21);
+  ASSERT_TRUE(world.ok());
+  auto prepared = renderer_->Prepare(*world);
+  ASSERT_TRUE(prepared.ok());
+  const Rigid3 pose = world->framing_camera_from_world;
+  const RenderedView direct = Render(*world, pose);
+  for (int i = 0; i < 2; ++i) {
+    auto again = renderer_->Render(*prepared, pose);
+    ASSERT_TRUE(again.ok());
+    EXPECT_EQ(MaxAbsDiff(direct.image, again->image), 0.0);
+    EXPECT_EQ(MaxAbsDiff(direct.depth_mm, again->depth_mm), 0.0);
+  }
+  EXPECT_EQ(prepared->world().flowers.size(), world->flowers.size());
+  EXPECT_FALSE(renderer_->Render(PreparedScene{}, pose).ok());
+}
+
 TEST_F(Renderer, TruthPixelsAreTheProjectionsOfThe3DTruth) {
   for (Species species : {Species::kCantaloupe, Species::kChrysanthemum}) {
     auto world = GenerateWorld(SceneOptions::ForSpecies(species), 3);

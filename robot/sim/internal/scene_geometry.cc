@@ -447,8 +447,12 @@ CompiledScene CompileScene(const World& world) {
   return scene;
 }
 
-bool IntersectPrim(const CompiledScene& scene, int prim_index, const Vec3& origin, const Vec3& dir,
-                   float t_min, Hit* hit) {
+namespace {
+
+// The per-ray hot path: inlined into the tracing loops below.
+[[gnu::always_inline]] inline bool IntersectPrimImpl(const CompiledScene& scene, int prim_index,
+                                                     const Vec3& origin, const Vec3& dir,
+                                                     float t_min, Hit* hit) {
   const Prim& prim = scene.prims[static_cast<size_t>(prim_index)];
   bool ok = false;
   switch (prim.kind) {
@@ -473,6 +477,138 @@ bool IntersectPrim(const CompiledScene& scene, int prim_index, const Vec3& origi
   }
   if (ok) hit->prim = prim_index;
   return ok;
+}
+
+void Include(float v, float* lo, float* hi) {
+  *lo = std::min(*lo, v);
+  *hi = std::max(*hi, v);
+}
+
+// Normalised-plane interval [lo, hi] covered by a sphere (centre (c, cz), radius r) seen from the
+// origin, for one image axis. Exact for a sphere in front of the camera (cz > r).
+void SphereInterval(float c, float cz, float r, float* lo, float* hi) {
+  const float d = std::sqrt(c * c + cz * cz);
+  const float beta = std::asin(std::min(1.f, r / d));
+  const float alpha = std::atan2(c, cz);
+  Include(std::tan(alpha - beta), lo, hi);
+  Include(std::tan(alpha + beta), lo, hi);
+}
+
+// Adds the projection of a sphere; false when it reaches behind the image plane.
+bool AddSphere(const Frame3& camera_from_world, const Vec3& centre, float radius, ImageBounds* b) {
+  const Vec3 c = camera_from_world.Apply(centre);
+  if (c.z - radius <= 1e-3f) return false;
+  SphereInterval(c.x, c.z, radius, &b->x_lo, &b->x_hi);
+  SphereInterval(c.y, c.z, radius, &b->y_lo, &b->y_hi);
+  return true;
+}
+
+// Adds the projection of a point; false when it is behind the image plane.
+bool AddPoint(const Frame3& camera_from_world, const Vec3& p, ImageBounds* b) {
+  const Vec3 c = camera_from_world.Apply(p);
+  if (c.z <= 1e-3f) return false;
+  Include(c.x / c.z, &b->x_lo, &b->x_hi);
+  Include(c.y / c.z, &b->y_lo, &b->y_hi);
+  return true;
+}
+
+}  // namespace
+
+bool IntersectPrim(const CompiledScene& scene, int prim_index, const Vec3& origin, const Vec3& dir,
+                   float t_min, Hit* hit) {
+  return IntersectPrimImpl(scene, prim_index, origin, dir, t_min, hit);
+}
+
+ImageBounds PrimImageBounds(const CompiledScene& scene, int prim_index,
+                            const Frame3& camera_from_world) {
+  const Prim& prim = scene.prims[static_cast<size_t>(prim_index)];
+  ImageBounds b;
+  const Vec3 c = camera_from_world.Apply(prim.bound_centre);
+  b.near = std::sqrt(Dot(c, c)) - prim.bound_radius;
+  if (prim.bound_radius < 0.f) {
+    b.everywhere = true;
+    b.near = -1.f;
+    return b;
+  }
+  if (c.z + prim.bound_radius <= 0.f) {
+    b.nowhere = true;  // wholly behind the camera: no camera ray can reach it
+    return b;
+  }
+  bool ok = true;
+  switch (prim.kind) {
+    case PrimKind::kLeaf: {
+      // The blade lies inside its plane rectangle: the projected rectangle bounds it (a convex
+      // quad projects to the hull of its projected corners).
+      const LeafPrim& l = scene.leaves[static_cast<size_t>(prim.index)];
+      const float a0 = l.palmate ? -0.1f * l.length : 0.f;
+      for (const float a : {a0, l.length}) {
+        for (const float side : {-l.half_width, l.half_width}) {
+          ok = ok && AddPoint(camera_from_world, l.base + l.tip * a + l.side * side, &b);
+        }
+      }
+      break;
+    }
+    case PrimKind::kStem: {
+      const StemPrim& st = scene.stems[static_cast<size_t>(prim.index)];
+      ok = AddSphere(camera_from_world, st.a, st.radius * 1.01f, &b) &&
+           AddSphere(camera_from_world, st.b, st.radius * 1.01f, &b);
+      break;
+    }
+    case PrimKind::kBoard:
+    case PrimKind::kBackdrop: {
+      const PlanePrim& pl = scene.planes[static_cast<size_t>(prim.index)];
+      for (const float x : {pl.x0, pl.x1}) {
+        for (const float y : {pl.y0, pl.y1}) {
+          ok = ok && AddPoint(camera_from_world, pl.origin + pl.ax * x + pl.ay * y, &b);
+        }
+      }
+      break;
+    }
+    case PrimKind::kFlower:
+    case PrimKind::kGround:
+      ok = AddSphere(camera_from_world, prim.bound_centre, prim.bound_radius, &b);
+      break;
+  }
+  if (!ok) {
+    b = ImageBounds{};
+    b.everywhere = true;
+    b.near = std::sqrt(Dot(c, c)) - prim.bound_radius;
+    return b;
+  }
+  // Float rounding margin.
+  const float eps = 1e-5f * (1.f + std::max(std::abs(b.x_lo), std::abs(b.x_hi)));
+  b.x_lo -= eps;
+  b.x_hi += eps;
+  b.y_lo -= eps;
+  b.y_hi += eps;
+  return b;
+}
+
+void TraceCandidates(const CompiledScene& scene, const Candidate* flowers, int n_flowers,
+                     const Candidate* others, int n_others, const Vec3& origin, const Vec3& dir,
+                     float t_min, bool count_flowers, Hit* hit, int* flowers_hit,
+                     int* n_flowers_hit) {
+  const float kMin = t_min;
+  *n_flowers_hit = 0;
+  if (count_flowers) {
+    for (int i = 0; i < n_flowers; ++i) {
+      Hit fh;
+      if (IntersectPrimImpl(scene, flowers[i].prim, origin, dir, kMin, &fh)) {
+        flowers_hit[(*n_flowers_hit)++] = scene.prims[static_cast<size_t>(flowers[i].prim)].index;
+        if (fh.t < hit->t) *hit = fh;
+      }
+    }
+  }
+  for (int i = 0; i < n_others; ++i) {
+    if (others[i].near >= hit->t) break;
+    IntersectPrimImpl(scene, others[i].prim, origin, dir, kMin, hit);
+  }
+  if (!count_flowers) {
+    for (int i = 0; i < n_flowers; ++i) {
+      if (flowers[i].near >= hit->t) break;
+      IntersectPrimImpl(scene, flowers[i].prim, origin, dir, kMin, hit);
+    }
+  }
 }
 
 Hit TraceAll(const CompiledScene& scene, const Vec3& origin, const Vec3& dir, float t_min) {

@@ -103,6 +103,30 @@ CompiledScene CompileScene(const World& world);
 bool IntersectPrim(const CompiledScene& scene, int prim_index, const Vec3& origin, const Vec3& dir,
                    float t_min, Hit* hit);
 
+// A primitive to test for a ray bundle (a tile), with a lower bound of its distance.
+struct Candidate {
+  int prim;
+  float near;
+};
+
+// Nearest hit of a ray among candidate lists sorted by `near`. With `count_flowers`, every flower
+// is tested in full and each flower the ray meets (at any depth) is appended to flowers_hit
+// (room for n_flowers entries); otherwise flowers are pruned by distance like the rest.
+void TraceCandidates(const CompiledScene& scene, const Candidate* flowers, int n_flowers,
+                     const Candidate* others, int n_others, const Vec3& origin, const Vec3& dir,
+                     float t_min, bool count_flowers, Hit* hit, int* flowers_hit,
+                     int* n_flowers_hit);
+
+// Where a primitive can appear in a camera: bounds of its projection in normalised image
+// coordinates (x/z, y/z), and a lower bound of its distance from the camera centre.
+struct ImageBounds {
+  float x_lo = 1e30f, x_hi = -1e30f, y_lo = 1e30f, y_hi = -1e30f;
+  float near = 0.f;
+  bool everywhere = false;  // unbounded, or reaching behind the camera: test it in every tile
+  bool nowhere = false;     // wholly behind the camera
+};
+ImageBounds PrimImageBounds(const CompiledScene& scene, int prim_index, const Frame3& camera_from_world);
+
 // Nearest hit over all primitives (no acceleration: for a handful of rays).
 Hit TraceAll(const CompiledScene& scene, const Vec3& origin, const Vec3& dir, float t_min = 1e-3f);
 

@@ -56,11 +56,7 @@ ShadowMap ShadowMap::Build(const CompiledScene& scene, const Vec3& direction_to_
   // Bin the casters by their circles in light space, nearest to the sun first.
   const int nbu = (map.nu_ + kBinTexels - 1) / kBinTexels;
   const int nbv = (map.nv_ + kBinTexels - 1) / kBinTexels;
-  struct Caster {
-    int prim;
-    float near;
-  };
-  std::vector<std::vector<Caster>> bins(static_cast<size_t>(nbu * nbv));
+  std::vector<std::vector<Candidate>> bins(static_cast<size_t>(nbu * nbv));
   const float bin_size = map.texel_ * kBinTexels;
   for (int prim : casters) {
     const Prim& p = scene.prims[static_cast<size_t>(prim)];
@@ -78,7 +74,7 @@ ShadowMap ShadowMap::Build(const CompiledScene& scene, const Vec3& direction_to_
     }
   }
   for (auto& bin : bins) {
-    std::sort(bin.begin(), bin.end(), [](const Caster& a, const Caster& b) {
+    std::sort(bin.begin(), bin.end(), [](const Candidate& a, const Candidate& b) {
       return a.near < b.near || (a.near == b.near && a.prim < b.prim);
     });
   }
@@ -93,10 +89,9 @@ ShadowMap ShadowMap::Build(const CompiledScene& scene, const Vec3& direction_to_
       const float v = map.v0_ + (static_cast<float>(iv) + 0.5f) * map.texel_;
       const Vec3 origin = map.lu_ * u + map.lv_ * v + map.lw_ * map.d0_;
       Hit hit;
-      for (const Caster& c : bin) {
-        if (c.near >= hit.t) break;
-        IntersectPrim(scene, c.prim, origin, map.lw_, 0.f, &hit);
-      }
+      int unused_flowers[1], unused_count = 0;
+      TraceCandidates(scene, nullptr, 0, bin.data(), static_cast<int>(bin.size()), origin, map.lw_,
+                      0.f, false, &hit, unused_flowers, &unused_count);
       map.depth_[static_cast<size_t>(iv) * static_cast<size_t>(map.nu_) + static_cast<size_t>(iu)] =
           hit.t;
     }
