@@ -69,6 +69,7 @@ Expected<World> MakeChessboardWorld(const ChessboardSceneOptions& options, uint6
   draw.focus_min_mm = 300.0;
   draw.focus_max_mm = 700.0;
   world.imaging = internal::DrawImaging(world.lighting.preset, draw, rng);
+  world.imaging.lens_blur_px = 0.6;
   if (options.sensor_noise) {
     // A calibration camera is set up with care: mild noise.
     world.imaging.read_noise_dn = std::min(world.imaging.read_noise_dn, 1.5);

@@ -146,7 +146,8 @@ class Builder {
 
   void PlaceFlowers() {
     const int count = rng_.Int(o_.min_flowers, o_.max_flowers);
-    const double w = camera_.width, h = camera_.height, m = o_.image_margin_px;
+    // Pixel centres run from 0 to size - 1: keep the pistils `m` inside that range.
+    const double w = camera_.width - 1.0, h = camera_.height - 1.0, m = o_.image_margin_px;
     for (int i = 0; i < count; ++i) {
       for (int attempt = 0; attempt < 80; ++attempt) {
         const double radius = rng_.Uniform(o_.petal_radius_min_mm, o_.petal_radius_max_mm);
@@ -348,11 +349,11 @@ class Builder {
   void AddPetiole(const Leaf& l) {
     Stem p;
     p.color = stem_color_;
-    p.radius_mm = Chrysanthemum() ? 1.2 : rng_.Uniform(2.0, 3.0);
+    p.radius_mm = Chrysanthemum() ? 1.2 : rng_.Uniform(1.6, 2.4);
     p.start_in_world = l.base_in_world;
     double distance = 0.0;
     const Eigen::Vector3d vine = NearestVinePoint(l.base_in_world, &distance);
-    if (!Chrysanthemum() && distance < 200.0) {
+    if (!Chrysanthemum() && distance < 150.0) {
       p.end_in_world = vine - Eigen::Vector3d::UnitZ() * rng_.Uniform(20.0, 70.0);
     } else {
       p.end_in_world = l.base_in_world - l.tip_direction_in_world * (Chrysanthemum() ? 12.0 : 40.0) -

@@ -204,6 +204,7 @@ json ConditionsToJson(const World& world) {
             {"color_temperature_k", m.color_temperature_k},
             {"read_noise_dn", m.read_noise_dn},
             {"shot_noise", m.shot_noise},
+            {"lens_blur_px", m.lens_blur_px},
             {"focus_distance_mm", m.focus_distance_mm},
             {"defocus_px", m.defocus_px},
             {"motion_blur_px", m.motion_blur_px},

@@ -148,7 +148,8 @@ Status World::Validate() const {
   const Imaging& m = imaging;
   if (!PositiveFinite(m.exposure) || !PositiveFinite(m.color_temperature_k) ||
       !std::isfinite(m.read_noise_dn) || m.read_noise_dn < 0 || !std::isfinite(m.shot_noise) ||
-      m.shot_noise < 0 || !PositiveFinite(m.focus_distance_mm) || !std::isfinite(m.defocus_px) ||
+      m.shot_noise < 0 || !PositiveFinite(m.focus_distance_mm) || !std::isfinite(m.lens_blur_px) ||
+      m.lens_blur_px < 0 || m.lens_blur_px > 10 || !std::isfinite(m.defocus_px) ||
       m.defocus_px < 0 || m.defocus_px > 20 || !std::isfinite(m.motion_blur_px) ||
       m.motion_blur_px < 0 || m.motion_blur_px > 50 || !std::isfinite(m.motion_angle_deg) ||
       !std::isfinite(m.vignetting) || m.vignetting < 0 || m.vignetting > 1 ||

@@ -173,6 +173,7 @@ struct Imaging {
   double color_temperature_k = 5500.0;  // light colour; the camera's white balance is for 5500 K
   double read_noise_dn = 1.5;     // Gaussian read noise sigma, 8-bit digital numbers
   double shot_noise = 0.015;      // photon noise: sigma = shot_noise * sqrt(signal), signal in [0, 1]
+  double lens_blur_px = 0.6;      // the lens's own blur (and the sensor's demosaicing): Gaussian sigma
   double focus_distance_mm = 300.0;  // depth (camera z) in sharp focus
   double defocus_px = 0.0;        // blur sigma in px of a point at twice the focus distance (0 = pinhole)
   double motion_blur_px = 0.0;    // length of a linear motion blur in px (0 = none)

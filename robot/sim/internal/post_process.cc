@@ -44,25 +44,34 @@ inline void HashGauss3(uint64_t h, float out[3]) {
 }
 
 // The sRGB transfer curve as a table over [0, 1] linear (65536 steps: finer than one output
-// level even in the darkest tones), built once per developed image.
+// level even in the darkest tones).
 class SrgbCurve {
  public:
-  SrgbCurve() : table_(kSize) {
+  SrgbCurve() : table_(kSize), shot_(kSize) {
+    auto level = [](double v) {
+      return 255.0 * (v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055);
+    };
     for (int i = 0; i < kSize; ++i) {
       const double v = static_cast<double>(i) / (kSize - 1);
-      table_[static_cast<size_t>(i)] = static_cast<float>(
-          255.0 * (v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1.0 / 2.4) - 0.055));
+      table_[static_cast<size_t>(i)] = static_cast<float>(level(v));
+      // Output levels per unit of shot noise: sqrt(v) * d level / dv (0 where it saturates).
+      const double h = 1.0 / (kSize - 1);
+      const double slope = i + 1 < kSize ? (level(v + h) - level(std::max(0.0, v - h))) / (i > 0 ? 2 * h : h) : 0.0;
+      shot_[static_cast<size_t>(i)] = static_cast<float>(std::sqrt(v) * slope);
     }
   }
   // Output level (0..255, not rounded) of linear value v.
-  float operator()(float v) const {
-    v = Clamp01(v);
-    return table_[static_cast<size_t>(v * static_cast<float>(kSize - 1) + 0.5f)];
-  }
+  float operator()(float v) const { return table_[Index(v)]; }
+  // Spread in output levels of shot noise sigma = shot * sqrt(v), per unit `shot`.
+  float ShotLevels(float v) const { return shot_[Index(v)]; }
 
  private:
   static constexpr int kSize = 65536;
+  static size_t Index(float v) {
+    return static_cast<size_t>(Clamp01(v) * static_cast<float>(kSize - 1) + 0.5f);
+  }
   std::vector<float> table_;
+  std::vector<float> shot_;
 };
 
 inline uint8_t Quantise(float level) {
@@ -146,6 +155,12 @@ Rgb ColorTemperatureGains(double kelvin) {
 cv::Mat DevelopImage(const cv::Mat& linear_bgr, const cv::Mat& depth_mm, const Imaging& imaging,
                      bool effects, uint64_t noise_seed, int threads) {
   cv::Mat img = linear_bgr;
+  if (effects && imaging.lens_blur_px > 0.05) {
+    cv::Mat blurred;
+    cv::GaussianBlur(img, blurred, cv::Size(0, 0), imaging.lens_blur_px, imaging.lens_blur_px,
+                     cv::BORDER_REFLECT);
+    img = blurred;
+  }
   if (effects && imaging.defocus_px > 0.0) img = Defocus(img, depth_mm, imaging);
   if (effects && imaging.motion_blur_px >= 0.5) {
     img = MotionBlur(img, imaging.motion_blur_px, imaging.motion_angle_deg);
@@ -167,7 +182,7 @@ cv::Mat DevelopImage(const cv::Mat& linear_bgr, const cv::Mat& depth_mm, const I
   const float cx = 0.5f * static_cast<float>(img.cols - 1), cy = 0.5f * static_cast<float>(img.rows - 1);
   const float inv_r2 = 1.f / (cx * cx + cy * cy);
 
-  const SrgbCurve srgb;
+  static const SrgbCurve srgb;  // a constant table of a pure function, built once
   cv::Mat out(img.size(), CV_8UC3);
   ParallelFor(img.rows, threads, [&](int y, int) {
     const auto* in = img.ptr<cv::Vec3f>(y);
@@ -187,7 +202,7 @@ cv::Mat DevelopImage(const cv::Mat& linear_bgr, const cv::Mat& depth_mm, const I
         if (noisy) {
           // Shot noise (linear domain) and read noise (output levels) are independent
           // Gaussians: add one Gaussian with their combined spread in output levels.
-          const float shot_levels = srgb(v + shot * std::sqrt(v)) - level;
+          const float shot_levels = shot * srgb.ShotLevels(v);
           const float read_levels = read * 255.f;
           const float sigma = std::sqrt(shot_levels * shot_levels + read_levels * read_levels);
           o[x][c] = Quantise(level + sigma * gauss[c]);

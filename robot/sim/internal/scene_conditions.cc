@@ -161,6 +161,7 @@ Imaging DrawImaging(LightPreset preset, const ImagingDraw& draw, SceneRng& rng) 
   m.motion_blur_px = draw.blur && moving && draw.max_motion_blur_px >= 1.0 ? motion : 0.0;
   m.motion_angle_deg = rng.Uniform(-180.0, 180.0);
   m.vignetting = rng.Uniform(0.05, 0.3);
+  m.lens_blur_px = rng.Uniform(0.4, 0.8);
   m.haze = preset == LightPreset::kBacklight ? rng.Uniform(0.04, 0.15) : rng.Uniform(0.0, 0.03);
   return m;
 }
