@@ -9,6 +9,7 @@ set(CLI_COMMON_SOURCES
 
 # 2D vision and the simulated scene (issue 2).
 set(CLI_VISION_SOURCES
+  cli/bench_segment_real_command.cc
   cli/detect_command.cc
   cli/segment_command.cc
   cli/vision_json.cc

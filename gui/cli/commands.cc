@@ -11,6 +11,7 @@ void RegisterAllCommands(CLI::App& app) {
   // 2D vision and the simulated scene (issue 2).
   RegisterSegmentCommand(app);
   RegisterDetectCommand(app);
+  RegisterBenchSegmentRealCommand(*bench);
 
   // Depth and 3D localisation (issue 3).
 

@@ -13,6 +13,7 @@ void RegisterVersionCommand(CLI::App& app);
 // 2D vision and the simulated scene (issue 2).
 void RegisterSegmentCommand(CLI::App& app);
 void RegisterDetectCommand(CLI::App& app);
+void RegisterBenchSegmentRealCommand(CLI::App& bench);
 
 // Depth and 3D localisation (issue 3).
 

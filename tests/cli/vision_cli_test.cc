@@ -156,3 +156,41 @@ TEST_F(VisionCli, BadArgumentsExitTwo) {
 
 }  // namespace
 }  // namespace anthesis::testing
+
+namespace anthesis::testing {
+namespace {
+
+// The floors on real photographs: best F1 >= 0.85 on the yellow and on the white
+// flowers, and at least 0.05 above Otsu on grey.
+TEST(BenchSegmentReal, BestMeetsTheFloorsOnTheRealPhotos) {
+  ANTHESIS_REQUIRE_DATA(data, "flowers-real");
+  const auto dir = MakeTempDir("segment-real");
+  const auto out = dir / "real.json";
+  const auto r = RunCommand(AnthesisBinary().string() + " bench segment-real --data " + data.string() +
+                                " --json " + out.string(),
+                            true);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(out);
+  const auto j = nlohmann::json::parse(in);
+  const auto& t = j["targets"];
+  EXPECT_GE(t["yellow_best_f1"].get<double>(), 0.85);
+  EXPECT_GE(t["white_best_f1"].get<double>(), 0.85);
+  EXPECT_GE(t["best_minus_otsu"].get<double>(), 0.05);
+  EXPECT_TRUE(t["passed"].get<bool>());
+  // Both halves hold up on their own (the parameters are not fitted to one of them).
+  for (const char* half : {"A", "B"}) {
+    EXPECT_GE(j["halves"][half]["yellow"]["methods"]["best"]["f1"].get<double>(), 0.85) << half;
+    EXPECT_GE(j["halves"][half]["white"]["methods"]["best"]["f1"].get<double>(), 0.85) << half;
+  }
+  EXPECT_GE(j["per_image"].size(), 40u);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(BenchSegmentReal, AMissingDataFolderIsABadInput) {
+  const auto r = RunCommand(AnthesisBinary().string() + " bench segment-real --data /nonexistent/flowers", true);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("does not exist"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace anthesis::testing
