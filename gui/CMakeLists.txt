@@ -11,6 +11,7 @@ set(CLI_COMMON_SOURCES
 set(CLI_VISION_SOURCES
   cli/bench_segment_real_command.cc
   cli/detect_command.cc
+  cli/plots.cc
   cli/segment_command.cc
   cli/vision_json.cc
 )

@@ -37,7 +37,10 @@ void FillHoles(cv::Mat& mask, double max_hole_px) {
   cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
   cv::floodFill(padded, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4);
   cv::Mat holes = padded(cv::Rect(1, 1, mask.cols, mask.rows)) == 0;
-  if (max_hole_px >= static_cast<double>(mask.total())) {
+  const int hole_px = cv::countNonZero(holes);
+  if (hole_px == 0) return;
+  // All holes together within the limit: fill them at once (the common case, no labelling).
+  if (hole_px <= max_hole_px) {
     mask.setTo(255, holes);
     return;
   }
@@ -141,12 +144,9 @@ Expected<cv::Mat> CleanMask(const cv::Mat& mask, const MaskCleanupOptions& optio
       cv::morphologyEx(out, out, cv::MORPH_OPEN, Disc(options.open_radius_px));
     }
     if (options.close_radius_px > 0) {
-      // Pad so closing does not glue flowers to the image border.
-      const int r = options.close_radius_px;
-      cv::Mat padded;
-      cv::copyMakeBorder(out, padded, r, r, r, r, cv::BORDER_CONSTANT, cv::Scalar(0));
-      cv::morphologyEx(padded, padded, cv::MORPH_CLOSE, Disc(r));
-      out = padded(cv::Rect(r, r, out.cols, out.rows)).clone();
+      // OpenCV's default morphology border is neutral (it never dilates or erodes from
+      // outside), so flowers at the image edge stay as they are.
+      cv::morphologyEx(out, out, cv::MORPH_CLOSE, Disc(options.close_radius_px));
     }
     if (options.fill_holes) FillHoles(out, options.max_hole_fraction * static_cast<double>(out.total()));
     RemoveSmallComponents(out, options.min_area_px);

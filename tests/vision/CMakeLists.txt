@@ -3,6 +3,7 @@
 # 2D vision (issue 2): executable vision_2d_tests.
 anthesis_add_test(NAME vision_2d_tests
   SOURCES
+    detection_matching_test.cc
     detector_test.cc
     fcm_test.cc
     keypoints_test.cc
