@@ -1,5 +1,7 @@
 // The `anthesis` entry point: headless subcommands (gui/cli/) or, with no subcommand, the
 // station GUI.
+#include <malloc.h>
+
 #include <exception>
 #include <iostream>
 
@@ -9,6 +11,11 @@
 #include "gui/cli/commands.h"
 
 int main(int argc, char** argv) {
+  // Frame-sized buffers (0.3-1.2 MB) are allocated and freed on every frame. By default glibc
+  // maps them fresh or trims them back to the OS, so each frame pays hundreds of page faults
+  // (measured: best chrysanthemum segmentation 8.4 ms instead of 1.5 ms on 640x480). Keep them.
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);  // glibc's maximum on 64-bit
+  mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
   CLI::App app{"Anthesis: operator and calibration station for flower robots", "anthesis"};
   app.require_subcommand(0, 1);
   anthesis::cli::RegisterAllCommands(app);
