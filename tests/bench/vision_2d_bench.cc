@@ -4,6 +4,8 @@
 // Input: real photographs from the data folder resized to 640x480 (cantaloupe: a yellow
 // daffodil; chrysanthemum: a daisy); a drawn synthetic scene when the data is absent.
 //   build/bin/anthesis_benchmarks --benchmark_filter=Vision2d
+#include <malloc.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -65,7 +67,13 @@ const cv::Mat& Frame(Species species) {
   return frames[species == Species::kCantaloupe ? 0 : 1];
 }
 
-void SetUpOneCore() { cv::setNumThreads(1); }
+// One core, and the allocator policy of the `anthesis` binary (gui/main.cc): freed frame
+// buffers stay in the heap instead of being returned to the OS and faulted in again per frame.
+void SetUpOneCore() {
+  cv::setNumThreads(1);
+  mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);
+  mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
+}
 
 void Segment(benchmark::State& state, Species species, SegmentationMethod method) {
   SetUpOneCore();
