@@ -32,6 +32,7 @@ Status DetectorOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(regions.Validate());
   ANTHESIS_RETURN_IF_ERROR(pistil.Validate());
   ANTHESIS_RETURN_IF_ERROR(stamen.Validate());
+  ANTHESIS_RETURN_IF_ERROR(orientation.Validate());
   return Status::Ok();
 }
 
@@ -90,7 +91,9 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
         }
       }
       if (flower.pistil_found) {
-        flower.orientation_deg = OrientationDeg(flower.pistil, flower.ellipse.centre);
+        const OrientationEstimate o = EstimateOrientation(flower.pistil, flower.ellipse, options.orientation);
+        flower.orientation_deg = o.orientation_deg;
+        flower.orientation_sigma_deg = o.sigma_deg;
       } else {
         flower.pistil = flower.ellipse.centre;
         flower.orientation_deg = std::numeric_limits<double>::quiet_NaN();

@@ -25,6 +25,7 @@ struct DetectorOptions {
   PistilOptions pistil;              // paper C's pistil search (cantaloupe; chrysanthemum fallback)
   StamenOptions stamen;              // chrysanthemum stamens (paper H's fast FCM by default)
   EllipsePoints ellipse_points = EllipsePoints::kContour;  // points the AMS ellipse is fitted to
+  OrientationOptions orientation;    // paper C's arrow A -> B, or fused with the ellipse axis
 
   Status Validate() const;
 };
@@ -37,6 +38,7 @@ struct FlowerDetection {
   bool pistil_found = false;       // false: no pistil seen; A = B, orientation NaN
   EllipseFit ellipse;              // AMS ellipse of the petal contour; centre = B
   double orientation_deg = 0.0;    // image angle of A -> B, [0, 360); NaN when unknown
+  double orientation_sigma_deg = 0.0;  // expected error of orientation_deg (see OrientationOptions)
   double tilt_deg = 0.0;           // acos(b / a), [0, 90]
   // Confidence in [0, 1]: IoU of the fitted ellipse with the flower region (is it a flower-
   // shaped blob?) times the key-point confidence (circularity of the pistil contour, 1 for a

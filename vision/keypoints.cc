@@ -155,6 +155,41 @@ double OrientationDeg(const cv::Point2d& a, const cv::Point2d& b) {
   return deg < 0.0 ? deg + 360.0 : deg;
 }
 
+Status OrientationOptions::Validate() const {
+  if (!(std::isfinite(keypoint_sigma_px) && keypoint_sigma_px > 0.0 && std::isfinite(axis_sigma_px) &&
+        axis_sigma_px > 0.0 && std::isfinite(max_disagreement_sigmas) && max_disagreement_sigmas > 0.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "orientation sigmas must be positive numbers");
+  }
+  return Status::Ok();
+}
+
+OrientationEstimate EstimateOrientation(const cv::Point2d& pistil, const EllipseFit& ellipse,
+                                        const OrientationOptions& options) {
+  constexpr double kDeg = 180.0 / kPi;
+  OrientationEstimate arrow;
+  arrow.orientation_deg = OrientationDeg(pistil, ellipse.centre);
+  const double length = cv::norm(ellipse.centre - pistil);
+  arrow.sigma_deg = length > 0.0 ? std::min(180.0, options.keypoint_sigma_px / length * kDeg) : 180.0;
+  if (options.method == OrientationMethod::kArrow || !std::isfinite(arrow.orientation_deg)) return arrow;
+  const double gap = ellipse.semi_major_px - ellipse.semi_minor_px;
+  if (!(gap > 0.0)) return arrow;
+  const double axis_sigma_deg = std::min(180.0, options.axis_sigma_px / gap * kDeg);
+  // The minor axis direction on the side A -> B points to.
+  double axis = std::fmod(ellipse.angle_deg + 90.0, 180.0);
+  if (AngleDifferenceDeg(axis, arrow.orientation_deg) > 90.0) axis += 180.0;
+  double diff = axis - arrow.orientation_deg;  // signed, wrapped to (-180, 180]
+  diff = std::fmod(diff + 540.0, 360.0) - 180.0;
+  const double combined = std::hypot(arrow.sigma_deg, axis_sigma_deg);
+  if (std::abs(diff) > options.max_disagreement_sigmas * combined) return arrow;
+  const double w_arrow = 1.0 / (arrow.sigma_deg * arrow.sigma_deg);
+  const double w_axis = 1.0 / (axis_sigma_deg * axis_sigma_deg);
+  OrientationEstimate fused;
+  const double deg = arrow.orientation_deg + diff * w_axis / (w_arrow + w_axis);
+  fused.orientation_deg = std::fmod(deg + 360.0, 360.0);
+  fused.sigma_deg = 1.0 / std::sqrt(w_arrow + w_axis);
+  return fused;
+}
+
 double TiltDeg(const EllipseFit& ellipse) {
   if (!(ellipse.semi_major_px > 0.0)) return 0.0;
   const double ratio = std::clamp(ellipse.semi_minor_px / ellipse.semi_major_px, 0.0, 1.0);

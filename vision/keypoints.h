@@ -69,6 +69,34 @@ double TiltDeg(const EllipseFit& ellipse);
 // Smallest absolute difference between two directions, degrees in [0, 180].
 double AngleDifferenceDeg(double a_deg, double b_deg);
 
+enum class OrientationMethod {
+  kArrow,  // paper C: the image angle of A -> B
+  kFused,  // A -> B combined with the ellipse's minor axis: a tilted petal ring projects to an
+           // ellipse whose minor axis lies along the projected growth axis, so the axis fixes
+           // the direction up to 180 deg and A -> B picks the side. Each estimate is weighted by
+           // its expected error: keypoint_sigma_px / |AB| and axis_sigma_px / (a - b) radians.
+};
+
+struct OrientationOptions {
+  OrientationMethod method = OrientationMethod::kArrow;
+  double keypoint_sigma_px = 0.7;  // kFused: typical error of A and B combined, px
+  double axis_sigma_px = 0.35;     // kFused: typical error of the fitted a - b, px
+  // kFused: when the two estimates disagree by more than this many combined sigmas, the
+  // ellipse is not a tilted ring (a bitten outline): keep A -> B alone.
+  double max_disagreement_sigmas = 3.0;
+
+  Status Validate() const;
+};
+
+struct OrientationEstimate {
+  double orientation_deg = 0.0;  // [0, 360); NaN when A == B and no axis is usable
+  double sigma_deg = 0.0;        // expected error of the estimate
+};
+
+// Growth orientation of a flower from its pistil point A and petal ellipse (centre B).
+OrientationEstimate EstimateOrientation(const cv::Point2d& pistil, const EllipseFit& ellipse,
+                                        const OrientationOptions& options);
+
 // Intersection over union of the filled ellipse and a region mask cropped to roi, in [0, 1].
 double EllipseRegionIoU(const EllipseFit& ellipse, const cv::Mat& region_mask, const cv::Rect& roi);
 

@@ -29,6 +29,7 @@ json FlowerJson(const vision::FlowerDetection& f, bool with_contour) {
         {"axes", {f.ellipse.semi_major_px, f.ellipse.semi_minor_px}},
         {"angle_deg", f.ellipse.angle_deg}}},
       {"orientation_deg", NumberOrNull(f.orientation_deg)},
+      {"orientation_sigma_deg", NumberOrNull(f.pistil_found ? f.orientation_sigma_deg : NAN)},
       {"tilt_deg", f.tilt_deg},
       {"score", f.score},
   };

@@ -122,3 +122,39 @@ TEST(FindPistil, RejectsBadInput) {
 
 }  // namespace
 }  // namespace anthesis::vision
+
+namespace anthesis::vision {
+namespace {
+
+TEST(EstimateOrientation, FusesTheArrowWithTheEllipseMinorAxis) {
+  // A = (0, 0), B = (10, 1): the arrow says atan2(1, 10) = 5.711 deg with sigma
+  // 0.7 / |AB| = 0.06965 rad = 3.991 deg. The ellipse's major axis is vertical (90 deg), so its
+  // minor axis says 0 deg with sigma 0.35 / (40 - 30) = 0.035 rad = 2.005 deg.
+  // Weighted mean: 5.711 * (1/3.991^2) / (1/3.991^2 + 1/2.005^2) = 1.149 deg.
+  EllipseFit e;
+  e.centre = {10, 1};
+  e.semi_major_px = 40;
+  e.semi_minor_px = 30;
+  e.angle_deg = 90;
+  OrientationOptions options;
+  options.method = OrientationMethod::kFused;
+  const auto fused = EstimateOrientation({0, 0}, e, options);
+  EXPECT_NEAR(fused.orientation_deg, 1.149, 0.01);
+  EXPECT_NEAR(fused.sigma_deg, 1.0 / std::sqrt(1 / (3.991 * 3.991) + 1 / (2.005 * 2.005)), 0.01);
+  // The paper's arrow alone.
+  options.method = OrientationMethod::kArrow;
+  EXPECT_NEAR(EstimateOrientation({0, 0}, e, options).orientation_deg, 5.711, 0.001);
+  // The minor axis is a line: it follows A -> B to the other side too.
+  options.method = OrientationMethod::kFused;
+  e.centre = {-10, -1};
+  EXPECT_NEAR(EstimateOrientation({0, 0}, e, options).orientation_deg, 181.149, 0.01);
+  // An axis far from the arrow (a bitten outline, not a tilted ring) is ignored.
+  e.centre = {10, 1};
+  e.angle_deg = 0;  // minor axis vertical: 84 deg from the arrow
+  EXPECT_NEAR(EstimateOrientation({0, 0}, e, options).orientation_deg, 5.711, 0.001);
+  options.axis_sigma_px = std::nan("");
+  EXPECT_FALSE(options.Validate().ok());
+}
+
+}  // namespace
+}  // namespace anthesis::vision
