@@ -14,18 +14,115 @@ namespace anthesis::vision {
 namespace {
 
 constexpr double kNoPistilConfidence = 0.5;
+constexpr double kPi = 3.14159265358979323846;
 
-// The largest stamen region whose centroid falls inside the flower region.
-const StamenRegion* StamenOfRegion(const StamenResult& stamens, const RegionSet& set, int label) {
+cv::Point Rounded(const cv::Point2d& p) {
+  return {static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y))};
+}
+
+// The largest stamen region whose centroid falls inside a flower (part) mask at roi.
+const StamenRegion* StamenInside(const StamenResult& stamens, const cv::Mat& part_mask, const cv::Rect& roi) {
   for (const auto& s : stamens.regions) {  // largest first
-    const cv::Point p(static_cast<int>(std::lround(s.centroid.x)), static_cast<int>(std::lround(s.centroid.y)));
-    if (p.x < 0 || p.y < 0 || p.x >= set.labels.cols || p.y >= set.labels.rows) continue;
-    if (set.labels.at<int>(p) == label) return &s;
+    const cv::Point p = Rounded(s.centroid) - roi.tl();
+    if (p.x < 0 || p.y < 0 || p.x >= part_mask.cols || p.y >= part_mask.rows) continue;
+    if (part_mask.at<uint8_t>(p) != 0) return &s;
   }
   return nullptr;
 }
 
+// Seeds for splitting a fused region: its pistils or stamen discs (in ROI coordinates).
+Expected<std::vector<cv::Point2d>> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& region,
+                                              const cv::Mat& region_mask, const std::optional<StamenResult>& stamens,
+                                              const DetectorOptions& options) {
+  struct Seed {
+    cv::Point2d point;  // ROI coordinates
+    double area;
+  };
+  std::vector<Seed> seeds;
+  if (stamens) {
+    for (const auto& s : stamens->regions) {
+      const cv::Point p = Rounded(s.centroid) - region.bbox.tl();
+      if (p.x < 0 || p.y < 0 || p.x >= region_mask.cols || p.y >= region_mask.rows) continue;
+      if (region_mask.at<uint8_t>(p) != 0) seeds.push_back({s.centroid - cv::Point2d(region.bbox.tl()), double(s.area_px)});
+    }
+  } else {
+    auto candidates = FindPistilCandidates(image_bgr, region_mask, region.bbox, options.pistil);
+    if (!candidates.ok()) return candidates.error();
+    for (const auto& c : *candidates) {
+      if (c.circularity >= options.split.min_seed_circularity) {
+        seeds.push_back({c.point - cv::Point2d(region.bbox.tl()), c.area_px});
+      }
+    }
+  }
+  double largest = 0.0;
+  for (const auto& s : seeds) largest = std::max(largest, s.area);
+  std::sort(seeds.begin(), seeds.end(), [](const Seed& a, const Seed& b) { return a.area > b.area; });
+  const double separation = options.split.min_seed_separation * std::sqrt(region.area_px / kPi);
+  std::vector<cv::Point2d> kept;
+  for (const auto& s : seeds) {
+    if (s.area < options.split.min_seed_area_ratio * largest) continue;
+    bool near = false;
+    for (const auto& k : kept) near = near || cv::norm(k - s.point) < separation;
+    if (!near) kept.push_back(s.point);
+  }
+  return kept;
+}
+
+// Key points of one flower (a region, or a part of a split region).
+Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr, FlowerRegion& region,
+                                                        const cv::Mat& region_mask,
+                                                        const std::optional<StamenResult>& stamens,
+                                                        const DetectorOptions& options) {
+  auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points);
+  if (!ellipse.ok()) return std::optional<FlowerDetection>();  // a degenerate sliver, not a flower
+  FlowerDetection flower;
+  flower.bbox = region.bbox;
+  flower.area_px = region.area_px;
+  flower.ellipse = *ellipse;
+  flower.tilt_deg = TiltDeg(flower.ellipse);
+  double keypoint_confidence = kNoPistilConfidence;
+  const StamenRegion* stamen = stamens ? StamenInside(*stamens, region_mask, region.bbox) : nullptr;
+  if (stamen != nullptr) {
+    flower.stamen_centroid = stamen->centroid;
+    flower.stamen_area_px = stamen->area_px;
+    flower.pistil = stamen->centroid;
+    flower.pistil_found = true;
+    keypoint_confidence = 1.0;
+  } else {
+    auto pistil = FindPistil(image_bgr, region_mask, region.bbox, options.pistil);
+    if (!pistil.ok()) return pistil.error();
+    if (pistil->found) {
+      flower.pistil = pistil->point;
+      flower.pistil_found = true;
+      keypoint_confidence = pistil->circularity;
+    }
+  }
+  flower.orientation_deg = std::numeric_limits<double>::quiet_NaN();
+  if (flower.pistil_found) {
+    const OrientationEstimate o = EstimateOrientation(flower.pistil, flower.ellipse, options.orientation);
+    flower.orientation_deg = o.orientation_deg;
+    flower.orientation_sigma_deg = o.sigma_deg;
+  } else {
+    flower.pistil = flower.ellipse.centre;
+  }
+  flower.score = EllipseRegionIoU(flower.ellipse, region_mask, region.bbox) * keypoint_confidence;
+  flower.contour = std::move(region.contour);
+  return std::optional<FlowerDetection>(std::move(flower));
+}
+
 }  // namespace
+
+Status SplitOptions::Validate() const {
+  const bool ok = std::isfinite(max_ellipse_iou) && max_ellipse_iou >= 0.0 && max_ellipse_iou <= 1.0 &&
+                  std::isfinite(min_seed_circularity) && min_seed_circularity >= 0.0 && min_seed_circularity <= 1.0 &&
+                  std::isfinite(min_seed_area_ratio) && min_seed_area_ratio >= 0.0 && min_seed_area_ratio <= 1.0 &&
+                  std::isfinite(min_seed_separation) && min_seed_separation >= 0.0;
+  if (!ok) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "split options out of range (IoU, circularity and area ratio in [0, 1], separation >= 0)");
+  }
+  return Status::Ok();
+}
 
 Status DetectorOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(segmentation.Validate());
@@ -33,6 +130,7 @@ Status DetectorOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(pistil.Validate());
   ANTHESIS_RETURN_IF_ERROR(stamen.Validate());
   ANTHESIS_RETURN_IF_ERROR(orientation.Validate());
+  ANTHESIS_RETURN_IF_ERROR(split.Validate());
   return Status::Ok();
 }
 
@@ -65,43 +163,30 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
 
     watch.Restart();
     for (auto& region : regions->regions) {
-      auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points);
-      if (!ellipse.ok()) continue;  // a degenerate sliver, not a flower
-      FlowerDetection flower;
-      flower.bbox = region.bbox;
-      flower.area_px = region.area_px;
-      flower.ellipse = *ellipse;
-      flower.tilt_deg = TiltDeg(flower.ellipse);
       const cv::Mat region_mask = RegionMask(*regions, region.label, region.bbox);
-      double keypoint_confidence = kNoPistilConfidence;
-      const StamenRegion* stamen = stamens ? StamenOfRegion(*stamens, *regions, region.label) : nullptr;
-      if (stamen != nullptr) {
-        flower.stamen_centroid = stamen->centroid;
-        flower.stamen_area_px = stamen->area_px;
-        flower.pistil = stamen->centroid;
-        flower.pistil_found = true;
-        keypoint_confidence = 1.0;
-      } else {
-        auto pistil = FindPistil(image_bgr, region_mask, region.bbox, options.pistil);
-        if (!pistil.ok()) return pistil.error();
-        if (pistil->found) {
-          flower.pistil = pistil->point;
-          flower.pistil_found = true;
-          keypoint_confidence = pistil->circularity;
+      std::vector<std::pair<FlowerRegion, cv::Mat>> flowers;
+      if (options.split.enabled) {
+        auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points);
+        if (ellipse.ok() && EllipseRegionIoU(*ellipse, region_mask, region.bbox) < options.split.max_ellipse_iou) {
+          auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
+          if (!seeds.ok()) return seeds.error();
+          if (seeds->size() >= 2) {
+            for (auto& part : SplitBySeeds(region_mask, *seeds)) {
+              FlowerRegion sub;
+              if (cv::countNonZero(part) < options.regions.min_area_px) continue;
+              if (!DescribeRegion(part, region.bbox.tl(), region.label, &sub)) continue;
+              const cv::Rect local = sub.bbox - region.bbox.tl();
+              flowers.emplace_back(std::move(sub), part(local).clone());
+            }
+          }
         }
       }
-      if (flower.pistil_found) {
-        const OrientationEstimate o = EstimateOrientation(flower.pistil, flower.ellipse, options.orientation);
-        flower.orientation_deg = o.orientation_deg;
-        flower.orientation_sigma_deg = o.sigma_deg;
-      } else {
-        flower.pistil = flower.ellipse.centre;
-        flower.orientation_deg = std::numeric_limits<double>::quiet_NaN();
+      if (flowers.empty()) flowers.emplace_back(std::move(region), region_mask);
+      for (auto& [flower_region, flower_mask] : flowers) {
+        auto flower = DescribeFlower(image_bgr, flower_region, flower_mask, stamens, options);
+        if (!flower.ok()) return flower.error();
+        if (flower->has_value()) result.flowers.push_back(std::move(**flower));
       }
-      if (!std::isfinite(flower.orientation_deg)) flower.orientation_deg = std::numeric_limits<double>::quiet_NaN();
-      flower.score = EllipseRegionIoU(flower.ellipse, region_mask, region.bbox) * keypoint_confidence;
-      flower.contour = std::move(region.contour);
-      result.flowers.push_back(std::move(flower));
     }
     std::stable_sort(result.flowers.begin(), result.flowers.end(),
                      [](const FlowerDetection& a, const FlowerDetection& b) { return a.area_px > b.area_px; });

@@ -18,6 +18,20 @@
 
 namespace anthesis::vision {
 
+// Splitting of touching flowers that segmentation fused into one region (paper C's failure
+// case 1): a region one ellipse fits badly and that holds two or more pistils (cantaloupe) or
+// stamen discs (chrysanthemum) is cut by a watershed flooded from them (SplitBySeeds).
+struct SplitOptions {
+  bool enabled = true;
+  double max_ellipse_iou = 0.85;      // regions fitted better than this are one flower
+  double min_seed_circularity = 0.7;  // cantaloupe: pistil candidates that count as seeds
+  double min_seed_area_ratio = 0.25;  // seeds have at least this share of the largest seed's area
+  double min_seed_separation = 0.5;   // seeds closer than this share of the region's equivalent
+                                      // radius sqrt(area / pi) are one seed
+
+  Status Validate() const;
+};
+
 struct DetectorOptions {
   Species species = Species::kCantaloupe;
   SegmentationOptions segmentation;  // method `best` by default
@@ -26,6 +40,7 @@ struct DetectorOptions {
   StamenOptions stamen;              // chrysanthemum stamens (paper H's fast FCM by default)
   EllipsePoints ellipse_points = EllipsePoints::kContour;  // points the AMS ellipse is fitted to
   OrientationOptions orientation;    // paper C's arrow A -> B, or fused with the ellipse axis
+  SplitOptions split;                // touching flowers
 
   Status Validate() const;
 };

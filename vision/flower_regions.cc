@@ -1,5 +1,7 @@
 #include "vision/flower_regions.h"
 
+#include <cmath>
+#include <queue>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -21,6 +23,71 @@ cv::Mat RegionMask(const RegionSet& set, int label, const cv::Rect& roi) {
   cv::Mat out;
   cv::compare(set.labels(roi), cv::Scalar(label), out, cv::CMP_EQ);
   return out;
+}
+
+std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<cv::Point2d>& seeds) {
+  const int rows = region_mask.rows;
+  const int cols = region_mask.cols;
+  cv::Mat dist;
+  cv::distanceTransform(region_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::Mat labels(region_mask.size(), CV_32S, cv::Scalar(0));
+  // Priority flood: always grow the pixel deepest inside the region next, from whichever
+  // labelled neighbour reached it; labels meet at the necks (low distance).
+  struct Item {
+    float depth;
+    int index;
+    int label;
+    bool operator<(const Item& o) const { return depth < o.depth; }
+  };
+  std::priority_queue<Item> queue;
+  for (size_t s = 0; s < seeds.size(); ++s) {
+    const int x = static_cast<int>(std::lround(seeds[s].x));
+    const int y = static_cast<int>(std::lround(seeds[s].y));
+    if (x < 0 || y < 0 || x >= cols || y >= rows || region_mask.at<uint8_t>(y, x) == 0) continue;
+    if (labels.at<int>(y, x) != 0) continue;
+    labels.at<int>(y, x) = static_cast<int>(s) + 1;
+    queue.push({dist.at<float>(y, x), y * cols + x, static_cast<int>(s) + 1});
+  }
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  while (!queue.empty()) {
+    const Item item = queue.top();
+    queue.pop();
+    const int x = item.index % cols;
+    const int y = item.index / cols;
+    for (int k = 0; k < 8; ++k) {
+      const int nx = x + kDx[k];
+      const int ny = y + kDy[k];
+      if (nx < 0 || ny < 0 || nx >= cols || ny >= rows) continue;
+      if (region_mask.at<uint8_t>(ny, nx) == 0 || labels.at<int>(ny, nx) != 0) continue;
+      labels.at<int>(ny, nx) = item.label;
+      queue.push({dist.at<float>(ny, nx), ny * cols + nx, item.label});
+    }
+  }
+  std::vector<cv::Mat> parts;
+  for (size_t s = 0; s < seeds.size(); ++s) parts.push_back(labels == static_cast<int>(s) + 1);
+  return parts;
+}
+
+bool DescribeRegion(const cv::Mat& part_mask, const cv::Point& offset, int label, FlowerRegion* region) {
+  const cv::Moments m = cv::moments(part_mask, true);
+  if (m.m00 <= 0.0) return false;
+  cv::Mat padded;
+  cv::copyMakeBorder(part_mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(padded, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return false;
+  size_t longest = 0;
+  for (size_t c = 1; c < contours.size(); ++c) {
+    if (contours[c].size() > contours[longest].size()) longest = c;
+  }
+  region->label = label;
+  region->area_px = static_cast<int>(m.m00);
+  region->centroid = {m.m10 / m.m00 + offset.x, m.m01 / m.m00 + offset.y};
+  region->bbox = cv::boundingRect(part_mask) + offset;
+  region->contour = std::move(contours[longest]);
+  for (auto& p : region->contour) p += offset - cv::Point(1, 1);
+  return true;
 }
 
 Expected<RegionSet> ExtractFlowerRegions(const cv::Mat& mask, const RegionOptions& options) {

@@ -38,4 +38,14 @@ Expected<RegionSet> ExtractFlowerRegions(const cv::Mat& mask, const RegionOption
 // 0/255 mask of one region, cropped to roi (a rectangle inside the image).
 cv::Mat RegionMask(const RegionSet& set, int label, const cv::Rect& roi);
 
+// Splits a region (CV_8UC1 0/255 mask) into one part per seed point (coordinates in the
+// mask's frame): a watershed on the distance to the outline, flooded from the seeds, so the
+// cuts run along the narrow necks where flowers touch. Returns one 0/255 mask per seed (the
+// mask's size); a seed outside the region gets an empty part.
+std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<cv::Point2d>& seeds);
+
+// A FlowerRegion (bbox, area, centroid, outer contour) for a 0/255 part mask whose top-left
+// pixel sits at `offset` in the image. Returns false for an empty part.
+bool DescribeRegion(const cv::Mat& part_mask, const cv::Point& offset, int label, FlowerRegion* region);
+
 }  // namespace anthesis::vision

@@ -42,6 +42,14 @@ Status PistilOptions::Validate() const {
 
 Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& region_mask,
                                   const cv::Rect& roi, const PistilOptions& options) {
+  auto candidates = FindPistilCandidates(image_bgr, region_mask, roi, options);
+  if (!candidates.ok()) return candidates.error();
+  if (candidates->empty()) return PistilResult{};
+  return std::move(candidates->front());
+}
+
+Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bgr, const cv::Mat& region_mask,
+                                                         const cv::Rect& roi, const PistilOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
   ANTHESIS_RETURN_IF_ERROR(CheckImage(image_bgr, CV_8UC3, "colour image"));
   ANTHESIS_RETURN_IF_ERROR(CheckImage(region_mask, CV_8UC1, "flower mask"));
@@ -49,9 +57,9 @@ Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& regio
     return MakeError(ErrorCode::kInvalidArgument, "flower ROI is outside the image or does not match its mask");
   }
   try {
-    PistilResult result;
+    std::vector<PistilResult> results;
     const double area = cv::countNonZero(region_mask);
-    if (area < 4 * options.min_area_px) return result;  // too small to hold a pistil
+    if (area < 4 * options.min_area_px) return results;  // too small to hold a pistil
     const double radius = std::sqrt(area / kPi);
     // Grey ROI, blurred (paper C: greyscale, Gaussian blur).
     cv::Mat grey;
@@ -91,7 +99,6 @@ Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& regio
     const cv::Moments region_moments = cv::moments(region_mask, true);
     const cv::Point2d region_centre(region_moments.m10 / region_moments.m00,
                                     region_moments.m01 / region_moments.m00);
-    double best = -1.0;
     for (auto& contour : contours) {
       const cv::Moments m = cv::moments(contour);
       // Small contours: contourArea underestimates; count their pixels' bounding area instead.
@@ -100,18 +107,18 @@ Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& regio
       const cv::Point2d centre = m.m00 > 0.0 ? cv::Point2d(m.m10 / m.m00, m.m01 / m.m00)
                                              : cv::Point2d(cv::mean(contour)[0], cv::mean(contour)[1]);
       if (cv::norm(centre - region_centre) > options.max_offset_fraction * radius) continue;
-      const double circularity = contour.size() < 5 ? 0.5 : Circularity(contour, m.m00);
-      if (circularity > best) {
-        best = circularity;
-        result.found = true;
-        result.point = centre + cv::Point2d(roi.x, roi.y);
-        result.circularity = circularity;
-        result.area_px = contour_area;
-        result.contour = contour;
-      }
+      PistilResult result;
+      result.found = true;
+      result.point = centre + cv::Point2d(roi.x, roi.y);
+      result.circularity = contour.size() < 5 ? 0.5 : Circularity(contour, m.m00);
+      result.area_px = contour_area;
+      result.contour = std::move(contour);
+      for (auto& p : result.contour) p += roi.tl();
+      results.push_back(std::move(result));
     }
-    for (auto& p : result.contour) p += roi.tl();
-    return result;
+    std::stable_sort(results.begin(), results.end(),
+                     [](const PistilResult& a, const PistilResult& b) { return a.circularity > b.circularity; });
+    return results;
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("pistil search failed: ") + e.what());
   }

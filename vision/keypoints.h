@@ -39,7 +39,12 @@ struct PistilResult {
 };
 
 // image_bgr: the whole CV_8UC3 image. region_mask: CV_8UC1 0/255 mask of one flower, cropped
-// to roi (roi inside the image, region_mask.size() == roi.size()).
+// to roi (roi inside the image, region_mask.size() == roi.size()). Every dark blob that passes
+// the size and offset limits, most circular first (paper C takes the first).
+Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bgr, const cv::Mat& region_mask,
+                                                         const cv::Rect& roi, const PistilOptions& options);
+
+// The most circular candidate (found = false when there is none).
 Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& region_mask,
                                   const cv::Rect& roi, const PistilOptions& options);
 

@@ -1,5 +1,6 @@
 #include "vision/detector.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -135,6 +136,50 @@ TEST(Overlay, DrawsEachLayerOnlyWhenAskedFor) {
   cv::Mat wrong_size(10, 10, CV_8UC3);
   EXPECT_FALSE(DrawDetections(wrong_size, *result, OverlayOptions{}).ok());
 }
+
+}  // namespace
+}  // namespace anthesis::vision
+
+namespace anthesis::vision {
+namespace {
+
+class TouchingFlowers : public ::testing::TestWithParam<Species> {};
+
+TEST_P(TouchingFlowers, AreSplitIntoOneDetectionEach) {
+  const Species species = GetParam();
+  SyntheticFlower a;
+  a.centre = {110, 100};
+  a.semi_major = 40;
+  a.semi_minor = 34;
+  a.pistil_offset = {-4, 2};
+  a.pistil_radius = 5;
+  SyntheticFlower b = a;
+  b.centre = {178, 110};  // overlaps a by ~12 px
+  b.pistil_offset = {3, -3};
+  const cv::Mat img = DrawScene({300, 220}, {a, b}, species == Species::kChrysanthemum);
+  DetectorOptions options;
+  options.species = species;
+  options.split.enabled = false;
+  const auto fused = DetectFlowers(img, options);
+  ASSERT_TRUE(fused.ok());
+  EXPECT_EQ(fused->flowers.size(), 1u) << "the two flowers form one region";
+  options.split.enabled = true;
+  const auto split = DetectFlowers(img, options);
+  ASSERT_TRUE(split.ok()) << split.error().message;
+  ASSERT_EQ(split->flowers.size(), 2u);
+  std::vector<cv::Point2d> pistils = {split->flowers[0].pistil, split->flowers[1].pistil};
+  std::sort(pistils.begin(), pistils.end(), [](auto& p, auto& q) { return p.x < q.x; });
+  EXPECT_NEAR(pistils[0].x, 106.0, 1.0);
+  EXPECT_NEAR(pistils[0].y, 102.0, 1.0);
+  EXPECT_NEAR(pistils[1].x, 181.0, 1.0);
+  EXPECT_NEAR(pistils[1].y, 107.0, 1.0);
+  for (const auto& f : split->flowers) {
+    EXPECT_GT(f.area_px, 3000);
+    EXPECT_TRUE(f.pistil_found);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Species, TouchingFlowers, ::testing::Values(Species::kCantaloupe, Species::kChrysanthemum));
 
 }  // namespace
 }  // namespace anthesis::vision
