@@ -1,6 +1,7 @@
 #include "vision/grey_transform.h"
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <utility>
 
@@ -69,11 +70,17 @@ Expected<cv::Mat> ComputeGrey(const cv::Mat& image_bgr, GreyTransform transform)
       case GreyTransform::kRed:
         cv::extractChannel(image_bgr, out, 2);
         return out;
-      case GreyTransform::kYellowness:
-        return MapPixels(image_bgr, [](int b, int g, int r) -> uint8_t {
-          const int v = std::min(r, g) - b - 2 * std::max(0, g - r);
-          return static_cast<uint8_t>(std::clamp(v, 0, 255));
+      case GreyTransform::kYellowness: {
+        // 1 / sqrt(max / 255) in 8.8 fixed point, 0 below the darkness limit.
+        std::array<int, 256> gain{};
+        for (int v = 25; v < 256; ++v) gain[v] = static_cast<int>(256.0 / std::sqrt(v / 255.0) + 0.5);
+        const int* __restrict table = gain.data();
+        return MapPixels(image_bgr, [table](int b, int g, int r) -> uint8_t {
+          const int hi = std::max(b, std::max(g, r));
+          const int y = std::max(0, std::min(r, g) - b - 4 * std::max(0, g - r));
+          return static_cast<uint8_t>(std::min(255, (y * table[hi]) >> 8));
         });
+      }
       case GreyTransform::kLabB: {
         cv::Mat lab;
         cv::cvtColor(image_bgr, lab, cv::COLOR_BGR2Lab);

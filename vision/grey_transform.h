@@ -14,8 +14,10 @@ namespace anthesis::vision {
 enum class GreyTransform {
   kLuma,        // BT.601 luma, cv::COLOR_BGR2GRAY: 0.299 R + 0.587 G + 0.114 B
   kRed,         // the R channel alone
-  kYellowness,  // min(R, G) - B - 2 max(0, G - R), clamped to [0, 255]: high on yellow,
-                // low on green leaves (G > R), white, grey and blue
+  kYellowness,  // y = min(R, G) - B - 4 max(0, G - R) (yellow minus blue, minus a strong
+                // penalty when green exceeds red, as on yellow-green leaves), divided by
+                // sqrt(max(R, G, B) / 255) so shaded petals keep most of their value; 0 where
+                // y <= 0 or max(R, G, B) < 25 (too dark to tell a colour); clamped to 255
   kLabB,        // CIE L*a*b* b* (yellow-blue axis), 8-bit OpenCV scaling (128 = neutral)
   kWhiteness,   // min(R, G, B): high only where all three channels are bright
   kSaturation,  // HSV saturation (max - min) / max, 0..255 as OpenCV computes it

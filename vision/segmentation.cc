@@ -10,6 +10,7 @@
 
 #include "calibration/base/timing.h"
 #include "vision/image_checks.h"
+#include "vision/internal/components.h"
 
 namespace anthesis::vision {
 
@@ -96,11 +97,20 @@ Status SegmentByFcm(const cv::Mat& image_bgr, Species species, const Segmentatio
   if (species == Species::kCantaloupe) {
     raw = high;
   } else {
-    // Paper H: white petals are the low-saturation class, stamens the high one. A flower is a
-    // connected region holding both (low-saturation background alone is not a flower).
+    // Paper H: white petals are the low-saturation class, stamens the high one. Grey soil and
+    // sky are low-saturation too, so a flower is a stamen region plus the low-saturation pixels
+    // around it, out to the reach of the petals (paper H's disc is about a third of the head).
     cv::Mat low = result.fcm_classes == 0;
-    cv::Mat both = low | high;
-    raw = KeepComponentsContaining(KeepComponentsContaining(both, high), low);
+    cv::Mat petal_reach = cv::Mat::zeros(low.size(), CV_8UC1);
+    cv::Mat labels;
+    const auto stamens = internal::LabelComponents(high, 8, labels);
+    for (size_t i = 1; i < stamens.size(); ++i) {
+      if (stamens[i].area < options.fcm_min_stamen_px) continue;
+      const double radius = options.fcm_petal_reach * std::sqrt(stamens[i].area / 3.14159265358979323846);
+      cv::circle(petal_reach, stamens[i].centroid(), static_cast<int>(std::lround(radius)), cv::Scalar(255), cv::FILLED);
+    }
+    cv::Mat candidates = (low & petal_reach) | (high & petal_reach);
+    raw = KeepComponentsContaining(candidates, high & petal_reach);
   }
   Lap(result.timings, "threshold", watch);
   return Status::Ok();
@@ -117,9 +127,15 @@ Status SegmentBest(const cv::Mat& image_bgr, Species species, const Segmentation
     Lap(result.timings, "grey", watch);
     auto histogram = ComputeHistogram(*yellow);
     if (!histogram.ok()) return histogram.error();
+    // The lower of paper C's two-level threshold and Otsu's: each alone misses pale or shaded
+    // petals on some images (two-level when flowers fill much of the view, Otsu when they are
+    // few), and both stay above the leaves.
     auto otsu = OtsuThreshold(*histogram);
     if (!otsu.ok()) return otsu.error();
-    result.threshold = std::max(*otsu, best.min_yellowness);
+    auto two_level = ComputeTwoLevelThresholds(*histogram);
+    if (!two_level.ok()) return two_level.error();
+    result.two_level = *two_level;
+    result.threshold = std::max<double>(std::min<double>(*otsu, two_level->global), best.min_yellowness);
     auto mask = ThresholdImage(*yellow, result.threshold);
     if (!mask.ok()) return mask.error();
     raw = *mask;
@@ -178,6 +194,10 @@ Status BestSegmentationOptions::Validate() const {
 }
 
 Status SegmentationOptions::Validate() const {
+  if (!(std::isfinite(fcm_petal_reach) && fcm_petal_reach >= 1.0 && fcm_petal_reach <= 20.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "fcm_petal_reach must be in [1, 20]");
+  }
+  if (fcm_min_stamen_px < 1) return MakeError(ErrorCode::kInvalidArgument, "fcm_min_stamen_px must be >= 1");
   ANTHESIS_RETURN_IF_ERROR(cleanup.Validate());
   ANTHESIS_RETURN_IF_ERROR(fcm.Validate());
   ANTHESIS_RETURN_IF_ERROR(best.Validate());

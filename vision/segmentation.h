@@ -40,8 +40,9 @@ Expected<SegmentationMethod> ParseSegmentationMethod(const std::string& name);
 GreyTransform DefaultTwoLevelGrey(Species species);
 
 struct BestSegmentationOptions {
-  // Cantaloupe: Otsu's threshold on yellowness (per image), never below this level, so an
-  // image without yellow flowers does not split its leaves in two.
+  // Cantaloupe: the lower of Otsu's and paper C's two-level threshold on yellowness (per
+  // image), never below this level, so an image without yellow flowers does not split its
+  // leaves in two.
   int min_yellowness = 35;
   // Chrysanthemum: Otsu's threshold on whiteness min(R,G,B), never below this level.
   int min_whiteness = 50;
@@ -62,6 +63,10 @@ struct SegmentationOptions {
   std::optional<GreyTransform> grey;
   MaskCleanupOptions cleanup;     // applied to every method's raw mask
   FcmOptions fcm;                 // fcm / fcm-pixel (paper H: c = 3, m = 1.8, eps = 0.001)
+  // fcm / fcm-pixel, chrysanthemum: petals are the lowest class within this many stamen-disc
+  // radii of a stamen region of at least fcm_min_stamen_px pixels.
+  double fcm_petal_reach = 5.0;
+  int fcm_min_stamen_px = 12;
   BestSegmentationOptions best;   // best
 
   Status Validate() const;

@@ -20,11 +20,13 @@ std::vector<SyntheticFlower> TwoFlowers() {
   a.semi_minor = 25;
   a.angle_deg = 15;
   a.pistil_offset = {5, -4};
+  a.pistil_radius = 8;  // a quarter of the head, as in both papers' flowers
   SyntheticFlower b;
   b.centre = {180, 110};
   b.semi_major = 28;
   b.semi_minor = 26;
   b.pistil_offset = {-3, 2};
+  b.pistil_radius = 6;
   return {a, b};
 }
 
@@ -140,10 +142,12 @@ TEST(GreyTransforms, YellownessIsHighOnYellowAndLowOnLeavesAndWhite) {
   img.at<cv::Vec3b>(0, 3) = {60, 90, 120};    // brown soil
   const auto y = ComputeGrey(img, GreyTransform::kYellowness);
   ASSERT_TRUE(y.ok());
-  EXPECT_EQ(y->at<uint8_t>(0, 0), 160);  // min(230, 200) - 40
-  EXPECT_EQ(y->at<uint8_t>(0, 1), 0);    // 150 - 50 - 2 * 50
+  // min(230, 200) - 40 = 160, times round(256 / sqrt(230 / 255)) = 270, >> 8: 168.
+  EXPECT_EQ(y->at<uint8_t>(0, 0), 168);
+  EXPECT_EQ(y->at<uint8_t>(0, 1), 0);  // 150 - 50 - 4 * 50 < 0
   EXPECT_EQ(y->at<uint8_t>(0, 2), 0);
-  EXPECT_EQ(y->at<uint8_t>(0, 3), 30);   // 90 - 60
+  // 90 - 60 = 30, times round(256 / sqrt(120 / 255)) = 373, >> 8: 43.
+  EXPECT_EQ(y->at<uint8_t>(0, 3), 43);
   const auto w = ComputeGrey(img, GreyTransform::kWhiteness);
   EXPECT_EQ(w->at<uint8_t>(0, 2), 240);
   EXPECT_EQ(w->at<uint8_t>(0, 0), 40);
