@@ -10,9 +10,12 @@ set(CLI_COMMON_SOURCES
 # 2D vision and the simulated scene (issue 2).
 set(CLI_VISION_SOURCES
   cli/bench_segment_real_command.cc
+  cli/bench_vision_command.cc
+  cli/demo_command.cc
   cli/detect_command.cc
   cli/plots.cc
   cli/segment_command.cc
+  cli/vision_eval.cc
   cli/vision_json.cc
 )
 

@@ -80,6 +80,13 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
   flower.area_px = region.area_px;
   flower.ellipse = *ellipse;
   flower.tilt_deg = TiltDeg(flower.ellipse);
+  flower.centre = flower.ellipse.centre;
+  if (options.petal_tips >= 3 && options.species == Species::kCantaloupe) {
+    if (auto tips = FindPetalTips(region.contour, flower.ellipse, options.petal_tips)) {
+      flower.centre = tips->centre;
+      flower.centre_from_tips = true;
+    }
+  }
   double keypoint_confidence = kNoPistilConfidence;
   const StamenRegion* stamen = stamens ? StamenInside(*stamens, region_mask, region.bbox) : nullptr;
   if (stamen != nullptr) {
@@ -99,11 +106,13 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
   }
   flower.orientation_deg = std::numeric_limits<double>::quiet_NaN();
   if (flower.pistil_found) {
-    const OrientationEstimate o = EstimateOrientation(flower.pistil, flower.ellipse, options.orientation);
+    EllipseFit centred = flower.ellipse;
+    centred.centre = flower.centre;
+    const OrientationEstimate o = EstimateOrientation(flower.pistil, centred, options.orientation);
     flower.orientation_deg = o.orientation_deg;
     flower.orientation_sigma_deg = o.sigma_deg;
   } else {
-    flower.pistil = flower.ellipse.centre;
+    flower.pistil = flower.centre;
   }
   flower.score = EllipseRegionIoU(flower.ellipse, region_mask, region.bbox) * keypoint_confidence;
   flower.contour = std::move(region.contour);
@@ -131,6 +140,9 @@ Status DetectorOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(stamen.Validate());
   ANTHESIS_RETURN_IF_ERROR(orientation.Validate());
   ANTHESIS_RETURN_IF_ERROR(split.Validate());
+  if (petal_tips != 0 && (petal_tips < 3 || petal_tips > 12)) {
+    return MakeError(ErrorCode::kInvalidArgument, "petal_tips must be 0 or in [3, 12]");
+  }
   return Status::Ok();
 }
 

@@ -40,6 +40,9 @@ struct DetectorOptions {
   StamenOptions stamen;              // chrysanthemum stamens (paper H's fast FCM by default)
   EllipsePoints ellipse_points = EllipsePoints::kContour;  // points the AMS ellipse is fitted to
   OrientationOptions orientation;    // paper C's arrow A -> B, or fused with the ellipse axis
+  // Point B for the orientation: the petal-tip centre (FindPetalTips) when this many petals
+  // are found (cantaloupe: 5), else the ellipse centre (paper C). 0 = always the ellipse.
+  int petal_tips = 5;
   SplitOptions split;                // touching flowers
 
   Status Validate() const;
@@ -51,8 +54,11 @@ struct FlowerDetection {
   int area_px = 0;                 // flower pixels
   cv::Point2d pistil;              // A (u, v), px; the stamen centroid for chrysanthemums
   bool pistil_found = false;       // false: no pistil seen; A = B, orientation NaN
-  EllipseFit ellipse;              // AMS ellipse of the petal contour; centre = B
-  double orientation_deg = 0.0;    // image angle of A -> B, [0, 360); NaN when unknown
+  EllipseFit ellipse;              // AMS ellipse of the petal contour (paper C's B = its centre)
+  cv::Point2d centre;              // B used for the orientation: the petal-tip centre when the
+                                   // tips were found, else the ellipse centre
+  bool centre_from_tips = false;   // which of the two `centre` is
+  double orientation_deg = 0.0;    // image angle of A -> centre, [0, 360); NaN when unknown
   double orientation_sigma_deg = 0.0;  // expected error of orientation_deg (see OrientationOptions)
   double tilt_deg = 0.0;           // acos(b / a), [0, 90]
   // Confidence in [0, 1]: IoU of the fitted ellipse with the flower region (is it a flower-

@@ -15,6 +15,95 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
+// Centre of a circle through the outline of a dark blob: rays from `seed` (ROI coordinates),
+// each giving the point of steepest dark-to-bright rise within [0.4, 2.2] x radius, then an
+// algebraic circle fit with one pass of outlier rejection. Returns false when the outline is
+// not a credible circle.
+bool FitStigmaCircle(const cv::Mat& grey_f, const cv::Mat& allowed, const cv::Point2d& seed, double radius,
+                     cv::Point2d* centre) {
+  constexpr int kRays = 48;
+  std::vector<cv::Point2d> edge;
+  const double r0 = 0.4 * radius;
+  const double r1 = 2.2 * radius + 1.0;
+  const double step = 0.25;
+  auto sample = [&](double x, double y, float* v) {
+    if (x < 0 || y < 0 || x > grey_f.cols - 1.001 || y > grey_f.rows - 1.001) return false;
+    const int ix = static_cast<int>(x);
+    const int iy = static_cast<int>(y);
+    const float fx = static_cast<float>(x - ix);
+    const float fy = static_cast<float>(y - iy);
+    const float* r0p = grey_f.ptr<float>(iy);
+    const float* r1p = grey_f.ptr<float>(iy + 1);
+    *v = (1 - fy) * ((1 - fx) * r0p[ix] + fx * r0p[ix + 1]) + fy * ((1 - fx) * r1p[ix] + fx * r1p[ix + 1]);
+    return true;
+  };
+  std::vector<double> strengths;
+  for (int k = 0; k < kRays; ++k) {
+    const double th = 2.0 * kPi * k / kRays;
+    const cv::Point2d dir(std::cos(th), std::sin(th));
+    double best = 0.0;
+    double best_r = -1.0;
+    float prev = 0.f;
+    bool have_prev = false;
+    for (double r = r0; r <= r1; r += step) {
+      const cv::Point2d p = seed + dir * r;
+      float v = 0.f;
+      if (!sample(p.x, p.y, &v)) break;
+      const cv::Point ip(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+      if (allowed.at<uint8_t>(ip) == 0) break;  // left the flower
+      if (have_prev && v - prev > best) {
+        best = v - prev;
+        best_r = r - 0.5 * step;
+      }
+      prev = v;
+      have_prev = true;
+    }
+    if (best_r > 0.0) {
+      edge.push_back(seed + dir * best_r);
+      strengths.push_back(best);
+    }
+  }
+  if (edge.size() < kRays / 2) return false;
+  // Weak steps are shading inside the stigma or petal texture, not its outline.
+  std::vector<double> sorted = strengths;
+  std::sort(sorted.begin(), sorted.end());
+  const double floor = 0.35 * sorted[sorted.size() * 3 / 4];
+  std::vector<cv::Point2d> pts;
+  for (size_t i = 0; i < edge.size(); ++i) {
+    if (strengths[i] >= floor) pts.push_back(edge[i]);
+  }
+  auto fit = [](const std::vector<cv::Point2d>& q, cv::Point2d* c, double* rad) {
+    // Kasa fit: x^2 + y^2 + D x + E y + F = 0, least squares.
+    cv::Mat a(static_cast<int>(q.size()), 3, CV_64F);
+    cv::Mat b(static_cast<int>(q.size()), 1, CV_64F);
+    for (size_t i = 0; i < q.size(); ++i) {
+      a.at<double>(static_cast<int>(i), 0) = q[i].x;
+      a.at<double>(static_cast<int>(i), 1) = q[i].y;
+      a.at<double>(static_cast<int>(i), 2) = 1.0;
+      b.at<double>(static_cast<int>(i), 0) = -(q[i].x * q[i].x + q[i].y * q[i].y);
+    }
+    cv::Mat x;
+    if (!cv::solve(a, b, x, cv::DECOMP_SVD)) return false;
+    *c = {-x.at<double>(0) / 2.0, -x.at<double>(1) / 2.0};
+    const double r2 = c->x * c->x + c->y * c->y - x.at<double>(2);
+    if (!(r2 > 0.0)) return false;
+    *rad = std::sqrt(r2);
+    return true;
+  };
+  if (pts.size() < kRays / 2) return false;
+  cv::Point2d c;
+  double rad = 0.0;
+  if (!fit(pts, &c, &rad)) return false;
+  std::vector<cv::Point2d> inliers;
+  for (const auto& p : pts) {
+    if (std::abs(cv::norm(p - c) - rad) < std::max(1.0, 0.15 * rad)) inliers.push_back(p);
+  }
+  if (inliers.size() < kRays / 2 || !fit(inliers, &c, &rad)) return false;
+  if (rad < 0.6 * radius || rad > 1.8 * radius || cv::norm(c - seed) > radius) return false;
+  *centre = c;
+  return true;
+}
+
 double Circularity(const std::vector<cv::Point>& contour, double area) {
   const double perimeter = cv::arcLength(contour, true);
   if (perimeter <= 0.0) return 0.0;
@@ -27,6 +116,7 @@ Status PistilOptions::Validate() const {
   const bool ok = std::isfinite(blur_sigma_px) && blur_sigma_px >= 0.0 && blur_sigma_px <= 20.0 &&
                   std::isfinite(window_fraction) && window_fraction > 0.0 && window_fraction <= 5.0 &&
                   std::isfinite(darker_by) && darker_by >= 0.0 && darker_by <= 255.0 &&
+                  std::isfinite(darker_fraction) && darker_fraction >= 0.0 && darker_fraction <= 1.0 &&
                   boundary_px >= 0 && boundary_px <= 50 && open_radius_px >= 0 &&
                   open_radius_px <= 20 && min_area_px >= 1 && std::isfinite(max_area_fraction) &&
                   max_area_fraction > 0.0 && max_area_fraction <= 1.0 &&
@@ -79,7 +169,8 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
     cv::boxFilter(grey_f.mul(inside), weighted_sum, CV_32F, window, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
     cv::boxFilter(inside, weight, CV_32F, window, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
     cv::Mat local_mean = weighted_sum / cv::max(weight, 1e-6);
-    cv::Mat darker = grey_f < (local_mean - options.darker_by);
+    cv::Mat margin = cv::min(local_mean * options.darker_fraction, options.darker_by);
+    cv::Mat darker = grey_f < (local_mean - margin);
     cv::Mat interior = region_mask.clone();
     if (options.boundary_px > 0) {
       cv::erode(region_mask, interior,
@@ -112,12 +203,32 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
       result.point = centre + cv::Point2d(roi.x, roi.y);
       result.circularity = contour.size() < 5 ? 0.5 : Circularity(contour, m.m00);
       result.area_px = contour_area;
+      // Contrast: how much darker the blob is than the petal mean around it.
+      cv::Mat blob = cv::Mat::zeros(grey_f.size(), CV_8UC1);
+      cv::drawContours(blob, std::vector<std::vector<cv::Point>>{contour}, 0, cv::Scalar(255), cv::FILLED);
+      const double blob_mean = cv::mean(grey_f, blob)[0];
+      const double around_mean = cv::mean(local_mean, blob)[0];
+      result.contrast = around_mean > 0.0 ? std::clamp(1.0 - blob_mean / around_mean, 0.0, 1.0) : 0.0;
+      const double offset = cv::norm(centre - region_centre) / radius;
+      result.score = result.circularity * result.contrast * std::exp(-offset * offset / 0.18);
+      if (options.refine_circle) {
+        cv::Point2d refined;
+        cv::Mat allowed;
+        cv::dilate(region_mask, allowed, cv::Mat(), cv::Point(-1, -1), 2);
+        const double blob_radius = std::sqrt(std::max(contour_area, 1.0) / kPi);
+        if (FitStigmaCircle(grey_f, allowed, centre, blob_radius, &refined)) {
+          result.point = refined + cv::Point2d(roi.x, roi.y);
+          result.refined = true;
+        }
+      }
       result.contour = std::move(contour);
       for (auto& p : result.contour) p += roi.tl();
       results.push_back(std::move(result));
     }
-    std::stable_sort(results.begin(), results.end(),
-                     [](const PistilResult& a, const PistilResult& b) { return a.circularity > b.circularity; });
+    const bool by_circularity = options.most_circular;
+    std::stable_sort(results.begin(), results.end(), [by_circularity](const PistilResult& a, const PistilResult& b) {
+      return by_circularity ? a.circularity > b.circularity : a.score > b.score;
+    });
     return results;
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("pistil search failed: ") + e.what());
@@ -160,6 +271,71 @@ double OrientationDeg(const cv::Point2d& a, const cv::Point2d& b) {
   if (d.x == 0.0 && d.y == 0.0) return std::numeric_limits<double>::quiet_NaN();
   const double deg = std::atan2(d.y, d.x) * 180.0 / kPi;
   return deg < 0.0 ? deg + 360.0 : deg;
+}
+
+std::optional<PetalTips> FindPetalTips(const std::vector<cv::Point>& contour, const EllipseFit& ellipse,
+                                       int petals, double window_deg, double min_tip_ratio) {
+  if (petals < 3 || contour.size() < static_cast<size_t>(4 * petals) || !(ellipse.semi_minor_px > 0.0)) {
+    return std::nullopt;
+  }
+  const double th = ellipse.angle_deg * kPi / 180.0;
+  const double c = std::cos(th);
+  const double s = std::sin(th);
+  const double squash = ellipse.semi_major_px / ellipse.semi_minor_px;
+  std::vector<double> rho(contour.size());
+  std::vector<double> ang(contour.size());
+  double re = 0.0;
+  double im = 0.0;
+  for (size_t i = 0; i < contour.size(); ++i) {
+    const double dx = contour[i].x - ellipse.centre.x;
+    const double dy = contour[i].y - ellipse.centre.y;
+    const double u = c * dx + s * dy;
+    const double v = (-s * dx + c * dy) * squash;
+    rho[i] = std::hypot(u, v);
+    ang[i] = std::atan2(v, u);
+    re += rho[i] * std::cos(petals * ang[i]);
+    im += rho[i] * std::sin(petals * ang[i]);
+  }
+  const double phase = std::atan2(im, re);
+  const double window = window_deg * kPi / 180.0;
+  PetalTips out;
+  std::vector<double> tip_rho;
+  std::vector<double> tip_angle;
+  for (int k = 0; k < petals; ++k) {
+    const double direction = (phase + 2.0 * kPi * k) / petals;
+    double best = -1.0;
+    for (size_t i = 0; i < contour.size(); ++i) {
+      if (std::abs(std::remainder(ang[i] - direction, 2.0 * kPi)) < window) best = std::max(best, rho[i]);
+    }
+    if (best <= 0.0) return std::nullopt;
+    // Average the contour points within a pixel of the outermost one (pixel steps).
+    cv::Point2d sum(0.0, 0.0);
+    double angle_sum = 0.0;
+    int n = 0;
+    for (size_t i = 0; i < contour.size(); ++i) {
+      const double d = std::remainder(ang[i] - direction, 2.0 * kPi);
+      if (std::abs(d) < window && rho[i] >= best - squash) {
+        sum += cv::Point2d(contour[i].x, contour[i].y);
+        angle_sum += d;
+        ++n;
+      }
+    }
+    out.tips.push_back(sum / n);
+    tip_rho.push_back(best);
+    tip_angle.push_back(direction + angle_sum / n);
+  }
+  const double longest = *std::max_element(tip_rho.begin(), tip_rho.end());
+  for (double r : tip_rho) {
+    if (r < min_tip_ratio * longest) return std::nullopt;
+  }
+  const double spacing = 2.0 * kPi / petals;
+  for (int k = 0; k < petals; ++k) {
+    const double gap = std::remainder(tip_angle[(k + 1) % petals] - tip_angle[k], 2.0 * kPi);
+    if (gap < 0.5 * spacing || gap > 1.5 * spacing) return std::nullopt;
+  }
+  for (const auto& t : out.tips) out.centre += t;
+  out.centre /= static_cast<double>(petals);
+  return out;
 }
 
 Status OrientationOptions::Validate() const {

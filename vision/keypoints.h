@@ -7,6 +7,7 @@
 // on screen, in [0, 360) for directions and [0, 180) for axes.
 #pragma once
 
+#include <optional>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -20,12 +21,22 @@ struct PistilOptions {
   double window_fraction = 0.6;      // half-width of the local petal-mean window, share of the
                                      // flower's equivalent radius sqrt(area / pi)
   double darker_by = 14.0;           // grey levels a pistil pixel lies below the local petal mean
+  double darker_fraction = 0.1;      // ... or this share of that mean, whichever is smaller
+                                     // (shaded flowers have less contrast in grey levels)
   int boundary_px = 2;               // band along the flower outline left out (mixed pixels)
   int open_radius_px = 1;            // erode/dilate of the thresholded pistil mask
   int min_area_px = 4;               // smallest pistil candidate
   double max_area_fraction = 0.3;    // largest pistil candidate, share of the flower area
   double max_offset_fraction = 0.8;  // candidates farther from the flower centroid than this
                                      // share of the flower radius are not the pistil
+  // How the pistil is picked among the candidates: paper C's most circular one, or the best
+  // score = circularity x contrast x closeness to the flower centre (a shadow on a far petal
+  // can be round too, but it is off-centre and faint).
+  bool most_circular = false;
+  // Refine A to the centre of a circle fitted to the stigma's outline (the strongest dark-to-
+  // bright step along rays from the blob), so a stigma lit on one side is not located by its
+  // shaded half only.
+  bool refine_circle = true;
 
   Status Validate() const;
 };
@@ -35,6 +46,9 @@ struct PistilResult {
   cv::Point2d point;               // A: centre of the chosen contour (u, v), px
   double circularity = 0.0;        // 4 pi area / perimeter^2 of that contour, 1 = a disc
   double area_px = 0.0;            // its area
+  double contrast = 0.0;           // 1 - blob mean / surrounding petal mean (grey), 0..1
+  double score = 0.0;              // circularity x contrast x closeness to the flower centre
+  bool refined = false;            // A is the centre of the fitted stigma circle
   std::vector<cv::Point> contour;  // its outline, image coordinates
 };
 
@@ -73,6 +87,22 @@ double TiltDeg(const EllipseFit& ellipse);
 
 // Smallest absolute difference between two directions, degrees in [0, 180].
 double AngleDifferenceDeg(double a_deg, double b_deg);
+
+struct PetalTips {
+  std::vector<cv::Point2d> tips;  // one per petal, image coordinates
+  cv::Point2d centre;             // their mean: for a regular whorl of n petals this is the
+                                  // projection of the petal-ring centre, free of the petal-size
+                                  // jitter and cup depth that move the silhouette's centre
+};
+
+// The tips of an n-petal whorl (n >= 3) on a petal contour: the contour is unwarped by its
+// ellipse into a near circle, the n-fold harmonic of its radius gives the petal directions,
+// and each tip is the outermost contour point within window_deg of one. Fails (nullopt) when
+// a tip is missing or much shorter than the others (an occluded or folded petal), or when
+// the petals are not roughly evenly spaced.
+std::optional<PetalTips> FindPetalTips(const std::vector<cv::Point>& contour, const EllipseFit& ellipse,
+                                       int petals = 5, double window_deg = 20.0,
+                                       double min_tip_ratio = 0.8);
 
 enum class OrientationMethod {
   kArrow,  // paper C: the image angle of A -> B

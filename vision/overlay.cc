@@ -76,12 +76,12 @@ Status DrawDetections(cv::Mat& canvas, const DetectionResult& result, const Over
       }
       if (options.arrows && f.pistil_found && std::isfinite(f.orientation_deg)) {
         const double th = f.orientation_deg * kPi / 180.0;
-        const double length = std::max(cv::norm(b - f.pistil), f.ellipse.semi_major_px);
+        const double length = std::max(cv::norm(f.centre - f.pistil), f.ellipse.semi_major_px);
         const cv::Point2d tip = f.pistil + cv::Point2d(std::cos(th), std::sin(th)) * length;
         cv::arrowedLine(canvas, Px(f.pistil), Px(tip), kArrow, t + 1, cv::LINE_AA, 0, 0.2);
       }
       if (options.pistils) {
-        cv::drawMarker(canvas, Px(b), kEllipse, cv::MARKER_CROSS, 8, t, cv::LINE_AA);
+        cv::drawMarker(canvas, Px(f.centre), kEllipse, cv::MARKER_CROSS, 8, t, cv::LINE_AA);
         if (f.pistil_found) cv::circle(canvas, Px(f.pistil), 3, kPistil, cv::FILLED, cv::LINE_AA);
       }
       if (options.stamen_centroids && f.stamen_centroid) {

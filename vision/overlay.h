@@ -17,7 +17,7 @@ struct OverlayOptions {
   bool stamen_tint = true;         // tint stamen pixels (chrysanthemum) in their own colour
   bool contours = true;            // petal contours (cyan)
   bool ellipses = true;            // AMS ellipses and their axes (green)
-  bool pistils = true;             // pistil points A (red dot) and ellipse centres B (green cross)
+  bool pistils = true;             // pistil points A (red dot) and centres B (green cross)
   bool arrows = true;              // growth orientation A -> B (orange), drawn at least a
                                    // semi-major axis long so short arrows stay visible
   bool stamen_centroids = true;    // stamen centroids (blue ring)

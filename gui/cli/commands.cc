@@ -12,6 +12,8 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterSegmentCommand(app);
   RegisterDetectCommand(app);
   RegisterBenchSegmentRealCommand(*bench);
+  RegisterBenchVisionCommand(*bench);
+  RegisterDemoCommand(app);
 
   // Depth and 3D localisation (issue 3).
 

@@ -14,6 +14,8 @@ void RegisterVersionCommand(CLI::App& app);
 void RegisterSegmentCommand(CLI::App& app);
 void RegisterDetectCommand(CLI::App& app);
 void RegisterBenchSegmentRealCommand(CLI::App& bench);
+void RegisterBenchVisionCommand(CLI::App& bench);
+void RegisterDemoCommand(CLI::App& app);
 
 // Depth and 3D localisation (issue 3).
 

@@ -28,6 +28,8 @@ json FlowerJson(const vision::FlowerDetection& f, bool with_contour) {
        {{"centre", PointJson(f.ellipse.centre)},
         {"axes", {f.ellipse.semi_major_px, f.ellipse.semi_minor_px}},
         {"angle_deg", f.ellipse.angle_deg}}},
+      {"centre", PointJson(f.centre)},
+      {"centre_source", f.centre_from_tips ? "petal_tips" : "ellipse"},
       {"orientation_deg", NumberOrNull(f.orientation_deg)},
       {"orientation_sigma_deg", NumberOrNull(f.pistil_found ? f.orientation_sigma_deg : NAN)},
       {"tilt_deg", f.tilt_deg},

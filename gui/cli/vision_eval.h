@@ -1,0 +1,78 @@
+// Scoring the 2D vision on rendered scenes with ground truth (robot/sim): segmentation pixel
+// scores per method, detection recall/precision per flower, orientation, tilt, pistil, centre
+// and stamen errors, timings. Shared by `anthesis bench vision`, `anthesis demo` and the
+// accuracy-floor tests.
+//
+// Matching: a detection and a true flower match when the detection's region and the flower's
+// visible pixels have IoU >= match_iou (one-to-one, by decreasing IoU). "Target" flowers are
+// the ones a detector should find: visible_fraction >= min_visible_fraction, at least
+// min_visible_px visible pixels and the pistil (stamen disc) visible. Recall = matched targets /
+// targets; precision = detections matched to any true flower (target or not) / detections.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "calibration/base/expected.h"
+#include "robot/sim/renderer.h"
+#include "vision/detector.h"
+#include "vision/segmentation.h"
+#include "vision/segmentation_metrics.h"
+
+namespace anthesis::cli {
+
+struct VisionEvalOptions {
+  vision::Species species = vision::Species::kCantaloupe;
+  // Segmentation methods to score (pixel P/R/F1 against the instance mask > 0).
+  std::vector<vision::SegmentationMethod> methods = {vision::SegmentationMethod::kBest,
+                                                     vision::SegmentationMethod::kTwoLevel,
+                                                     vision::SegmentationMethod::kOtsu};
+  vision::DetectorOptions detector;   // species is set from `species`
+  double min_visible_fraction = 0.6;  // target flowers: at least this share visible
+  int min_visible_px = 300;           // ... and this many visible pixels
+  double match_iou = 0.3;             // detection <-> flower IoU needed for a match
+};
+
+// One matched target flower.
+struct FlowerEval {
+  int truth_id = 0;
+  double iou = 0.0;
+  bool pistil_found = false;
+  double orientation_true_deg = 0.0;  // truth, (-180, 180]
+  double orientation_est_deg = 0.0;   // detector, [0, 360) or NaN
+  double orientation_error_deg = 0.0; // smallest angle between them; NaN without a pistil
+  double arrow_length_px = 0.0;       // true |B - A|
+  double tilt_true_deg = 0.0;
+  double tilt_est_deg = 0.0;
+  double pistil_error_px = 0.0;       // |A_est - A_true|; NaN without a pistil
+  double centre_error_px = 0.0;       // |B_est - B_true|
+  double stamen_error_px = 0.0;       // chrysanthemum: |stamen centroid est - true|; else NaN
+};
+
+struct SceneEval {
+  std::map<std::string, vision::PixelScores> segmentation;  // by method name
+  std::map<std::string, double> segmentation_ms;            // wall-clock per method
+  int targets = 0;              // target flowers in the view
+  int matched_targets = 0;
+  int detections = 0;
+  int matched_detections = 0;   // detections matched to any true flower
+  std::vector<FlowerEval> flowers;  // matched targets
+  vision::StageTimings detect_timings;
+  double detect_ms = 0.0;
+  vision::DetectionResult detection;  // what the detector returned (for overlays)
+};
+
+Status ValidateEvalOptions(const VisionEvalOptions& options);
+
+// Scores one rendered view.
+Expected<SceneEval> EvaluateView(const robot::sim::RenderedView& view, const VisionEvalOptions& options);
+
+// The detection overlay plus the truth: true pistils (green dots) and true arrows A -> B
+// (black), as in paper C's Figure 11.
+Expected<cv::Mat> TruthOverlay(const robot::sim::RenderedView& view, const vision::DetectionResult& detection);
+
+}  // namespace anthesis::cli
