@@ -69,11 +69,14 @@ Expected<std::vector<cv::Point2d>> SplitSeeds(const cv::Mat& image_bgr, const Fl
 }
 
 // Key points of one flower (a region, or a part of a split region).
+// `fitted` is the region's ellipse and its IoU when already computed (the split check).
 Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr, FlowerRegion& region,
                                                         const cv::Mat& region_mask,
                                                         const std::optional<StamenResult>& stamens,
-                                                        const DetectorOptions& options) {
-  auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points);
+                                                        const DetectorOptions& options,
+                                                        const std::optional<std::pair<EllipseFit, double>>& fitted) {
+  Expected<EllipseFit> ellipse = fitted ? Expected<EllipseFit>(fitted->first)
+                                        : FitPetalEllipse(region.contour, options.ellipse_points);
   if (!ellipse.ok()) return std::optional<FlowerDetection>();  // a degenerate sliver, not a flower
   FlowerDetection flower;
   flower.bbox = region.bbox;
@@ -114,7 +117,8 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
   } else {
     flower.pistil = flower.centre;
   }
-  flower.score = EllipseRegionIoU(flower.ellipse, region_mask, region.bbox) * keypoint_confidence;
+  const double iou = fitted ? fitted->second : EllipseRegionIoU(flower.ellipse, region_mask, region.bbox);
+  flower.score = iou * keypoint_confidence;
   flower.contour = std::move(region.contour);
   return std::optional<FlowerDetection>(std::move(flower));
 }
@@ -177,9 +181,12 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
     for (auto& region : regions->regions) {
       const cv::Mat region_mask = RegionMask(*regions, region.label, region.bbox);
       std::vector<std::pair<FlowerRegion, cv::Mat>> flowers;
-      if (options.split.enabled) {
-        auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points);
-        if (ellipse.ok() && EllipseRegionIoU(*ellipse, region_mask, region.bbox) < options.split.max_ellipse_iou) {
+      std::optional<std::pair<EllipseFit, double>> whole_fit;
+      if (auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points); ellipse.ok()) {
+        whole_fit = std::make_pair(*ellipse, EllipseRegionIoU(*ellipse, region_mask, region.bbox));
+      }
+      if (options.split.enabled && whole_fit) {
+        if (whole_fit->second < options.split.max_ellipse_iou) {
           auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
           if (!seeds.ok()) return seeds.error();
           if (seeds->size() >= 2) {
@@ -193,9 +200,11 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
           }
         }
       }
-      if (flowers.empty()) flowers.emplace_back(std::move(region), region_mask);
+      const bool whole = flowers.empty();
+      if (whole) flowers.emplace_back(std::move(region), region_mask);
       for (auto& [flower_region, flower_mask] : flowers) {
-        auto flower = DescribeFlower(image_bgr, flower_region, flower_mask, stamens, options);
+        auto flower = DescribeFlower(image_bgr, flower_region, flower_mask, stamens, options,
+                                     whole ? whole_fit : std::nullopt);
         if (!flower.ok()) return flower.error();
         if (flower->has_value()) result.flowers.push_back(std::move(**flower));
       }

@@ -1,7 +1,7 @@
 #include "vision/flower_regions.h"
 
+#include <algorithm>
 #include <cmath>
-#include <queue>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -32,36 +32,48 @@ std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<
   cv::distanceTransform(region_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   cv::Mat labels(region_mask.size(), CV_32S, cv::Scalar(0));
   // Priority flood: always grow the pixel deepest inside the region next, from whichever
-  // labelled neighbour reached it; labels meet at the necks (low distance).
-  struct Item {
-    float depth;
-    int index;
-    int label;
-    bool operator<(const Item& o) const { return depth < o.depth; }
+  // labelled neighbour reached it; labels meet at the necks (low distance). A bucket queue on
+  // the distance quantised to 1/4 px keeps it linear in the region's size.
+  constexpr double kBucketsPerPx = 4.0;
+  double max_dist = 0.0;
+  cv::minMaxLoc(dist, nullptr, &max_dist);
+  const int top = static_cast<int>(max_dist * kBucketsPerPx) + 1;
+  std::vector<std::vector<int>> buckets(top + 1);
+  auto bucket_of = [&](int index) {
+    return std::min(top, static_cast<int>(dist.at<float>(index / cols, index % cols) * kBucketsPerPx));
   };
-  std::priority_queue<Item> queue;
   for (size_t s = 0; s < seeds.size(); ++s) {
     const int x = static_cast<int>(std::lround(seeds[s].x));
     const int y = static_cast<int>(std::lround(seeds[s].y));
     if (x < 0 || y < 0 || x >= cols || y >= rows || region_mask.at<uint8_t>(y, x) == 0) continue;
     if (labels.at<int>(y, x) != 0) continue;
     labels.at<int>(y, x) = static_cast<int>(s) + 1;
-    queue.push({dist.at<float>(y, x), y * cols + x, static_cast<int>(s) + 1});
+    buckets[bucket_of(y * cols + x)].push_back(y * cols + x);
   }
   constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
   constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
-  while (!queue.empty()) {
-    const Item item = queue.top();
-    queue.pop();
-    const int x = item.index % cols;
-    const int y = item.index / cols;
+  // Process from the deepest bucket down; a pixel pushed into a deeper bucket than the current
+  // one (a neighbour deeper inside) is handled right away by going back up.
+  int current = top;
+  while (current >= 0) {
+    if (buckets[current].empty()) {
+      --current;
+      continue;
+    }
+    const int index = buckets[current].back();
+    buckets[current].pop_back();
+    const int x = index % cols;
+    const int y = index / cols;
+    const int label = labels.at<int>(y, x);
     for (int k = 0; k < 8; ++k) {
       const int nx = x + kDx[k];
       const int ny = y + kDy[k];
       if (nx < 0 || ny < 0 || nx >= cols || ny >= rows) continue;
       if (region_mask.at<uint8_t>(ny, nx) == 0 || labels.at<int>(ny, nx) != 0) continue;
-      labels.at<int>(ny, nx) = item.label;
-      queue.push({dist.at<float>(ny, nx), ny * cols + nx, item.label});
+      labels.at<int>(ny, nx) = label;
+      const int b = bucket_of(ny * cols + nx);
+      buckets[b].push_back(ny * cols + nx);
+      current = std::max(current, b);
     }
   }
   std::vector<cv::Mat> parts;

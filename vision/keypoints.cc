@@ -91,14 +91,45 @@ bool FitStigmaCircle(const cv::Mat& grey_f, const cv::Mat& allowed, const cv::Po
     return true;
   };
   if (pts.size() < kRays / 2) return false;
+  // RANSAC over point triples (deterministic: every 7th triple of a fixed stride), so a cast
+  // shadow or a bright highlight that bends part of the outline does not pull the circle.
+  const double tolerance = std::max(0.75, 0.1 * radius);
+  auto circle3 = [](const cv::Point2d& p1, const cv::Point2d& p2, const cv::Point2d& p3, cv::Point2d* c, double* r) {
+    const double d = 2.0 * (p1.x * (p2.y - p3.y) + p2.x * (p3.y - p1.y) + p3.x * (p1.y - p2.y));
+    if (std::abs(d) < 1e-9) return false;
+    const double s1 = p1.dot(p1), s2 = p2.dot(p2), s3 = p3.dot(p3);
+    *c = {(s1 * (p2.y - p3.y) + s2 * (p3.y - p1.y) + s3 * (p1.y - p2.y)) / d,
+          (s1 * (p3.x - p2.x) + s2 * (p1.x - p3.x) + s3 * (p2.x - p1.x)) / d};
+    *r = cv::norm(p1 - *c);
+    return true;
+  };
+  const int n = static_cast<int>(pts.size());
+  size_t best_count = 0;
   cv::Point2d c;
   double rad = 0.0;
-  if (!fit(pts, &c, &rad)) return false;
+  for (int i = 0; i < n; ++i) {
+    for (int step : {n / 3, n / 4}) {
+      const int j = (i + std::max(1, step)) % n;
+      const int k = (i + 2 * std::max(1, step)) % n;
+      cv::Point2d cc;
+      double rr = 0.0;
+      if (!circle3(pts[i], pts[j], pts[k], &cc, &rr)) continue;
+      if (rr < 0.5 * radius || rr > 2.0 * radius) continue;
+      size_t count = 0;
+      for (const auto& p : pts) count += std::abs(cv::norm(p - cc) - rr) < tolerance ? 1 : 0;
+      if (count > best_count) {
+        best_count = count;
+        c = cc;
+        rad = rr;
+      }
+    }
+  }
+  if (best_count < static_cast<size_t>(kRays) / 3) return false;
   std::vector<cv::Point2d> inliers;
   for (const auto& p : pts) {
-    if (std::abs(cv::norm(p - c) - rad) < std::max(1.0, 0.15 * rad)) inliers.push_back(p);
+    if (std::abs(cv::norm(p - c) - rad) < tolerance) inliers.push_back(p);
   }
-  if (inliers.size() < kRays / 2 || !fit(inliers, &c, &rad)) return false;
+  if (inliers.size() < static_cast<size_t>(kRays) / 3 || !fit(inliers, &c, &rad)) return false;
   if (rad < 0.6 * radius || rad > 1.8 * radius || cv::norm(c - seed) > radius) return false;
   *centre = c;
   return true;

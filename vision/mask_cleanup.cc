@@ -88,7 +88,7 @@ void FillNearlyEnclosedHoles(cv::Mat& mask, int close_radius_px) {
   // bring back only the holes (they lie inside the flower, so the coarse edge does not leak).
   const double scale = std::min(1.0, 4.0 / close_radius_px);
   cv::Mat small = mask;
-  if (scale < 1.0) cv::resize(mask, small, cv::Size(), scale, scale, cv::INTER_AREA);
+  if (scale < 1.0) cv::resize(mask, small, cv::Size(), scale, scale, cv::INTER_LINEAR);
   small = small > 0;
   const int r = std::max(1, static_cast<int>(std::lround(close_radius_px * scale)));
   cv::Mat padded;

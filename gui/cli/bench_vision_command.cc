@@ -161,6 +161,19 @@ void RunBenchVision(const BenchVisionArgs& args) {
                        {"mean_deg", Finite(band).empty() ? json(nullptr) : json(Mean(Finite(band)))},
                        {"within_5deg", ShareAtMost(band, 5.0)}});
   }
+  // ... and by true arrow length |AB|: a fixed key-point error costs more angle on a short arrow.
+  json by_arrow = json::array();
+  for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{{0, 4}, {4, 8}, {8, 12}, {12, 1e9}}) {
+    std::vector<double> band;
+    for (const auto& f : flowers) {
+      if (f.arrow_length_px >= lo && f.arrow_length_px < hi) band.push_back(f.orientation_error_deg);
+    }
+    if (band.empty()) continue;
+    by_arrow.push_back({{"arrow_lo_px", lo}, {"arrow_hi_px", hi >= 1e9 ? json(nullptr) : json(hi)},
+                        {"count", band.size()},
+                        {"median_deg", Finite(band).empty() ? json(nullptr) : json(Median(Finite(band)))},
+                        {"within_5deg", ShareAtMost(band, 5.0)}});
+  }
   json segmentation = json::object();
   for (const auto& [method, scores] : seg_scores) {
     const auto mean = vision::MeanScores(scores);
@@ -209,7 +222,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
       {"orientation",
        {{"errors_deg", Distribution(orientation_errors)}, {"within_5deg", within5},
         {"within_5deg_counting_missing_pistils", within5_all}, {"missing_pistil", missing_pistil},
-        {"by_tilt", by_tilt}}},
+        {"by_tilt", by_tilt}, {"by_arrow_length", by_arrow}}},
       {"tilt_abs_error_deg", Distribution(tilt_errors)},
       {"pistil_error_px", Distribution(pistil_errors)},
       {"centre_error_px", Distribution(centre_errors)},
@@ -260,6 +273,17 @@ void RunBenchVision(const BenchVisionArgs& args) {
     std::snprintf(line, sizeof(line), "| %.0f-%.0f deg | %d | %s | %.1f %% |\n", b["tilt_lo_deg"].get<double>(),
                   b["tilt_hi_deg"].get<double>(), b["count"].get<int>(),
                   b["mean_deg"].is_null() ? "-" : std::to_string(b["mean_deg"].get<double>()).substr(0, 5).c_str(),
+                  100.0 * b["within_5deg"].get<double>());
+    md << line;
+  }
+  md << "\n| true arrow \\|AB\\| | flowers | median error (deg) | within 5 deg |\n| --- | --- | --- | --- |\n";
+  for (const auto& b : by_arrow) {
+    std::snprintf(line, sizeof(line), "| %s px | %d | %s | %.1f %% |\n",
+                  b["arrow_hi_px"].is_null() ? (">= " + std::to_string(static_cast<int>(b["arrow_lo_px"].get<double>()))).c_str()
+                                             : (std::to_string(static_cast<int>(b["arrow_lo_px"].get<double>())) + "-" +
+                                                std::to_string(static_cast<int>(b["arrow_hi_px"].get<double>()))).c_str(),
+                  b["count"].get<int>(),
+                  b["median_deg"].is_null() ? "-" : std::to_string(b["median_deg"].get<double>()).substr(0, 5).c_str(),
                   100.0 * b["within_5deg"].get<double>());
     md << line;
   }

@@ -8,9 +8,6 @@ set(BENCH_COMMON_SOURCES
 set(BENCH_VISION_2D_SOURCES
   vision_2d_bench.cc
 )
-# The 2D vision benchmarks read real photos from the data folder (synthetic frames without it).
-set_source_files_properties(vision_2d_bench.cc PROPERTIES
-  COMPILE_DEFINITIONS "ANTHESIS_DEFAULT_DATA_DIR=\"${ANTHESIS_DATA_DIR}\"")
 set(BENCH_STEREO_SOURCES
 )
 set(BENCH_CALIBRATION_SOURCES

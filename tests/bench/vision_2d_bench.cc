@@ -1,69 +1,39 @@
 // 2D vision speed on realistic 640x480 frames, one core (cv::setNumThreads(1)):
 //   two-level segmentation <= 1 ms, fast FCM <= 2 ms and >= 500x faster than pixel-wise FCM
 //   with the same labels, whole detect per frame <= 10 ms.
-// Input: real photographs from the data folder resized to 640x480 (cantaloupe: a yellow
-// daffodil; chrysanthemum: a daisy); a drawn synthetic scene when the data is absent.
+// Input: rendered simulated scenes (robot/sim, paper C's 640x480 camera): a cantaloupe scene
+// (2-6 flowers among leaves) and a chrysanthemum bed (6-16 flowers), fixed seeds.
 //   build/bin/anthesis_benchmarks --benchmark_filter=Vision2d
 #include <malloc.h>
 
-#include <cstdlib>
-#include <filesystem>
 #include <string>
 
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "robot/sim/renderer.h"
+#include "robot/sim/scene_generator.h"
 #include "vision/detector.h"
 #include "vision/fcm.h"
 #include "vision/grey_transform.h"
 #include "vision/segmentation.h"
 #include "vision/thresholds.h"
 
-#ifndef ANTHESIS_DEFAULT_DATA_DIR
-#define ANTHESIS_DEFAULT_DATA_DIR ""
-#endif
-
 namespace anthesis::vision {
 namespace {
 
-const cv::Size kFrame(640, 480);
-
-std::string DataDir() {
-  const char* env = std::getenv("ANTHESIS_DATA_DIR");
-  return env != nullptr && *env != '\0' ? env : ANTHESIS_DEFAULT_DATA_DIR;
-}
-
-// A drawn fallback: noisy green with yellow or white discs (only when the photos are absent).
-cv::Mat SyntheticFrame(bool white) {
-  cv::Mat img(kFrame, CV_8UC3, cv::Scalar(50, 120, 60));
-  cv::RNG rng(1);
-  for (int i = 0; i < 6; ++i) {
-    const cv::Point c(rng.uniform(60, 580), rng.uniform(60, 420));
-    cv::circle(img, c, rng.uniform(25, 50), white ? cv::Scalar(235, 240, 240) : cv::Scalar(40, 200, 235), cv::FILLED);
-    cv::circle(img, c, 8, white ? cv::Scalar(20, 190, 235) : cv::Scalar(30, 110, 140), cv::FILLED);
-  }
-  cv::Mat noise(kFrame, CV_8UC3);
-  rng.fill(noise, cv::RNG::UNIFORM, 0, 12);
-  return img + noise;
+// Scene 7 of each species: realistic clutter, light and sensor noise.
+cv::Mat RenderFrame(Species species) {
+  const auto options = robot::sim::SceneOptions::ForSpecies(species);
+  auto world = robot::sim::GenerateWorld(options, 7);
+  if (!world.ok()) return {};
+  auto view = robot::sim::RenderView(*world, options.camera, world->framing_camera_from_world);
+  return view.ok() ? view->image : cv::Mat();
 }
 
 const cv::Mat& Frame(Species species) {
-  static const cv::Mat frames[2] = {
-      [] {
-        cv::Mat img = cv::imread(DataDir() + "/flowers-real/oxford17-fullres9/images/easy_2.jpg");
-        if (img.empty()) return SyntheticFrame(false);
-        cv::resize(img, img, kFrame, 0, 0, cv::INTER_AREA);
-        return img;
-      }(),
-      [] {
-        cv::Mat img = cv::imread(DataDir() + "/flowers-real/oxford17-fullres9/images/medium_2.jpg");
-        if (img.empty()) return SyntheticFrame(true);
-        cv::resize(img, img, kFrame, 0, 0, cv::INTER_AREA);
-        return img;
-      }(),
-  };
+  static const cv::Mat frames[2] = {RenderFrame(Species::kCantaloupe), RenderFrame(Species::kChrysanthemum)};
   return frames[species == Species::kCantaloupe ? 0 : 1];
 }
 

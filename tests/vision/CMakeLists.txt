@@ -13,4 +13,17 @@ anthesis_add_test(NAME vision_2d_tests
     thresholds_test.cc
   DEPS anthesis::vision opencv_imgcodecs)
 
+# 2D vision on rendered scenes with ground truth (robot/sim), in-process: accuracy floors on a
+# few fixed scenes (default run; labelled integration, as it renders whole scenes) and the
+# 100-scene sweep (slow).
+anthesis_add_test(NAME vision_2d_sim_tests
+  SOURCES vision_sim_test.cc
+  DEPS anthesis::cli
+  LABELS integration)
+anthesis_add_test(NAME vision_2d_sim_slow_tests
+  SOURCES vision_sim_slow_test.cc
+  DEPS anthesis::cli
+  LABELS slow
+  TIMEOUT 1800)
+
 # Depth and 3D localisation (issue 3): executable vision_stereo_tests.

@@ -1,0 +1,39 @@
+// Accuracy floors of the 2D vision on a small fixed set of rendered scenes (robot/sim). The
+// floors are regression guards at the level measured when they were written; the issue's
+// targets and the measured figures are in docs/vision-2d.md (`anthesis bench vision`).
+#include <gtest/gtest.h>
+
+#include "tests/vision/sim_sweep.h"
+
+namespace anthesis::cli::testing {
+namespace {
+
+TEST(VisionOnRenderedScenes, CantaloupeFloors) {
+  const Sweep s = RunSweep(vision::Species::kCantaloupe, 1, 12);
+  // Paper C's two-level threshold on our yellowness image; Otsu on grey comes out far worse.
+  // (Measured on these 12 scenes: twolevel 0.947, best 0.958, otsu 0.292; the 0.95
+  // target is over 100+ scenes, checked by the slow sweep.)
+  EXPECT_GE(s.f1.at("twolevel"), 0.92);
+  EXPECT_LT(s.f1.at("otsu"), s.f1.at("twolevel") - 0.2);
+  EXPECT_GE(s.f1.at("best"), 0.93);
+  ASSERT_GT(s.targets, 15);
+  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.85);
+  EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.85);
+  EXPECT_LE(Median(s.pistil_errors), 1.0);
+  // Regression floor for the orientation (below the 95 % target; see docs/vision-2d.md).
+  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.15);
+  EXPECT_LE(Median(s.orientation_errors), 20.0);
+}
+
+TEST(VisionOnRenderedScenes, ChrysanthemumFloors) {
+  const Sweep s = RunSweep(vision::Species::kChrysanthemum, 1, 4);
+  EXPECT_GE(s.f1.at("best"), 0.9);
+  EXPECT_GT(s.f1.at("best"), s.f1.at("fcm"));
+  ASSERT_GT(s.targets, 15);
+  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.75);
+  EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.7);
+  EXPECT_LE(Median(s.stamen_errors), 1.0);
+}
+
+}  // namespace
+}  // namespace anthesis::cli::testing
