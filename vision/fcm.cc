@@ -70,6 +70,62 @@ int ArgMax(const double* u, int c) {
   return best;
 }
 
+struct FcmRun {
+  std::vector<double> centres;  // unsorted, in data units
+  std::vector<double> u;        // memberships, value-major: u[j * c + i]
+  int iterations = 0;
+  bool converged = false;
+  double objective = 0.0;
+};
+
+// The FCM iteration both variants share, so they do the same arithmetic: data values x with
+// weights w (null = every value weighs 1: the pixel-wise FCM), centres started evenly over
+// [lo, hi], then eq 3 and eq 4 in turn until the largest membership change < epsilon.
+FcmRun RunFcm(const std::vector<double>& x, const std::vector<double>* w, int lo, int hi, const FcmOptions& options) {
+  const int c = options.clusters;
+  const size_t n = x.size();
+  const double m = options.fuzziness;
+  const double exponent = -1.0 / (m - 1.0);
+  FcmRun run;
+  run.centres = InitialCentres(lo, hi, c);
+  run.u.resize(n * c);
+  std::vector<double> u_new(n * c);
+  auto weight = [w](size_t j) { return w == nullptr ? 1.0 : (*w)[j]; };
+  for (size_t j = 0; j < n; ++j) Memberships(x[j], run.centres, exponent, &run.u[j * c]);
+  for (int it = 0; it < options.max_iterations; ++it) {
+    // Eq 3: centres as membership^m-weighted means.
+    for (int i = 0; i < c; ++i) {
+      double num = 0.0;
+      double den = 0.0;
+      for (size_t j = 0; j < n; ++j) {
+        const double wj = std::pow(run.u[j * c + i], m) * weight(j);
+        num += wj * x[j];
+        den += wj;
+      }
+      if (den > 0.0) run.centres[i] = num / den;
+    }
+    // Eq 4: memberships, and the largest change.
+    double delta = 0.0;
+    for (size_t j = 0; j < n; ++j) {
+      Memberships(x[j], run.centres, exponent, &u_new[j * c]);
+      for (int i = 0; i < c; ++i) delta = std::max(delta, std::abs(u_new[j * c + i] - run.u[j * c + i]));
+    }
+    run.u.swap(u_new);
+    run.iterations = it + 1;
+    if (delta < options.epsilon) {
+      run.converged = true;
+      break;
+    }
+  }
+  for (size_t j = 0; j < n; ++j) {
+    for (int i = 0; i < c; ++i) {
+      const double d = x[j] - run.centres[i];
+      run.objective += std::pow(run.u[j * c + i], m) * d * d * weight(j);
+    }
+  }
+  return run;
+}
+
 }  // namespace
 
 Status FcmOptions::Validate() const {
@@ -107,45 +163,20 @@ Expected<FcmResult> HistogramFcm(const Histogram256& histogram, const FcmOptions
                          " distinct grey levels, fewer than the " + std::to_string(c) +
                          " FCM clusters (uniform or nearly uniform image)");
   }
-  const double m = options.fuzziness;
-  const double exponent = -1.0 / (m - 1.0);
   const size_t n = levels.size();
-  FcmResult result;
-  std::vector<double> centres = InitialCentres(levels.front(), levels.back(), c);
-  std::vector<double> u(n * c);
-  std::vector<double> u_new(n * c);
-  for (size_t j = 0; j < n; ++j) Memberships(levels[j], centres, exponent, &u[j * c]);
-  for (int it = 0; it < options.max_iterations; ++it) {
-    // Eq 3: weighted centres.
-    for (int i = 0; i < c; ++i) {
-      double num = 0.0;
-      double den = 0.0;
-      for (size_t j = 0; j < n; ++j) {
-        const double w = std::pow(u[j * c + i], m) * histogram[levels[j]];
-        num += w * levels[j];
-        den += w;
-      }
-      if (den > 0.0) centres[i] = num / den;
-    }
-    // Eq 4: memberships, and the largest change.
-    double delta = 0.0;
-    for (size_t j = 0; j < n; ++j) {
-      Memberships(levels[j], centres, exponent, &u_new[j * c]);
-      for (int i = 0; i < c; ++i) delta = std::max(delta, std::abs(u_new[j * c + i] - u[j * c + i]));
-    }
-    u.swap(u_new);
-    result.iterations = it + 1;
-    if (delta < options.epsilon) {
-      result.converged = true;
-      break;
-    }
-  }
+  std::vector<double> x(n);
+  std::vector<double> weights(n);
   for (size_t j = 0; j < n; ++j) {
-    for (int i = 0; i < c; ++i) {
-      const double d = levels[j] - centres[i];
-      result.objective += std::pow(u[j * c + i], m) * d * d * histogram[levels[j]];
-    }
+    x[j] = levels[j];
+    weights[j] = histogram[levels[j]];
   }
+  FcmRun run = RunFcm(x, &weights, levels.front(), levels.back(), options);
+  FcmResult result;
+  result.iterations = run.iterations;
+  result.converged = run.converged;
+  result.objective = run.objective;
+  std::vector<double>& centres = run.centres;
+  const std::vector<double>& u = run.u;
   std::vector<int> raw_class(256, 0);
   for (size_t j = 0; j < n; ++j) raw_class[levels[j]] = ArgMax(&u[j * c], c);
   // Empty levels get the class of their nearest centre, so unseen values still label sensibly.
@@ -189,45 +220,15 @@ Expected<PixelFcmResult> PixelFcm(const cv::Mat& grey, const FcmOptions& options
                      "image has " + std::to_string(distinct) + " distinct grey levels, fewer than the " +
                          std::to_string(c) + " FCM clusters (uniform or nearly uniform image)");
   }
-  const double m = options.fuzziness;
-  const double exponent = -1.0 / (m - 1.0);
+  FcmRun run = RunFcm(x, nullptr, static_cast<int>(*lo_it), static_cast<int>(*hi_it), options);
   PixelFcmResult result;
-  std::vector<double> centres =
-      InitialCentres(static_cast<int>(*lo_it), static_cast<int>(*hi_it), c);
-  std::vector<double> u(n * c);
-  std::vector<double> u_new(n * c);
-  for (size_t j = 0; j < n; ++j) Memberships(x[j], centres, exponent, &u[j * c]);
-  for (int it = 0; it < options.max_iterations; ++it) {
-    for (int i = 0; i < c; ++i) {
-      double num = 0.0;
-      double den = 0.0;
-      for (size_t j = 0; j < n; ++j) {
-        const double w = std::pow(u[j * c + i], m);
-        num += w * x[j];
-        den += w;
-      }
-      if (den > 0.0) centres[i] = num / den;
-    }
-    double delta = 0.0;
-    for (size_t j = 0; j < n; ++j) {
-      Memberships(x[j], centres, exponent, &u_new[j * c]);
-      for (int i = 0; i < c; ++i) delta = std::max(delta, std::abs(u_new[j * c + i] - u[j * c + i]));
-    }
-    u.swap(u_new);
-    result.iterations = it + 1;
-    if (delta < options.epsilon) {
-      result.converged = true;
-      break;
-    }
-  }
+  result.iterations = run.iterations;
+  result.converged = run.converged;
+  result.objective = run.objective;
+  std::vector<double>& centres = run.centres;
+  const std::vector<double>& u = run.u;
   std::vector<int> raw(n);
-  for (size_t j = 0; j < n; ++j) {
-    raw[j] = ArgMax(&u[j * c], c);
-    for (int i = 0; i < c; ++i) {
-      const double d = x[j] - centres[i];
-      result.objective += std::pow(u[j * c + i], m) * d * d;
-    }
-  }
+  for (size_t j = 0; j < n; ++j) raw[j] = ArgMax(&u[j * c], c);
   const std::vector<int> new_index = SortCentres(&centres);
   result.centres = centres;
   result.labels.create(grey.size(), CV_8UC1);

@@ -310,7 +310,9 @@ void RunBenchVision(const BenchVisionArgs& args) {
   std::printf("%s, %d scenes: twolevel F1 %.4f, otsu F1 %.4f, best F1 %.4f\n", args.species.c_str(), args.scenes,
               f1_of("twolevel"), f1_of("otsu"), f1_of("best"));
   if (species == vision::Species::kChrysanthemum) {
-    std::printf("  fcm F1 %.4f%s\n", f1_of("fcm"), args.no_pixel_fcm ? "" : (", fcm-pixel F1 " + std::to_string(f1_of("fcm-pixel")).substr(0, 6)).c_str());
+    std::printf("  fcm F1 %.4f", f1_of("fcm"));
+    if (!args.no_pixel_fcm) std::printf(", fcm-pixel F1 %.4f", f1_of("fcm-pixel"));
+    std::printf("\n");
   }
   std::printf("detection: recall %.3f (%d/%d), precision %.3f (%d/%d)\n", j["detection"]["recall"].get<double>(),
               matched_targets, targets, j["detection"]["precision"].get<double>(), matched_detections, detections);
