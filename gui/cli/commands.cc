@@ -12,6 +12,9 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterSegmentCommand(app);
   RegisterDetectCommand(app);
   RegisterSceneRenderCommand(*scene);
+  RegisterBenchSegmentRealCommand(*bench);
+  RegisterBenchVisionCommand(*bench);
+  RegisterDemoCommand(app);
 
   // Depth and 3D localisation (issue 3).
 
