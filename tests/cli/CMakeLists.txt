@@ -6,6 +6,7 @@ set(CLI_TEST_COMMON_SOURCES
 )
 set(CLI_TEST_VISION_SOURCES
   vision_cli_test.cc
+  scene_cli_test.cc
 )
 set(CLI_TEST_STEREO_SOURCES
   stereo_cli_test.cc
