@@ -17,8 +17,10 @@ set(CLI_VISION_SOURCES
 
 # Depth and 3D localisation (issue 3).
 set(CLI_STEREO_SOURCES
+  cli/bench_locate_command.cc
   cli/bench_stereo_command.cc
   cli/disparity_command.cc
+  cli/locate_eval.cc
   cli/opencv_stereo.cc
   cli/pfm_io.cc
   cli/stereo_chart.cc

@@ -27,6 +27,7 @@ set(VISION_STEREO_SOURCES
   disparity.cc
   disparity_metrics.cc
   disparity_visual.cc
+  flower_locator.cc
   region_depth.cc
   stereo_matching.cc
   stereo_rectification.cc
@@ -36,7 +37,7 @@ set(VISION_STEREO_SOURCES
 )
 # GCC 12's AVX-512 intrinsics (ours, and Eigen's in -O2 sanitizer builds) trip a false
 # -Wmaybe-uninitialized (GCC bug 105593, fixed in 13).
-set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc stereo_rectification.cc PROPERTIES
+set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc stereo_rectification.cc flower_locator.cc PROPERTIES
   COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 
 anthesis_add_library(NAME vision

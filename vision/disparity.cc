@@ -59,6 +59,9 @@ Status DisparityOptions::Validate() const {
     return bad("max disparity must be in 1.." + std::to_string(internal::kMaxDisparities - 1) + " (got " +
                std::to_string(max_disparity) + ")");
   }
+  if (min_disparity < 0 || min_disparity >= max_disparity) {
+    return bad("min disparity must be in 0..max disparity - 1 (got " + std::to_string(min_disparity) + ")");
+  }
   ANTHESIS_RETURN_IF_ERROR((CensusOptions{census_width, census_height, threads}.Validate()));
   if (aggregation_window < 1 || aggregation_window > 15 || aggregation_window % 2 == 0) {
     return bad("aggregation window must be odd and in 1..15 (got " + std::to_string(aggregation_window) + ")");
@@ -246,8 +249,11 @@ void FillInvalid(cv::Mat& disparity) {
 
 // Disparity of two grey images of the same size (no range check against the width: pixels
 // closer than d to the left border simply have fewer candidates).
+// `right` is the right image shifted by options.min_disparity columns (see ComputeRange) and
+// x_offset the left crop's column in the full image: the result is shifted back and pixels
+// whose match falls left of the right image are invalid, before the median and filling.
 DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
-                              const DisparityOptions& options, int threads) {
+                              const DisparityOptions& options, int threads, int x_offset) {
   DisparityResult result;
   Stopwatch stage;
   const CensusOptions census_options{options.census_width, options.census_height, threads};
@@ -257,7 +263,8 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   result.timings.census_ms = stage.ElapsedMs();
 
   stage.Restart();
-  const int n = std::min(options.max_disparity + 1, left.cols);
+  const int dmin = options.min_disparity;
+  const int n = std::min(options.max_disparity - dmin + 1, left.cols);
   result.disparity.create(left.size(), CV_32FC1);
   if (options.method == DisparityMethod::kCensus) {
     CensusLocal(ws, options, n, threads, result.disparity);
@@ -265,6 +272,14 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
     // The intensity-adaptive penalty reads the left image row by row: make it continuous.
     const cv::Mat gray = left.isContinuous() ? left : left.clone();
     Sgm(ws, gray, options, n, threads, result.disparity);
+  }
+  for (int y = 0; y < result.disparity.rows; ++y) {
+    float* d = result.disparity.ptr<float>(y);
+    for (int x = 0; x < result.disparity.cols; ++x) {
+      if (!std::isfinite(d[x])) continue;
+      d[x] += static_cast<float>(dmin);
+      if (x_offset + x - d[x] < -0.5f) d[x] = std::numeric_limits<float>::infinity();
+    }
   }
   result.timings.matching_ms = stage.ElapsedMs();
 
@@ -277,6 +292,25 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   if (options.fill_invalid) FillInvalid(result.disparity);
   result.timings.postprocess_ms = stage.ElapsedMs();
   return result;
+}
+
+// Disparity of the left image's `rect` (with the context it needs already included) over
+// min..max disparity: the right crop is taken min_disparity columns further left, so the
+// matcher searches 0 .. max - min and the result is shifted back. Columns whose match would
+// fall left of the right image are invalid.
+DisparityResult ComputeRange(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
+                             const cv::Rect& rect, const DisparityOptions& options, int threads) {
+  const int dmin = options.min_disparity;
+  cv::Mat right_crop;
+  if (dmin == 0) {
+    right_crop = right(rect);
+  } else {
+    const int x0 = rect.x - dmin;
+    const int pad = std::max(0, -x0);
+    const cv::Rect inside(std::max(x0, 0), rect.y, rect.width - pad, rect.height);
+    cv::copyMakeBorder(right(inside), right_crop, 0, 0, pad, 0, cv::BORDER_REPLICATE);
+  }
+  return ComputeOnGray(ws, left(rect), right_crop, options, threads, rect.x);
 }
 
 Status CheckPair(const cv::Mat& left, const cv::Mat& right) {
@@ -331,7 +365,7 @@ Expected<DisparityResult> StereoMatcher::Compute(const cv::Mat& left, const cv::
     internal::DisparityWorkspace& ws = Workspace(0);
     const cv::Mat& gl = Gray(left, ws.gray_left);
     const cv::Mat& gr = Gray(right, ws.gray_right);
-    DisparityResult result = ComputeOnGray(ws, gl, gr, options_, options_.threads);
+    DisparityResult result = ComputeRange(ws, gl, gr, cv::Rect(0, 0, gl.cols, gl.rows), options_, options_.threads);
     result.density = DisparityDensity(result.disparity);
     result.timings.total_ms = total.ElapsedMs();
     return result;
@@ -342,18 +376,36 @@ Expected<DisparityResult> StereoMatcher::Compute(const cv::Mat& left, const cv::
 
 Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, const cv::Mat& right,
                                                        const std::vector<cv::Rect>& rois) {
+  std::vector<DisparityRoi> ranged;
+  for (const cv::Rect& r : rois) ranged.push_back({r, -1, -1});
+  return ComputeInRois(left, right, ranged);
+}
+
+Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, const cv::Mat& right,
+                                                       const std::vector<DisparityRoi>& rois) {
   Stopwatch total;
   ANTHESIS_RETURN_IF_ERROR(CheckPair(left, right));
   const cv::Rect image(0, 0, left.cols, left.rows);
   std::vector<cv::Rect> clipped;
-  for (const cv::Rect& roi : rois) {
-    const cv::Rect c = roi & image;
+  std::vector<DisparityOptions> ranges;
+  for (const DisparityRoi& roi : rois) {
+    const cv::Rect c = roi.rect & image;
     if (c.empty()) {
-      return MakeError(ErrorCode::kInvalidArgument, "ROI " + std::to_string(roi.x) + "," + std::to_string(roi.y) +
-                                                        " " + std::to_string(roi.width) + "x" +
-                                                        std::to_string(roi.height) + " is empty or outside the image");
+      return MakeError(ErrorCode::kInvalidArgument, "ROI " + std::to_string(roi.rect.x) + "," +
+                                                        std::to_string(roi.rect.y) + " " + std::to_string(roi.rect.width) +
+                                                        "x" + std::to_string(roi.rect.height) +
+                                                        " is empty or outside the image");
+    }
+    DisparityOptions o = options_;
+    if (roi.min_disparity >= 0) o.min_disparity = std::max(roi.min_disparity, options_.min_disparity);
+    if (roi.max_disparity >= 0) o.max_disparity = std::min(roi.max_disparity, options_.max_disparity);
+    if (o.min_disparity >= o.max_disparity) {
+      return MakeError(ErrorCode::kInvalidArgument, "ROI disparity range " + std::to_string(roi.min_disparity) + ".." +
+                                                        std::to_string(roi.max_disparity) +
+                                                        " is empty within the matcher's range");
     }
     clipped.push_back(c);
+    ranges.push_back(o);
   }
   // Context around each ROI: the census and aggregation windows, a run-in for SGM paths, and
   // the disparity range to the left (where the right-image matches are).
@@ -368,7 +420,7 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
   std::vector<cv::Rect> crops(clipped.size());
   for (size_t i = 0; i < clipped.size(); ++i) {
     const cv::Rect& c = clipped[i];
-    const int x0 = std::max(0, c.x - options_.max_disparity - context_x);
+    const int x0 = std::max(0, c.x - (ranges[i].max_disparity - ranges[i].min_disparity) - context_x);
     const int x1 = std::min(left.cols, c.x + c.width + context_x);
     const int y0 = std::max(0, c.y - context_y);
     const int y1 = std::min(left.rows, c.y + c.height + context_y);
@@ -385,7 +437,7 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     internal::ParallelRanges(static_cast<int>(clipped.size()), workers, [&](int begin, int end, int worker) {
       internal::DisparityWorkspace& ws = *workspaces_[static_cast<size_t>(worker)];
       for (int i = begin; i < end; ++i) {
-        parts[i] = ComputeOnGray(ws, gl(crops[i]), gr(crops[i]), options_, several ? 1 : options_.threads);
+        parts[i] = ComputeRange(ws, gl, gr, crops[i], ranges[i], several ? 1 : options_.threads);
       }
     });
   } catch (const cv::Exception& e) {

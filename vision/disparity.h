@@ -36,7 +36,9 @@ Expected<SubpixelFit> ParseSubpixelFit(const std::string& name);
 
 struct DisparityOptions {
   DisparityMethod method = DisparityMethod::kSgm;
-  int max_disparity = 63;     // largest disparity searched, px; the search covers 0 .. max
+  int max_disparity = 63;     // largest disparity searched, px; the search covers min .. max
+  int min_disparity = 0;      // smallest disparity searched, px (>= 0, < max): a known working
+                              // range saves the work for the disparities it excludes
   int census_width = 9;       // census window, odd; width * height - 1 <= 64
   int census_height = 7;
   int aggregation_window = 5;  // census mode: odd box of Hamming costs summed per pixel
@@ -84,6 +86,14 @@ namespace internal {
 struct DisparityWorkspace;
 }
 
+// A region of the left image with its own disparity range (within the matcher's; -1 = the
+// matcher's own bound), e.g. a flower whose depth is roughly known already.
+struct DisparityRoi {
+  cv::Rect rect;
+  int min_disparity = -1;
+  int max_disparity = -1;
+};
+
 // Computes disparities with fixed options and keeps its working memory between calls: SGM on
 // a 640x480 pair with 64 disparities needs ~45 MB, and fresh memory can cost more than the
 // matching itself. Use one matcher per stream of pairs; not for concurrent calls.
@@ -104,6 +114,9 @@ class StereoMatcher {
   // density is over the ROI pixels. ROIs are clipped to the image; empty ones are an error.
   Expected<DisparityResult> ComputeInRois(const cv::Mat& left, const cv::Mat& right,
                                           const std::vector<cv::Rect>& rois);
+  // The same, each ROI searching its own part of the disparity range.
+  Expected<DisparityResult> ComputeInRois(const cv::Mat& left, const cv::Mat& right,
+                                          const std::vector<DisparityRoi>& rois);
 
   const DisparityOptions& options() const { return options_; }
 

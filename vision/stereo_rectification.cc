@@ -27,7 +27,8 @@ double AngleDeg(const Eigen::Matrix3d& r) {
   return Eigen::AngleAxisd(r).angle() * 180.0 / kPi;
 }
 
-// Maps for one view: rectified pixel -> source pixel of `camera`, with rect_from_camera.
+// Maps for one view: rectified pixel -> source pixel of `camera`, with rect_from_camera; out as
+// OpenCV's fixed-point pair (CV_16SC2 integer part, CV_16UC1 fraction).
 void BuildMaps(const CameraModel& camera, const Eigen::Matrix3d& rect_from_camera, const RectifiedRig& rig,
                cv::Size size, bool mirrored, cv::Mat& map_x, cv::Mat& map_y) {
   cv::Matx33d r;
@@ -42,6 +43,12 @@ void BuildMaps(const CameraModel& camera, const Eigen::Matrix3d& rect_from_camer
     cv::flip(map_x, map_x, 1);
     cv::flip(map_y, map_y, 1);
   }
+  // Fixed-point maps (1/32 px) remap several times faster than float ones.
+  cv::Mat fixed_xy;
+  cv::Mat fixed_fraction;
+  cv::convertMaps(map_x, map_y, fixed_xy, fixed_fraction, CV_16SC2);
+  map_x = fixed_xy;
+  map_y = fixed_fraction;
 }
 
 }  // namespace
@@ -190,7 +197,14 @@ Status RectifiedStereo::Rectify(const cv::Mat& left, const cv::Mat& right, cv::M
 cv::Mat RectifiedStereo::RectifyLeftMask(const cv::Mat& mask) const {
   if (identity_ || mask.empty()) return mask;
   cv::Mat out;
-  cv::remap(mask, out, left_map_x_, left_map_y_, cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  cv::remap(mask, out, left_map_x_, cv::Mat(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  return out;
+}
+
+cv::Mat RectifiedStereo::RectifyRightMask(const cv::Mat& mask) const {
+  if (identity_ || mask.empty()) return mask;
+  cv::Mat out;
+  cv::remap(mask, out, right_map_x_, cv::Mat(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
   return out;
 }
 

@@ -50,6 +50,7 @@ class RectifiedStereo {
   Status Rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat& left_rectified, cv::Mat& right_rectified) const;
   // A mask (CV_8UC1) of the left image carried into rectified coordinates (nearest neighbour).
   cv::Mat RectifyLeftMask(const cv::Mat& mask) const;
+  cv::Mat RectifyRightMask(const cv::Mat& mask) const;
 
   // Left-image pixel (distorted, original) -> rectified pixel of the left view.
   Eigen::Vector2d LeftToRectified(const Eigen::Vector2d& left_px) const;
@@ -83,7 +84,7 @@ class RectifiedStereo {
   bool mirrored_ = false;
   bool identity_ = false;
   double rotation_deg_ = 0.0;
-  cv::Mat left_map_x_, left_map_y_, right_map_x_, right_map_y_;  // CV_32FC1
+  cv::Mat left_map_x_, left_map_y_, right_map_x_, right_map_y_;  // fixed point: CV_16SC2 + CV_16UC1
 };
 
 }  // namespace anthesis::vision

@@ -16,6 +16,7 @@ void RegisterAllCommands(CLI::App& app) {
   // Depth and 3D localisation (issue 3).
   RegisterDisparityCommand(app);
   RegisterBenchStereoCommand(*bench);
+  RegisterBenchLocateCommand(*bench);
 
   // Calibration (issue 4).
 

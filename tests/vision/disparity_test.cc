@@ -88,6 +88,31 @@ TEST_P(DisparityMethods, IntegerShiftIsRecoveredExactly) {
   EXPECT_LT(e.rms, 0.1);
 }
 
+TEST_P(DisparityMethods, MinimumDisparityNarrowsTheSearch) {
+  const cv::Mat texture = Texture({320, 240}, 11);
+  const cv::Mat left = To8U(texture);
+  const cv::Mat right = To8U(Shifted(texture, 17.4));
+  DisparityOptions options = Options(GetParam(), 40);
+  options.min_disparity = 12;
+  const auto result = ComputeDisparity(left, right, options);
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  const ErrorStats e = Errors(result->disparity, cv::Rect(60, 10, 250, 220), 17.4);
+  EXPECT_GT(e.valid_share, 0.98);
+  EXPECT_LT(e.rms, 0.1);
+  // No left-image column before the minimum disparity has a right pixel to match.
+  for (int y = 0; y < left.rows; y += 7) {
+    for (int x = 0; x < 12; ++x) EXPECT_FALSE(std::isfinite(result->disparity.at<float>(y, x))) << x;
+  }
+  // ROIs agree with the full frame under the same range.
+  auto matcher = StereoMatcher::Create(options);
+  ASSERT_TRUE(matcher.ok());
+  const auto roi = matcher->ComputeInRois(left, right, {cv::Rect(100, 80, 60, 50)});
+  ASSERT_TRUE(roi.ok());
+  EXPECT_LT(Errors(roi->disparity, cv::Rect(100, 80, 60, 50), 17.4).rms, 0.1);
+  options.min_disparity = 40;
+  EXPECT_FALSE(ComputeDisparity(left, right, options).ok());
+}
+
 TEST_P(DisparityMethods, FractionalShiftIsRecoveredToATenthOfAPixel) {
   const cv::Mat texture = Texture({320, 240}, 2);
   const cv::Mat left = To8U(texture);

@@ -64,8 +64,8 @@ TEST(StereoKernels, MedianMatchesOpenCvIncludingInvalidPixels) {
 }
 
 TEST(StereoKernels, VectorisedSgmMatchesThePortableLoops) {
-  cv::Mat left(37, 90, CV_8UC1);
-  cv::Mat right(37, 90, CV_8UC1);
+  cv::Mat left(29, 300, CV_8UC1);
+  cv::Mat right(29, 300, CV_8UC1);
   cv::RNG rng(9);
   rng.fill(left, cv::RNG::UNIFORM, 0, 256);
   rng.fill(right, cv::RNG::UNIFORM, 0, 256);
@@ -75,7 +75,7 @@ TEST(StereoKernels, VectorisedSgmMatchesThePortableLoops) {
   for (int y = 0; y < cr.height; ++y) {
     for (int x = 0; x < cr.width; ++x) reversed[y * cr.width + x] = cr.At(cr.width - 1 - x, y);
   }
-  for (int n : {9, 32, 45, 64}) {
+  for (int n : {9, 32, 45, 64, 150, 256}) {
     for (int paths : {4, 8}) {
       for (int threads : {1, 2}) {
         std::vector<std::vector<uint16_t>> sums[2];

@@ -138,7 +138,7 @@ class SgmPass {
     const int n = params.num_disparities;
     stride_ = CostStride(n);
     blocks_ = (n + 31) / 32;
-    const bool vector_layout = kHaveAvx512 && blocks_ <= 4 && !params.portable;
+    const bool vector_layout = kHaveAvx512 && blocks_ <= 8 && !params.portable;
     const int lstride = vector_layout ? 32 * (blocks_ + 1) : RoundUp(n + 2, 16);
     const int offset = vector_layout ? 16 : 1;
     b_.costs.resize(static_cast<size_t>(width) * stride_);
@@ -173,6 +173,10 @@ class SgmPass {
       case 2: return ProcessRowAvx512<2>(costs, sums, add);
       case 3: return ProcessRowAvx512<3>(costs, sums, add);
       case 4: return ProcessRowAvx512<4>(costs, sums, add);
+      case 5: return ProcessRowAvx512<5>(costs, sums, add);
+      case 6: return ProcessRowAvx512<6>(costs, sums, add);
+      case 7: return ProcessRowAvx512<7>(costs, sums, add);
+      case 8: return ProcessRowAvx512<8>(costs, sums, add);
       default: break;
     }
 #endif

@@ -1,0 +1,589 @@
+#include "vision/flower_locator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
+
+#include "calibration/base/timing.h"
+#include "vision/triangulation.h"
+
+namespace anthesis::vision {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+const Eigen::Vector3d kNaN3 = Eigen::Vector3d::Constant(std::nan(""));
+
+bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+// Unit ray of a rectified pixel in the rectified frame (unmirrored).
+Eigen::Vector3d RectifiedRay(const RectifiedStereo& s, Eigen::Vector2d p) {
+  if (s.mirrored()) p.x() = s.image_size().width - 1 - p.x();
+  const RectifiedRig& rig = s.rig();
+  return Eigen::Vector3d((p.x() - rig.cx) / rig.focal_px, (p.y() - rig.cy) / rig.focal_px, 1.0).normalized();
+}
+
+// Angle (deg) between the axis and the direction from the point to the camera centre.
+double TiltDeg(const Eigen::Vector3d& point, const Eigen::Vector3d& axis) {
+  const double c = std::clamp(axis.dot(-point.normalized()), -1.0, 1.0);
+  return std::acos(c) * 180.0 / kPi;
+}
+
+// The point of the line a + s n nearest to the ray t r (t > 0), or NaN when they are parallel.
+Eigen::Vector3d NearestOnAxis(const Eigen::Vector3d& a, const Eigen::Vector3d& n, const Eigen::Vector3d& r) {
+  const double b = n.dot(r);
+  const double denom = 1.0 - b * b;
+  if (denom < 1e-6) return kNaN3;
+  const double s = (b * a.dot(r) - a.dot(n)) / denom;
+  return a + s * n;
+}
+
+// 3x3 covariance of the point triangulated at rectified pixel p with disparity d, in the
+// reference camera frame.
+Eigen::Matrix3d CovarianceInLeft(const RectifiedStereo& s, Eigen::Vector2d p, double d, double pixel_sigma,
+                                 double disparity_sigma, double baseline_sigma) {
+  if (s.mirrored()) p.x() = s.image_size().width - 1 - p.x();
+  const auto c = TriangulationCovariance(s.rig(), p, d, {pixel_sigma, disparity_sigma, baseline_sigma});
+  if (!c.ok()) return Eigen::Matrix3d::Constant(std::nan(""));
+  const Eigen::Matrix3d& r = s.rect_from_left();
+  return r.transpose() * *c * r;
+}
+
+// Labels of the detections drawn from their contours (CV_16UC1), so every flower's own pixels
+// are known even where flowers touch.
+cv::Mat LabelImage(const DetectionResult& d, cv::Size size) {
+  cv::Mat labels(size, CV_16UC1, cv::Scalar(0));
+  for (const FlowerDetection& f : d.flowers) {
+    if (f.contour.size() < 3) continue;
+    cv::drawContours(labels, std::vector<std::vector<cv::Point>>{f.contour}, 0, cv::Scalar(f.id), cv::FILLED);
+  }
+  return labels;
+}
+
+// Stamen pixels labelled by flower (CV_16UC1): the detector's stamen mask inside each flower's
+// outline, or a small disc around the feature point when there is no mask.
+cv::Mat StamenLabels(const DetectionResult& d, cv::Size size) {
+  cv::Mat labels = LabelImage(d, size);
+  if (d.stamen_mask.empty() || d.stamen_mask.size() != size) {
+    cv::Mat discs(size, CV_16UC1, cv::Scalar(0));
+    for (const FlowerDetection& f : d.flowers) {
+      const cv::Point2d c = f.stamen_centroid ? *f.stamen_centroid : f.pistil;
+      const int r = std::max(3, static_cast<int>(std::sqrt(std::max(f.stamen_area_px, 1) / kPi)));
+      cv::circle(discs, cv::Point(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y))), r,
+                 cv::Scalar(f.id), cv::FILLED);
+    }
+    return discs;
+  }
+  labels.setTo(0, d.stamen_mask == 0);
+  return labels;
+}
+
+// The label most common in a (2r+1)^2 neighbourhood of p (0 = none).
+int LabelNear(const cv::Mat& labels, const Eigen::Vector2d& p, int r) {
+  const int cx = static_cast<int>(std::lround(p.x()));
+  const int cy = static_cast<int>(std::lround(p.y()));
+  std::map<int, int> votes;
+  for (int y = cy - r; y <= cy + r; ++y) {
+    for (int x = cx - r; x <= cx + r; ++x) {
+      if (x < 0 || y < 0 || x >= labels.cols || y >= labels.rows) continue;
+      const int v = labels.at<uint16_t>(y, x);
+      if (v != 0) ++votes[v];
+    }
+  }
+  int best = 0;
+  int best_votes = 0;
+  for (const auto& [v, n] : votes) {
+    if (n > best_votes) {
+      best = v;
+      best_votes = n;
+    }
+  }
+  return best;
+}
+
+LocatedFlower FromDetection(const FlowerDetection& f) {
+  LocatedFlower out;
+  out.id = f.id;
+  out.bbox = f.bbox;
+  out.pistil_px = Eigen::Vector2d(f.pistil.x, f.pistil.y);
+  out.centre_px = Eigen::Vector2d(f.ellipse.centre.x, f.ellipse.centre.y);
+  out.score = f.score;
+  return out;
+}
+
+}  // namespace
+
+const char* LocateStatusName(LocateStatus status) {
+  switch (status) {
+    case LocateStatus::kLocated: return "located";
+    case LocateStatus::kUnmatched: return "unmatched";
+    case LocateStatus::kAmbiguous: return "ambiguous";
+    case LocateStatus::kNoDepth: return "no_depth";
+  }
+  return "no_depth";
+}
+
+const char* AxisSourceName(AxisSource source) {
+  switch (source) {
+    case AxisSource::kNone: return "none";
+    case AxisSource::kPetalPlane: return "petal_plane";
+    case AxisSource::kEllipse: return "ellipse";
+  }
+  return "none";
+}
+
+Status LocatorOptions::Validate() const {
+  auto bad = [](const std::string& m) -> Status { return MakeError(ErrorCode::kInvalidArgument, m); };
+  ANTHESIS_RETURN_IF_ERROR(detector.Validate());
+  ANTHESIS_RETURN_IF_ERROR(disparity.Validate());
+  ANTHESIS_RETURN_IF_ERROR(region_depth.Validate());
+  if (!(Positive(min_depth_mm) && Positive(max_depth_mm) && max_depth_mm > min_depth_mm)) {
+    return bad("working depth range must satisfy 0 < min < max");
+  }
+  if (!(pistil_radius_fraction > 0.0 && pistil_radius_fraction <= 1.0)) return bad("pistil radius fraction must be in (0, 1]");
+  if (!(petal_band_fraction > 0.0 && petal_band_fraction < 1.0)) return bad("petal band fraction must be in (0, 1)");
+  if (boundary_px < 0 || min_plane_points < 3 || !(max_plane_rms_mm > 0.0)) return bad("petal plane options out of range");
+  if (!(pixel_sigma_px >= 0.0 && baseline_sigma_mm >= 0.0)) return bad("error sigmas must be >= 0");
+  return Status::Ok();
+}
+
+Eigen::Vector3d EllipseGrowthAxis(const RectifiedStereo& stereo, const Eigen::Vector2d& pistil_px,
+                                  const Eigen::Vector2d& centre_px, double tilt_deg, double min_arrow_px) {
+  if (!std::isfinite(tilt_deg) || !pistil_px.allFinite() || !centre_px.allFinite()) return kNaN3;
+  const Eigen::Vector2d a = stereo.LeftToRectified(pistil_px);
+  const Eigen::Vector2d b = stereo.LeftToRectified(centre_px);
+  const Eigen::Vector3d ray_a = RectifiedRay(stereo, a);
+  const Eigen::Vector3d ray_b = RectifiedRay(stereo, b);
+  const double theta = tilt_deg * kPi / 180.0;
+  Eigen::Vector3d axis = -ray_b;  // facing the camera
+  if ((centre_px - pistil_px).norm() >= min_arrow_px) {
+    // The arrow in 3D: perpendicular to the viewing ray, pointing from A's ray to B's.
+    Eigen::Vector3d t = ray_b / ray_b.z() - ray_a / ray_a.z();
+    t -= t.dot(ray_b) * ray_b;
+    if (t.norm() > 1e-12) axis = std::cos(theta) * -ray_b + std::sin(theta) * t.normalized();
+  } else if (theta > 5.0 * kPi / 180.0) {
+    return kNaN3;  // tilted, but which way is unknown
+  }
+  return stereo.rect_from_left().transpose() * axis.normalized();
+}
+
+Expected<PlaneFit> FitPlaneRobust(const std::vector<Eigen::Vector3d>& points) {
+  if (points.size() < 3) return MakeError(ErrorCode::kInvalidArgument, "a plane needs at least 3 points");
+  std::vector<double> weights(points.size(), 1.0);
+  PlaneFit fit;
+  double scale = 0.0;
+  for (int iteration = 0; iteration < 6; ++iteration) {
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    double total = 0.0;
+    for (size_t i = 0; i < points.size(); ++i) {
+      centroid += weights[i] * points[i];
+      total += weights[i];
+    }
+    if (total <= 0.0) return MakeError(ErrorCode::kFailedPrecondition, "plane fit lost every point");
+    centroid /= total;
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Eigen::Vector3d d = points[i] - centroid;
+      scatter += weights[i] * d * d.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(scatter);
+    if (eigen.info() != Eigen::Success || eigen.eigenvalues()(1) <= 1e-12 * std::max(1.0, eigen.eigenvalues()(2))) {
+      return MakeError(ErrorCode::kFailedPrecondition, "points are collinear: no plane");
+    }
+    fit.normal = eigen.eigenvectors().col(0);
+    fit.centroid = centroid;
+    // Tukey weights on the distances, scale from their median absolute value.
+    std::vector<double> distances(points.size());
+    for (size_t i = 0; i < points.size(); ++i) distances[i] = std::abs(fit.normal.dot(points[i] - centroid));
+    std::vector<double> sorted = distances;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+    scale = std::max(1.4826 * sorted[sorted.size() / 2], 0.05);
+    const double c = 4.685 * scale;
+    for (size_t i = 0; i < points.size(); ++i) {
+      const double u = distances[i] / c;
+      weights[i] = u < 1.0 ? (1.0 - u * u) * (1.0 - u * u) : 0.0;
+    }
+  }
+  double sum = 0.0;
+  fit.inliers = 0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (weights[i] <= 0.0) continue;
+    const double d = fit.normal.dot(points[i] - fit.centroid);
+    sum += d * d;
+    ++fit.inliers;
+  }
+  fit.rms_mm = fit.inliers > 0 ? std::sqrt(sum / fit.inliers) : 0.0;
+  return fit;
+}
+
+FlowerLocator::FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher)
+    : stereo_(stereo), options_(options), matcher_(std::move(matcher)) {}
+
+Expected<FlowerLocator> FlowerLocator::Create(const RectifiedStereo& stereo, const LocatorOptions& options) {
+  ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  LocatorOptions o = options;
+  // The disparity search covers the working range.
+  const double near_disparity = DisparityFromDepth(stereo.rig(), o.min_depth_mm);
+  const int width = stereo.image_size().width;
+  o.disparity.max_disparity = std::clamp(static_cast<int>(std::ceil(near_disparity)) + 2, 8, std::min(width - 1, 1000));
+  o.disparity.min_disparity = std::clamp(static_cast<int>(std::floor(DisparityFromDepth(stereo.rig(), o.max_depth_mm))) - 2,
+                                         0, o.disparity.max_disparity - 1);
+  o.matching.min_disparity_px = std::max(0.0, DisparityFromDepth(stereo.rig(), o.max_depth_mm) - 2.0);
+  o.matching.max_disparity_px = near_disparity + 2.0;
+  auto matcher = StereoMatcher::Create(o.disparity);
+  if (!matcher.ok()) return matcher.error();
+  return FlowerLocator(stereo, o, std::move(*matcher));
+}
+
+Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second) {
+  Stopwatch watch;
+  auto detections = DetectFlowers(first, options_.detector);
+  if (!detections.ok()) return detections.error();
+  const double detect_ms = watch.ElapsedMs();
+  auto result = LocateTwoView(first, second, *detections);
+  if (!result.ok()) return result;
+  result->timings.detect_ms = detect_ms;
+  result->timings.total_ms += detect_ms;
+  return result;
+}
+
+Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second,
+                                                    const DetectionResult& detections) {
+  Stopwatch total;
+  LocateResult result;
+  Stopwatch stage;
+  cv::Mat left;
+  cv::Mat right;
+  ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(first, second, left, right));
+  const cv::Mat labels = stereo_.RectifyLeftMask(LabelImage(detections, first.size()));
+  result.timings.rectify_ms = stage.ElapsedMs();
+
+  // ROIs: each flower's rectified outline, with room for the pistil disc.
+  stage.Restart();
+  const cv::Rect frame(0, 0, left.cols, left.rows);
+  std::vector<cv::Rect> rois;
+  std::vector<int> roi_of(detections.flowers.size(), -1);
+  for (size_t i = 0; i < detections.flowers.size(); ++i) {
+    const FlowerDetection& f = detections.flowers[i];
+    std::vector<cv::Point2f> corners;
+    for (const cv::Point& p : f.contour) {
+      const Eigen::Vector2d r = stereo_.LeftToRectified(Eigen::Vector2d(p.x, p.y));
+      if (r.allFinite()) corners.emplace_back(static_cast<float>(r.x()), static_cast<float>(r.y()));
+    }
+    if (corners.empty()) continue;
+    const cv::Rect roi = (cv::boundingRect(corners) + cv::Size(8, 8) - cv::Point(4, 4)) & frame;
+    if (roi.area() == 0) continue;
+    roi_of[i] = static_cast<int>(rois.size());
+    rois.push_back(roi);
+  }
+  if (!rois.empty()) {
+    auto d = matcher_.ComputeInRois(left, right, rois);
+    if (!d.ok()) return d.error();
+    result.rectified_disparity = d->disparity;
+  } else {
+    result.rectified_disparity = cv::Mat(left.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
+  }
+  result.timings.disparity_ms = stage.ElapsedMs();
+
+  stage.Restart();
+  const cv::Mat& disparity = result.rectified_disparity;
+  for (size_t i = 0; i < detections.flowers.size(); ++i) {
+    const FlowerDetection& f = detections.flowers[i];
+    LocatedFlower out = FromDetection(f);
+    if (roi_of[i] < 0) {
+      out.reason = "flower outside the rectified view";
+      result.flowers.push_back(out);
+      continue;
+    }
+    const cv::Rect roi = rois[roi_of[i]];
+    const cv::Mat own = labels(roi) == f.id;
+    // The pistil region: a disc around A (or B when no pistil was found), inside the flower.
+    const Eigen::Vector2d a_px = f.pistil_found ? out.pistil_px : out.centre_px;
+    const Eigen::Vector2d a = stereo_.LeftToRectified(a_px);
+    const double radius = std::clamp(options_.pistil_radius_fraction * f.ellipse.semi_minor_px, 3.0, 15.0);
+    cv::Mat disc(roi.size(), CV_8UC1, cv::Scalar(0));
+    cv::circle(disc, cv::Point(static_cast<int>(std::lround(a.x())) - roi.x, static_cast<int>(std::lround(a.y())) - roi.y),
+               static_cast<int>(std::lround(radius)), cv::Scalar(255), cv::FILLED);
+    disc &= own;
+    auto region = RobustRegionDisparity(disparity(roi), disc, options_.region_depth);
+    if (!region.ok()) {
+      out.reason = "no depth at the pistil: " + region.error().message;
+      result.flowers.push_back(out);
+      continue;
+    }
+    // A depth at the end of the search range is the range's, not the flower's: it is nearer or
+    // farther than the working range, or the second view does not see it.
+    const double lo = options_.disparity.min_disparity;
+    const double hi = options_.disparity.max_disparity;
+    if (region->disparity_px < lo + 1.0 || region->disparity_px > hi - 1.0) {
+      out.reason = "disparity at the limit of the search range (outside the working depths, or not seen in "
+                   "the second view)";
+      result.flowers.push_back(out);
+      continue;
+    }
+    auto pistil = stereo_.RectifiedToLeft(a, region->disparity_px);
+    if (!pistil.ok()) {
+      out.reason = "no depth at the pistil: " + pistil.error().message;
+      result.flowers.push_back(out);
+      continue;
+    }
+    out.status = LocateStatus::kLocated;
+    out.pistil_mm = *pistil;
+    out.disparity_px = region->disparity_px;
+    out.disparity_sigma_px = region->sigma_px;
+    out.disparity_pixels = region->inliers;
+    out.pistil_covariance_mm2 = CovarianceInLeft(stereo_, a, region->disparity_px, options_.pixel_sigma_px,
+                                                 region->sigma_px, options_.baseline_sigma_mm);
+    out.depth_sigma_mm = std::sqrt(out.pistil_covariance_mm2(2, 2));
+
+    // Growth axis: plane through the outer petal band, which lies near the petal-tip ring
+    // whatever part of the flower is hidden.
+    const double flower_radius = std::sqrt(static_cast<double>(cv::countNonZero(own)) / kPi);
+    const int band = std::max(2, static_cast<int>(std::lround(options_.petal_band_fraction * flower_radius)));
+    cv::Mat outer;
+    cv::Mat inner;
+    cv::erode(own, outer, cv::Mat(), cv::Point(-1, -1), options_.boundary_px);
+    cv::erode(outer, inner, cv::Mat(), cv::Point(-1, -1), band);
+    const cv::Mat band_mask = outer & ~inner;
+    std::vector<Eigen::Vector3d> points;
+    const cv::Mat d_roi = disparity(roi);
+    const int step = std::max(1, static_cast<int>(std::sqrt(cv::countNonZero(band_mask) / 600.0)));
+    for (int y = 0; y < band_mask.rows; y += step) {
+      for (int x = 0; x < band_mask.cols; x += step) {
+        if (band_mask.at<uint8_t>(y, x) == 0) continue;
+        const float dv = d_roi.at<float>(y, x);
+        if (!std::isfinite(dv) || dv <= 0.0f) continue;
+        auto p = stereo_.RectifiedToLeft(Eigen::Vector2d(roi.x + x, roi.y + y), dv);
+        if (p.ok()) points.push_back(*p);
+      }
+    }
+    Eigen::Vector3d axis = kNaN3;
+    if (static_cast<int>(points.size()) >= options_.min_plane_points) {
+      auto plane = FitPlaneRobust(points);
+      if (plane.ok() && plane->rms_mm <= options_.max_plane_rms_mm) {
+        axis = plane->normal;
+        if (axis.dot(-plane->centroid) < 0.0) axis = -axis;  // the side the camera sees
+        out.axis_source = AxisSource::kPetalPlane;
+      }
+    }
+    if (!axis.allFinite()) {
+      axis = EllipseGrowthAxis(stereo_, out.pistil_px, out.centre_px, f.tilt_deg);
+      if (axis.allFinite()) out.axis_source = AxisSource::kEllipse;
+    }
+    if (axis.allFinite()) {
+      out.growth_axis = axis;
+      out.tilt_deg = TiltDeg(out.pistil_mm, axis);
+      const Eigen::Vector3d ray_b = stereo_.rect_from_left().transpose() *
+                                    RectifiedRay(stereo_, stereo_.LeftToRectified(out.centre_px));
+      out.centre_mm = NearestOnAxis(out.pistil_mm, axis, ray_b);
+    }
+    result.flowers.push_back(out);
+  }
+  result.timings.locate_ms = stage.ElapsedMs();
+  for (const LocatedFlower& f : result.flowers) result.matched += f.status == LocateStatus::kLocated ? 1 : 0;
+  result.timings.total_ms = total.ElapsedMs();
+  return result;
+}
+
+Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right) {
+  Stopwatch watch;
+  auto l = DetectFlowers(left, options_.detector);
+  if (!l.ok()) return l.error();
+  auto r = DetectFlowers(right, options_.detector);
+  if (!r.ok()) return r.error();
+  const double detect_ms = watch.ElapsedMs();
+  auto result = LocateBinocular(left, right, *l, *r);
+  if (!result.ok()) return result;
+  result->timings.detect_ms = detect_ms;
+  result->timings.total_ms += detect_ms;
+  return result;
+}
+
+Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right,
+                                                      const DetectionResult& left_detections,
+                                                      const DetectionResult& right_detections) {
+  Stopwatch total;
+  LocateResult result;
+  result.right_detections = static_cast<int>(right_detections.flowers.size());
+  const cv::Size size(stereo_.image_size());
+  if (left.empty() || right.empty() || left.size() != right.size()) {
+    return MakeError(ErrorCode::kInvalidArgument, "left and right images must be non-empty and of one size");
+  }
+  // Feature points: the stamen centroid (chrysanthemum) or the pistil, in rectified pixels.
+  auto feature = [](const FlowerDetection& f, Eigen::Vector2d& px, double& area) {
+    if (f.stamen_centroid) {
+      px = Eigen::Vector2d(f.stamen_centroid->x, f.stamen_centroid->y);
+      area = f.stamen_area_px;
+      return true;
+    }
+    if (f.pistil_found) {
+      px = Eigen::Vector2d(f.pistil.x, f.pistil.y);
+      area = 0.0;
+      return true;
+    }
+    return false;
+  };
+  Stopwatch stage;
+  std::vector<StereoFeature> lf;
+  std::vector<int> lf_of;  // feature -> left detection index
+  std::vector<Eigen::Vector2d> left_feature_px(left_detections.flowers.size(), Eigen::Vector2d::Constant(std::nan("")));
+  for (size_t i = 0; i < left_detections.flowers.size(); ++i) {
+    Eigen::Vector2d px;
+    double area = 0.0;
+    if (!feature(left_detections.flowers[i], px, area)) continue;
+    left_feature_px[i] = px;
+    lf.push_back({stereo_.LeftToRectified(px), area});
+    lf_of.push_back(static_cast<int>(i));
+  }
+  std::vector<StereoFeature> rf;
+  std::vector<int> rf_of;
+  for (size_t j = 0; j < right_detections.flowers.size(); ++j) {
+    Eigen::Vector2d px;
+    double area = 0.0;
+    if (!feature(right_detections.flowers[j], px, area)) continue;
+    rf.push_back({stereo_.RightToRectified(px), area});
+    rf_of.push_back(static_cast<int>(j));
+  }
+  result.timings.rectify_ms = stage.ElapsedMs();
+  stage.Restart();
+  auto matches = MatchStereoFeatures(lf, rf, options_.matching);
+  if (!matches.ok()) return matches.error();
+
+  // Per left feature: the right feature and the disparity to triangulate with.
+  std::vector<int> final_right(lf.size(), -1);
+  std::vector<double> final_disparity(lf.size(), std::nan(""));
+  std::vector<bool> dense(lf.size(), false);
+  std::vector<double> dense_sigma(lf.size(), std::nan(""));
+  for (size_t k = 0; k < lf.size(); ++k) {
+    if (matches->left[k].status == MatchStatus::kMatched) {
+      final_right[k] = matches->left[k].right;
+      final_disparity[k] = matches->left[k].disparity_px;
+    }
+  }
+  if (options_.refine_with_disparity && !lf.empty() && !rf.empty()) {
+    cv::Mat left_rect;
+    cv::Mat right_rect;
+    ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
+    const cv::Mat left_labels = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size()));
+    const cv::Mat right_labels = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size()));
+    const cv::Rect frame(0, 0, left_rect.cols, left_rect.rows);
+    std::vector<DisparityRoi> rois;
+    std::vector<int> roi_feature;
+    for (size_t k = 0; k < lf.size(); ++k) {
+      const int id = left_detections.flowers[lf_of[k]].id;
+      // The stamen's rectified pixels near its centroid.
+      const cv::Point c(static_cast<int>(std::lround(lf[k].centroid_px.x())), static_cast<int>(std::lround(lf[k].centroid_px.y())));
+      const cv::Rect search = cv::Rect(c.x - 60, c.y - 60, 121, 121) & frame;
+      if (search.empty()) continue;
+      const cv::Mat own = left_labels(search) == id;
+      if (cv::countNonZero(own) < 3) continue;
+      const cv::Rect box = cv::boundingRect(own) + search.tl();
+      DisparityRoi roi{box, -1, -1};
+      if (final_right[k] >= 0) {
+        roi.min_disparity = std::max(0, static_cast<int>(std::floor(final_disparity[k] - options_.refine_window_px)));
+        roi.max_disparity = static_cast<int>(std::ceil(final_disparity[k] + options_.refine_window_px));
+      }
+      if (roi.max_disparity >= 0 && roi.max_disparity <= std::max(roi.min_disparity, options_.disparity.min_disparity)) continue;
+      rois.push_back(roi);
+      roi_feature.push_back(static_cast<int>(k));
+    }
+    if (!rois.empty()) {
+      auto d = matcher_.ComputeInRois(left_rect, right_rect, rois);
+      if (!d.ok()) return d.error();
+      std::vector<bool> right_taken(rf.size(), false);
+      for (int j : final_right) {
+        if (j >= 0) right_taken[j] = true;
+      }
+      std::map<int, int> right_feature_of_id;
+      for (size_t j = 0; j < rf_of.size(); ++j) right_feature_of_id[right_detections.flowers[rf_of[j]].id] = static_cast<int>(j);
+      for (size_t r = 0; r < rois.size(); ++r) {
+        const int k = roi_feature[r];
+        const int id = left_detections.flowers[lf_of[k]].id;
+        const cv::Rect& box = rois[r].rect;
+        auto region = RobustRegionDisparity(d->disparity(box), left_labels(box) == id, options_.region_depth);
+        if (!region.ok()) continue;
+        if (final_right[k] >= 0) {
+          final_disparity[k] = region->disparity_px;  // the window was around the centroid match
+          dense[k] = true;
+          dense_sigma[k] = region->sigma_px;
+          continue;
+        }
+        // Where does the stamen land in the right view? A right stamen there is its partner.
+        const Eigen::Vector2d landing = lf[k].centroid_px - Eigen::Vector2d(region->disparity_px, 0.0);
+        const int right_id = LabelNear(right_labels, landing, 2);
+        const auto it = right_feature_of_id.find(right_id);
+        if (right_id == 0 || it == right_feature_of_id.end() || right_taken[it->second]) continue;
+        final_right[k] = it->second;
+        right_taken[it->second] = true;
+        final_disparity[k] = region->disparity_px;
+        dense[k] = true;
+        dense_sigma[k] = region->sigma_px;
+      }
+    }
+  }
+  result.timings.disparity_ms = stage.ElapsedMs();
+
+  stage.Restart();
+  std::vector<int> feature_of(left_detections.flowers.size(), -1);
+  for (size_t k = 0; k < lf_of.size(); ++k) feature_of[lf_of[k]] = static_cast<int>(k);
+  for (size_t i = 0; i < left_detections.flowers.size(); ++i) {
+    const FlowerDetection& f = left_detections.flowers[i];
+    LocatedFlower out = FromDetection(f);
+    out.status = LocateStatus::kUnmatched;
+    const int k = feature_of[i];
+    if (k < 0) {
+      out.reason = "no stamen or pistil found to match";
+      result.flowers.push_back(out);
+      continue;
+    }
+    out.pistil_px = left_feature_px[i];
+    const FeatureMatch& m = matches->left[k];
+    if (final_right[k] < 0) {
+      out.status = m.status == MatchStatus::kAmbiguous ? LocateStatus::kAmbiguous : LocateStatus::kUnmatched;
+      out.reason = m.reason;
+      result.flowers.push_back(out);
+      continue;
+    }
+    const int j = final_right[k];
+    const double disparity = final_disparity[k];
+    auto point = stereo_.RectifiedToLeft(lf[k].centroid_px, disparity);
+    if (!point.ok()) {
+      out.reason = point.error().message;
+      result.flowers.push_back(out);
+      continue;
+    }
+    out.status = LocateStatus::kLocated;
+    out.right_id = right_detections.flowers[rf_of[j]].id;
+    out.dense_match = dense[k];
+    out.pistil_mm = *point;
+    out.disparity_px = disparity;
+    out.epipolar_error_px = lf[k].centroid_px.y() - rf[j].centroid_px.y();
+    // Centroid disparities carry both centroids' 2D error (sqrt(2) times one point's); dense
+    // ones their region's.
+    out.disparity_sigma_px = dense[k] ? dense_sigma[k] : std::sqrt(2.0) * options_.pixel_sigma_px;
+    out.pistil_covariance_mm2 = CovarianceInLeft(stereo_, lf[k].centroid_px, disparity, options_.pixel_sigma_px,
+                                                 out.disparity_sigma_px, options_.baseline_sigma_mm);
+    out.depth_sigma_mm = std::sqrt(out.pistil_covariance_mm2(2, 2));
+    const Eigen::Vector3d axis = EllipseGrowthAxis(stereo_, out.pistil_px, out.centre_px, f.tilt_deg);
+    if (axis.allFinite()) {
+      out.growth_axis = axis;
+      out.axis_source = AxisSource::kEllipse;
+      out.tilt_deg = TiltDeg(out.pistil_mm, axis);
+      const Eigen::Vector3d ray_b = stereo_.rect_from_left().transpose() *
+                                    RectifiedRay(stereo_, stereo_.LeftToRectified(out.centre_px));
+      out.centre_mm = NearestOnAxis(out.pistil_mm, axis, ray_b);
+    }
+    result.flowers.push_back(out);
+    ++result.matched;
+  }
+  result.timings.locate_ms = stage.ElapsedMs();
+  result.timings.total_ms = total.ElapsedMs();
+  (void)size;
+  return result;
+}
+
+}  // namespace anthesis::vision

@@ -1,0 +1,152 @@
+// Flowers in 3D from two views (ALGORITHMS.md C3, C4, H2, H3), by both papers' methods:
+//   - two views of one camera moved by the gantry (paper C): flowers detected in the first
+//     view, dense census/SGM disparity in their ROIs of the rectified pair, a robust depth
+//     over the pistil region, back-projection of the pistil A; the 3D growth axis from a plane
+//     through the outer petal band (or, failing that, from the petal ellipse's tilt and the
+//     arrow A -> B);
+//   - a binocular head (paper H): flowers detected in both views, stamen centroids matched
+//     under the epipolar, uniqueness and disparity-gradient constraints, and triangulated.
+// Everything comes out in the reference (first / left) camera's frame: x right, y down,
+// z forward, mm. Flowers that cannot be located are reported with a reason, never guessed.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "calibration/base/expected.h"
+#include "vision/detector.h"
+#include "vision/disparity.h"
+#include "vision/region_depth.h"
+#include "vision/stereo_matching.h"
+#include "vision/stereo_rectification.h"
+
+namespace anthesis::vision {
+
+enum class LocateStatus {
+  kLocated,    // 3D position known
+  kUnmatched,  // binocular: no partner in the other view (or no feature point)
+  kAmbiguous,  // binocular: several equally consistent partners
+  kNoDepth,    // two-view: too few valid disparities at the pistil
+};
+const char* LocateStatusName(LocateStatus status);  // "located", "unmatched", "ambiguous", "no_depth"
+
+enum class AxisSource {
+  kNone,        // no growth axis
+  kPetalPlane,  // normal of a robust plane through the outer petal band (3D from disparity)
+  kEllipse,     // petal ellipse: tilt acos(b/a) towards the image arrow A -> B
+};
+const char* AxisSourceName(AxisSource source);  // "none", "petal_plane", "ellipse"
+
+struct LocatorOptions {
+  DetectorOptions detector;    // the 2D detector (its species decides what is looked for)
+  DisparityOptions disparity;  // two-view: the matcher run in the flower ROIs
+  double min_depth_mm = 120.0;  // working range: it sets the disparity search range
+  double max_depth_mm = 700.0;
+  RegionDepthOptions region_depth;   // the robust pistil depth
+  double pistil_radius_fraction = 0.25;  // pistil region: a disc of this share of the ellipse's
+                                         // semi-minor axis (kept within 3..15 px)
+  double petal_band_fraction = 0.35;  // outer band of the flower (share of its radius) for the
+                                      // petal plane
+  int boundary_px = 2;                // pixels along the outline left out (mixed disparities)
+  int min_plane_points = 40;          // fewer valid band pixels: fall back to the ellipse
+  double max_plane_rms_mm = 3.0;      // a rougher band is no plane: fall back to the ellipse
+  FeatureMatchOptions matching;       // binocular (its disparity range comes from the depths)
+  // Binocular, beyond paper H: dense disparity over each stamen region refines the depth of a
+  // centroid match (a stamen half hidden in one view moves its centroid) and, where the
+  // centroids found no partner, a stamen region whose disparity lands on a right-view stamen
+  // is matched to it.
+  bool refine_with_disparity = true;
+  double refine_window_px = 8.0;      // search +- this around a centroid match's disparity
+  double pixel_sigma_px = 0.7;        // 2D error of A / the stamen centroids, per axis
+  double baseline_sigma_mm = 0.05;    // error of the baseline (gantry repeatability, calibration)
+
+  Status Validate() const;
+};
+
+struct LocatedFlower {
+  int id = 0;                    // the detection's id in the reference view
+  LocateStatus status = LocateStatus::kNoDepth;
+  std::string reason;            // why not located
+  cv::Rect bbox;                 // reference view, px
+  Eigen::Vector2d pistil_px = Eigen::Vector2d::Zero();  // A (stamen centroid for binocular), px
+  Eigen::Vector2d centre_px = Eigen::Vector2d::Zero();  // B, ellipse centre, px
+  double score = 0.0;            // the detector's confidence
+  Eigen::Vector3d pistil_mm = Eigen::Vector3d::Constant(std::nan(""));  // A in the camera frame
+  Eigen::Vector3d centre_mm = Eigen::Vector3d::Constant(std::nan(""));  // B: on the axis, nearest to B's ray
+  Eigen::Vector3d growth_axis = Eigen::Vector3d::Constant(std::nan(""));  // unit, A -> B
+  AxisSource axis_source = AxisSource::kNone;
+  double tilt_deg = std::nan("");  // angle between the axis and the direction to the camera
+  Eigen::Matrix3d pistil_covariance_mm2 = Eigen::Matrix3d::Zero();
+  double depth_sigma_mm = std::nan("");     // 1-sigma of the pistil depth
+  double disparity_px = std::nan("");       // rectified disparity used
+  double disparity_sigma_px = std::nan("");
+  int disparity_pixels = 0;                 // two-view: valid disparities in the pistil region
+  int right_id = -1;                        // binocular: matched detection in the right view
+  bool dense_match = false;                 // binocular: the match or its depth came from dense disparity
+  double epipolar_error_px = std::nan("");  // binocular: y_l - y_r of the match
+};
+
+struct LocateTimings {
+  double detect_ms = 0.0;     // 2D detection (both views for binocular)
+  double rectify_ms = 0.0;    // rectification of the pair
+  double disparity_ms = 0.0;  // two-view: ROI disparity; binocular: matching
+  double locate_ms = 0.0;     // depths, planes, triangulation, axes
+  double total_ms = 0.0;
+  double StereoMs() const { return rectify_ms + disparity_ms + locate_ms; }  // all but detection
+};
+
+struct LocateResult {
+  std::vector<LocatedFlower> flowers;  // one per reference-view detection, by its id
+  int right_detections = 0;            // binocular: detections in the right view
+  int matched = 0;
+  cv::Mat rectified_disparity;         // two-view: CV_32FC1 ROI disparity (rectified, +inf elsewhere)
+  LocateTimings timings;
+};
+
+class FlowerLocator {
+ public:
+  static Expected<FlowerLocator> Create(const RectifiedStereo& stereo, const LocatorOptions& options);
+
+  // Paper C: first / second view of the moved camera (CV_8UC3 BGR, the cameras' size).
+  Expected<LocateResult> LocateTwoView(const cv::Mat& first, const cv::Mat& second);
+  // The same with the first view's detections already made.
+  Expected<LocateResult> LocateTwoView(const cv::Mat& first, const cv::Mat& second,
+                                       const DetectionResult& first_detections);
+
+  // Paper H: left / right views of the binocular head.
+  Expected<LocateResult> LocateBinocular(const cv::Mat& left, const cv::Mat& right);
+  Expected<LocateResult> LocateBinocular(const cv::Mat& left, const cv::Mat& right,
+                                         const DetectionResult& left_detections,
+                                         const DetectionResult& right_detections);
+
+  const RectifiedStereo& stereo() const { return stereo_; }
+  const LocatorOptions& options() const { return options_; }
+
+ private:
+  FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher);
+
+  RectifiedStereo stereo_;
+  LocatorOptions options_;
+  StereoMatcher matcher_;
+};
+
+// Growth axis from the petal ellipse (in the reference camera frame): tilted by
+// acos(b / a) from the direction to the camera, towards the image arrow A -> B. NaN when the
+// arrow is shorter than min_arrow_px and the tilt is not near 0.
+Eigen::Vector3d EllipseGrowthAxis(const RectifiedStereo& stereo, const Eigen::Vector2d& pistil_px,
+                                  const Eigen::Vector2d& centre_px, double tilt_deg, double min_arrow_px = 0.5);
+
+// Robust plane through 3D points (iteratively reweighted least squares): unit normal and RMS
+// distance of the inliers (mm). Errors: fewer than 3 points or a degenerate set.
+struct PlaneFit {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  double rms_mm = 0.0;
+  int inliers = 0;
+};
+Expected<PlaneFit> FitPlaneRobust(const std::vector<Eigen::Vector3d>& points);
+
+}  // namespace anthesis::vision
