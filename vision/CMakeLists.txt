@@ -24,7 +24,22 @@ set(VISION_2D_SOURCES
 
 # Depth and 3D (issue 3): census/SGM disparity, feature matching, triangulation, flower pose.
 set(VISION_STEREO_SOURCES
+  census.cc
+  disparity.cc
+  disparity_metrics.cc
+  disparity_visual.cc
+  flower_locator.cc
+  region_depth.cc
+  stereo_matching.cc
+  stereo_rectification.cc
+  triangulation.cc
+  internal/sgm.cc
+  internal/stereo_kernels.cc
 )
+# GCC 12's AVX-512 intrinsics (ours, and Eigen's in -O2 sanitizer builds) trip a false
+# -Wmaybe-uninitialized (GCC bug 105593, fixed in 13).
+set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc stereo_rectification.cc flower_locator.cc PROPERTIES
+  COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 
 anthesis_add_library(NAME vision
   SOURCES ${VISION_COMMON_SOURCES} ${VISION_2D_SOURCES} ${VISION_STEREO_SOURCES}

@@ -17,6 +17,9 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterDemoCommand(app);
 
   // Depth and 3D localisation (issue 3).
+  RegisterDisparityCommand(app);
+  RegisterBenchStereoCommand(*bench);
+  RegisterBenchLocateCommand(*bench);
 
   // Calibration (issue 4).
 

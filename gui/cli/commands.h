@@ -19,6 +19,9 @@ void RegisterBenchVisionCommand(CLI::App& bench);
 void RegisterDemoCommand(CLI::App& app);
 
 // Depth and 3D localisation (issue 3).
+void RegisterDisparityCommand(CLI::App& app);
+void RegisterBenchStereoCommand(CLI::App& bench);
+void RegisterBenchLocateCommand(CLI::App& bench);
 
 // Calibration (issue 4).
 

@@ -9,6 +9,7 @@ set(BENCH_VISION_2D_SOURCES
   vision_2d_bench.cc
 )
 set(BENCH_STEREO_SOURCES
+  stereo_bench.cc
 )
 set(BENCH_CALIBRATION_SOURCES
 )

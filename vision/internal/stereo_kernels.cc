@@ -1,0 +1,296 @@
+#include "vision/internal/stereo_kernels.h"
+
+#include <algorithm>
+#include <bit>
+#include <limits>
+
+#include <opencv2/core.hpp>
+
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+#include <immintrin.h>
+#endif
+
+namespace anthesis::vision::internal {
+
+void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
+                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs) {
+  for (int x = 0; x < width; ++x) {
+    uint8_t* __restrict c = costs + static_cast<size_t>(x) * stride;
+    const uint64_t l = left[x];
+    const uint64_t* __restrict r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
+    const int valid = std::min(x + 1, num_disparities);
+    for (int d = 0; d < valid; ++d) c[d] = static_cast<uint8_t>(std::popcount(l ^ r[d]));
+    for (int d = valid; d < num_disparities; ++d) c[d] = invalid_cost;
+  }
+}
+
+namespace {
+
+inline void Sort2(float& a, float& b) {
+  const float lo = std::min(a, b);
+  b = std::max(a, b);
+  a = lo;
+}
+
+// Median of nine (Devillard's 19 compare-exchanges), branch-free so it vectorises over x.
+inline float Median9(float p0, float p1, float p2, float p3, float p4, float p5, float p6, float p7, float p8) {
+  Sort2(p1, p2); Sort2(p4, p5); Sort2(p7, p8);
+  Sort2(p0, p1); Sort2(p3, p4); Sort2(p6, p7);
+  Sort2(p1, p2); Sort2(p4, p5); Sort2(p7, p8);
+  Sort2(p0, p3); Sort2(p5, p8); Sort2(p4, p7);
+  Sort2(p3, p6); Sort2(p1, p4); Sort2(p2, p5);
+  Sort2(p4, p7); Sort2(p4, p2); Sort2(p6, p4);
+  Sort2(p4, p2);
+  return p4;
+}
+
+}  // namespace
+
+void Median3x3(const cv::Mat& in, cv::Mat& out) {
+  cv::Mat padded;
+  cv::copyMakeBorder(in, padded, 1, 1, 1, 1, cv::BORDER_REPLICATE);
+  out.create(in.size(), CV_32FC1);
+  const int w = in.cols;
+  for (int y = 0; y < in.rows; ++y) {
+    const float* __restrict a = padded.ptr<float>(y);
+    const float* __restrict b = padded.ptr<float>(y + 1);
+    const float* __restrict c = padded.ptr<float>(y + 2);
+    float* __restrict o = out.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      o[x] = Median9(a[x], a[x + 1], a[x + 2], b[x], b[x + 1], b[x + 2], c[x], c[x + 1], c[x + 2]);
+    }
+  }
+}
+
+uint8_t* CostWindow::Slot(int k) const {
+  const int window = 2 * radius_ + 1;
+  const size_t row_size = static_cast<size_t>(left_->width) * stride_;
+  return ring_.data() + row_size * static_cast<size_t>(((k % window) + window) % window);
+}
+
+void CostWindow::Compute(int k) {
+  const int y = std::clamp(k, 0, left_->height - 1);
+  HammingCostRow(left_->Row(y), right_reversed_->data() + static_cast<size_t>(y) * left_->width, left_->width,
+                 n_, stride_, invalid_cost_, Slot(k));
+}
+
+void CostWindow::Start(const CensusImage& left, const std::vector<uint64_t>& right_reversed,
+                       int num_disparities, int radius, int y, int step) {
+  left_ = &left;
+  right_reversed_ = &right_reversed;
+  n_ = num_disparities;
+  stride_ = CostStride(num_disparities);
+  radius_ = radius;
+  y_ = y;
+  step_ = step;
+  invalid_cost_ = static_cast<uint8_t>(left.bit_count);
+  const size_t row_size = static_cast<size_t>(left.width) * stride_;
+  ring_.resize(row_size * (2 * radius + 1));
+  vertical_.assign(row_size, 0);
+  for (int k = y - radius; k <= y + radius; ++k) {
+    Compute(k);
+    const uint8_t* __restrict c = Slot(k);
+    uint16_t* __restrict v = vertical_.data();
+    for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] + c[i]);
+  }
+}
+
+void CostWindow::Advance() {
+  // The leaving row's slot is the one the entering row reuses.
+  const int leaving = y_ - step_ * radius_;
+  const int entering = y_ + step_ * (radius_ + 1);
+  const size_t row_size = static_cast<size_t>(left_->width) * stride_;
+  uint16_t* __restrict v = vertical_.data();
+  if (radius_ > 0) {
+    const uint8_t* __restrict out = Slot(leaving);
+    for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] - out[i]);
+  }
+  Compute(entering);
+  const uint8_t* __restrict in = Slot(entering);
+  if (radius_ > 0) {
+    for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] + in[i]);
+  } else {
+    for (size_t i = 0; i < row_size; ++i) v[i] = in[i];
+  }
+  y_ += step_;
+}
+
+namespace {
+
+// Offset of the cost minimum from d, in (-0.5, 0.5), from the costs at d-1, d, d+1.
+inline float SubpixelOffset(SubpixelFit fit, float c_minus, float c0, float c_plus) {
+  if (fit == SubpixelFit::kParabola) {
+    const float curvature = c_minus - 2.0f * c0 + c_plus;
+    if (curvature <= 0.0f) return 0.0f;
+    return std::clamp(0.5f * (c_minus - c_plus) / curvature, -0.5f, 0.5f);
+  }
+  if (fit == SubpixelFit::kEquiangular) {
+    const float slope = std::max(c_minus, c_plus) - c0;
+    if (slope <= 0.0f) return 0.0f;
+    return std::clamp(0.5f * (c_minus - c_plus) / slope, -0.5f, 0.5f);
+  }
+  return 0.0f;
+}
+
+}  // namespace
+
+void LeftWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint16_t* left_best) {
+  int x = 0;
+  // Left border: only d <= x has a right pixel.
+  for (; x < std::min(n - 1, width); ++x) {
+    const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+    int best = 0;
+    for (int d = 1; d <= x; ++d) {
+      if (a[d] < a[best]) best = d;
+    }
+    left_best[x] = static_cast<uint16_t>(best);
+  }
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  if (vectorised && stride % 32 == 0) {
+    const int blocks = stride / 32;
+    const int tail = n - 32 * (blocks - 1);  // real lanes in the last block, 1..32
+    const __mmask32 tail_mask = tail >= 32 ? 0xFFFFFFFFu : ((1u << tail) - 1u);
+    const __m512i never = _mm512_set1_epi16(-1);
+    for (; x < width; ++x) {
+      const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+      __m512i m = blocks == 1 ? _mm512_mask_loadu_epi16(never, tail_mask, a) : _mm512_loadu_si512(a);
+      for (int b = 1; b < blocks; ++b) {
+        const __m512i v = b == blocks - 1 ? _mm512_mask_loadu_epi16(never, tail_mask, a + 32 * b)
+                                          : _mm512_loadu_si512(a + 32 * b);
+        m = _mm512_min_epu16(m, v);
+      }
+      const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_castsi512_si256(_mm512_shuffle_i64x2(m, m, 0xEE)));
+      const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
+      const __m512i target = _mm512_set1_epi16(static_cast<int16_t>(_mm_cvtsi128_si32(q)));
+      int best = 0;
+      for (int b = 0; b < blocks; ++b) {
+        const __mmask32 hit = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(a + 32 * b), target) &
+                              (b == blocks - 1 ? tail_mask : 0xFFFFFFFFu);
+        if (hit != 0) {
+          best = 32 * b + __builtin_ctz(hit);
+          break;
+        }
+      }
+      left_best[x] = static_cast<uint16_t>(best);
+    }
+  }
+#else
+  (void)vectorised;
+#endif
+  for (; x < width; ++x) {
+    const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
+    uint32_t best = std::numeric_limits<uint32_t>::max();
+    for (int d = 0; d < n; ++d) best = std::min(best, (static_cast<uint32_t>(a[d]) << kDisparityBits) | d);
+    left_best[x] = static_cast<uint16_t>(best & (kMaxDisparities - 1));
+  }
+}
+
+void RightWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint32_t* right_best) {
+  // Right pixel x - d sees left pixel x at disparity d. Consecutive left pixels update windows
+  // of right_best shifted by one entry, which would stall every load on the previous store;
+  // visiting x in steps of 16 shifts the windows by whole 16-entry blocks instead, so each
+  // load meets a store of exactly its own block.
+  const int first = std::max(n - 1, 0);  // from here on, every d has a right pixel
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  if (vectorised && stride % 32 == 0) {
+    const int quads = (n + 15) / 16;
+    const int tail = n - 16 * (quads - 1);
+    const __mmask16 tail_mask = tail >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << tail) - 1u);
+    const __m512i lanes = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+    for (int phase = 0; phase < 16; ++phase) {
+      for (int x = first + ((phase - first) % 16 + 16) % 16; x < width; x += 16) {
+        const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+        uint32_t* rb = right_best + (width - 1 - x);  // rb[d] = right pixel x - d
+        for (int q = 0; q < quads; ++q) {
+          const __mmask16 mask = q == quads - 1 ? tail_mask : static_cast<__mmask16>(0xFFFF);
+          const __m512i cost = _mm512_cvtepu16_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + 16 * q)));
+          const __m512i packed = _mm512_or_si512(_mm512_slli_epi32(cost, kDisparityBits),
+                                                 _mm512_add_epi32(lanes, _mm512_set1_epi32(16 * q)));
+          const __m512i old = _mm512_loadu_si512(rb + 16 * q);
+          _mm512_mask_storeu_epi32(rb + 16 * q, mask, _mm512_min_epu32(old, packed));
+        }
+      }
+    }
+  } else
+#else
+  (void)vectorised;
+#endif
+  {
+    for (int phase = 0; phase < 16; ++phase) {
+      for (int x = first + ((phase - first) % 16 + 16) % 16; x < width; x += 16) {
+        const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
+        uint32_t* __restrict rb = right_best + (width - 1 - x);
+        for (int d = 0; d < n; ++d) {
+          rb[d] = std::min(rb[d], (static_cast<uint32_t>(a[d]) << kDisparityBits) | static_cast<uint32_t>(d));
+        }
+      }
+    }
+  }
+  // Left border (x < n - 1): only d <= x has a right pixel.
+  for (int x = 0; x < std::min(first, width); ++x) {
+    const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+    for (int d = 0; d <= x; ++d) {
+      uint32_t& r = right_best[width - 1 - x + d];
+      r = std::min(r, (static_cast<uint32_t>(a[d]) << kDisparityBits) | static_cast<uint32_t>(d));
+    }
+  }
+}
+
+void SelectDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
+                        WinnerScratch& scratch, float* disparity_row, const uint16_t* local_vertical,
+                        int local_radius) {
+  const int n = options.num_disparities;
+  constexpr uint32_t kNever = std::numeric_limits<uint32_t>::max();
+  const float kInvalid = std::numeric_limits<float>::infinity();
+  const bool lr = options.left_right_check;
+  scratch.left_best.resize(static_cast<size_t>(width));
+  LeftWinners(agg, width, stride, n, true, scratch.left_best.data());
+  if (lr) {
+    // One entry per right pixel in reversed order (index width - 1 - x_right), plus `stride`
+    // spare entries that absorb the impossible d > x of the left border.
+    scratch.right_best.assign(static_cast<size_t>(width + stride), kNever);
+    RightWinners(agg, width, stride, n, true, scratch.right_best.data());
+  }
+
+  for (int x = 0; x < width; ++x) {
+    const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
+    const int d0 = scratch.left_best[x];
+    const int valid = std::min(x + 1, n);
+    float disparity = static_cast<float>(d0);
+    if (options.uniqueness_ratio > 0.0) {
+      uint32_t second = kNever;
+      for (int d = 0; d < valid; ++d) {
+        if (d < d0 - 1 || d > d0 + 1) second = std::min<uint32_t>(second, a[d]);
+      }
+      if (second != kNever && a[d0] > (1.0 - options.uniqueness_ratio) * static_cast<double>(second)) {
+        disparity = kInvalid;
+      }
+    }
+    if (options.subpixel != SubpixelFit::kNone && d0 > 0 && d0 + 1 < valid && std::isfinite(disparity)) {
+      if (local_vertical == nullptr) {
+        disparity += SubpixelOffset(options.subpixel, a[d0 - 1], a[d0], a[d0 + 1]);
+      } else {
+        float c[3] = {0.0f, 0.0f, 0.0f};
+        for (int i = -local_radius; i <= local_radius; ++i) {
+          const uint16_t* v = local_vertical + static_cast<size_t>(std::clamp(x + i, 0, width - 1)) * stride;
+          c[0] += v[d0 - 1];
+          c[1] += v[d0];
+          c[2] += v[d0 + 1];
+        }
+        disparity += SubpixelOffset(options.subpixel, c[0], c[1], c[2]);
+      }
+    }
+    disparity_row[x] = disparity;
+  }
+
+  if (lr) {
+    const uint32_t* right_best = scratch.right_best.data();
+    for (int x = 0; x < width; ++x) {
+      const int d0 = scratch.left_best[x];
+      const int dr = static_cast<int>(right_best[width - 1 - (x - d0)] & (kMaxDisparities - 1));
+      if (std::abs(dr - d0) > options.left_right_tolerance) disparity_row[x] = kInvalid;
+    }
+  }
+}
+
+}  // namespace anthesis::vision::internal
