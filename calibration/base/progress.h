@@ -25,6 +25,17 @@ class Progress {
     return cancel_flag_ != nullptr && cancel_flag_->load(std::memory_order_relaxed);
   }
 
+  // The same progress seen by one stage of the work: the stage's fractions [0, 1] map into
+  // [from, to] of this one, and cancellation is shared.
+  Progress Sub(double from, double to) const {
+    Callback parent = callback_;
+    return Progress(
+        [parent, from, to](double fraction, std::string_view stage) {
+          if (parent) parent(from + (to - from) * fraction, stage);
+        },
+        cancel_flag_);
+  }
+
  private:
   Callback callback_;
   const std::atomic<bool>* cancel_flag_ = nullptr;
