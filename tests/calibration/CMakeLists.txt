@@ -7,3 +7,8 @@ anthesis_add_test(NAME calibration_base_tests
   DEPS anthesis::calibration)
 
 # Calibration engine (issue 4): executable calibration_engine_tests.
+anthesis_add_test(NAME calibration_engine_tests
+  SOURCES
+    chessboard_test.cc
+    mono_calibration_test.cc
+  DEPS anthesis::calibration)
