@@ -6,6 +6,7 @@
 #include <ctime>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include <opencv2/calib3d.hpp>
 #include <yaml-cpp/yaml.h>
@@ -27,15 +28,25 @@ Expected<CalibrationFileFormat> ParseCalibrationFileFormat(const std::string& na
 namespace {
 
 Error ParseError(const fs::path& path, const std::string& what) {
-  return MakeError(ErrorCode::kParseError, "'" + path.string() + "': " + what);
+  // Appended piecewise: "literal" + std::string&& trips GCC 12's -Wrestrict (bug 105651).
+  std::string message = "'";
+  message.append(path.string()).append("': ").append(what);
+  return MakeError(ErrorCode::kParseError, message);
 }
 
 // OpenCV exception text is several lines; keep the part that says what went wrong.
 std::string FirstLine(const std::string& text) {
-  std::string line = text.substr(0, text.find('\n'));
-  const size_t error = line.find(") ");
-  if (line.rfind("OpenCV(", 0) == 0 && error != std::string::npos) line = line.substr(error + 2);
-  return line;
+  std::string_view line(text);
+  line = line.substr(0, line.find('\n'));
+  // "OpenCV(4.6.0) file.cpp:692: error: (-5:Bad argument) What went wrong in function 'open'"
+  const size_t error = line.find("error: (");
+  if (error != std::string_view::npos) {
+    const size_t close = line.find(") ", error);
+    if (close != std::string_view::npos) line.remove_prefix(close + 2);
+  }
+  const size_t in_function = line.find(" in function ");
+  if (in_function != std::string_view::npos) line = line.substr(0, in_function);
+  return std::string(line);
 }
 
 bool AllFinite(const std::vector<double>& values) {
@@ -215,10 +226,14 @@ Expected<std::optional<LensModel>> CvLens(const CvReader& in) {
   return std::optional<LensModel>();
 }
 
-Expected<CalibrationFile> ReadOpenCv(const fs::path& path) {
+// `text`, when given, is the file's YAML content to read instead of the file (OpenCV needs a
+// %YAML:1.0 header that hand-written files often lack).
+Expected<CalibrationFile> ReadOpenCv(const fs::path& path, const std::string* text = nullptr) {
   cv::FileStorage storage;
   try {
-    if (!storage.open(path.string(), cv::FileStorage::READ)) return ParseError(path, "not a readable OpenCV FileStorage file");
+    const bool opened = text ? storage.open(*text, cv::FileStorage::READ | cv::FileStorage::MEMORY)
+                             : storage.open(path.string(), cv::FileStorage::READ);
+    if (!opened) return ParseError(path, "not a readable OpenCV FileStorage file");
   } catch (const cv::Exception& e) {
     return ParseError(path, "not a valid OpenCV FileStorage file: " + FirstLine(e.what()));
   }
@@ -518,7 +533,12 @@ Expected<CalibrationFile> LoadCalibrationFile(const fs::path& path) {
     if (k && k.IsMap() && !k["dt"]) {
       file = ReadRos(root, path);
     } else {
-      file = ReadOpenCv(path);  // OpenCV layout without the %YAML:1.0 header
+      // OpenCV layout without the %YAML:1.0 header.
+      std::ifstream in(path);
+      std::stringstream text;
+      text << "%YAML:1.0\n---\n" << in.rdbuf();
+      const std::string content = text.str();
+      file = ReadOpenCv(path, &content);
     }
   }
   if (!file.ok()) return file;
@@ -627,6 +647,10 @@ Status SaveOpenCvFile(const fs::path& path, const CalibrationFile& file) {
   int format = cv::FileStorage::FORMAT_YAML;
   if (ext == ".xml") format = cv::FileStorage::FORMAT_XML;
   if (ext == ".json") format = cv::FileStorage::FORMAT_JSON;
+  std::error_code ec;
+  if (path.has_parent_path() && !fs::is_directory(path.parent_path(), ec)) {
+    return MakeError(ErrorCode::kIoError, "cannot write '" + path.string() + "': no such directory");
+  }
   const fs::path tmp = path.string() + ".tmp";
   try {
     cv::FileStorage out(tmp.string(), cv::FileStorage::WRITE | format);
@@ -662,7 +686,6 @@ Status SaveOpenCvFile(const fs::path& path, const CalibrationFile& file) {
     if (std::isfinite(file.rms_px)) out << "avg_reprojection_error" << file.rms_px;
     out.release();
   } catch (const cv::Exception& e) {
-    std::error_code ec;
     fs::remove(tmp, ec);
     return MakeError(ErrorCode::kIoError, "cannot write '" + path.string() + "': " + FirstLine(e.what()));
   }

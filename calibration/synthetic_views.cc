@@ -150,6 +150,38 @@ std::vector<BoardObservation> ResampleNoise(const std::vector<SyntheticView>& vi
   return out;
 }
 
+Expected<std::vector<StereoPair>> MakeSyntheticStereoPairs(const CameraModel& left, const CameraModel& right,
+                                                           const Rigid3& right_from_left, const ChessboardSpec& board,
+                                                           const SyntheticViewOptions& options) {
+  ANTHESIS_RETURN_IF_ERROR(right.Validate());
+  auto views = MakeSyntheticViews(left, board, options);
+  if (!views.ok()) return views.error();
+  std::mt19937_64 rng(options.seed + 1000003);
+  std::normal_distribution<double> noise(0.0, options.corner_noise_px > 0 ? options.corner_noise_px : 1.0);
+  const std::vector<Eigen::Vector3d> points = board.BoardPoints();
+  std::vector<StereoPair> pairs;
+  for (size_t i = 0; i < views->size(); ++i) {
+    const SyntheticView& v = (*views)[i];
+    StereoPair pair;
+    pair.name = "pair " + std::to_string(i + 1);
+    pair.left = v.observation;
+    BoardObservation obs;
+    obs.name = pair.name + " right";
+    obs.image_size = cv::Size(right.width, right.height);
+    obs.board_points = points;
+    bool inside = true;
+    for (const Eigen::Vector3d& p : points) {
+      Eigen::Vector2d px = right.Project(right_from_left * (v.camera_from_board * p));
+      inside = inside && px.allFinite() && right.InImage(px, 2.0);
+      if (options.corner_noise_px > 0) px += Eigen::Vector2d(noise(rng), noise(rng));
+      obs.corners_px.push_back(px);
+    }
+    if (inside) pair.right = std::move(obs);
+    pairs.push_back(std::move(pair));
+  }
+  return pairs;
+}
+
 Expected<cv::Mat> RenderBoardImage(const CameraModel& camera, const ChessboardSpec& board,
                                    const Rigid3& camera_from_board, const BoardRenderOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(camera.Validate());

@@ -15,6 +15,7 @@
 #include "calibration/camera_model.h"
 #include "calibration/chessboard.h"
 #include "calibration/rigid3.h"
+#include "calibration/stereo_calibration.h"
 
 namespace anthesis::calibration {
 
@@ -47,6 +48,13 @@ Expected<std::vector<SyntheticView>> MakeSyntheticViews(const CameraModel& camer
 // Same poses with fresh noise (repeated trials of one scene).
 std::vector<BoardObservation> ResampleNoise(const std::vector<SyntheticView>& views, double noise_px,
                                             uint64_t seed);
+
+// Stereo pairs of one rig: the left views as MakeSyntheticViews places them, the right ones
+// seen through right_from_left (a pair's right view is left out when a corner falls outside
+// the right image). Same noise model on both.
+Expected<std::vector<StereoPair>> MakeSyntheticStereoPairs(const CameraModel& left, const CameraModel& right,
+                                                           const Rigid3& right_from_left, const ChessboardSpec& board,
+                                                           const SyntheticViewOptions& options);
 
 struct BoardRenderOptions {
   int supersampling = 3;          // samples per pixel axis

@@ -9,6 +9,12 @@ anthesis_add_test(NAME calibration_base_tests
 # Calibration engine (issue 4): executable calibration_engine_tests.
 anthesis_add_test(NAME calibration_engine_tests
   SOURCES
+    calibration_report_test.cc
+    calibration_session_test.cc
+    camera_file_test.cc
     chessboard_test.cc
     mono_calibration_test.cc
-  DEPS anthesis::calibration)
+    real_chessboard_test.cc
+    stereo_calibration_test.cc
+    view_quality_test.cc
+  DEPS anthesis::calibration opencv_imgcodecs)
