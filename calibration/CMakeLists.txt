@@ -18,6 +18,7 @@ set(CALIBRATION_ENGINE_SOURCES
   internal/mono_bundle.cc
   mono_calibration.cc
   opencv_baseline.cc
+  report_image.cc
   stereo_calibration.cc
   synthetic_views.cc
   view_quality.cc

@@ -17,6 +17,10 @@ set(CLI_STEREO_SOURCES
 
 # Calibration (issue 4).
 set(CLI_CALIBRATION_SOURCES
+  cli/bench_calibration_command.cc
+  cli/calib_command.cc
+  cli/calibrate_command.cc
+  cli/calibration_json.cc
 )
 
 # Rig: gantry, arm, emulators (issue 5).

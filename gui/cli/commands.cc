@@ -13,6 +13,12 @@ void RegisterAllCommands(CLI::App& app) {
   // Depth and 3D localisation (issue 3).
 
   // Calibration (issue 4).
+  RegisterCalibrateCommand(app);
+  auto* calib = app.add_subcommand("calib", "Camera calibration files: show, convert (OpenCV and ROS)");
+  calib->require_subcommand(1);
+  RegisterCalibShowCommand(*calib);
+  RegisterCalibConvertCommand(*calib);
+  RegisterBenchCalibrationCommand(*bench);
 
   // Rig: gantry, arm, emulators (issue 5).
 

@@ -15,6 +15,10 @@ void RegisterVersionCommand(CLI::App& app);
 // Depth and 3D localisation (issue 3).
 
 // Calibration (issue 4).
+void RegisterCalibrateCommand(CLI::App& app);
+void RegisterCalibShowCommand(CLI::App& calib);
+void RegisterCalibConvertCommand(CLI::App& calib);
+void RegisterBenchCalibrationCommand(CLI::App& bench);
 
 // Rig: gantry, arm, emulators (issue 5).
 
