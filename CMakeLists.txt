@@ -47,6 +47,12 @@ option(ANTHESIS_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 if(ANTHESIS_NATIVE)
   target_compile_options(anthesis_build_flags INTERFACE -march=native)
 endif()
+# Ceres (a static library here) and the other system libraries are built for generic x86-64,
+# so their inlined Eigen code assumes 16-byte alignment. With -march=native (AVX-512) our
+# Eigen would align to 64 and use its own aligned malloc; the linker then mixes the two
+# inline versions (libceres.a carries weak copies) and memory allocated one way is freed the other.
+# One Eigen alignment everywhere avoids it; the vector code still uses the wide registers.
+target_compile_definitions(anthesis_build_flags INTERFACE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
 
 find_package(Threads REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
