@@ -19,6 +19,7 @@ set(CALIBRATION_ENGINE_SOURCES
   mono_calibration.cc
   opencv_baseline.cc
   report_image.cc
+  rig_calibration.cc
   stereo_calibration.cc
   synthetic_views.cc
   view_quality.cc

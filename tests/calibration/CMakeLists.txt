@@ -15,6 +15,7 @@ anthesis_add_test(NAME calibration_engine_tests
     chessboard_test.cc
     mono_calibration_test.cc
     real_chessboard_test.cc
+    rig_calibration_test.cc
     stereo_calibration_test.cc
     view_quality_test.cc
   DEPS anthesis::calibration opencv_imgcodecs)
