@@ -140,6 +140,20 @@ void Run(const CalibrateArgs& args) {
   DetectedSet right;
   if (stereo) right = Detect(args.right, board, "right", &bar, static_cast<int>(args.images.size()), total_images * 3, &size);
 
+  const auto enough = [&](const DetectedSet& set, const char* which) {
+    if (set.views.size() >= 3) return;
+    std::string reasons;
+    for (size_t i = 0; i < std::min<size_t>(2, set.rejected.size()); ++i) {
+      reasons += (i ? "; " : " (") + fs::path(set.rejected[i]["name"].get<std::string>()).filename().string() + ": " +
+                 set.rejected[i]["reason"].get<std::string>();
+    }
+    if (!reasons.empty()) reasons += set.rejected.size() > 2 ? "; ...)" : ")";
+    Fail(kCommand, MakeError(ErrorCode::kFailedPrecondition,
+                             "only " + std::to_string(set.views.size()) + " of " + std::to_string(set.by_image.size()) + " " +
+                                 which + "images show a usable " + args.board + " board; calibration needs at least 3" + reasons));
+  };
+  enough(left, stereo ? "left " : "");
+  if (stereo) enough(right, "right ");
   const Progress progress([&bar](double f, std::string_view stage) { bar.Update(1.0 / 3.0 + f * 2.0 / 3.0, std::string(stage)); },
                           nullptr);
   cal::CalibrationReport report;

@@ -65,7 +65,7 @@ class CalibrationCli : public ::testing::Test {
     for (int i = 0; i < 12; ++i) {
       char name[32];
       std::snprintf(name, sizeof name, "%s%02d.png", prefix.c_str(), i);
-      list += " " + (*dir_ / name).string();
+      list.append(" ").append((*dir_ / name).string());  // not " " + string&&: GCC 12 -Wrestrict bug
     }
     return list;
   }
@@ -187,7 +187,8 @@ TEST_F(CalibrationCli, TooFewBoardsIsAFailedJob) {
   const fs::path scratch = Out("few");
   const fs::path blank = scratch / "blank.png";
   cv::imwrite(blank.string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(120)));
-  const std::string images = " " + blank.string() + " " + blank.string() + " " + blank.string();
+  std::string images;
+  for (int i = 0; i < 3; ++i) images.append(" ").append(blank.string());
   const auto result = Anthesis("calibrate --board 9x6 --square-mm 25" + images + " --out " + (scratch / "z.yaml").string());
   EXPECT_EQ(result.exit_code, 1) << result.output;
   EXPECT_NE(result.output.find("at least 3"), std::string::npos) << result.output;
@@ -201,9 +202,9 @@ TEST(CalibrationCliReal, RealStereoViews) {
   for (int i = 1; i <= 14; ++i) {
     char name[32];
     std::snprintf(name, sizeof name, "left%02d.jpg", i);
-    left += " " + (data / name).string();
+    left.append(" ").append((data / name).string());
     std::snprintf(name, sizeof name, "right%02d.jpg", i);
-    right += " " + (data / name).string();
+    right.append(" ").append((data / name).string());
   }
   const auto result = RunCommand(AnthesisBinary().string() + " calibrate --board 9x6 --square-mm 1" + left + " --right" + right +
                                      " --out " + (out / "rig.yaml").string() + " --json " + (out / "rig.json").string(),
