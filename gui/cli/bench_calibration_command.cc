@@ -25,6 +25,8 @@
 #include "calibration/synthetic_views.h"
 #include "gui/cli/cli_common.h"
 #include "gui/cli/commands.h"
+#include "robot/sim/chessboard_scene.h"
+#include "robot/sim/renderer.h"
 
 namespace anthesis::cli {
 
@@ -359,6 +361,57 @@ json BenchRendered(int scenes, ProgressBar* bar) {
   return out;
 }
 
+// The scene renderer's chessboard views (robot/sim: ray-cast board in a lab with sensor
+// noise), 20 views per scene, calibrated from the detected corners.
+json BenchSimRendered(int scenes, ProgressBar* bar) {
+  namespace sim = anthesis::robot::sim;
+  const cal::CameraModel truth = cal::CameraModel::PaperC();
+  auto renderer = sim::SceneRenderer::Create(truth);
+  if (!renderer.ok()) return {{"error", renderer.error().message}};
+  Errors errors;
+  std::vector<double> corner_errors;
+  std::vector<double> render_ms;
+  int rendered = 0;
+  int found = 0;
+  for (int s = 0; s < scenes; ++s) {
+    sim::ChessboardSceneOptions scene;
+    auto world = sim::MakeChessboardWorld(scene, 900 + static_cast<uint64_t>(s));
+    if (!world.ok()) return {{"error", world.error().message}};
+    const cal::ChessboardSpec board{scene.inner_cols, scene.inner_rows, scene.square_mm};
+    std::vector<cal::BoardObservation> detected;
+    for (int v = 0; v < 20; ++v) {
+      bar->Update((s * 20.0 + v) / (20.0 * scenes), "scene renderer views");
+      auto pose = sim::SampleChessboardCameraPose(truth, *world->chessboard, {}, 1000 * s + v);
+      if (!pose.ok()) continue;
+      const Stopwatch timer;
+      auto view = renderer->Render(*world, *pose);
+      render_ms.push_back(timer.ElapsedMs());
+      if (!view.ok() || !view->truth.chessboard) continue;
+      ++rendered;
+      auto d = cal::DetectChessboard(view->image, board);
+      if (!d.ok() || !d->found) continue;
+      ++found;
+      const std::vector<Eigen::Vector2d>& truth_corners = view->truth.chessboard->corners_px;
+      for (size_t c = 0; c < d->corners.size() && c < truth_corners.size(); ++c) {
+        corner_errors.push_back((Eigen::Vector2d(d->corners[c].x, d->corners[c].y) - truth_corners[c]).norm());
+      }
+      detected.push_back(cal::BoardObservation::FromCorners("sim " + std::to_string(v + 1), view->image.size(), d->corners, board));
+    }
+    auto c = cal::CalibrateMono(detected);
+    if (c.ok()) Record(*c, truth, &errors);
+  }
+  double sum_sq = 0.0;
+  for (double e : corner_errors) sum_sq += e * e;
+  json out = Floors(errors);
+  out["renderer"] = "robot/sim SceneRenderer (sim-renderer-v1), MakeChessboardWorld + SampleChessboardCameraPose";
+  out["views_rendered"] = rendered;
+  out["views_detected"] = found;
+  out["render_ms"] = Stats(render_ms);
+  out["corner_error_rms_px"] = corner_errors.empty() ? json(nullptr) : json(std::sqrt(sum_sq / corner_errors.size()));
+  out["corner_error_px"] = Stats(corner_errors);
+  return out;
+}
+
 // ---- Speed ------------------------------------------------------------------------------------
 
 json BenchSpeed(ProgressBar* bar) {
@@ -423,6 +476,7 @@ void Run(const std::string& data, const std::string& json_path, int trials, int 
   }
   out["synthetic"] = BenchSynthetic(trials, &bar);
   out["rendered"] = BenchRendered(scenes, &bar);
+  out["scene_renderer"] = BenchSimRendered(scenes, &bar);
   out["speed"] = BenchSpeed(&bar);
   bar.Finish();
   if (!json_path.empty()) OrFail(kCommand, WriteJsonFile(json_path, out));

@@ -10,6 +10,7 @@ set(BENCH_VISION_2D_SOURCES
 set(BENCH_STEREO_SOURCES
 )
 set(BENCH_CALIBRATION_SOURCES
+  calibration_bench.cc
 )
 set(BENCH_ROBOT_SOURCES
   sim_render_bench.cc

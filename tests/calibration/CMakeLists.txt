@@ -16,6 +16,7 @@ anthesis_add_test(NAME calibration_engine_tests
     mono_calibration_test.cc
     real_chessboard_test.cc
     rig_calibration_test.cc
+    sim_rendered_calibration_test.cc
     stereo_calibration_test.cc
     view_quality_test.cc
-  DEPS anthesis::calibration opencv_imgcodecs)
+  DEPS anthesis::calibration anthesis::robot opencv_imgcodecs)
