@@ -214,7 +214,7 @@ Expected<InitialEstimate> OpenCvEstimate(const std::vector<BoardObservation>& vi
       cv::Vec4d df;
       const int flags = cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW;
       estimate.rms = cv::fisheye::calibrate(object_points, image_points, size, kf, df, rvecs, tvecs, flags,
-                                            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-10));
+                                            cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 20, 1e-6));
       k = cv::Mat(kf);
       d = cv::Mat(df).t();
       estimate.method = "cv::fisheye::calibrate";
@@ -242,7 +242,11 @@ Expected<InitialEstimate> OpenCvEstimate(const std::vector<BoardObservation>& vi
     try {
       // The rational model starts from the 5-term fit with k4 = k5 = k6 = 0: OpenCV's own
       // rational fit drifts along the model's near-degenerate directions (k1 ~ k4 ...).
-      estimate.rms = cv::calibrateCamera(object_points, image_points, size, k, d, rvecs, tvecs, 0);
+      // A start for the bundle adjustment, not the answer: OpenCV's own Levenberg-Marquardt is
+      // most of the solve's time, and the Ceres solve converges to the same optimum from a
+      // partly converged start.
+      estimate.rms = cv::calibrateCamera(object_points, image_points, size, k, d, rvecs, tvecs, 0,
+                                         cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 10, 1e-6));
     } catch (const cv::Exception& e) {
       return MakeError(ErrorCode::kFailedPrecondition,
                        std::string("no initial estimate from these views: ") + e.what());

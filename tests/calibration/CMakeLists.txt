@@ -11,6 +11,7 @@ anthesis_add_test(NAME calibration_engine_tests
   SOURCES
     calibration_report_test.cc
     calibration_session_test.cc
+    calibration_statistics_test.cc
     camera_file_test.cc
     chessboard_test.cc
     mono_calibration_test.cc
@@ -20,3 +21,11 @@ anthesis_add_test(NAME calibration_engine_tests
     stereo_calibration_test.cc
     view_quality_test.cc
   DEPS anthesis::calibration anthesis::robot opencv_imgcodecs)
+
+# Long statistical sweeps (label slow: `scripts/setup.sh test --all`).
+anthesis_add_test(NAME calibration_engine_slow_tests
+  SOURCES
+    calibration_statistics_slow_test.cc
+  DEPS anthesis::calibration
+  LABELS slow
+  TIMEOUT 1800)
