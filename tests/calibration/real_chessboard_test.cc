@@ -21,7 +21,7 @@ struct Side {
   std::vector<std::optional<BoardObservation>> by_index;
 };
 
-Side Load(const std::filesystem::path& dir, const char* side) {
+Side Load(const std::filesystem::path& dir, const char* side, bool with_plain_opencv) {
   Side out;
   for (int i = 1; i <= 14; ++i) {
     char name[32];
@@ -29,12 +29,20 @@ Side Load(const std::filesystem::path& dir, const char* side) {
     const cv::Mat image = cv::imread((dir / name).string(), cv::IMREAD_GRAYSCALE);
     EXPECT_FALSE(image.empty()) << name;
     auto ours = DetectChessboard(image, kBoard);
-    auto plain = PlainOpenCvDetect(image, kBoard);
-    EXPECT_TRUE(ours.ok() && plain.ok());
+    if (!ours.ok()) {
+      ADD_FAILURE() << name << ": " << ours.error().message;
+      return out;
+    }
     out.by_index.emplace_back();
     if (ours->found) {
       out.ours.push_back(BoardObservation::FromCorners(name, image.size(), ours->corners, kBoard));
       out.by_index.back() = out.ours.back();
+    }
+    if (!with_plain_opencv) continue;
+    auto plain = PlainOpenCvDetect(image, kBoard);  // the classic detector: slow on some views
+    if (!plain.ok()) {
+      ADD_FAILURE() << name << ": " << plain.error().message;
+      return out;
     }
     if (ours->found && plain->found) {
       out.ours_common.push_back(out.ours.back());
@@ -47,7 +55,7 @@ Side Load(const std::filesystem::path& dir, const char* side) {
 TEST(RealChessboard, MonoBeatsPlainOpenCvOnTheSameViews) {
   ANTHESIS_REQUIRE_DATA(dir, "chessboard-stereo");
   for (const char* side : {"left", "right"}) {
-    const Side data = Load(dir, side);
+    const Side data = Load(dir, side, true);
     EXPECT_EQ(data.ours.size(), 14u) << side << ": our detector finds every view";
     ASSERT_GE(data.ours_common.size(), 12u) << side;
     auto plain = PlainOpenCvCalibration(data.plain_common, LensModel::kPinhole5, 5);
@@ -66,8 +74,8 @@ TEST(RealChessboard, MonoBeatsPlainOpenCvOnTheSameViews) {
 
 TEST(RealChessboard, StereoEpipolarErrorAfterRectification) {
   ANTHESIS_REQUIRE_DATA(dir, "chessboard-stereo");
-  const Side left = Load(dir, "left");
-  const Side right = Load(dir, "right");
+  const Side left = Load(dir, "left", false);
+  const Side right = Load(dir, "right", false);
   std::vector<StereoPair> pairs;
   for (size_t i = 0; i < 14; ++i) pairs.push_back({"pair " + std::to_string(i + 1), left.by_index[i], right.by_index[i]});
   auto stereo = CalibrateStereo(pairs);
