@@ -22,6 +22,12 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterBenchLocateCommand(*bench);
 
   // Calibration (issue 4).
+  RegisterCalibrateCommand(app);
+  auto* calib = app.add_subcommand("calib", "Camera calibration files: show, convert (OpenCV and ROS)");
+  calib->require_subcommand(1);
+  RegisterCalibShowCommand(*calib);
+  RegisterCalibConvertCommand(*calib);
+  RegisterBenchCalibrationCommand(*bench);
 
   // Rig: gantry, arm, emulators (issue 5).
   RegisterGantryCommand(app);

@@ -24,6 +24,10 @@ void RegisterBenchStereoCommand(CLI::App& bench);
 void RegisterBenchLocateCommand(CLI::App& bench);
 
 // Calibration (issue 4).
+void RegisterCalibrateCommand(CLI::App& app);
+void RegisterCalibShowCommand(CLI::App& calib);
+void RegisterCalibConvertCommand(CLI::App& calib);
+void RegisterBenchCalibrationCommand(CLI::App& bench);
 
 // Rig: gantry, arm, emulators (issue 5).
 void RegisterGantryCommand(CLI::App& app);

@@ -12,6 +12,7 @@ set(BENCH_STEREO_SOURCES
   stereo_bench.cc
 )
 set(BENCH_CALIBRATION_SOURCES
+  calibration_bench.cc
 )
 set(BENCH_ROBOT_SOURCES
   sim_render_bench.cc

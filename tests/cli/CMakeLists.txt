@@ -12,6 +12,7 @@ set(CLI_TEST_STEREO_SOURCES
   stereo_cli_test.cc
 )
 set(CLI_TEST_CALIBRATION_SOURCES
+  calibration_cli_test.cc
 )
 set(CLI_TEST_RIG_SOURCES
   rig_cli_test.cc
