@@ -2,6 +2,7 @@
 // station GUI.
 #include <malloc.h>
 
+// station GUI (gui/station.h). Subcommands never open a window or initialise GLFW.
 #include <exception>
 #include <iostream>
 
@@ -9,6 +10,9 @@
 
 #include "gui/cli/cli_common.h"
 #include "gui/cli/commands.h"
+#ifdef ANTHESIS_HAVE_GUI
+#include "gui/station.h"
+#endif
 
 int main(int argc, char** argv) {
   // Frame-sized buffers (0.3-1.2 MB) are allocated and freed on every frame. By default glibc
@@ -17,7 +21,14 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);  // glibc's maximum on 64-bit
   mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
   CLI::App app{"Anthesis: operator and calibration station for flower robots", "anthesis"};
+  CLI::App app{"Anthesis: operator and calibration station for flower robots.\n"
+               "Without a subcommand it opens the station (on the simulated rig unless --rig is given).",
+               "anthesis"};
   app.require_subcommand(0, 1);
+#ifdef ANTHESIS_HAVE_GUI
+  anthesis::gui::StationOptions station;
+  anthesis::gui::AddStationOptions(app, station);
+#endif
   anthesis::cli::RegisterAllCommands(app);
   try {
     app.parse(argc, argv);
@@ -31,8 +42,26 @@ int main(int argc, char** argv) {
     std::cerr << "anthesis: internal error: " << e.what() << std::endl;
     return anthesis::cli::kExitFailure;
   }
-  if (app.get_subcommands().empty()) {
-    std::cout << app.help() << std::flush;
+  if (!app.get_subcommands().empty()) {
+#ifdef ANTHESIS_HAVE_GUI
+    if (anthesis::gui::AnyStationOption(app)) {
+      std::cerr << "anthesis: error: station options (--offscreen, --script, ...) apply only without a subcommand"
+                << std::endl;
+      return anthesis::cli::kExitBadInput;
+    }
+#endif
+    return 0;
   }
+#ifdef ANTHESIS_HAVE_GUI
+  try {
+    return anthesis::gui::RunStation(station);
+  } catch (const std::exception& e) {
+    std::cerr << "anthesis: internal error in the station: " << e.what() << std::endl;
+    return anthesis::cli::kExitFailure;
+  }
+#else
+  std::cout << app.help() << "\n(this build has no station GUI: configure with -DANTHESIS_BUILD_GUI=ON)\n"
+            << std::flush;
   return 0;
+#endif
 }

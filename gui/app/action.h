@@ -1,0 +1,396 @@
+// The station's typed actions: everything a button, a key or a script can ask for. Panels post
+// them, the Controller applies them on the UI thread; the off-screen scripts post the very
+// same structs, parsed from a line such as `jog_step axis=X distance=10`.
+//
+// Each action is a small struct with a name, a one-line help and a Fields() visitor that lists
+// its parameters; the parser, the JSON log and docs/gui-scripts.md's table are built from it.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "calibration/base/expected.h"
+
+namespace anthesis::gui {
+
+// Whether a parameter must be given.
+enum class Need { kRequired, kOptional };
+
+namespace actions {
+
+struct Quit {
+  static constexpr const char* kName = "quit";
+  static constexpr const char* kHelp = "close the station (settings are saved)";
+  template <class F> void Fields(F&&) {}
+};
+
+struct ShowPanel {
+  static constexpr const char* kName = "show_panel";
+  static constexpr const char* kHelp = "show or hide a panel";
+  std::string panel;
+  bool visible = true;
+  template <class F> void Fields(F&& f) {
+    f("panel", panel, Need::kRequired, "panel id: camera, scene, machine, calibration, log, settings");
+    f("visible", visible, Need::kOptional, "true shows it, false hides it");
+  }
+};
+
+struct FocusPanel {
+  static constexpr const char* kName = "focus_panel";
+  static constexpr const char* kHelp = "bring a panel's tab to the front of its area";
+  std::string panel;
+  template <class F> void Fields(F&& f) { f("panel", panel, Need::kRequired, "panel id"); }
+};
+
+struct MovePanel {
+  static constexpr const char* kName = "move_panel";
+  static constexpr const char* kHelp = "move a panel to another dock area";
+  std::string panel;
+  std::string area;
+  template <class F> void Fields(F&& f) {
+    f("panel", panel, Need::kRequired, "panel id");
+    f("area", area, Need::kRequired, "left, right, bottom_left or bottom_right");
+  }
+};
+
+struct ResetLayout {
+  static constexpr const char* kName = "reset_layout";
+  static constexpr const char* kHelp = "restore the default panel layout";
+  template <class F> void Fields(F&&) {}
+};
+
+struct SetLayout {
+  static constexpr const char* kName = "set_layout";
+  static constexpr const char* kHelp = "move the splitters (fractions of the window)";
+  double left_fraction = -1.0;
+  double top_fraction = -1.0;
+  template <class F> void Fields(F&& f) {
+    f("left", left_fraction, Need::kOptional, "width of the left column, 0.2..0.8");
+    f("top", top_fraction, Need::kOptional, "height of the upper row, 0.2..0.9");
+  }
+};
+
+struct SetSetting {
+  static constexpr const char* kName = "set";
+  static constexpr const char* kHelp = "change a setting (see the settings table)";
+  std::string key;
+  std::string value;
+  template <class F> void Fields(F&& f) {
+    f("key", key, Need::kRequired, "setting key, e.g. camera.show_mask");
+    f("value", value, Need::kRequired, "new value");
+  }
+};
+
+struct SaveSettings {
+  static constexpr const char* kName = "save_settings";
+  static constexpr const char* kHelp = "write settings and layout to the config folder now";
+  template <class F> void Fields(F&&) {}
+};
+
+struct SetViewPreset {
+  static constexpr const char* kName = "view_preset";
+  static constexpr const char* kHelp = "put the 3D view's camera at a preset";
+  std::string preset;
+  template <class F> void Fields(F&& f) {
+    f("preset", preset, Need::kRequired, "iso, top, front, side or camera (through the rig camera)");
+  }
+};
+
+struct OrbitView {
+  static constexpr const char* kName = "orbit_view";
+  static constexpr const char* kHelp = "turn and zoom the 3D view, as a mouse drag and wheel do";
+  double azimuth_deg = 0.0;
+  double elevation_deg = 0.0;
+  double zoom = 1.0;
+  template <class F> void Fields(F&& f) {
+    f("azimuth", azimuth_deg, Need::kOptional, "degrees about the view's up axis");
+    f("elevation", elevation_deg, Need::kOptional, "degrees up or down");
+    f("zoom", zoom, Need::kOptional, "factor > 1 moves closer");
+  }
+};
+
+struct SelectFlower {
+  static constexpr const char* kName = "select_flower";
+  static constexpr const char* kHelp = "select a flower by id in every panel (-1 clears)";
+  int id = -1;
+  template <class F> void Fields(F&& f) { f("id", id, Need::kRequired, "flower id, -1 for none"); }
+};
+
+struct SelectFlowerAt {
+  static constexpr const char* kName = "select_flower_at";
+  static constexpr const char* kHelp = "select the flower under an image pixel, as a click does";
+  double u = 0.0;
+  double v = 0.0;
+  template <class F> void Fields(F&& f) {
+    f("u", u, Need::kRequired, "image column in pixels");
+    f("v", v, Need::kRequired, "image row in pixels");
+  }
+};
+
+struct CancelTask {
+  static constexpr const char* kName = "cancel_task";
+  static constexpr const char* kHelp = "ask a background task to stop";
+  int task_id = -1;
+  template <class F> void Fields(F&& f) {
+    f("id", task_id, Need::kOptional, "task id from the state dump; -1 = every task");
+  }
+};
+
+struct DismissToasts {
+  static constexpr const char* kName = "dismiss_toasts";
+  static constexpr const char* kHelp = "close every notification";
+  template <class F> void Fields(F&&) {}
+};
+
+struct RunFrameBenchmark {
+  static constexpr const char* kName = "bench_frames";
+  static constexpr const char* kHelp = "time the next N frames (p50/p95 go to the state dump)";
+  int frames = 120;
+  template <class F> void Fields(F&& f) { f("frames", frames, Need::kRequired, "frames to time"); }
+};
+
+struct LoadRig {
+  static constexpr const char* kName = "load_rig";
+  static constexpr const char* kHelp = "load a rig profile (disconnects the machine first)";
+  std::string profile;
+  template <class F> void Fields(F&& f) {
+    f("profile", profile, Need::kRequired, "pollinator, harvester, or a path to a rig YAML");
+  }
+};
+
+struct OpenCamera {
+  static constexpr const char* kName = "camera_open";
+  static constexpr const char* kHelp = "open a camera source for the Camera panel";
+  std::string source;
+  template <class F> void Fields(F&& f) {
+    f("source", source, Need::kRequired, "sim[:CAMERA], v4l2:/dev/videoN, video:PATH or folder:PATH");
+  }
+};
+
+struct CloseCamera {
+  static constexpr const char* kName = "camera_close";
+  static constexpr const char* kHelp = "stop the camera";
+  template <class F> void Fields(F&&) {}
+};
+
+struct PauseCamera {
+  static constexpr const char* kName = "camera_pause";
+  static constexpr const char* kHelp = "freeze (or resume) the live frame";
+  bool paused = true;
+  template <class F> void Fields(F&& f) { f("paused", paused, Need::kOptional, "true freezes, false resumes"); }
+};
+
+struct StepCamera {
+  static constexpr const char* kName = "camera_step";
+  static constexpr const char* kHelp = "while frozen, take exactly one more frame";
+  template <class F> void Fields(F&&) {}
+};
+
+// The machine. `controller` names a controller of the rig profile ("gantry", "arm"); "all"
+// where it says so.
+struct ConnectMachine {
+  static constexpr const char* kName = "connect";
+  static constexpr const char* kHelp = "open a controller's serial port and talk GRBL to it";
+  std::string controller = "gantry";
+  std::string port;
+  template <class F> void Fields(F&& f) {
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+    f("port", port, Need::kOptional, "serial device; default: the emulator's pty, else the profile's port");
+  }
+};
+
+struct DisconnectMachine {
+  static constexpr const char* kName = "disconnect";
+  static constexpr const char* kHelp = "close a controller's port";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct HomeMachine {
+  static constexpr const char* kName = "home";
+  static constexpr const char* kHelp = "run the homing cycle ($H)";
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name"); }
+};
+
+struct UnlockMachine {
+  static constexpr const char* kName = "unlock";
+  static constexpr const char* kHelp = "clear an alarm lock ($X); the position must be re-established";
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name"); }
+};
+
+struct FeedHold {
+  static constexpr const char* kName = "feed_hold";
+  static constexpr const char* kHelp = "decelerate to a controlled stop (!); resume continues";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct ResumeMachine {
+  static constexpr const char* kName = "resume";
+  static constexpr const char* kHelp = "resume after a feed hold or STOP (~)";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct SoftReset {
+  static constexpr const char* kName = "soft_reset";
+  static constexpr const char* kHelp = "reset the controller (0x18): stops everything, drops queued lines";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct JogStep {
+  static constexpr const char* kName = "jog_step";
+  static constexpr const char* kHelp = "jog one axis by a distance (clamped to the soft limits)";
+  std::string axis;
+  double distance = 0.0;
+  std::string controller = "gantry";
+  double feed = 0.0;
+  template <class F> void Fields(F&& f) {
+    f("axis", axis, Need::kRequired, "axis letter, e.g. X");
+    f("distance", distance, Need::kRequired, "signed distance in the axis' units (mm or deg)");
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+    f("feed", feed, Need::kOptional, "units/min; 0 = the jog setting");
+  }
+};
+
+struct JogStart {
+  static constexpr const char* kName = "jog_start";
+  static constexpr const char* kHelp = "start a continuous jog; it stops on jog_stop, focus loss or a stalled UI";
+  std::string axis;
+  double direction = 1.0;
+  std::string controller = "gantry";
+  double feed = 0.0;
+  template <class F> void Fields(F&& f) {
+    f("axis", axis, Need::kRequired, "axis letter");
+    f("direction", direction, Need::kOptional, "+1 or -1");
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+    f("feed", feed, Need::kOptional, "units/min; 0 = the jog setting");
+  }
+};
+
+struct JogStop {
+  static constexpr const char* kName = "jog_stop";
+  static constexpr const char* kHelp = "stop continuous jogging (the key or button was released)";
+  std::string controller = "all";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name or all"); }
+};
+
+struct StopAll {
+  static constexpr const char* kName = "stop";
+  static constexpr const char* kHelp = "STOP: hold every controller at once and stop every jog and program";
+  template <class F> void Fields(F&&) {}
+};
+
+struct SendLine {
+  static constexpr const char* kName = "send";
+  static constexpr const char* kHelp = "send one G-code or $ line (checked against the soft limits)";
+  std::string line;
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) {
+    f("line", line, Need::kRequired, "the line, e.g. \"G0 X-100\"");
+    f("controller", controller, Need::kOptional, "controller name (default gantry)");
+  }
+};
+
+struct TrustPosition {
+  static constexpr const char* kName = "trust_position";
+  static constexpr const char* kHelp = "vouch for the machine position without homing";
+  std::string controller = "gantry";
+  template <class F> void Fields(F&& f) { f("controller", controller, Need::kOptional, "controller name"); }
+};
+
+struct EndEffector {
+  static constexpr const char* kName = "end_effector";
+  static constexpr const char* kHelp = "run one of the end-effector's actions or sequences from the rig profile";
+  std::string name;
+  template <class F> void Fields(F&& f) {
+    f("name", name, Need::kRequired, "an action (spray_pulse, claws_close...) or sequence (grip...)");
+  }
+};
+
+struct WindowFocus {
+  static constexpr const char* kName = "window_focus";
+  static constexpr const char* kHelp = "the window gained or lost the keyboard focus (losing it stops jogs)";
+  bool focused = false;
+  template <class F> void Fields(F&& f) { f("focused", focused, Need::kRequired, "true or false"); }
+};
+
+}  // namespace actions
+
+using Action = std::variant<actions::Quit,
+                            actions::ShowPanel,
+                            actions::FocusPanel,
+                            actions::MovePanel,
+                            actions::ResetLayout,
+                            actions::SetLayout,
+                            actions::SetSetting,
+                            actions::SaveSettings,
+                            actions::SetViewPreset,
+                            actions::OrbitView,
+                            actions::SelectFlower,
+                            actions::SelectFlowerAt,
+                            actions::CancelTask,
+                            actions::DismissToasts,
+                            actions::RunFrameBenchmark,
+                            actions::LoadRig,
+                            actions::OpenCamera,
+                            actions::CloseCamera,
+                            actions::PauseCamera,
+                            actions::StepCamera,
+                            actions::ConnectMachine,
+                            actions::DisconnectMachine,
+                            actions::HomeMachine,
+                            actions::UnlockMachine,
+                            actions::FeedHold,
+                            actions::ResumeMachine,
+                            actions::SoftReset,
+                            actions::JogStep,
+                            actions::JogStart,
+                            actions::JogStop,
+                            actions::StopAll,
+                            actions::SendLine,
+                            actions::TrustPosition,
+                            actions::EndEffector,
+                            actions::WindowFocus>;
+
+// An action's script name ("jog_step").
+std::string ActionName(const Action& action);
+// {"action": name, param: value...} for logs and state dumps.
+nlohmann::json ActionToJson(const Action& action);
+
+// One parameter of one action, for documentation and error messages.
+struct ActionParamInfo {
+  std::string name;
+  std::string type;  // "text", "bool", "number", "integer"
+  bool required = false;
+  std::string help;
+};
+struct ActionInfo {
+  std::string name;
+  std::string help;
+  std::vector<ActionParamInfo> params;
+};
+// Every action, in declaration order.
+std::vector<ActionInfo> ActionCatalogue();
+
+// Arguments as a script line gives them: positional values fill the parameters in order, then
+// key=value pairs name them.
+struct ActionArgs {
+  std::vector<std::string> positional;
+  std::vector<std::pair<std::string, std::string>> named;
+};
+// Builds an action from its name and arguments; errors say which argument was wrong and why
+// (unknown action with the nearest name, missing, unknown or badly typed parameter).
+Expected<Action> MakeAction(const std::string& name, const ActionArgs& args);
+
+// The catalogue's name closest to `name` (edit distance), for "did you mean" hints.
+std::string NearestName(const std::string& name, const std::vector<std::string>& names);
+
+}  // namespace anthesis::gui
