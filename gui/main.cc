@@ -1,8 +1,7 @@
 // The `anthesis` entry point: headless subcommands (gui/cli/) or, with no subcommand, the
-// station GUI.
+// station GUI (gui/station.h). Subcommands never open a window or initialise GLFW.
 #include <malloc.h>
 
-// station GUI (gui/station.h). Subcommands never open a window or initialise GLFW.
 #include <exception>
 #include <iostream>
 
@@ -20,7 +19,6 @@ int main(int argc, char** argv) {
   // (measured: best chrysanthemum segmentation 8.4 ms instead of 1.5 ms on 640x480). Keep them.
   mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);  // glibc's maximum on 64-bit
   mallopt(M_TRIM_THRESHOLD, 256 * 1024 * 1024);
-  CLI::App app{"Anthesis: operator and calibration station for flower robots", "anthesis"};
   CLI::App app{"Anthesis: operator and calibration station for flower robots.\n"
                "Without a subcommand it opens the station (on the simulated rig unless --rig is given).",
                "anthesis"};
