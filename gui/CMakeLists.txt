@@ -9,16 +9,23 @@ set(CLI_COMMON_SOURCES
 
 # 2D vision and the simulated scene (issue 2).
 set(CLI_VISION_SOURCES
+  cli/bench_segment_real_command.cc
+  cli/bench_vision_command.cc
+  cli/demo_command.cc
   cli/detect_command.cc
+  cli/plots.cc
   cli/segment_command.cc
+  cli/vision_eval.cc
   cli/vision_json.cc
   cli/scene_command.cc
 )
 
 # Depth and 3D localisation (issue 3).
 set(CLI_STEREO_SOURCES
+  cli/bench_locate_command.cc
   cli/bench_stereo_command.cc
   cli/disparity_command.cc
+  cli/locate_eval.cc
   cli/opencv_stereo.cc
   cli/pfm_io.cc
   cli/stereo_chart.cc
@@ -27,11 +34,21 @@ set(CLI_STEREO_SOURCES
 
 # Calibration (issue 4).
 set(CLI_CALIBRATION_SOURCES
+  cli/bench_calibration_command.cc
+  cli/calib_command.cc
+  cli/calibrate_command.cc
+  cli/calibration_json.cc
 )
 
 # Rig: gantry, arm, emulators (issue 5).
 set(CLI_RIG_SOURCES
+  cli/arm_command.cc
+  cli/gantry_command.cc
+  cli/rig_cli.cc
+  cli/sim_command.cc
 )
+# g++ 12 reports false -Wrestrict overlaps inside std::string concatenation at -O3 (GCC PR105329).
+set_source_files_properties(${CLI_RIG_SOURCES} PROPERTIES COMPILE_OPTIONS -Wno-restrict)
 
 anthesis_add_library(NAME cli
   SOURCES ${CLI_COMMON_SOURCES} ${CLI_VISION_SOURCES} ${CLI_STEREO_SOURCES}

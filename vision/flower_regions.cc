@@ -1,5 +1,7 @@
 #include "vision/flower_regions.h"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -21,6 +23,83 @@ cv::Mat RegionMask(const RegionSet& set, int label, const cv::Rect& roi) {
   cv::Mat out;
   cv::compare(set.labels(roi), cv::Scalar(label), out, cv::CMP_EQ);
   return out;
+}
+
+std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<cv::Point2d>& seeds) {
+  const int rows = region_mask.rows;
+  const int cols = region_mask.cols;
+  cv::Mat dist;
+  cv::distanceTransform(region_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  cv::Mat labels(region_mask.size(), CV_32S, cv::Scalar(0));
+  // Priority flood: always grow the pixel deepest inside the region next, from whichever
+  // labelled neighbour reached it; labels meet at the necks (low distance). A bucket queue on
+  // the distance quantised to 1/4 px keeps it linear in the region's size.
+  constexpr double kBucketsPerPx = 4.0;
+  double max_dist = 0.0;
+  cv::minMaxLoc(dist, nullptr, &max_dist);
+  const int top = static_cast<int>(max_dist * kBucketsPerPx) + 1;
+  std::vector<std::vector<int>> buckets(top + 1);
+  auto bucket_of = [&](int index) {
+    return std::min(top, static_cast<int>(dist.at<float>(index / cols, index % cols) * kBucketsPerPx));
+  };
+  for (size_t s = 0; s < seeds.size(); ++s) {
+    const int x = static_cast<int>(std::lround(seeds[s].x));
+    const int y = static_cast<int>(std::lround(seeds[s].y));
+    if (x < 0 || y < 0 || x >= cols || y >= rows || region_mask.at<uint8_t>(y, x) == 0) continue;
+    if (labels.at<int>(y, x) != 0) continue;
+    labels.at<int>(y, x) = static_cast<int>(s) + 1;
+    buckets[bucket_of(y * cols + x)].push_back(y * cols + x);
+  }
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  // Process from the deepest bucket down; a pixel pushed into a deeper bucket than the current
+  // one (a neighbour deeper inside) is handled right away by going back up.
+  int current = top;
+  while (current >= 0) {
+    if (buckets[current].empty()) {
+      --current;
+      continue;
+    }
+    const int index = buckets[current].back();
+    buckets[current].pop_back();
+    const int x = index % cols;
+    const int y = index / cols;
+    const int label = labels.at<int>(y, x);
+    for (int k = 0; k < 8; ++k) {
+      const int nx = x + kDx[k];
+      const int ny = y + kDy[k];
+      if (nx < 0 || ny < 0 || nx >= cols || ny >= rows) continue;
+      if (region_mask.at<uint8_t>(ny, nx) == 0 || labels.at<int>(ny, nx) != 0) continue;
+      labels.at<int>(ny, nx) = label;
+      const int b = bucket_of(ny * cols + nx);
+      buckets[b].push_back(ny * cols + nx);
+      current = std::max(current, b);
+    }
+  }
+  std::vector<cv::Mat> parts;
+  for (size_t s = 0; s < seeds.size(); ++s) parts.push_back(labels == static_cast<int>(s) + 1);
+  return parts;
+}
+
+bool DescribeRegion(const cv::Mat& part_mask, const cv::Point& offset, int label, FlowerRegion* region) {
+  const cv::Moments m = cv::moments(part_mask, true);
+  if (m.m00 <= 0.0) return false;
+  cv::Mat padded;
+  cv::copyMakeBorder(part_mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(padded, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return false;
+  size_t longest = 0;
+  for (size_t c = 1; c < contours.size(); ++c) {
+    if (contours[c].size() > contours[longest].size()) longest = c;
+  }
+  region->label = label;
+  region->area_px = static_cast<int>(m.m00);
+  region->centroid = {m.m10 / m.m00 + offset.x, m.m01 / m.m00 + offset.y};
+  region->bbox = cv::boundingRect(part_mask) + offset;
+  region->contour = std::move(contours[longest]);
+  for (auto& p : region->contour) p += offset - cv::Point(1, 1);
+  return true;
 }
 
 Expected<RegionSet> ExtractFlowerRegions(const cv::Mat& mask, const RegionOptions& options) {

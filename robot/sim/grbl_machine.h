@@ -157,6 +157,7 @@ class GrblMachine {
   enum class HomingPhase { kSeek, kPulloff, kLocate, kFinalPulloff, kDone };
 
   void Emit(const std::string& line) { output_ += line + "\r\n"; }
+  void AdvanceChunk(double dt_s);
   void SendOk();
   void SendError(int code);
   void Reset(bool from_power_up);
@@ -176,6 +177,7 @@ class GrblMachine {
   void Replan();
   void StepMotion(double dt);
   void CheckSwitches();
+  bool SwitchPressed(int axis) const;  // beyond the travel end (or pressed by a fault)
   void StartHoming();
   void StepHoming(double dt);
   void FinishMotionStop();

@@ -3,6 +3,7 @@
 # 2D vision (issue 2): executable vision_2d_tests.
 anthesis_add_test(NAME vision_2d_tests
   SOURCES
+    detection_matching_test.cc
     detector_test.cc
     fcm_test.cc
     keypoints_test.cc
@@ -11,6 +12,19 @@ anthesis_add_test(NAME vision_2d_tests
     stamen_test.cc
     thresholds_test.cc
   DEPS anthesis::vision opencv_imgcodecs)
+
+# 2D vision on rendered scenes with ground truth (robot/sim), in-process: accuracy floors on a
+# few fixed scenes (default run; labelled integration, as it renders whole scenes) and the
+# 100-scene sweep (slow).
+anthesis_add_test(NAME vision_2d_sim_tests
+  SOURCES vision_sim_test.cc
+  DEPS anthesis::cli
+  LABELS integration)
+anthesis_add_test(NAME vision_2d_sim_slow_tests
+  SOURCES vision_sim_slow_test.cc
+  DEPS anthesis::cli
+  LABELS slow
+  TIMEOUT 1800)
 
 # Depth and 3D localisation (issue 3): executable vision_stereo_tests.
 set(VISION_STEREO_TEST_SOURCES
