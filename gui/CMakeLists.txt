@@ -86,8 +86,11 @@ if(ANTHESIS_BUILD_GUI)
   set(GUI_APP_SOURCES
     app/action.cc
     app/app_state.cc
+    app/calibration_service.cc
+    app/calibration_view.cc
     app/camera_service.cc
     app/controller.cc
+    app/controller_calibration.cc
     app/controller_machine.cc
     app/controller_pair.cc
     app/frame_sources.cc
@@ -119,6 +122,7 @@ if(ANTHESIS_BUILD_GUI)
     vtk/vtk_viewport.cc
   )
   set(GUI_PANEL_SOURCES
+    panels/calibration_panel.cc
     panels/camera_panel.cc
     panels/log_panel.cc
     panels/machine_panel.cc

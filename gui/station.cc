@@ -320,7 +320,7 @@ class Station {
 void AddStationOptions(CLI::App& app, StationOptions& options) {
   app.add_flag("--offscreen", options.offscreen,
                "Run the station in a hidden window (needs a display, e.g. Xvfb) with --script and --out");
-  app.add_option("--script", options.script, "Script of actions to run (docs/gui-scripts.md)");
+  app.add_option("--script", options.script, "Script of actions to run (docs/gui.md)");
   app.add_option("--out", options.out_dir, "Folder for screenshots, state dumps and summary.json");
   app.add_option("--frames", options.bench_frames,
                  "After the script, time N frames and report p50/p95 in summary.json");

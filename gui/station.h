@@ -11,7 +11,7 @@ namespace anthesis::gui {
 
 struct StationOptions {
   bool offscreen = false;   // hidden window; runs --script, writes screenshots and dumps
-  std::string script;       // off-screen script (docs/gui-scripts.md)
+  std::string script;       // off-screen script (docs/gui.md)
   std::string out_dir;      // where screenshots, dumps and summary.json go
   int bench_frames = 0;     // after the script, time this many frames (p50/p95 in summary.json)
   std::string rig_profile;  // hardware rig profile; empty = the simulated rig

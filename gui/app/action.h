@@ -3,7 +3,7 @@
 // same structs, parsed from a line such as `jog_step axis=X distance=10`.
 //
 // Each action is a small struct with a name, a one-line help and a Fields() visitor that lists
-// its parameters; the parser, the JSON log and docs/gui-scripts.md's table are built from it.
+// its parameters; the parser, the JSON log and docs/gui.md's table are built from it.
 #pragma once
 
 #include <string>
@@ -168,7 +168,7 @@ struct OpenCamera {
   static constexpr const char* kHelp = "open a camera source for the Camera panel";
   std::string source;
   template <class F> void Fields(F&& f) {
-    f("source", source, Need::kRequired, "sim[:CAMERA], v4l2:/dev/videoN, video:PATH or folder:PATH");
+    f("source", source, Need::kRequired, "sim[:CAMERA], board[:CAMERA] (a simulated chessboard), v4l2:/dev/videoN, video:PATH or folder:PATH");
   }
 };
 
@@ -333,6 +333,85 @@ struct CapturePair {
   }
 };
 
+struct GoToFlower {
+  static constexpr const char* kName = "goto_flower";
+  static constexpr const char* kHelp = "move the arm to a located flower's approach start (needs confirmed=true, as the dialog's OK)";
+  int id = -1;
+  bool confirmed = false;
+  template <class F> void Fields(F&& f) {
+    f("id", id, Need::kRequired, "flower id (-1: the selected flower)");
+    f("confirmed", confirmed, Need::kOptional, "the operator confirmed the move");
+  }
+};
+
+struct CalibStart {
+  static constexpr const char* kName = "calib_start";
+  static constexpr const char* kHelp = "start a calibration session on the Camera panel's frames (board and model from the settings unless given)";
+  std::string board;
+  double square_mm = 0.0;
+  std::string model;
+  template <class F> void Fields(F&& f) {
+    f("board", board, Need::kOptional, "inner corners COLSxROWS, e.g. 9x6 (default: calibration.board)");
+    f("square_mm", square_mm, Need::kOptional, "square side in mm (default: calibration.square_mm)");
+    f("model", model, Need::kOptional, "pinhole5, pinhole8 or fisheye (default: calibration.model)");
+  }
+};
+
+struct CalibStop {
+  static constexpr const char* kName = "calib_stop";
+  static constexpr const char* kHelp = "end the calibration session (its views are dropped)";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibCapture {
+  static constexpr const char* kName = "calib_capture";
+  static constexpr const char* kHelp = "add the last frame whose board was found as a view";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibAutoCapture {
+  static constexpr const char* kName = "calib_auto";
+  static constexpr const char* kHelp = "capture automatically when a new board pose is held still";
+  bool enabled = true;
+  template <class F> void Fields(F&& f) { f("enabled", enabled, Need::kRequired, "true or false"); }
+};
+
+struct CalibRemoveView {
+  static constexpr const char* kName = "calib_remove_view";
+  static constexpr const char* kHelp = "remove a captured view by id";
+  int id = 0;
+  template <class F> void Fields(F&& f) { f("id", id, Need::kRequired, "view id as listed"); }
+};
+
+struct CalibClearViews {
+  static constexpr const char* kName = "calib_clear";
+  static constexpr const char* kHelp = "remove every captured view";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibSolve {
+  static constexpr const char* kName = "calib_solve";
+  static constexpr const char* kHelp = "solve the calibration and its report on a worker (cross-validation, view effects, uncertainty map)";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibCancel {
+  static constexpr const char* kName = "calib_cancel";
+  static constexpr const char* kHelp = "cancel a running calibration solve";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibSave {
+  static constexpr const char* kName = "calib_save";
+  static constexpr const char* kHelp = "save the solved camera as OpenCV or ROS YAML";
+  std::string path;
+  std::string format = "opencv";
+  template <class F> void Fields(F&& f) {
+    f("path", path, Need::kRequired, "file to write (.yaml)");
+    f("format", format, Need::kOptional, "opencv (camera_matrix, distortion_coefficients) or ros (camera_info)");
+  }
+};
+
 }  // namespace actions
 
 using Action = std::variant<actions::Quit,
@@ -370,7 +449,17 @@ using Action = std::variant<actions::Quit,
                             actions::TrustPosition,
                             actions::EndEffector,
                             actions::WindowFocus,
-                            actions::CapturePair>;
+                            actions::CapturePair,
+                            actions::GoToFlower,
+                            actions::CalibStart,
+                            actions::CalibStop,
+                            actions::CalibCapture,
+                            actions::CalibAutoCapture,
+                            actions::CalibRemoveView,
+                            actions::CalibClearViews,
+                            actions::CalibSolve,
+                            actions::CalibCancel,
+                            actions::CalibSave>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

@@ -168,6 +168,7 @@ nlohmann::json AppState::ToJson() const {
   j["scene"] = scene.ToJson();
   j["camera"] = camera.ToJson();
   j["pair"] = pair.ToJson();
+  j["calibration"] = calibration.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},
                 {"last_ms", frame.last_ms},

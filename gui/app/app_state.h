@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calibration/base/expected.h"
+#include "gui/app/calibration_view.h"
 #include "gui/app/camera_service.h"
 #include "gui/app/pair_locator.h"
 #include "gui/app/rig_state.h"
@@ -151,6 +152,7 @@ struct AppState {
   SceneContent scene;  // what the 3D view shows
   CameraView camera;   // live frames and detections
   PairView pair;       // the last view pair's depth and 3D flowers
+  CalibrationView calibration;  // the calibration wizard
 
   FrameStats frame;
   FrameBenchmark benchmark;

@@ -55,6 +55,7 @@ void Controller::Update() {
   UpdateCamera();
   UpdateMachine();
   UpdatePair();
+  UpdateCalibration();
   std::erase_if(state_.toasts, [&](const Notice& n) {
     const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
     return state_.clock_s - n.time_s > life;
@@ -286,7 +287,7 @@ void Controller::InstallRig(std::shared_ptr<const robot::RigProfile> profile) {
     }
   }
   BuildRigStructure(*profile, state_.scene);
-  UpdateRigPose(*profile, home, std::nullopt, state_.scene);
+  UpdateRigPose(*profile, home, ArmPointsInCarriage(), state_.scene);
   services_.gantry_position->Set(home);
   state_.scene_view.revision++;  // frame the new rig with the current preset
   state_.scene_view.is_orbit = false;
@@ -329,7 +330,9 @@ CameraOptions CameraOptionsFrom(const Settings& s) {
 }  // namespace
 
 void Controller::UpdateCamera() {
-  const CameraOptions wanted = CameraOptionsFrom(state_.settings);
+  CameraOptions wanted = CameraOptionsFrom(state_.settings);
+  // A printed board in front of the camera has no flowers: spare the detector's time.
+  if (IsBoardSpec(state_.camera.source)) wanted.detection = false;
   if (!camera_options_sent_ || !wanted.SameDetection(sent_camera_options_) ||
       !wanted.SameOverlay(sent_camera_options_)) {
     services_.camera.SetOptions(wanted);
@@ -354,6 +357,12 @@ Status Controller::Handle(const actions::OpenCamera& a) {
   request.seed = static_cast<uint64_t>(state_.settings.sim_seed);
   request.fps = state_.settings.sim_camera_fps;
   request.position = services_.gantry_position;
+  if (auto board = calibration::ParseChessboardSpec(state_.settings.calib_board, state_.settings.calib_square_mm);
+      board.ok()) {
+    request.board_cols = board->cols;
+    request.board_rows = board->rows;
+    request.board_square_mm = board->square_mm;
+  }
   const std::string spec = a.source;
   // Opening can take a moment (a device, a renderer's ray table, a new world): on a worker.
   tasks_.Start("Open camera", [this, spec, request](const Progress& progress) -> Expected<StateUpdate> {

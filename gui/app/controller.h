@@ -14,6 +14,7 @@
 #include "gui/app/action_queue.h"
 #include "gui/app/app_state.h"
 #include "gui/app/services.h"
+#include "robot/approach_planner.h"
 
 namespace anthesis::gui {
 
@@ -91,6 +92,19 @@ class Controller {
 
   void UpdateMachine();
 
+  Status Handle(const actions::CalibStart&);
+  Status Handle(const actions::CalibStop&);
+  Status Handle(const actions::CalibCapture&);
+  Status Handle(const actions::CalibAutoCapture&);
+  Status Handle(const actions::CalibRemoveView&);
+  Status Handle(const actions::CalibClearViews&);
+  Status Handle(const actions::CalibSolve&);
+  Status Handle(const actions::CalibCancel&);
+  Status Handle(const actions::CalibSave&);
+  Status RequireCalibration() const;
+  void UpdateCalibration();
+
+  Status Handle(const actions::GoToFlower&);
   Status Handle(const actions::CapturePair&);
   void UpdatePair();
   void FailPair(const std::string& why);
@@ -109,6 +123,10 @@ class Controller {
   // The arm's joint origins (base -> flange, then the tool point) in the carriage frame for the
   // current joints, from the kinematics; nullopt without an arm or kinematics.
   std::optional<std::vector<Eigen::Vector3d>> ArmPointsInCarriage() const;
+  robot::JointAngles CurrentArmJoints() const;  // DH angles from the arm controller's axes
+  // The approach plan to a located flower at the carriage's current position (pollination
+  // rigs with an arm), or why there is none.
+  Expected<robot::ApproachPlan> PlanFlowerApproach(int flower_id) const;
 
   Status RequirePanel(const std::string& id) const;
 
@@ -140,6 +158,8 @@ class Controller {
     double last_pose_gap_mm = 0.0;  // between the move and the newest frame's pose
   };
   PairCapture pair_;
+  int64_t calib_submitted_sequence_ = -1;  // camera snapshot last handed to the calibration worker
+  int calib_reported_capture_ = -1;
   int selected_for_path_ = -2;
   std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
 };

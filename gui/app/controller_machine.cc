@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "gui/app/controller.h"
+#include "robot/arm_kinematics.h"
 #include "gui/app/rig_geometry.h"
 
 namespace anthesis::gui {
@@ -54,7 +55,21 @@ Expected<std::string> ExpandTemplate(const std::string& line, const std::map<std
 }  // namespace
 
 std::optional<std::vector<Eigen::Vector3d>> Controller::ArmPointsInCarriage() const {
-  return std::nullopt;  // the arm is drawn once the kinematics (robot module) give its joints
+  if (!state_.rig.profile || !state_.rig.profile->arm) return std::nullopt;
+  const robot::ArmMount& mount = *state_.rig.profile->arm;
+  auto arm = robot::ArmKinematics::Create(mount.arm);
+  if (!arm.ok()) return std::nullopt;
+  const robot::JointAngles q = CurrentArmJoints();
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& p : arm->JointOrigins(q)) points.push_back(mount.carriage_from_base * p);
+  points.push_back(mount.carriage_from_base * arm->Forward(q).translation);  // the tool point
+  return points;
+}
+
+robot::JointAngles Controller::CurrentArmJoints() const {
+  robot::JointAngles q{};
+  for (size_t i = 0; i < q.size(); ++i) q[i] = state_.rig.arm_joints_deg[i] * M_PI / 180.0;
+  return q;
 }
 
 Expected<const robot::ControllerProfile*> Controller::ControllerProfile(const std::string& name) const {

@@ -8,6 +8,7 @@
 #include "gui/app/controller.h"
 #include "gui/app/frame_sources.h"
 #include "gui/app/rig_geometry.h"
+#include "robot/arm_kinematics.h"
 
 namespace anthesis::gui {
 
@@ -285,6 +286,72 @@ void Controller::StartPairCompute(PairInput input, const std::string& second_vie
   });
 }
 
+namespace {
+
+robot::FlowerTarget TargetInCarriage(const LocatedFlower& f, const Rigid3& carriage_from_gantry) {
+  robot::FlowerTarget t;
+  t.pistil_mm = carriage_from_gantry * f.pistil;
+  t.growth_axis = (carriage_from_gantry.RotationMatrix() * f.growth_axis).normalized();
+  t.radius_mm = f.radius_mm;
+  return t;
+}
+
+}  // namespace
+
+Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) const {
+  if (!state_.rig.profile || !state_.rig.profile->arm || !state_.rig.profile->pollination) {
+    return MakeError(ErrorCode::kUnsupported, "this rig has no arm to plan an approach with");
+  }
+  const robot::RigProfile& profile = *state_.rig.profile;
+  const robot::ArmMount& mount = *profile.arm;
+  auto arm = robot::ArmKinematics::Create(mount.arm);
+  if (!arm.ok()) return arm.error();
+  AxisPositions position;
+  if (const ControllerView* gantry = state_.rig.Find("gantry")) {
+    for (const auto& axis : gantry->axes) position[axis.letter] = axis.position;
+  }
+  const Rigid3 carriage_from_gantry = GantryFromCarriage(position).Inverse();
+  const LocatedFlower* target = nullptr;
+  std::vector<robot::FlowerTarget> others;
+  for (const auto& f : state_.pair.flowers) {
+    if (!f.located) continue;
+    if (f.id == flower_id) {
+      target = &f;
+    } else {
+      others.push_back(robot::FlowerInBase(TargetInCarriage(f, carriage_from_gantry), mount.carriage_from_base));
+    }
+  }
+  if (target == nullptr) return MakeError(ErrorCode::kNotFound, "no located flower #" + std::to_string(flower_id));
+  const robot::FlowerTarget in_base =
+      robot::FlowerInBase(TargetInCarriage(*target, carriage_from_gantry), mount.carriage_from_base);
+  return robot::PlanApproach(*arm, in_base, others, CurrentArmJoints(),
+                             robot::ApproachOptions::FromProfile(*profile.pollination));
+}
+
+Status Controller::Handle(const actions::GoToFlower& a) {
+  const int id = a.id >= 0 ? a.id : state_.selection.flower_id;
+  if (id < 0) return MakeError(ErrorCode::kInvalidArgument, "select a flower first");
+  if (!a.confirmed) return MakeError(ErrorCode::kFailedPrecondition, "the move to flower #" + std::to_string(id) + " was not confirmed");
+  if (state_.rig.stopped) return MakeError(ErrorCode::kFailedPrecondition, "STOP is active: resume or reset first");
+  if (!state_.rig.profile || !state_.rig.profile->arm) return MakeError(ErrorCode::kUnsupported, "this rig has no arm");
+  const robot::ArmMount& mount = *state_.rig.profile->arm;
+  auto client = ConnectedClient(mount.controller);
+  if (!client.ok()) return client.error();
+  const ControllerView* arm_view = state_.rig.Find(mount.controller);
+  if (arm_view == nullptr || arm_view->state != "Idle") {
+    return MakeError(ErrorCode::kFailedPrecondition, "the arm must be Idle (home or unlock it first)");
+  }
+  auto plan = PlanFlowerApproach(id);
+  if (!plan.ok()) return plan.error();
+  auto controller = ControllerProfile(mount.controller);
+  if (!controller.ok()) return controller.error();
+  auto line = robot::JointMoveLine(plan->approach.front(), mount, **controller, state_.settings.jog_feed_deg_min);
+  if (!line.ok()) return line.error();
+  services_.machine.Track(mount.controller, "approach flower #" + std::to_string(id), (*client)->Send(*line));
+  state_.Notify(Severity::kInfo, "arm: to the approach start of flower #" + std::to_string(id) + " (" + *line + ")", false);
+  return Status::Ok();
+}
+
 void Controller::RefreshSceneFlowers() {
   selected_for_path_ = state_.selection.flower_id;
   SceneContent& scene = state_.scene;
@@ -298,11 +365,16 @@ void Controller::RefreshSceneFlowers() {
     marker.growth_axis = f.growth_axis;
     marker.covariance = f.covariance;
     marker.radius_mm = f.radius_mm;
-    // Until the kinematics answer reachability, a flower counts as reachable inside the tool's
-    // workspace box.
-    marker.reachable = !scene.has_workspace ||
-                       ((f.pistil.array() >= scene.workspace.min.array()).all() &&
-                        (f.pistil.array() <= scene.workspace.max.array()).all());
+    // With an arm, reachable = the approach planner finds a straight, clear approach from the
+    // carriage's current position; else inside the tool's workspace box.
+    if (state_.rig.profile && state_.rig.profile->arm && state_.rig.profile->pollination) {
+      auto plan = PlanFlowerApproach(f.id);
+      marker.reachable = plan.ok();
+      marker.reach_note = plan.ok() ? "reachable" : plan.error().message;
+    } else {
+      marker.reachable = !scene.has_workspace || ((f.pistil.array() >= scene.workspace.min.array()).all() &&
+                                                  (f.pistil.array() <= scene.workspace.max.array()).all());
+    }
     marker.selected = f.id == state_.selection.flower_id;
     scene.flowers.push_back(marker);
     if (marker.selected && state_.rig.profile) {

@@ -1,15 +1,77 @@
 #include "gui/app/frame_sources.h"
 
+#include <algorithm>
+#include <chrono>
+#include <vector>
+
+#include "robot/sim/chessboard_scene.h"
 #include "robot/sim_camera_source.h"
 
 namespace anthesis::gui {
 
 bool IsSimulatedSpec(const std::string& spec) { return spec == "sim" || spec.rfind("sim:", 0) == 0; }
 
-std::string SimulatedCameraName(const std::string& spec) { return spec.size() > 4 ? spec.substr(4) : ""; }
+bool IsBoardSpec(const std::string& spec) { return spec == "board" || spec.rfind("board:", 0) == 0; }
+
+std::string SimulatedCameraName(const std::string& spec) {
+  if (IsBoardSpec(spec)) return spec.size() > 6 ? spec.substr(6) : "";
+  return spec.size() > 4 ? spec.substr(4) : "";
+}
+
+namespace {
+
+const robot::CameraProfile* FindProfileCamera(const robot::RigProfile& profile, const std::string& name) {
+  if (name.empty()) return profile.cameras.empty() ? nullptr : &profile.cameras[0];
+  return profile.FindCamera(name);
+}
+
+Error UnknownCamera(const robot::RigProfile& profile, const std::string& name) {
+  std::string known;
+  for (const auto& c : profile.cameras) known += (known.empty() ? "" : ", ") + c.name;
+  return MakeError(ErrorCode::kNotFound, "the rig has no camera '" + name + "' (" + known + ")");
+}
+
+constexpr int kBoardPoses = 48;
+
+// The rig camera in front of a printed board, the board moved to a new pose every hold_s
+// seconds as an operator does; poses vary distance, tilt, roll and place in the image.
+Expected<std::unique_ptr<robot::CameraSource>> OpenBoardSource(const SimCameraRequest& sim,
+                                                               const robot::CameraProfile& camera) {
+  robot::sim::ChessboardSceneOptions scene;
+  scene.inner_cols = sim.board_cols;
+  scene.inner_rows = sim.board_rows;
+  scene.square_mm = sim.board_square_mm;
+  auto world = robot::sim::MakeChessboardWorld(scene, sim.seed);
+  if (!world.ok()) return world.error();
+  if (!world->chessboard) return MakeError(ErrorCode::kInternal, "the chessboard scene has no board");
+  const calibration::CameraModel model = ProfileCameraModel(camera);
+  robot::sim::ChessboardPoseOptions pose_options;
+  std::vector<Rigid3> poses;
+  for (int i = 0; i < kBoardPoses; ++i) {
+    auto pose = robot::sim::SampleChessboardCameraPose(model, *world->chessboard, pose_options, sim.seed * 7919 + i);
+    if (pose.ok()) poses.push_back(*pose);
+  }
+  if (poses.empty()) {
+    return MakeError(ErrorCode::kFailedPrecondition, "the rig camera '" + camera.name + "' cannot see the whole board");
+  }
+  robot::SimulatedCameraOptions options;
+  options.fps = sim.fps;
+  options.render.threads = 1;
+  auto source = robot::SimulatedCameraSource::Create(*world, model, poses.front(), options);
+  if (!source.ok()) return source.error();
+  const auto start = std::chrono::steady_clock::now();
+  const double hold_s = std::max(0.2, sim.board_hold_s);
+  (*source)->SetPoseProvider([poses, start, hold_s]() {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return poses[static_cast<size_t>(elapsed / hold_s) % poses.size()];
+  });
+  return std::unique_ptr<robot::CameraSource>(std::move(source).value());
+}
+
+}  // namespace
 
 Status CheckSourceSpec(const std::string& spec) {
-  if (IsSimulatedSpec(spec)) return Status::Ok();
+  if (IsSimulatedSpec(spec) || IsBoardSpec(spec)) return Status::Ok();
   auto parsed = robot::ParseCameraSourceSpec(spec);
   if (!parsed.ok()) return parsed.error();
   return parsed->Validate();
@@ -18,6 +80,12 @@ Status CheckSourceSpec(const std::string& spec) {
 Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string& spec,
                                                                const SimCameraRequest& sim,
                                                                SimWorld* world) {
+  if (IsBoardSpec(spec)) {
+    if (!sim.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile for the simulated camera");
+    const robot::CameraProfile* camera = FindProfileCamera(*sim.profile, SimulatedCameraName(spec));
+    if (camera == nullptr) return UnknownCamera(*sim.profile, SimulatedCameraName(spec));
+    return OpenBoardSource(sim, *camera);
+  }
   if (!IsSimulatedSpec(spec)) {
     auto parsed = robot::ParseCameraSourceSpec(spec);
     if (!parsed.ok()) return parsed.error();
@@ -25,13 +93,8 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string
   }
   if (!sim.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile for the simulated camera");
   const std::string name = SimulatedCameraName(spec);
-  const robot::CameraProfile* camera = name.empty() ? (sim.profile->cameras.empty() ? nullptr : &sim.profile->cameras[0])
-                                                    : sim.profile->FindCamera(name);
-  if (camera == nullptr) {
-    std::string known;
-    for (const auto& c : sim.profile->cameras) known += (known.empty() ? "" : ", ") + c.name;
-    return MakeError(ErrorCode::kNotFound, "the rig has no camera '" + name + "' (" + known + ")");
-  }
+  const robot::CameraProfile* camera = FindProfileCamera(*sim.profile, name);
+  if (camera == nullptr) return UnknownCamera(*sim.profile, name);
   const std::string key = sim.profile->name + "/" + (sim.profile->cameras.empty() ? "" : sim.profile->cameras[0].name) +
                           "/" + vision::SpeciesName(sim.species) + "/" + std::to_string(sim.seed);
   // One world per rig, species and seed, framed by the rig's first camera, so every camera of a

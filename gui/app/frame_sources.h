@@ -1,6 +1,8 @@
 // Camera sources for the Camera panel from a source text: "sim" or "sim:CAMERA" (the simulated
 // rig's camera, rendered from the gantry's current position), "v4l2:/dev/videoN", "video:PATH",
-// "folder:PATH" (with robot/camera_source.h's ?loop&fps=N&size=WxH options).
+// "folder:PATH" (with robot/camera_source.h's ?loop&fps=N&size=WxH options), and "board" or
+// "board:CAMERA": the rig camera looking at a simulated printed chessboard that an operator
+// holds still in one pose after another (for the calibration wizard).
 #pragma once
 
 #include <memory>
@@ -20,11 +22,17 @@ struct SimCameraRequest {
   uint64_t seed = 1;
   double fps = 15.0;
   std::shared_ptr<PositionBoard> position;  // where the gantry is, read at every frame
+  // The simulated chessboard of "board" sources.
+  int board_cols = 9;
+  int board_rows = 6;
+  double board_square_mm = 25.0;
+  double board_hold_s = 1.6;  // how long each board pose is held
 };
 
 // Checks the text without opening anything (fast, on the UI thread).
 Status CheckSourceSpec(const std::string& spec);
 bool IsSimulatedSpec(const std::string& spec);
+bool IsBoardSpec(const std::string& spec);
 std::string SimulatedCameraName(const std::string& spec);  // "" for "sim"
 
 // Opens the source (may take a moment: a V4L2 device, a renderer's ray table): call it from a

@@ -39,6 +39,7 @@ nlohmann::json SceneContent::ToJson() const {
                             {"growth_axis", Vec(f.growth_axis)},
                             {"sigma_mm", std::sqrt(std::max(0.0, f.covariance.trace()))},
                             {"reachable", f.reachable},
+                            {"reach_note", f.reach_note},
                             {"selected", f.selected}});
   }
   j["flowers"] = flowers_json;

@@ -39,6 +39,7 @@ struct SceneFlower {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // position uncertainty, mm^2
   double radius_mm = 25.0;
   bool reachable = true;
+  std::string reach_note;  // "reachable", or why not (the approach planner's reason)
   bool selected = false;
 };
 

@@ -7,6 +7,7 @@
 #include <mutex>
 #include <optional>
 
+#include "gui/app/calibration_service.h"
 #include "gui/app/camera_service.h"
 #include "gui/app/machine_service.h"
 #include "gui/app/sim_world.h"
@@ -18,6 +19,7 @@ struct Services {
   TaskRunner tasks;
   CameraService camera;
   MachineService machine;
+  CalibrationService calibration;
   double sim_time_scale = 1.0;  // the simulated rig's motion speed-up (tests run faster)
   std::shared_ptr<PositionBoard> gantry_position = std::make_shared<PositionBoard>();
   std::mutex sim_world_mutex;   // the world is (re)generated on a worker

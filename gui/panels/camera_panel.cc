@@ -42,8 +42,11 @@ PanelInfo CameraPanel::info() const { return {"camera", "Camera", DockArea::kLef
 void CameraPanel::DrawToolbar(PanelContext& context) {
   const AppState& state = context.state;
   const Settings& s = state.settings;
-  if (!source_text_initialised_) {
+  // The field follows a source opened elsewhere (a script, the wizard) and otherwise keeps
+  // what the operator typed.
+  if (!source_text_initialised_ || state.camera.source != opened_source_) {
     source_text_ = state.camera.source.empty() ? s.camera_source : state.camera.source;
+    opened_source_ = state.camera.source;
     source_text_initialised_ = true;
   }
   char buffer[512];

@@ -25,6 +25,7 @@ class CameraPanel : public Panel {
   int64_t uploaded_depth_revision_ = -1;
   std::string source_text_;
   bool source_text_initialised_ = false;
+  std::string opened_source_;
 };
 
 }  // namespace anthesis::gui

@@ -61,6 +61,32 @@ void MachinePanel::Draw(PanelContext& context) {
     ImGui::SameLine();
     if (ImGui::Button("Reset all")) context.actions.Post(actions::SoftReset{"all"});
   }
+  // The selected flower's approach, after a confirmation (the arm moves on its own).
+  const SceneFlower* selected = nullptr;
+  for (const auto& f : state.scene.flowers) {
+    if (f.id == state.selection.flower_id) selected = &f;
+  }
+  if (selected != nullptr && rig.profile->arm) {
+    char label[64];
+    std::snprintf(label, sizeof(label), "Go to flower #%d", selected->id);
+    ImGui::BeginDisabled(!selected->reachable || rig.stopped);
+    if (ImGui::Button(label)) ImGui::OpenPopup("Go to the flower?");
+    ImGui::EndDisabled();
+    if (!selected->reach_note.empty() && ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
+      ImGui::SetTooltip("%s", selected->reach_note.c_str());
+    }
+    if (ImGui::BeginPopupModal("Go to the flower?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
+      ImGui::Text("Move the arm to the approach start of flower #%d?", selected->id);
+      ImGui::TextDisabled("Keep clear of the arm; STOP (Esc) holds every controller.");
+      if (ImGui::Button("Move")) {
+        context.actions.Post(actions::GoToFlower{selected->id, true});
+        ImGui::CloseCurrentPopup();
+      }
+      ImGui::SameLine();
+      if (ImGui::Button("Cancel")) ImGui::CloseCurrentPopup();
+      ImGui::EndPopup();
+    }
+  }
   ImGui::EndGroup();
 
   if (ImGui::BeginTabBar("##controllers")) {

@@ -1,5 +1,6 @@
 #include "gui/panels/panel_registry.h"
 
+#include "gui/panels/calibration_panel.h"
 #include "gui/panels/camera_panel.h"
 #include "gui/panels/log_panel.h"
 #include "gui/panels/machine_panel.h"
@@ -12,6 +13,7 @@ std::vector<std::unique_ptr<Panel>> CreatePanels() {
   std::vector<std::unique_ptr<Panel>> panels;
   panels.push_back(std::make_unique<CameraPanel>());
   panels.push_back(std::make_unique<ScenePanel>());
+  panels.push_back(std::make_unique<CalibrationPanel>());
   panels.push_back(std::make_unique<MachinePanel>());
   panels.push_back(std::make_unique<LogPanel>());
   panels.push_back(std::make_unique<SettingsPanel>());

@@ -1,5 +1,5 @@
 // Off-screen scripts: a line-based list of steps the station runs as if an operator clicked
-// (docs/gui-scripts.md). A step is an action (the same Action a button posts) or a control
+// (docs/gui.md). A step is an action (the same Action a button posts) or a control
 // command: wait_until / expect on the state dump, wait_frames, wait_seconds, screenshot.
 // The whole script is parsed and checked before the window opens, so a typo fails fast with
 // "FILE:LINE: message" and exit code 2.

@@ -16,7 +16,7 @@ struct Shortcut {
   std::string keys;  // "Ctrl+S"
   std::string what;  // "save settings and layout"
 };
-// Every shortcut, as the help window and docs/gui-scripts.md list them.
+// Every shortcut, as the help window and docs/gui.md list them.
 const std::vector<Shortcut>& ShortcutTable();
 
 // Global shortcuts (panel toggles, save, quit, help); ignored while a text field has focus.

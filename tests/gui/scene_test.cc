@@ -50,6 +50,8 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   }
   EXPECT_GE(located, 2);
   EXPECT_EQ(on["scene"]["flowers"].size(), static_cast<size_t>(located));
+  // Every marker says why it is (not) reachable.
+  for (const auto& f : on["scene"]["flowers"]) EXPECT_FALSE(f["reach_note"].get<std::string>().empty()) << f.dump();
 
   const cv::Mat png_on = ReadPng(run.out_dir / "markers_on.png");
   const cv::Mat png_off = ReadPng(run.out_dir / "markers_off.png");
@@ -78,18 +80,21 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
     const int n = cv::countNonZero(changed(around));
     EXPECT_GT(n, 10) << "nothing drawn at flower " << marker["flower_id"];
     changed_total += n;
-    // Reachable markers are green.
+    // Reachable markers are green, unreachable ones red (the approach planner's verdict).
     const cv::Mat region = png_on(around);
-    int green = 0;
+    int green = 0, red = 0;
     for (int y = 0; y < region.rows; ++y) {
       for (int x = 0; x < region.cols; ++x) {
         if (!changed(around).at<uchar>(y, x)) continue;
         const cv::Vec3b c = region.at<cv::Vec3b>(y, x);
         green += c[1] > c[2] + 10 && c[1] > c[0] + 10;
+        red += c[2] > c[1] + 10 && c[2] > c[0] + 10;
       }
     }
     if (marker["reachable"].get<bool>()) {
       EXPECT_GT(green, n / 4) << "flower " << marker["flower_id"];
+    } else {
+      EXPECT_GT(red, n / 4) << "flower " << marker["flower_id"];
     }
   }
   EXPECT_GT(changed_total, 0);

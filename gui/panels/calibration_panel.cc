@@ -1,0 +1,265 @@
+#include "gui/panels/calibration_panel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+#include <imgui.h>
+
+namespace anthesis::gui {
+
+namespace {
+
+const char* kModels[] = {"pinhole5", "pinhole8", "fisheye"};
+
+// An image fitted into (w, h) keeping its aspect ratio; returns its screen rect.
+nlohmann::json FittedImage(const Texture& texture, float max_w, float max_h) {
+  const float scale = std::max(0.05f, std::min(max_w / texture.width(), max_h / texture.height()));
+  const ImVec2 size(texture.width() * scale, texture.height() * scale);
+  const ImVec2 at = ImGui::GetCursorScreenPos();
+  ImGui::Image(texture.imgui_id(), size);
+  return {at.x, at.y, size.x, size.y};
+}
+
+}  // namespace
+
+PanelInfo CalibrationPanel::info() const { return {"calibration", "Calibration", DockArea::kRight, true}; }
+
+void CalibrationPanel::Draw(PanelContext& context) {
+  DrawSetup(context);
+  if (!context.state.calibration.active) {
+    ImGui::TextWrapped(
+        "Open a camera on the Camera panel (\"board\" shows a simulated printed board), choose the board and the lens "
+        "model, then Start. Hold the board still in varied poses: far and near, tilted, in every part of the image.");
+    return;
+  }
+  ImGui::Separator();
+  DrawLive(context);
+  ImGui::Separator();
+  // Views and report side by side once there is a report (the effect of a removal is read
+  // against the numbers beside it).
+  if (context.state.calibration.report && ImGui::BeginTable("##views_report", 2, ImGuiTableFlags_SizingStretchSame)) {
+    ImGui::TableNextColumn();
+    DrawViews(context);
+    ImGui::TableNextColumn();
+    DrawReport(context);
+    ImGui::EndTable();
+  } else {
+    DrawViews(context);
+    DrawReport(context);
+  }
+}
+
+void CalibrationPanel::DrawSetup(PanelContext& context) {
+  const AppState& state = context.state;
+  const Settings& s = state.settings;
+  const CalibrationView& view = state.calibration;
+  if (board_text_[0] == '\0') std::snprintf(board_text_, sizeof(board_text_), "%s", s.calib_board.c_str());
+  if (square_mm_ <= 0.0f) square_mm_ = static_cast<float>(s.calib_square_mm);
+  if (model_index_ < 0) {
+    model_index_ = 0;
+    for (int i = 0; i < 3; ++i) {
+      if (s.calib_model == kModels[i]) model_index_ = i;
+    }
+  }
+  const float scale = context.fonts.scale;
+  ImGui::BeginDisabled(view.active);
+  ImGui::SetNextItemWidth(70.0f * scale);
+  ImGui::InputText("board", board_text_, sizeof(board_text_));
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) ImGui::SetTooltip("inner corners, columns x rows");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(80.0f * scale);
+  ImGui::InputFloat("square mm", &square_mm_, 0.0f, 0.0f, "%.1f");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(100.0f * scale);
+  ImGui::Combo("model", &model_index_, kModels, 3);
+  ImGui::EndDisabled();
+  ImGui::SameLine();
+  if (!view.active) {
+    if (ImGui::Button("Start")) {
+      context.actions.Post(actions::CalibStart{board_text_, static_cast<double>(square_mm_), kModels[model_index_]});
+    }
+    return;
+  }
+  if (ImGui::Button("Stop")) context.actions.Post(actions::CalibStop{});
+  ImGui::SameLine();
+  bool auto_capture = view.auto_capture;
+  if (ImGui::Checkbox("Auto-capture", &auto_capture)) context.actions.Post(actions::CalibAutoCapture{auto_capture});
+  ImGui::SameLine();
+  if (ImGui::Button("Capture")) context.actions.Post(actions::CalibCapture{});
+  ImGui::SameLine();
+  const bool running = view.solve_state == "running";
+  const int views = view.snapshot ? static_cast<int>(view.snapshot->views.size()) : 0;
+  ImGui::BeginDisabled(running || views < 3);
+  if (ImGui::Button("Solve")) context.actions.Post(actions::CalibSolve{});
+  ImGui::EndDisabled();
+  if (running) {
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel")) context.actions.Post(actions::CalibCancel{});
+    ImGui::SameLine();
+    ImGui::ProgressBar(static_cast<float>(view.solve_fraction), ImVec2(160.0f * scale, 0), view.solve_stage.c_str());
+  }
+}
+
+void CalibrationPanel::DrawLive(PanelContext& context) {
+  const CalibrationView& view = context.state.calibration;
+  nlohmann::json& ui = context.ui["calibration"];
+  const CalibrationSnapshot* snap = view.snapshot.get();
+  if (snap == nullptr || snap->preview_bgr.empty()) {
+    ImGui::TextDisabled(context.state.camera.stats.open ? "waiting for the first frame..." : "no camera open");
+    return;
+  }
+  const auto& fb = snap->feedback;
+  const ImVec4 colour = fb.decision == calibration::CaptureDecision::kCaptured ? ImVec4(0.4f, 1.0f, 0.4f, 1.0f)
+                        : fb.board_found                                      ? ImVec4(0.9f, 0.9f, 0.5f, 1.0f)
+                                                                              : ImVec4(1.0f, 0.6f, 0.4f, 1.0f);
+  ImGui::TextColored(colour, "%s", fb.message.empty() ? calibration::CaptureDecisionName(fb.decision) : fb.message.c_str());
+  if (!snap->coverage.hint.text.empty()) ImGui::Text("Next: %s", snap->coverage.hint.text.c_str());
+
+  if (snap->frame_sequence != preview_sequence_) {
+    preview_texture_.Upload(snap->preview_bgr);
+    if (!snap->heat_bgr.empty()) heat_texture_.Upload(snap->heat_bgr);
+    preview_sequence_ = snap->frame_sequence;
+  }
+  const float avail_w = ImGui::GetContentRegionAvail().x;
+  const float side_w = std::min(260.0f * context.fonts.scale, 0.4f * avail_w);
+  const float preview_h = std::max(80.0f, std::min(0.34f * ImGui::GetContentRegionAvail().y, 300.0f * context.fonts.scale));
+  ImGui::BeginGroup();
+  ui["preview_rect"] = FittedImage(preview_texture_, avail_w - side_w - 8.0f, preview_h);
+  ImGui::EndGroup();
+  ImGui::SameLine();
+  ImGui::BeginGroup();
+  // ROS camera_calibration's bars: how much of each range the held views span.
+  nlohmann::json bars = nlohmann::json::array();
+  for (const auto& bar : snap->coverage.bars) {
+    char label[64];
+    std::snprintf(label, sizeof(label), "%s %.0f%%", bar.name.c_str(), 100.0 * bar.progress);
+    const ImVec2 at = ImGui::GetCursorScreenPos();
+    ImGui::PushStyleColor(ImGuiCol_PlotHistogram, bar.progress >= 1.0 ? ImVec4(0.3f, 0.8f, 0.3f, 1.0f)
+                                                                      : ImVec4(0.85f, 0.6f, 0.2f, 1.0f));
+    ImGui::ProgressBar(static_cast<float>(std::clamp(bar.progress, 0.0, 1.0)), ImVec2(side_w, 0), label);
+    ImGui::PopStyleColor();
+    bars.push_back({{"name", bar.name}, {"rect", {at.x, at.y, side_w, ImGui::GetFrameHeight()}}});
+  }
+  ui["bars"] = bars;
+  ImGui::Text("coverage %.0f%% of the image", 100.0 * snap->coverage.covered_fraction);
+  if (heat_texture_.valid() && !snap->heat_bgr.empty()) {
+    ui["heat_rect"] = FittedImage(heat_texture_, side_w, preview_h * 0.6f);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("where corners have been seen (more = warmer)");
+  }
+  ImGui::EndGroup();
+}
+
+void CalibrationPanel::DrawViews(PanelContext& context) {
+  const CalibrationView& view = context.state.calibration;
+  const CalibrationSnapshot* snap = view.snapshot.get();
+  const size_t count = snap ? snap->views.size() : 0;
+  ImGui::Text("%zu view%s", count, count == 1 ? "" : "s");
+  if (count == 0) return;
+  ImGui::SameLine();
+  if (ImGui::SmallButton("Clear all")) context.actions.Post(actions::CalibClearViews{});
+  const float rows = std::min<float>(7.5f, count + 1.5f);
+  const ImGuiTableFlags flags = ImGuiTableFlags_RowBg | ImGuiTableFlags_ScrollY | ImGuiTableFlags_BordersInnerV;
+  if (!ImGui::BeginTable("##calib_views", 6, flags, ImVec2(0, ImGui::GetTextLineHeightWithSpacing() * rows))) return;
+  ImGui::TableSetupScrollFreeze(0, 1);
+  ImGui::TableSetupColumn("id");
+  ImGui::TableSetupColumn("tilt");
+  ImGui::TableSetupColumn("quality");
+  ImGui::TableSetupColumn("RMS px");
+  ImGui::TableSetupColumn("effect");
+  ImGui::TableSetupColumn("");
+  ImGui::TableHeadersRow();
+  // The worst view (largest RMS) stands out, so the operator knows which one to drop.
+  double worst = 0.0;
+  for (const auto& [id, rms] : view.view_rms_px) worst = std::max(worst, rms);
+  for (const auto& v : snap->views) {
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    ImGui::Text("%d", v.id);
+    ImGui::TableNextColumn();
+    ImGui::Text("%.0f deg", v.quality.tilt_deg);
+    ImGui::TableNextColumn();
+    ImGui::TextUnformatted(v.quality.usable() ? "usable" : v.quality.Summary().c_str());
+    ImGui::TableNextColumn();
+    if (auto it = view.view_rms_px.find(v.id); it != view.view_rms_px.end()) {
+      if (it->second >= worst && view.view_rms_px.size() > 1) {
+        ImGui::TextColored(ImVec4(1.0f, 0.6f, 0.3f, 1.0f), "%.3f", it->second);
+      } else {
+        ImGui::Text("%.3f", it->second);
+      }
+    } else if (auto r = view.view_rejected.find(v.id); r != view.view_rejected.end()) {
+      ImGui::TextDisabled("left out");
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", r->second.c_str());
+    } else {
+      ImGui::TextDisabled("-");
+    }
+    ImGui::TableNextColumn();
+    if (auto it = view.view_effect_sigmas.find(v.id); it != view.view_effect_sigmas.end() && std::isfinite(it->second)) {
+      ImGui::Text("%.2f sigma", it->second);
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("how far the intrinsics move without this view");
+    } else {
+      ImGui::TextDisabled("-");
+    }
+    ImGui::TableNextColumn();
+    ImGui::PushID(v.id);
+    if (ImGui::SmallButton("remove")) context.actions.Post(actions::CalibRemoveView{v.id});
+    ImGui::PopID();
+  }
+  ImGui::EndTable();
+}
+
+void CalibrationPanel::DrawReport(PanelContext& context) {
+  const CalibrationView& view = context.state.calibration;
+  if (view.solve_state == "failed" || view.solve_state == "cancelled") {
+    ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "solve %s: %s", view.solve_state.c_str(), view.solve_error.c_str());
+  }
+  if (!view.report) return;
+  const calibration::CameraReport& left = view.report->left;
+  const calibration::MonoCalibration& c = left.calibration;
+  ImGui::Text("RMS %.3f px over %zu views (%d corners rejected)", c.rms_px, c.views.size(), c.corners_rejected);
+  if (left.cross_validation) ImGui::Text("held-out error %.3f px (%d folds)", left.cross_validation->heldout_rms_px, left.cross_validation->folds);
+  if (left.opencv) ImGui::Text("plain OpenCV on the same corners: RMS %.3f px", left.opencv->rms_px);
+  // fx fy cx cy on the left, the lens coefficients on the right.
+  if (ImGui::BeginTable("##intrinsics", 2, ImGuiTableFlags_SizingStretchSame)) {
+    const size_t rows = std::max<size_t>(4, c.intrinsics.size() > 4 ? c.intrinsics.size() - 4 : 0);
+    for (size_t r = 0; r < rows; ++r) {
+      ImGui::TableNextRow();
+      for (size_t i : {r, r + 4}) {
+        ImGui::TableNextColumn();
+        if ((i == r && r >= 4) || i >= c.intrinsics.size()) continue;
+        const auto& p = c.intrinsics[i];
+        if (std::isfinite(p.std_dev)) {
+          ImGui::Text("%-3s %.4f +- %.4f", p.name.c_str(), p.value, p.std_dev);
+        } else {
+          ImGui::Text("%-3s %.4f", p.name.c_str(), p.value);
+        }
+      }
+    }
+    ImGui::EndTable();
+  }
+  if (left.uncertainty && !view.uncertainty_bgr.empty()) {
+    ImGui::BeginGroup();
+    ImGui::TextWrapped("projection uncertainty at %.0f mm: centre %.2f, mean %.2f, max %.2f px", left.uncertainty->working_distance,
+                left.uncertainty->centre_px, left.uncertainty->mean_px, left.uncertainty->max_px);
+    if (uncertainty_revision_ != view.report_revision) {
+      uncertainty_texture_.Upload(view.uncertainty_bgr);
+      uncertainty_revision_ = view.report_revision;
+    }
+    const float width = std::min(260.0f * context.fonts.scale, ImGui::GetContentRegionAvail().x);
+    const float room = ImGui::GetContentRegionAvail().y - ImGui::GetFrameHeightWithSpacing() - 4.0f;
+    context.ui["calibration"]["uncertainty_rect"] =
+        FittedImage(uncertainty_texture_, width, std::max(40.0f, std::min(0.75f * width, room)));
+    ImGui::EndGroup();
+  }
+  for (const auto& note : left.notes) ImGui::TextDisabled("%s", note.c_str());
+  ImGui::SetNextItemWidth(240.0f * context.fonts.scale);
+  ImGui::InputText("##save_path", save_path_, sizeof(save_path_));
+  ImGui::SameLine();
+  if (ImGui::Button("Save OpenCV")) context.actions.Post(actions::CalibSave{save_path_, "opencv"});
+  ImGui::SameLine();
+  if (ImGui::Button("Save ROS")) context.actions.Post(actions::CalibSave{save_path_, "ros"});
+  for (const auto& f : view.saved) ImGui::TextDisabled("saved %s", f.c_str());
+}
+
+}  // namespace anthesis::gui

@@ -1,0 +1,37 @@
+// The Calibration wizard: board and lens model, the live corners on the camera's frame, the
+// X / Y / Size / Skew bars and the coverage heat map, the next-pose hint, auto-capture, the
+// views with their per-view error and removal effect, the solve with progress, the report
+// (std devs, held-out error, OpenCV on the same corners, the uncertainty map) and saving as
+// OpenCV or ROS YAML.
+#pragma once
+
+#include <string>
+
+#include "gui/panels/panel.h"
+#include "gui/shell/texture.h"
+
+namespace anthesis::gui {
+
+class CalibrationPanel : public Panel {
+ public:
+  PanelInfo info() const override;
+  void Draw(PanelContext& context) override;
+
+ private:
+  void DrawSetup(PanelContext& context);
+  void DrawLive(PanelContext& context);
+  void DrawViews(PanelContext& context);
+  void DrawReport(PanelContext& context);
+
+  Texture preview_texture_;
+  int64_t preview_sequence_ = -1;
+  Texture heat_texture_;
+  Texture uncertainty_texture_;
+  uint64_t uncertainty_revision_ = 0;
+  char board_text_[32] = "";
+  float square_mm_ = 0.0f;
+  int model_index_ = -1;
+  char save_path_[512] = "camera.yaml";
+};
+
+}  // namespace anthesis::gui
