@@ -107,6 +107,45 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   for (const auto& f : selected["scene"]["flowers"]) flagged = flagged || (f["id"] == 1 && f["selected"] == true);
   EXPECT_TRUE(flagged);
 
+  // The move to flower 3's approach start: refused unconfirmed; confirmed, the arm ends where
+  // the planner's joint move said when the flower is reachable, else the planner's reason is shown.
+  const auto after = ReadJson(run.out_dir / "after_goto.json");
+  int reachable = 0;
+  nlohmann::json flower3;
+  for (const auto& f : after["scene"]["flowers"]) {
+    reachable += f["reachable"].get<bool>() ? 1 : 0;
+    if (f["id"] == 3) flower3 = f;
+  }
+  EXPECT_GE(reachable, 1) << "no flower of this scene is reachable";
+  std::vector<nlohmann::json> goto_verdicts;
+  for (const auto& a : after["actions"]) {
+    if (a["action"] == "goto_flower") goto_verdicts.push_back(a);
+  }
+  ASSERT_EQ(goto_verdicts.size(), 2u);
+  EXPECT_FALSE(goto_verdicts[0]["ok"].get<bool>());
+  EXPECT_NE(goto_verdicts[0]["error"].get<std::string>().find("not confirmed"), std::string::npos);
+  ASSERT_FALSE(flower3.is_null());
+  if (flower3["reachable"].get<bool>()) {
+    EXPECT_TRUE(goto_verdicts[1]["ok"].get<bool>()) << goto_verdicts[1].dump();
+    std::string line;
+    for (const auto& n : after["log"]) {
+      const std::string text = n["text"].get<std::string>();
+      if (text.find("approach start of flower #3") != std::string::npos) line = text.substr(text.find("(G1") + 1);
+    }
+    ASSERT_FALSE(line.empty()) << "no joint move was sent";
+    // "G1X263.199Y-119.535Z151.895A...": each axis ends where the line sent it.
+    for (const char axis : std::string("XYZABC")) {
+      const size_t at = line.find(axis, 2);
+      ASSERT_NE(at, std::string::npos) << line;
+      const double wanted = std::stod(line.substr(at + 1));
+      const double reached = after["rig"]["arm"]["axes"][std::string(1, axis)]["position"].get<double>();
+      EXPECT_NEAR(reached, wanted, 0.01) << axis << " in " << line;
+    }
+  } else {
+    EXPECT_FALSE(goto_verdicts[1]["ok"].get<bool>());
+    EXPECT_EQ(goto_verdicts[1]["error"], flower3["reach_note"]);
+  }
+
   const auto summary = ReadJson(run.out_dir / "summary.json");
   EXPECT_TRUE(summary["ok"].get<bool>());
 }
