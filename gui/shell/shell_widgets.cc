@@ -191,6 +191,19 @@ float DrawStatusBar(PanelContext& context) {
       ImGui::PopID();
     }
   }
+  // The calibration solve runs on the session's own worker, not as a task.
+  if (state.calibration.solve_state == "running") {
+    ImGui::SameLine();
+    ImGui::TextDisabled("|");
+    ImGui::SameLine();
+    char overlay[128];
+    std::snprintf(overlay, sizeof(overlay), "Calibration solve %.0f%% %s", state.calibration.solve_fraction * 100.0,
+                  state.calibration.solve_stage.c_str());
+    ImGui::ProgressBar(static_cast<float>(state.calibration.solve_fraction), ImVec2(260.0f * context.fonts.scale, 0),
+                       overlay);
+    ImGui::SameLine();
+    if (ImGui::SmallButton("Cancel##calibration")) context.actions.Post(actions::CalibCancel{});
+  }
   ImGui::End();
   ImGui::PopStyleVar(2);
   return height;

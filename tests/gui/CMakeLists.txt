@@ -7,8 +7,18 @@ anthesis_add_test(NAME gui_unit_tests
   LABELS unit)
 
 anthesis_add_test(NAME gui_tests
-  SOURCES calibration_test.cc camera_test.cc gui_test_support.cc machine_test.cc scene_test.cc shell_test.cc
+  SOURCES calibration_test.cc camera_test.cc gui_test_support.cc scene_test.cc shell_test.cc
   DEPS anthesis::calibration nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
   LABELS gui
   TIMEOUT 300)
 add_dependencies(gui_tests anthesis)
+
+# The continuous-jog dead-man stops a jog when the UI misses the rig's heartbeat (150 ms on the
+# simulated rig), so the machine test needs UI frames shorter than that: it runs alone.
+add_executable(gui_machine_tests machine_test.cc gui_test_support.cc)
+target_link_libraries(gui_machine_tests PRIVATE nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
+                                                anthesis_test_support GTest::gmock_main anthesis_build_flags)
+gtest_discover_tests(gui_machine_tests
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS gui TIMEOUT 300 RUN_SERIAL TRUE)
+add_dependencies(gui_machine_tests anthesis)
