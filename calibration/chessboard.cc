@@ -166,26 +166,33 @@ void PutInBoardOrder(const cv::Mat& gray, const cv::Size& pattern, std::vector<c
 
 }  // namespace
 
+Expected<cv::Mat> GrayForDetection(const cv::Mat& image, const std::string& who) {
+  if (image.empty()) return MakeError(ErrorCode::kInvalidArgument, who + " got an empty image");
+  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
+    return MakeError(ErrorCode::kUnsupported,
+                     who + " needs an 8-bit grey or BGR image, got type " + cv::typeToString(image.type()));
+  }
+  if (image.channels() == 1) return image;
+  cv::Mat gray;
+  try {
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, who + ": " + e.what());
+  }
+  return gray;
+}
+
 Expected<ChessboardDetection> DetectChessboard(const cv::Mat& image, const ChessboardSpec& board,
                                                const DetectionOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(board.Validate());
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
-  if (image.empty()) return MakeError(ErrorCode::kInvalidArgument, "chessboard detection got an empty image");
-  if (image.depth() != CV_8U || (image.channels() != 1 && image.channels() != 3)) {
-    return MakeError(ErrorCode::kUnsupported,
-                     "chessboard detection needs an 8-bit grey or BGR image, got type " +
-                         cv::typeToString(image.type()));
-  }
   const Stopwatch timer;
+  auto gray_or = GrayForDetection(image, "chessboard detection");
+  if (!gray_or.ok()) return gray_or.error();
+  const cv::Mat gray = std::move(gray_or).value();
   ChessboardDetection result;
   result.image_size = image.size();
   try {
-    cv::Mat gray;
-    if (image.channels() == 3) {
-      cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-    } else {
-      gray = image;
-    }
     const cv::Size pattern = board.PatternSize();
     std::vector<cv::Point2f> corners;
     // Search a downscaled copy first; corners scale back with the pixel-centre convention

@@ -77,6 +77,10 @@ struct ChessboardDetection {
   double detection_ms = 0.0;           // wall time of the detection
 };
 
+// The 8-bit grey image detection works on (a BGR image is converted, a grey one shared); an
+// empty image or another type is an error naming `who`.
+Expected<cv::Mat> GrayForDetection(const cv::Mat& image, const std::string& who);
+
 // Finds the board in an 8-bit grey or BGR image. Not finding it is a result (found = false),
 // not an error; an empty image, a wrong type or bad options are errors.
 Expected<ChessboardDetection> DetectChessboard(const cv::Mat& image, const ChessboardSpec& board,

@@ -121,19 +121,13 @@ Expected<OpenCvBaseline> PlainOpenCvCalibration(const std::vector<BoardObservati
 
 Expected<ChessboardDetection> PlainOpenCvDetect(const cv::Mat& image, const ChessboardSpec& board) {
   ANTHESIS_RETURN_IF_ERROR(board.Validate());
-  if (image.empty() || image.depth() != CV_8U) {
-    return MakeError(ErrorCode::kInvalidArgument, "plain OpenCV detection needs an 8-bit image");
-  }
   const Stopwatch timer;
+  auto gray_or = GrayForDetection(image, "plain OpenCV detection");
+  if (!gray_or.ok()) return gray_or.error();
+  const cv::Mat gray = std::move(gray_or).value();
   ChessboardDetection result;
   result.image_size = image.size();
   try {
-    cv::Mat gray;
-    if (image.channels() == 3) {
-      cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
-    } else {
-      gray = image;
-    }
     std::vector<cv::Point2f> corners;
     if (cv::findChessboardCorners(gray, board.PatternSize(), corners,
                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {

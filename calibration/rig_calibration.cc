@@ -42,15 +42,6 @@ Eigen::Matrix3d NearestRotation(const Eigen::Matrix3d& m) {
   return svd.matrixU() * d * svd.matrixV().transpose();
 }
 
-void ConfigureSolver(int max_iterations, ceres::Solver::Options* options) {
-  options->linear_solver_type = ceres::DENSE_QR;
-  options->max_num_iterations = max_iterations;
-  options->function_tolerance = 1e-12;
-  options->gradient_tolerance = 1e-12;
-  options->parameter_tolerance = 1e-12;
-  options->logging_type = ceres::SILENT;
-}
-
 // Board corner seen from gantry position p: camera_from_board = (R_b, a - R (s * p)).
 template <LensModel kLens>
 struct GantryCornerCost {
@@ -271,8 +262,7 @@ Expected<GantryCalibration> CalibrateCameraToGantry(const CameraModel& camera, c
       covariance_blocks.push_back(&scale_block[j]);
     }
   }
-  ceres::Solver::Options solver;
-  ConfigureSolver(options.max_iterations, &solver);
+  const ceres::Solver::Options solver = internal::SolverOptions(options.max_iterations, 1, ceres::DENSE_QR);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   if (!summary.IsSolutionUsable()) return MakeError(ErrorCode::kInternal, "camera-to-gantry refinement failed: " + summary.message);
@@ -472,8 +462,7 @@ Expected<HandEyeCalibration> CalibrateHandEye(const CameraModel& camera, const s
       }
     }
   });
-  ceres::Solver::Options solver;
-  ConfigureSolver(options.max_iterations, &solver);
+  const ceres::Solver::Options solver = internal::SolverOptions(options.max_iterations, 1, ceres::DENSE_QR);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   if (!summary.IsSolutionUsable()) return MakeError(ErrorCode::kInternal, "hand-eye refinement failed: " + summary.message);

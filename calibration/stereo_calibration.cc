@@ -100,14 +100,7 @@ Expected<double> SolveStereo(const std::vector<StereoPair>& pairs, const StereoS
                              StereoState* state) {
   ceres::Problem problem;
   BuildStereoProblem(pairs, sel, loss, options.loss_scale_px, state, &problem);
-  ceres::Solver::Options solver;
-  solver.linear_solver_type = ceres::DENSE_SCHUR;
-  solver.max_num_iterations = options.max_iterations;
-  solver.num_threads = options.num_threads;
-  solver.function_tolerance = 1e-12;
-  solver.gradient_tolerance = 1e-12;
-  solver.parameter_tolerance = 1e-12;
-  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Options solver = internal::SolverOptions(options.max_iterations, options.num_threads);
   internal::ProgressIterationCallback callback(&progress, from, to, "joint stereo refinement", options.max_iterations);
   solver.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;

@@ -9,6 +9,7 @@
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/iteration_callback.h>
 #include <ceres/loss_function.h>
+#include <ceres/solver.h>
 
 #include "calibration/base/progress.h"
 #include "calibration/internal/lens_projection.h"
@@ -89,6 +90,22 @@ struct IntrinsicPriorCost {
   int index_;
   double weight_;
 };
+
+// The solver settings every calibration solve shares: tight tolerances (calibration problems
+// are small) and no logging (results come back as values).
+inline ceres::Solver::Options SolverOptions(int max_iterations, int num_threads,
+                                            ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = linear_solver;
+  options.max_num_iterations = max_iterations;
+  options.num_threads = num_threads;
+  options.function_tolerance = 1e-12;
+  options.gradient_tolerance = 1e-12;
+  options.parameter_tolerance = 1e-12;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  return options;
+}
 
 // Loss for a residual block (nullptr = squared loss); Ceres takes ownership.
 inline ceres::LossFunction* MakeLoss(RobustLoss loss, double scale_px) {

@@ -83,15 +83,7 @@ Expected<BundleOutcome> SolveMonoBundle(const std::vector<BoardObservation>& vie
   if (blocks == 0) return MakeError(ErrorCode::kInvalidArgument, "bundle adjustment has no corners to fit");
   if (settings.fix_intrinsics) problem.SetParameterBlockConstant(state->intrinsics.data());
 
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_SCHUR;
-  options.max_num_iterations = settings.max_iterations;
-  options.num_threads = settings.num_threads;
-  options.function_tolerance = 1e-12;
-  options.gradient_tolerance = 1e-12;
-  options.parameter_tolerance = 1e-12;
-  options.logging_type = ceres::SILENT;
-  options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Options options = SolverOptions(settings.max_iterations, settings.num_threads);
   ProgressIterationCallback callback(settings.progress, settings.progress_from, settings.progress_to,
                                      settings.stage, settings.max_iterations);
   options.callbacks.push_back(&callback);
