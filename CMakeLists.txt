@@ -10,6 +10,7 @@ option(ANTHESIS_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ANTHESIS_BUILD_BENCHMARKS "Build the Google Benchmark executable" ON)
 option(ANTHESIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(ANTHESIS_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(ANTHESIS_FUZZ "Build the libFuzzer targets and their short runs (label fuzz; needs clang)" OFF)
 set(ANTHESIS_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder with the real test data (chessboard-stereo, middlebury, flowers-real); tests skip when absent")
 
@@ -55,7 +56,7 @@ endif()
 target_compile_definitions(anthesis_build_flags INTERFACE EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
 
 find_package(Threads REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d videoio)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

@@ -9,9 +9,17 @@ void RegisterAllCommands(CLI::App& app) {
   scene->require_subcommand(1);
 
   // 2D vision and the simulated scene (issue 2).
+  RegisterSegmentCommand(app);
+  RegisterDetectCommand(app);
   RegisterSceneRenderCommand(*scene);
+  RegisterBenchSegmentRealCommand(*bench);
+  RegisterBenchVisionCommand(*bench);
+  RegisterDemoCommand(app);
 
   // Depth and 3D localisation (issue 3).
+  RegisterDisparityCommand(app);
+  RegisterBenchStereoCommand(*bench);
+  RegisterBenchLocateCommand(*bench);
 
   // Calibration (issue 4).
   RegisterCalibrateCommand(app);
@@ -22,6 +30,9 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterBenchCalibrationCommand(*bench);
 
   // Rig: gantry, arm, emulators (issue 5).
+  RegisterGantryCommand(app);
+  RegisterArmCommand(app);
+  RegisterSimCommand(app);
 
   RegisterVersionCommand(app);
   (void)bench;

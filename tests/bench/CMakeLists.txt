@@ -6,14 +6,17 @@ set(BENCH_COMMON_SOURCES
   camera_model_bench.cc
 )
 set(BENCH_VISION_2D_SOURCES
+  vision_2d_bench.cc
 )
 set(BENCH_STEREO_SOURCES
+  stereo_bench.cc
 )
 set(BENCH_CALIBRATION_SOURCES
   calibration_bench.cc
 )
 set(BENCH_ROBOT_SOURCES
   sim_render_bench.cc
+  robot_bench.cc
 )
 
 anthesis_add_benchmark(NAME anthesis_benchmarks
