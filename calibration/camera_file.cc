@@ -346,6 +346,10 @@ Expected<CalibrationFile> ReadOpenCv(const fs::path& path, const std::string* te
       if (!b.ok()) return b.error();
       if (!c.ok()) return c.error();
       if (!d.ok()) return d.error();
+      // Rectifying rotations are checked like R, so a file we accept always converts to a
+      // ROS camera_info we can read back.
+      ANTHESIS_RETURN_IF_ERROR(CheckRotation(ToEigen(*a), "'" + path.string() + "': R1"));
+      ANTHESIS_RETURN_IF_ERROR(CheckRotation(ToEigen(*b), "'" + path.string() + "': R2"));
       rect.r1 = *a;
       rect.r2 = *b;
       rect.p1 = *c;

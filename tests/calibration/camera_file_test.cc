@@ -304,6 +304,13 @@ TEST_F(CameraFileTest, RejectsMalformedFilesWithOneLineMessages) {
       {"cv_width_only.yml", Replace(cv, "image_height: 480\n", ""), "only one of image_width"},
       {"cv_nothing.yml", "%YAML:1.0\n---\nfoo: 1\n", "holds no camera"},
       {"cv_rot.yml", Replace(kStereoExtrinsics, "9.9975845371004723e-01", "1.5"), "not a rotation"},
+      {"cv_rect.yml",
+       std::string(kStereoExtrinsics) +
+           "R1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]\n"
+           "R2: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n   data: [ 1., 0.01, 0., 0., 1., 0., 0., 0., 1. ]\n"
+           "P1: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n   data: [ 500., 0., 320., 0., 0., 500., 240., 0., 0., 0., 1., 0. ]\n"
+           "P2: !!opencv-matrix\n   rows: 3\n   cols: 4\n   dt: d\n   data: [ 500., 0., 320., -1600., 0., 500., 240., 0., 0., 0., 1., 0. ]\n",
+       "R2 is not a rotation"},
       {"cv_t_only.yml", Replace(kStereoExtrinsics, "R: !!opencv", "Rx: !!opencv"), "only one of the stereo extrinsics"},
   };
   for (const BadFile& bad : cases) {
