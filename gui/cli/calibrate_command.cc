@@ -1,6 +1,8 @@
 // `anthesis calibrate --board 9x6 --square-mm S IMAGES... --out CAM.yaml [--model M]
 //  [--right IMAGES...] [--json REPORT.json] [--png REPORT.png]`: calibrates one camera or a
 // stereo pair from chessboard images, writes the camera file, a JSON report and a picture.
+#include <atomic>
+#include <csignal>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -23,6 +25,49 @@ using nlohmann::json;
 namespace {
 
 constexpr const char* kCommand = "calibrate";
+constexpr int kExitInterrupted = 130;  // the shell's code for a job ended by Ctrl-C
+
+// Set by SIGINT/SIGTERM. A signal handler can only reach a lock-free atomic with static storage,
+// so this is the one file-level variable; CancelOnInterrupt owns its lifetime.
+std::atomic<bool> g_interrupted{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void OnInterrupt(int) { g_interrupted.store(true); }
+
+// While alive, Ctrl-C (or SIGTERM) asks the running calibration to stop: the engine notices
+// between iterations, the command exits 130 and writes no partial files. A second Ctrl-C kills
+// the process at once (SA_RESETHAND restores the default action).
+class CancelOnInterrupt {
+ public:
+  CancelOnInterrupt() {
+    g_interrupted.store(false);
+    struct sigaction action {};
+    action.sa_handler = OnInterrupt;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~CancelOnInterrupt() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  CancelOnInterrupt(const CancelOnInterrupt&) = delete;
+  CancelOnInterrupt& operator=(const CancelOnInterrupt&) = delete;
+
+  const std::atomic<bool>* flag() const { return &g_interrupted; }
+  // Ends the command (exit 130, one line on stderr) when an interrupt has arrived.
+  void StopIfInterrupted(ProgressBar* bar) const {
+    if (!g_interrupted.load()) return;
+    bar->Finish();
+    std::cerr << "anthesis " << kCommand << ": cancelled (interrupted); no files written" << std::endl;
+    throw CLI::RuntimeError(kExitInterrupted);
+  }
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
 
 struct CalibrateArgs {
   std::string board;
@@ -51,10 +96,11 @@ struct DetectedSet {
 };
 
 DetectedSet Detect(const std::vector<std::string>& images, const cal::ChessboardSpec& board, const std::string& camera,
-                   ProgressBar* bar, int done_before, int total, cv::Size* size) {
+                   const CancelOnInterrupt& cancel, ProgressBar* bar, int done_before, int total, cv::Size* size) {
   DetectedSet set;
   cal::DetectionOptions detection;  // full resolution retry on: files are worth the time
   for (size_t i = 0; i < images.size(); ++i) {
+    cancel.StopIfInterrupted(bar);
     bar->Update(static_cast<double>(done_before + i) / total, "detecting " + fs::path(images[i]).filename().string());
     const cv::Mat image = OrFail(kCommand, ReadImage(images[i], ImageRead::kGray));
     if (size->area() == 0) *size = image.size();
@@ -134,11 +180,12 @@ void Run(const CalibrateArgs& args) {
   if (out.has_parent_path()) OrFail(kCommand, EnsureDirectory(out.parent_path()));
 
   ProgressBar bar(kCommand);
+  const CancelOnInterrupt cancel;
   const int total_images = static_cast<int>(args.images.size() + args.right.size());
   cv::Size size;
-  const DetectedSet left = Detect(args.images, board, stereo ? "left" : "camera", &bar, 0, total_images * 3, &size);
+  const DetectedSet left = Detect(args.images, board, stereo ? "left" : "camera", cancel, &bar, 0, total_images * 3, &size);
   DetectedSet right;
-  if (stereo) right = Detect(args.right, board, "right", &bar, static_cast<int>(args.images.size()), total_images * 3, &size);
+  if (stereo) right = Detect(args.right, board, "right", cancel, &bar, static_cast<int>(args.images.size()), total_images * 3, &size);
 
   const auto enough = [&](const DetectedSet& set, const char* which) {
     if (set.views.size() >= 3) return;
@@ -155,18 +202,21 @@ void Run(const CalibrateArgs& args) {
   enough(left, stereo ? "left " : "");
   if (stereo) enough(right, "right ");
   const Progress progress([&bar](double f, std::string_view stage) { bar.Update(1.0 / 3.0 + f * 2.0 / 3.0, std::string(stage)); },
-                          nullptr);
+                          cancel.flag());
   cal::CalibrationReport report;
+  Expected<cal::CalibrationReport> solved = MakeError(ErrorCode::kInternal, "no calibration ran");
   if (stereo) {
     std::vector<cal::StereoPair> pairs;
     for (size_t i = 0; i < args.images.size(); ++i) {
       pairs.push_back({fs::path(args.images[i]).filename().string() + " / " + fs::path(args.right[i]).filename().string(),
                        left.by_image[i], right.by_image[i]});
     }
-    report = OrFail(kCommand, cal::RunStereoCalibration(pairs, job, progress));
+    solved = cal::RunStereoCalibration(pairs, job, progress);
   } else {
-    report = OrFail(kCommand, cal::RunMonoCalibration(left.views, job, progress));
+    solved = cal::RunMonoCalibration(left.views, job, progress);
   }
+  cancel.StopIfInterrupted(&bar);  // also when the solve finished just as the signal came
+  report = OrFail(kCommand, std::move(solved));
   bar.Finish();
 
   // The camera file.
