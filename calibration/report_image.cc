@@ -73,6 +73,8 @@ cv::Mat ErrorBars(const CameraReport& report) {
       std::string name = views[i]->name;
       const size_t slash = name.find_last_of('/');
       if (slash != std::string::npos) name = name.substr(slash + 1);
+      const size_t dot = name.find_last_of('.');
+      if (dot != std::string::npos && dot > 0) name = name.substr(0, dot);  // "left07", not "ft07.jpg"
       if (name.size() > 8) name = name.substr(name.size() - 8);
       cv::Mat label(14, 70, CV_8UC3, kBackground);
       Text(label, name, {1, 11}, 0.33);
