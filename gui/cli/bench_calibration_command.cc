@@ -3,14 +3,17 @@
 //  - real stereo chessboard views (DIR/chessboard-stereo): RMS and held-out RMS, ours and plain
 //    OpenCV's, std devs, rectified epipolar error;
 //  - synthetic corners with known truth (20 views, 0.2 px): focal and principal point errors
-//    over many trials, and reported std devs against the observed spread;
-//  - rendered images with known truth: detection accuracy and the calibration from it;
+//    over many trials (ours and plain OpenCV's on the same corners), and reported std devs
+//    against the observed spread, for Paper C's narrow camera and a 64-degree one;
+//  - rendered images with known truth: detection accuracy and the calibration from it, as
+//    detected and with 0.2 px noise added to the detected corners;
 //  - speed: detection per 640x480 view and the solve of 25 views.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
 #include <iostream>
+#include <random>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -226,6 +229,20 @@ cal::CameraModel TruthCamera(cal::LensModel lens) {
   return c;
 }
 
+// A camera with the real stereo views' geometry (640x512, about 64 x 53 degrees), for the
+// floors on a typical machine-vision lens beside Paper C's narrow one (42 x 32 degrees).
+cal::CameraModel WideTruthCamera() {
+  cal::CameraModel c = cal::CameraModel::PaperC();
+  c.width = 640;
+  c.height = 512;
+  c.fx = 516.0;
+  c.fy = 516.3;
+  c.cx = 318.4;
+  c.cy = 255.7;
+  c.distortion = {-0.06, 0.08, 0.0004, -0.0006, 0.05};
+  return c;
+}
+
 struct Errors {
   std::vector<double> focal_rel;  // max(|dfx|/fx, |dfy|/fy)
   std::vector<double> pp_px;      // |(dcx, dcy)|
@@ -246,27 +263,35 @@ void Record(const cal::MonoCalibration& c, const cal::CameraModel& truth, Errors
   e->sd_cy.push_back(c.StdDev("cy"));
 }
 
+double FractionAtMost(const std::vector<double>& v, double limit) {
+  return static_cast<double>(std::count_if(v.begin(), v.end(), [&](double x) { return x <= limit; })) / std::max<size_t>(1, v.size());
+}
+
+std::vector<double> Scaled(std::vector<double> v, double factor) {
+  for (double& x : v) x *= factor;
+  return v;
+}
+
 json Floors(const Errors& e) {
-  const auto fraction = [](const std::vector<double>& v, double limit) {
-    return static_cast<double>(std::count_if(v.begin(), v.end(), [&](double x) { return x <= limit; })) / std::max<size_t>(1, v.size());
-  };
-  std::vector<double> focal_pct;
-  for (double f : e.focal_rel) focal_pct.push_back(100 * f);
   return {{"trials", e.focal_rel.size()},
-          {"focal_error_pct", Stats(focal_pct)},
+          {"focal_error_pct", Stats(Scaled(e.focal_rel, 100))},
           {"principal_point_error_px", Stats(e.pp_px)},
-          {"fraction_focal_within_0.2pct", fraction(e.focal_rel, 0.002)},
-          {"fraction_pp_within_1px", fraction(e.pp_px, 1.0)},
+          {"fraction_focal_within_0.2pct", FractionAtMost(e.focal_rel, 0.002)},
+          {"fraction_pp_within_1px", FractionAtMost(e.pp_px, 1.0)},
           {"reported_std_dev", {{"fx", Mean(e.sd_fx)}, {"fy", Mean(e.sd_fy)}, {"cx", Mean(e.sd_cx)}, {"cy", Mean(e.sd_cy)}}}};
 }
 
 json BenchSynthetic(int trials, ProgressBar* bar) {
   json out = json::object();
   const cal::ChessboardSpec board{9, 6, 25.0};
-  const cal::LensModel lenses[] = {cal::LensModel::kPinhole5, cal::LensModel::kPinhole8, cal::LensModel::kFisheye};
+  const std::pair<std::string, cal::CameraModel> cameras[] = {{"pinhole5", TruthCamera(cal::LensModel::kPinhole5)},
+                                                               {"pinhole8", TruthCamera(cal::LensModel::kPinhole8)},
+                                                               {"fisheye", TruthCamera(cal::LensModel::kFisheye)},
+                                                               {"pinhole5_64deg", WideTruthCamera()}};
+  const int kinds = 2 * static_cast<int>(std::size(cameras));
   int step = 0;
-  for (cal::LensModel lens : lenses) {
-    const cal::CameraModel truth = TruthCamera(lens);
+  for (const auto& [key, truth] : cameras) {
+    const cal::LensModel lens = truth.lens;
     cal::SolveOptions solve;
     solve.lens = lens;
     // (a) One scene, fresh noise each trial: the observed spread against the reported std devs.
@@ -278,7 +303,7 @@ json BenchSynthetic(int trials, ProgressBar* bar) {
     if (!scene.ok()) continue;
     Errors same;
     for (int t = 0; t < trials; ++t) {
-      bar->Update((step++) / (6.0 * trials), std::string("synthetic ") + cal::LensModelName(lens));
+      bar->Update((step++) / (1.0 * kinds * trials), "synthetic " + key);
       auto c = cal::CalibrateMono(cal::ResampleNoise(*scene, 0.2, 1000 + t), solve);
       if (c.ok()) Record(*c, truth, &same);
     }
@@ -292,10 +317,12 @@ json BenchSynthetic(int trials, ProgressBar* bar) {
     fixed["observed_spread"] = {{"fx", StdDev(same.fx)}, {"fy", StdDev(same.fy)}, {"cx", StdDev(same.cx)}, {"cy", StdDev(same.cy)}};
     fixed["reported_over_observed"] = ratio;
     fixed["targets"] = {{"std_dev_within_factor_1.5", within}};
-    // (b) A new scene every trial: the floors over varied view geometry.
+    // (b) A new scene every trial: the floors over varied view geometry, and plain OpenCV's
+    // calibrateCamera on the same corners (is a miss the views' information or the solver?).
     Errors varied;
+    Errors plain;
     for (int t = 0; t < trials; ++t) {
-      bar->Update((step++) / (6.0 * trials), std::string("synthetic ") + cal::LensModelName(lens));
+      bar->Update((step++) / (1.0 * kinds * trials), "synthetic " + key);
       cal::SyntheticViewOptions o = options;
       o.seed = 5000 + static_cast<uint64_t>(t);
       auto views = cal::MakeSyntheticViews(truth, board, o);
@@ -304,18 +331,36 @@ json BenchSynthetic(int trials, ProgressBar* bar) {
       for (const cal::SyntheticView& v : *views) obs.push_back(v.observation);
       auto c = cal::CalibrateMono(obs, solve);
       if (c.ok()) Record(*c, truth, &varied);
+      auto p = cal::PlainOpenCvCalibration(obs, lens, 0);
+      if (p.ok()) {
+        plain.focal_rel.push_back(std::max(std::abs(p->camera.fx / truth.fx - 1), std::abs(p->camera.fy / truth.fy - 1)));
+        plain.pp_px.push_back(std::hypot(p->camera.cx - truth.cx, p->camera.cy - truth.cy));
+      }
     }
-    out[cal::LensModelName(lens)] = {{"fixed_scene", fixed}, {"varied_scenes", Floors(varied)}};
+    json varied_json = Floors(varied);
+    varied_json["plain_opencv_same_corners"] = {{"focal_error_pct", Stats(Scaled(plain.focal_rel, 100))},
+                                                {"principal_point_error_px", Stats(plain.pp_px)},
+                                                {"fraction_focal_within_0.2pct", FractionAtMost(plain.focal_rel, 0.002)},
+                                                {"fraction_pp_within_1px", FractionAtMost(plain.pp_px, 1.0)}};
+    out[key] = {{"camera", {{"width", truth.width}, {"height", truth.height}, {"fx", truth.fx}, {"fy", truth.fy},
+                            {"cx", truth.cx}, {"cy", truth.cy}, {"lens", cal::LensModelName(lens)}}},
+                {"fixed_scene", fixed},
+                {"varied_scenes", varied_json}};
   }
   return out;
 }
 
 // ---- Rendered images ---------------------------------------------------------------------------
 
-json BenchRendered(int scenes, ProgressBar* bar) {
+// Rendered images of a known camera, the corners our detector finds, and the calibration from
+// them: as detected, and with 0.2 px of Gaussian noise added to every detected corner (the
+// issue's noise level, well above what the detector leaves on clean renders).
+json BenchRendered(const cal::CameraModel& truth, const std::string& label, int scenes, ProgressBar* bar) {
   const cal::ChessboardSpec board{9, 6, 25.0};
-  const cal::CameraModel truth = cal::CameraModel::PaperC();
   Errors errors;
+  Errors noisy_errors;
+  std::mt19937_64 rng(4242);
+  std::normal_distribution<double> noise(0.0, 0.2);
   std::vector<double> corner_errors;
   std::vector<double> detect_ms;
   int found = 0;
@@ -330,7 +375,7 @@ json BenchRendered(int scenes, ProgressBar* bar) {
     if (!views.ok()) continue;
     std::vector<cal::BoardObservation> detected;
     for (size_t v = 0; v < views->size(); ++v) {
-      bar->Update((s * 20.0 + v) / (20.0 * scenes), "rendered views");
+      bar->Update((s * 20.0 + v) / (20.0 * scenes), "rendered views " + label);
       cal::BoardRenderOptions render;
       render.blur_sigma_px = 0.8;
       render.noise_sigma = 2.0;
@@ -349,10 +394,18 @@ json BenchRendered(int scenes, ProgressBar* bar) {
     }
     auto c = cal::CalibrateMono(detected);
     if (c.ok()) Record(*c, truth, &errors);
+    std::vector<cal::BoardObservation> noisy = detected;
+    for (cal::BoardObservation& o : noisy) {
+      for (Eigen::Vector2d& px : o.corners_px) px += Eigen::Vector2d(noise(rng), noise(rng));
+    }
+    auto n = cal::CalibrateMono(noisy);
+    if (n.ok()) Record(*n, truth, &noisy_errors);
   }
   double sum_sq = 0.0;
   for (double e : corner_errors) sum_sq += e * e;
   json out = Floors(errors);
+  out["with_0.2px_corner_noise"] = Floors(noisy_errors);
+  out["camera"] = {{"width", truth.width}, {"height", truth.height}, {"fx", truth.fx}, {"fy", truth.fy}, {"cx", truth.cx}, {"cy", truth.cy}};
   out["renderer"] = "calibration/synthetic_views (anti-aliased, blur 0.8 px, grey noise 2)";
   out["views_rendered"] = rendered;
   out["views_detected"] = found;
@@ -475,7 +528,8 @@ void Run(const std::string& data, const std::string& json_path, int trials, int 
     out["real_chessboard_stereo"] = {{"skipped", "no " + real.string()}};
   }
   out["synthetic"] = BenchSynthetic(trials, &bar);
-  out["rendered"] = BenchRendered(scenes, &bar);
+  out["rendered"] = BenchRendered(cal::CameraModel::PaperC(), "paper C", scenes, &bar);
+  out["rendered_64deg"] = BenchRendered(WideTruthCamera(), "64 deg", scenes, &bar);
   out["scene_renderer"] = BenchSimRendered(scenes, &bar);
   out["speed"] = BenchSpeed(&bar);
   bar.Finish();
