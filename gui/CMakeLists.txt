@@ -36,6 +36,7 @@ set(CLI_STEREO_SOURCES
 set(CLI_CALIBRATION_SOURCES
   cli/bench_calibration_command.cc
   cli/calib_command.cc
+  cli/calib_rig_command.cc
   cli/calibrate_command.cc
   cli/calibration_json.cc
 )

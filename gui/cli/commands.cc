@@ -23,10 +23,12 @@ void RegisterAllCommands(CLI::App& app) {
 
   // Calibration (issue 4).
   RegisterCalibrateCommand(app);
-  auto* calib = app.add_subcommand("calib", "Camera calibration files: show, convert (OpenCV and ROS)");
+  auto* calib = app.add_subcommand("calib", "Camera calibration files (show, convert: OpenCV and ROS) and camera-to-rig (gantry, handeye)");
   calib->require_subcommand(1);
   RegisterCalibShowCommand(*calib);
   RegisterCalibConvertCommand(*calib);
+  RegisterCalibGantryCommand(*calib);
+  RegisterCalibHandEyeCommand(*calib);
   RegisterBenchCalibrationCommand(*bench);
 
   // Rig: gantry, arm, emulators (issue 5).

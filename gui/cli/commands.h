@@ -27,6 +27,8 @@ void RegisterBenchLocateCommand(CLI::App& bench);
 void RegisterCalibrateCommand(CLI::App& app);
 void RegisterCalibShowCommand(CLI::App& calib);
 void RegisterCalibConvertCommand(CLI::App& calib);
+void RegisterCalibGantryCommand(CLI::App& calib);
+void RegisterCalibHandEyeCommand(CLI::App& calib);
 void RegisterBenchCalibrationCommand(CLI::App& bench);
 
 // Rig: gantry, arm, emulators (issue 5).

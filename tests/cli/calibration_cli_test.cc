@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "calibration/camera_file.h"
 #include "calibration/synthetic_views.h"
 #include "tests/support/test_data.h"
 
@@ -192,6 +193,152 @@ TEST_F(CalibrationCli, TooFewBoardsIsAFailedJob) {
   const auto result = Anthesis("calibrate --board 9x6 --square-mm 25" + images + " --out " + (scratch / "z.yaml").string());
   EXPECT_EQ(result.exit_code, 1) << result.output;
   EXPECT_NE(result.output.find("at least 3"), std::string::npos) << result.output;
+}
+
+TEST_F(CalibrationCli, CtrlCCancelsAndWritesNothing) {
+  const fs::path out = Out("cancel");
+  const fs::path file = out / "rig.yaml";
+  // A stereo job (24 images, several seconds) interrupted two seconds in, as Ctrl-C would.
+  const std::string job = AnthesisBinary().string() + " calibrate --board 9x6 --square-mm 25" + Views() + " --right" +
+                          Views("right") + " --out " + file.string() + " --json " + (out / "rig.json").string();
+  const auto result = RunCommand("sh -c '" + job + " & pid=$!; sleep 2; kill -INT $pid; wait $pid; echo exit=$?'", true);
+  EXPECT_NE(result.output.find("exit=130"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("cancelled"), std::string::npos) << "stopped by the command, not by the signal: " << result.output;
+  EXPECT_FALSE(fs::exists(file));
+  EXPECT_FALSE(fs::exists(out / "rig.json"));
+}
+
+Eigen::Matrix3d RotationDeg(double rx, double ry, double rz) {
+  return (Eigen::AngleAxisd(rz * M_PI / 180, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(ry * M_PI / 180, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rx * M_PI / 180, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+// Writes the camera file and returns its path.
+fs::path WriteCamera(const fs::path& dir, const cal::CameraModel& camera) {
+  cal::CalibrationFile file;
+  file.camera = camera;
+  const fs::path path = dir / "cam.yaml";
+  EXPECT_TRUE(cal::SaveOpenCvFile(path, file).ok());
+  return path;
+}
+
+// Renders the board seen from camera_from_board into dir/name.
+void RenderView(const fs::path& dir, const std::string& name, const cal::CameraModel& camera, const cal::ChessboardSpec& board,
+                const Rigid3& camera_from_board, uint64_t seed) {
+  cal::BoardRenderOptions render;
+  render.blur_sigma_px = 0.7;
+  render.noise_sigma = 1.5;
+  render.seed = seed;
+  auto image = cal::RenderBoardImage(camera, board, camera_from_board, render);
+  ASSERT_TRUE(image.ok()) << image.error().message;
+  ASSERT_TRUE(cv::imwrite((dir / name).string(), *image));
+}
+
+// A camera on the carriage looking down at a board on the bed; the Y axis travels 1.5 % more
+// than commanded (wrong steps/mm). Rendered images, a views file, the command as a user runs it.
+TEST(CalibrationRigCli, GantryFindsTheRotationAndTheStepsPerMmError) {
+  const fs::path out = MakeTempDir("calibration_cli_gantry");
+  const cal::CameraModel camera = cal::CameraModel::PaperC();
+  const cal::ChessboardSpec board{9, 6, 15.0};
+  const Eigen::Matrix3d camera_from_gantry = RotationDeg(178.0, 1.5, 88.0);
+  const Eigen::Matrix3d gantry_from_board = RotationDeg(0, 0, 3.0);
+  const Eigen::Vector3d scale(1.0, 1.015, 1.0);
+  const Eigen::Vector3d camera_at_zero(120.0, 80.0, 400.0);
+  const Eigen::Vector3d board_origin(60.0, 40.0, 0.0);
+  std::ofstream views(out / "views.yaml");
+  views << "views:\n";
+  int index = 0;
+  for (double x : {-30.0, 0.0, 30.0}) {
+    for (double y : {-20.0, 0.0, 20.0}) {
+      const Eigen::Vector3d p(x, y, 0.0);
+      const Eigen::Vector3d centre = camera_at_zero + scale.cwiseProduct(p);
+      const Rigid3 camera_from_board(camera_from_gantry * gantry_from_board, camera_from_gantry * (board_origin - centre));
+      const std::string name = "pos" + std::to_string(index) + ".png";
+      RenderView(out, name, camera, board, camera_from_board, 50 + index++);
+      views << "  - image: " << name << "\n    position_mm: [" << x << ", " << y << ", 0]\n";
+    }
+  }
+  views.close();
+  const fs::path cam = WriteCamera(out, camera);
+  const auto result = RunCommand(AnthesisBinary().string() + " calib gantry --board 9x6 --square-mm 15 --camera " + cam.string() + " " +
+                                     (out / "views.yaml").string() + " --board-origin-mm 60,40,0 --json " + (out / "g.json").string(),
+                                 true);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  std::ifstream in(out / "g.json");
+  const json j = json::parse(in);
+  EXPECT_EQ(j["views"], 9);
+  const auto& q = j["camera_from_gantry"]["quaternion_wxyz"];
+  const Eigen::Quaterniond found(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+  EXPECT_LT(found.angularDistance(Eigen::Quaterniond(camera_from_gantry)) * 180 / M_PI, 0.2);
+  EXPECT_NEAR(j["axis_scale"][1].get<double>(), 1.015, 3e-3);
+  EXPECT_NEAR(j["axis_scale"][0].get<double>(), 1.0, 3e-3);
+  EXPECT_TRUE(j["axis_scale"][2].is_null());  // Z did not move
+  EXPECT_LT(j["rms_px"].get<double>(), 0.3);
+  ASSERT_TRUE(j["camera_in_gantry_at_zero_mm"].is_array());
+  EXPECT_NEAR(j["camera_in_gantry_at_zero_mm"][2].get<double>(), 400.0, 3.0);
+  EXPECT_NE(result.output.find("multiply steps/mm"), std::string::npos) << result.output;
+
+  // A views file with a NaN position is refused with one line.
+  std::ofstream(out / "nan.yaml") << "views:\n  - image: pos0.png\n    position_mm: [.nan, 0, 0]\n";
+  const auto bad = RunCommand(AnthesisBinary().string() + " calib gantry --board 9x6 --square-mm 15 --camera " + cam.string() + " " +
+                                  (out / "nan.yaml").string(),
+                              true);
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("NaN"), std::string::npos) << bad.output;
+  fs::remove_all(out);
+}
+
+// A camera on an arm's gripper looking at a board on the table, twelve arm poses.
+TEST(CalibrationRigCli, HandEyeRecoversTheCameraMount) {
+  const fs::path out = MakeTempDir("calibration_cli_handeye");
+  const cal::CameraModel camera = cal::CameraModel::PaperC();
+  const cal::ChessboardSpec board{9, 6, 15.0};
+  const Rigid3 gripper_from_camera(RotationDeg(-5, 3, 91), Eigen::Vector3d(30.0, -12.0, 55.0));
+  const Rigid3 base_from_board(RotationDeg(180, 0, 10), Eigen::Vector3d(420.0, 30.0, 0.0));
+  std::ofstream views(out / "views.yaml");
+  views << "views:\n";
+  const Eigen::Vector3d target = base_from_board * Eigen::Vector3d(60.0, 37.5, 0.0);  // the board centre
+  for (int i = 0; i < 12; ++i) {
+    // The camera 480 mm from the board, 20-30 degrees off its normal from twelve directions and
+    // rolled differently each time: the arm rotates about every axis between views.
+    const double a = i * M_PI / 6;
+    const double tilt = (20.0 + 5.0 * (i % 3)) * M_PI / 180;
+    const Eigen::Vector3d eye = target + 480.0 * Eigen::Vector3d(std::sin(tilt) * std::cos(a), std::sin(tilt) * std::sin(a), std::cos(tilt));
+    const double roll = a + 1.3 * i;
+    const Rigid3 camera_from_base = LookAt(eye, target, Eigen::Vector3d(std::cos(roll), std::sin(roll), 0.0));
+    const Rigid3 base_from_gripper = camera_from_base.Inverse() * gripper_from_camera.Inverse();
+    const Rigid3 camera_from_board = camera_from_base * base_from_board;
+    const std::string name = "arm" + std::to_string(i) + ".png";
+    RenderView(out, name, camera, board, camera_from_board, 80 + i);
+    const Eigen::AngleAxisd aa(base_from_gripper.rotation);
+    const Eigen::Vector3d rv = aa.axis() * aa.angle() * 180 / M_PI;
+    const Eigen::Vector3d& t = base_from_gripper.translation;
+    char line[256];
+    std::snprintf(line, sizeof line,
+                  "  - image: %s\n    base_from_gripper:\n      translation_mm: [%.6f, %.6f, %.6f]\n"
+                  "      rotation_vector_deg: [%.8f, %.8f, %.8f]\n",
+                  name.c_str(), t.x(), t.y(), t.z(), rv.x(), rv.y(), rv.z());
+    views << line;
+  }
+  views.close();
+  const fs::path cam = WriteCamera(out, camera);
+  const auto result = RunCommand(AnthesisBinary().string() + " calib handeye --board 9x6 --square-mm 15 --camera " + cam.string() + " " +
+                                     (out / "views.yaml").string() + " --json " + (out / "h.json").string(),
+                                 true);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  std::ifstream in(out / "h.json");
+  const json j = json::parse(in);
+  EXPECT_EQ(j["setup"], "eye_in_hand");
+  EXPECT_GE(j["views"].get<int>(), 10) << j["rejected_views"].dump();
+  const auto& t = j["gripper_from_camera"]["translation_mm"];
+  EXPECT_LT((Eigen::Vector3d(t[0], t[1], t[2]) - gripper_from_camera.translation).norm(), 2.0) << result.output;
+  const auto& q = j["gripper_from_camera"]["quaternion_wxyz"];
+  const Eigen::Quaterniond found(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
+  EXPECT_LT(found.angularDistance(gripper_from_camera.rotation) * 180 / M_PI, 0.2) << result.output;
+  EXPECT_LE(j["rms_px"].get<double>(), j["opencv_rms_px"].get<double>() + 1e-9);
+  EXPECT_TRUE(j["camera_mount_parameters"]["tx_mm"]["std_dev"].is_number()) << j["camera_mount_parameters"].dump();
+  fs::remove_all(out);
 }
 
 TEST(CalibrationCliReal, RealStereoViews) {
