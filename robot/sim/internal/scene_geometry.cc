@@ -371,6 +371,7 @@ CompiledScene CompileScene(const World& world) {
     lp.lobe_depth = static_cast<float>(leaf.lobe_depth);
     lp.palmate = leaf.shape == LeafShape::kPalmate;
     lp.seed = static_cast<uint32_t>(SplitMix64(leaf.texture_seed));
+    lp.occlusion = 0.72f + 0.28f * HashUnit(static_cast<int>(i), 1, lp.seed);
     scene.leaves.push_back(lp);
     const float half_len = 0.55f * lp.length;
     AddPrim(&scene, PrimKind::kLeaf, static_cast<int>(i), lp.base + lp.tip * (0.45f * lp.length),

@@ -47,6 +47,7 @@ struct LeafPrim {
   float lobe_depth = 0.f;
   bool palmate = true;
   uint32_t seed = 0;
+  float occlusion = 1.f;  // ambient light reaching it (leaves deep in the canopy get less)
 };
 
 // One piece of a stem (long stems are cut into short pieces so their bounding spheres stay tight).

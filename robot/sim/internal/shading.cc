@@ -122,6 +122,20 @@ float ShadowMap::Lit(const Vec3& p, const Vec3& n) const {
   wy[taps - 1] = ay;
   const int x0 = ix - r, y0 = iy - r;
   const bool inside = x0 >= 0 && y0 >= 0 && x0 + taps <= nu_ && y0 + taps <= nv_;
+  if (inside) {
+    // Most points are far from any shadow edge: when the block's corners and centre agree, take
+    // that answer without the full filter (the block is at most 4 x 4 texels, so only a shadow
+    // thinner than a texel could slip between the samples).
+    auto lit_at = [&](int jx, int jy) {
+      return depth_[static_cast<size_t>(y0 + jy) * static_cast<size_t>(nu_) + static_cast<size_t>(x0 + jx)] >= limit;
+    };
+    const int e = taps - 1, mid = taps / 2;
+    const bool first = lit_at(0, 0);
+    if (lit_at(e, 0) == first && lit_at(0, e) == first && lit_at(e, e) == first &&
+        lit_at(mid, mid) == first && lit_at(mid - 1, mid - 1) == first) {
+      return first ? 1.f : 0.f;
+    }
+  }
   float sum = 0.f;
   for (int jy = 0; jy < taps; ++jy) {
     const int y = y0 + jy;
@@ -257,7 +271,7 @@ Surface LeafSurface(const ShadeContext& ctx, const Prim& prim, const Hit& hit, b
   *normal = Normalized(*normal + leaf.side * (0.35f * (b / leaf.half_width)));
   s.albedo = albedo;
   s.thin = 1.f;
-  s.occlusion = 0.72f + 0.28f * HashUnit(static_cast<int>(prim.index), 1, leaf.seed);
+  s.occlusion = leaf.occlusion;
   return s;
 }
 

@@ -114,15 +114,37 @@ inline float HashUnit(int32_t x, int32_t y, uint32_t seed) {
 
 // --- Value noise -------------------------------------------------------------------------
 
-// Smooth 2D value noise in [0, 1), period-free; `seed` selects an independent field.
+// Lattice values for ValueNoise: a fixed 256 x 256 table of uniform values (a constant of the
+// code, not state), wrapped, with the seed choosing an offset into it.
+class NoiseLattice {
+ public:
+  static const NoiseLattice& Get() {
+    static const NoiseLattice lattice;
+    return lattice;
+  }
+  float At(int32_t x, int32_t y) const {
+    return values_[(static_cast<uint32_t>(y) & 255u) << 8 | (static_cast<uint32_t>(x) & 255u)];
+  }
+
+ private:
+  NoiseLattice() {
+    for (uint32_t i = 0; i < 65536u; ++i) values_[i] = HashUnit(static_cast<int32_t>(i & 255u), static_cast<int32_t>(i >> 8), 0x5eedu);
+  }
+  float values_[65536];
+};
+
+// Smooth 2D value noise in [0, 1); `seed` selects an independent field (repeats every 256
+// lattice cells, far beyond any texture's extent at the scales used).
 inline float ValueNoise(float x, float y, uint32_t seed) {
+  const NoiseLattice& lattice = NoiseLattice::Get();
   const float fx = std::floor(x), fy = std::floor(y);
-  const auto ix = static_cast<int32_t>(fx), iy = static_cast<int32_t>(fy);
+  const auto ix = static_cast<int32_t>(fx) + static_cast<int32_t>((seed * 37u) & 255u);
+  const auto iy = static_cast<int32_t>(fy) + static_cast<int32_t>(((seed >> 8) * 91u + seed * 13u) & 255u);
   float tx = x - fx, ty = y - fy;
   tx = tx * tx * (3.f - 2.f * tx);
   ty = ty * ty * (3.f - 2.f * ty);
-  const float a = HashUnit(ix, iy, seed), b = HashUnit(ix + 1, iy, seed);
-  const float c = HashUnit(ix, iy + 1, seed), d = HashUnit(ix + 1, iy + 1, seed);
+  const float a = lattice.At(ix, iy), b = lattice.At(ix + 1, iy);
+  const float c = lattice.At(ix, iy + 1), d = lattice.At(ix + 1, iy + 1);
   return (a + (b - a) * tx) + ((c + (d - c) * tx) - (a + (b - a) * tx)) * ty;
 }
 
