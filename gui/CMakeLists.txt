@@ -17,6 +17,7 @@ set(CLI_VISION_SOURCES
   cli/segment_command.cc
   cli/vision_eval.cc
   cli/vision_json.cc
+  cli/scene_command.cc
 )
 
 # Depth and 3D localisation (issue 3).

@@ -14,6 +14,7 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterBenchSegmentRealCommand(*bench);
   RegisterBenchVisionCommand(*bench);
   RegisterDemoCommand(app);
+  RegisterSceneRenderCommand(*scene);
 
   // Depth and 3D localisation (issue 3).
 

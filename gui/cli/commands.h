@@ -16,6 +16,7 @@ void RegisterDetectCommand(CLI::App& app);
 void RegisterBenchSegmentRealCommand(CLI::App& bench);
 void RegisterBenchVisionCommand(CLI::App& bench);
 void RegisterDemoCommand(CLI::App& app);
+void RegisterSceneRenderCommand(CLI::App& scene);  // `scene render`
 
 // Depth and 3D localisation (issue 3).
 

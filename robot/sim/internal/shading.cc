@@ -56,11 +56,7 @@ ShadowMap ShadowMap::Build(const CompiledScene& scene, const Vec3& direction_to_
   // Bin the casters by their circles in light space, nearest to the sun first.
   const int nbu = (map.nu_ + kBinTexels - 1) / kBinTexels;
   const int nbv = (map.nv_ + kBinTexels - 1) / kBinTexels;
-  struct Caster {
-    int prim;
-    float near;
-  };
-  std::vector<std::vector<Caster>> bins(static_cast<size_t>(nbu * nbv));
+  std::vector<std::vector<Candidate>> bins(static_cast<size_t>(nbu * nbv));
   const float bin_size = map.texel_ * kBinTexels;
   for (int prim : casters) {
     const Prim& p = scene.prims[static_cast<size_t>(prim)];
@@ -78,7 +74,7 @@ ShadowMap ShadowMap::Build(const CompiledScene& scene, const Vec3& direction_to_
     }
   }
   for (auto& bin : bins) {
-    std::sort(bin.begin(), bin.end(), [](const Caster& a, const Caster& b) {
+    std::sort(bin.begin(), bin.end(), [](const Candidate& a, const Candidate& b) {
       return a.near < b.near || (a.near == b.near && a.prim < b.prim);
     });
   }
@@ -93,10 +89,9 @@ ShadowMap ShadowMap::Build(const CompiledScene& scene, const Vec3& direction_to_
       const float v = map.v0_ + (static_cast<float>(iv) + 0.5f) * map.texel_;
       const Vec3 origin = map.lu_ * u + map.lv_ * v + map.lw_ * map.d0_;
       Hit hit;
-      for (const Caster& c : bin) {
-        if (c.near >= hit.t) break;
-        IntersectPrim(scene, c.prim, origin, map.lw_, 0.f, &hit);
-      }
+      int unused_flowers[1], unused_count = 0;
+      TraceCandidates(scene, nullptr, 0, bin.data(), static_cast<int>(bin.size()), origin, map.lw_,
+                      0.f, false, &hit, unused_flowers, &unused_count);
       map.depth_[static_cast<size_t>(iv) * static_cast<size_t>(map.nu_) + static_cast<size_t>(iu)] =
           hit.t;
     }
@@ -127,6 +122,20 @@ float ShadowMap::Lit(const Vec3& p, const Vec3& n) const {
   wy[taps - 1] = ay;
   const int x0 = ix - r, y0 = iy - r;
   const bool inside = x0 >= 0 && y0 >= 0 && x0 + taps <= nu_ && y0 + taps <= nv_;
+  if (inside) {
+    // Most points are far from any shadow edge: when the block's corners and centre agree, take
+    // that answer without the full filter (the block is at most 4 x 4 texels, so only a shadow
+    // thinner than a texel could slip between the samples).
+    auto lit_at = [&](int jx, int jy) {
+      return depth_[static_cast<size_t>(y0 + jy) * static_cast<size_t>(nu_) + static_cast<size_t>(x0 + jx)] >= limit;
+    };
+    const int e = taps - 1, mid = taps / 2;
+    const bool first = lit_at(0, 0);
+    if (lit_at(e, 0) == first && lit_at(0, e) == first && lit_at(e, e) == first &&
+        lit_at(mid, mid) == first && lit_at(mid - 1, mid - 1) == first) {
+      return first ? 1.f : 0.f;
+    }
+  }
   float sum = 0.f;
   for (int jy = 0; jy < taps; ++jy) {
     const int y = y0 + jy;
@@ -262,7 +271,7 @@ Surface LeafSurface(const ShadeContext& ctx, const Prim& prim, const Hit& hit, b
   *normal = Normalized(*normal + leaf.side * (0.35f * (b / leaf.half_width)));
   s.albedo = albedo;
   s.thin = 1.f;
-  s.occlusion = 0.72f + 0.28f * HashUnit(static_cast<int>(prim.index), 1, leaf.seed);
+  s.occlusion = leaf.occlusion;
   return s;
 }
 
