@@ -9,11 +9,14 @@ set(BENCH_VISION_2D_SOURCES
   vision_2d_bench.cc
 )
 set(BENCH_STEREO_SOURCES
+  stereo_bench.cc
 )
 set(BENCH_CALIBRATION_SOURCES
+  calibration_bench.cc
 )
 set(BENCH_ROBOT_SOURCES
   sim_render_bench.cc
+  robot_bench.cc
 )
 
 anthesis_add_benchmark(NAME anthesis_benchmarks
