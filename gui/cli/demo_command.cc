@@ -39,6 +39,11 @@ void RunDemo(const DemoArgs& args) {
   VisionEvalOptions eval_options;
   eval_options.species = species;
   eval_options.methods = {};
+  // The first call pays one-off costs (OpenCV's lazy set-up, first page faults); time the
+  // steady state a running station sees, and say what the first call took.
+  vision::DetectorOptions detector;
+  detector.species = species;
+  const double cold_ms = OrFail(cmd, vision::DetectFlowers(view.image, detector)).total_ms;
   const SceneEval eval = OrFail(cmd, EvaluateView(view, eval_options));
 
   const fs::path dir(args.out);
@@ -58,7 +63,7 @@ void RunDemo(const DemoArgs& args) {
     std::printf("%6d %6.2f %12.1f %12.1f %10.1f %10.2f %10.1f %8.1f\n", f.truth_id, f.iou, est,
                 f.orientation_true_deg, f.orientation_error_deg, f.pistil_error_px, f.tilt_est_deg, f.tilt_true_deg);
   }
-  std::printf("\ntimings (ms):");
+  std::printf("\ntimings (ms, warm; the first call took %.1f):", cold_ms);
   for (const auto& t : eval.detect_timings) std::printf(" %s %.2f", t.stage.c_str(), t.ms);
   std::printf(" | detect total %.2f\n", eval.detect_ms);
   std::printf("written: %s, %s\n", image_path.c_str(), overlay_path.c_str());

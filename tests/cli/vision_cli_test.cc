@@ -194,3 +194,49 @@ TEST(BenchSegmentReal, AMissingDataFolderIsABadInput) {
 
 }  // namespace
 }  // namespace anthesis::testing
+
+namespace anthesis::testing {
+namespace {
+
+TEST(Demo, RendersDetectsAndWritesTheOverlay) {
+  const auto dir = MakeTempDir("demo");
+  const auto r = RunCommand(AnthesisBinary().string() + " demo --out " + (dir / "out").string(), true);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("detected"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("timings (ms"), std::string::npos) << r.output;
+  const cv::Mat overlay = cv::imread((dir / "out/overlay.png").string());
+  EXPECT_EQ(overlay.size(), cv::Size(640, 480));
+  EXPECT_EQ(RunCommand(AnthesisBinary().string() + " demo --species rose", true).exit_code, 2);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(BenchVision, WritesTheJsonReportAndPlots) {
+  const auto dir = MakeTempDir("bench-vision");
+  const auto json_path = dir / "v.json";
+  const auto r = RunCommand(AnthesisBinary().string() + " bench vision --species chrysanthemum --scenes 2 --seed 3 --json " +
+                                json_path.string(),
+                            true);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(json_path);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["scenes"], 2);
+  for (const char* m : {"best", "twolevel", "otsu", "fcm", "fcm-pixel"}) {
+    ASSERT_TRUE(j["segmentation"].contains(m)) << m;
+    EXPECT_GT(j["segmentation"][m]["f1"].get<double>(), 0.0) << m;
+  }
+  // Fast and pixel-wise FCM give the same masks.
+  EXPECT_DOUBLE_EQ(j["segmentation"]["fcm"]["f1"].get<double>(), j["segmentation"]["fcm-pixel"]["f1"].get<double>());
+  EXPECT_GT(j["detection"]["targets"].get<int>(), 5);
+  EXPECT_GT(j["detection"]["recall"].get<double>(), 0.5);
+  EXPECT_TRUE(j["timings_ms"].contains("total"));
+  EXPECT_EQ(j["per_scene"].size(), 2u);
+  for (const auto& name : j["plots"]) {
+    EXPECT_FALSE(cv::imread((dir / name.get<std::string>()).string()).empty()) << name;
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "v.md"));
+  EXPECT_EQ(RunCommand(AnthesisBinary().string() + " bench vision --scenes 0 --json " + json_path.string(), true).exit_code, 2);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace anthesis::testing
