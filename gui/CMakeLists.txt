@@ -20,6 +20,7 @@ set(CLI_STEREO_SOURCES
   cli/bench_locate_command.cc
   cli/bench_stereo_command.cc
   cli/disparity_command.cc
+  cli/locate_command.cc
   cli/locate_eval.cc
   cli/opencv_stereo.cc
   cli/pfm_io.cc

@@ -86,7 +86,8 @@ Expected<RectifiedStereo> RectifiedStereo::Create(const CameraModel& left, const
     return MakeError(ErrorCode::kInvalidArgument,
                      "the camera moved " + std::to_string(static_cast<int>(std::lround(out_of_plane))) +
                          " degrees out of the image plane (mostly along the optical axis); stereo needs a "
-                         "sideways move (limit " + std::to_string(options.max_out_of_plane_deg) + ")");
+                         "sideways move (limit " +
+                         std::to_string(static_cast<int>(std::lround(options.max_out_of_plane_deg))) + " degrees)");
   }
 
   RectifiedStereo s;

@@ -15,6 +15,7 @@ void RegisterAllCommands(CLI::App& app) {
 
   // Depth and 3D localisation (issue 3).
   RegisterDisparityCommand(app);
+  RegisterLocateCommand(app);
   RegisterBenchStereoCommand(*bench);
   RegisterBenchLocateCommand(*bench);
 

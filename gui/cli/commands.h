@@ -17,6 +17,7 @@ void RegisterSceneRenderCommand(CLI::App& scene);  // `scene render`
 
 // Depth and 3D localisation (issue 3).
 void RegisterDisparityCommand(CLI::App& app);
+void RegisterLocateCommand(CLI::App& app);
 void RegisterBenchStereoCommand(CLI::App& bench);
 void RegisterBenchLocateCommand(CLI::App& bench);
 

@@ -10,6 +10,7 @@ set(CLI_TEST_VISION_SOURCES
 )
 set(CLI_TEST_STEREO_SOURCES
   stereo_cli_test.cc
+  locate_cli_test.cc
 )
 set(CLI_TEST_CALIBRATION_SOURCES
 )
