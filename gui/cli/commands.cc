@@ -12,6 +12,9 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterSegmentCommand(app);
   RegisterDetectCommand(app);
   RegisterSceneRenderCommand(*scene);
+  RegisterBenchSegmentRealCommand(*bench);
+  RegisterBenchVisionCommand(*bench);
+  RegisterDemoCommand(app);
 
   // Depth and 3D localisation (issue 3).
   RegisterDisparityCommand(app);
@@ -20,8 +23,17 @@ void RegisterAllCommands(CLI::App& app) {
   RegisterBenchLocateCommand(*bench);
 
   // Calibration (issue 4).
+  RegisterCalibrateCommand(app);
+  auto* calib = app.add_subcommand("calib", "Camera calibration files: show, convert (OpenCV and ROS)");
+  calib->require_subcommand(1);
+  RegisterCalibShowCommand(*calib);
+  RegisterCalibConvertCommand(*calib);
+  RegisterBenchCalibrationCommand(*bench);
 
   // Rig: gantry, arm, emulators (issue 5).
+  RegisterGantryCommand(app);
+  RegisterArmCommand(app);
+  RegisterSimCommand(app);
 
   RegisterVersionCommand(app);
   (void)bench;

@@ -14,6 +14,9 @@ void RegisterVersionCommand(CLI::App& app);
 void RegisterSegmentCommand(CLI::App& app);
 void RegisterDetectCommand(CLI::App& app);
 void RegisterSceneRenderCommand(CLI::App& scene);  // `scene render`
+void RegisterBenchSegmentRealCommand(CLI::App& bench);
+void RegisterBenchVisionCommand(CLI::App& bench);
+void RegisterDemoCommand(CLI::App& app);
 
 // Depth and 3D localisation (issue 3).
 void RegisterDisparityCommand(CLI::App& app);
@@ -22,8 +25,15 @@ void RegisterBenchStereoCommand(CLI::App& bench);
 void RegisterBenchLocateCommand(CLI::App& bench);
 
 // Calibration (issue 4).
+void RegisterCalibrateCommand(CLI::App& app);
+void RegisterCalibShowCommand(CLI::App& calib);
+void RegisterCalibConvertCommand(CLI::App& calib);
+void RegisterBenchCalibrationCommand(CLI::App& bench);
 
 // Rig: gantry, arm, emulators (issue 5).
+void RegisterGantryCommand(CLI::App& app);
+void RegisterArmCommand(CLI::App& app);
+void RegisterSimCommand(CLI::App& app);
 
 void RegisterAllCommands(CLI::App& app);
 

@@ -13,8 +13,10 @@ set(CLI_TEST_STEREO_SOURCES
   locate_cli_test.cc
 )
 set(CLI_TEST_CALIBRATION_SOURCES
+  calibration_cli_test.cc
 )
 set(CLI_TEST_RIG_SOURCES
+  rig_cli_test.cc
 )
 
 anthesis_add_test(NAME cli_tests

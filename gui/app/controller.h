@@ -1,0 +1,121 @@
+// The Controller applies actions to the AppState and to the services behind it (tasks, camera,
+// machine, calibration), always on the UI thread and without waiting: anything slow is handed to
+// a worker whose result comes back later. Every action gets a verdict in state.action_log; a
+// rejected one also raises a visible notice.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "gui/app/action.h"
+#include "gui/app/action_queue.h"
+#include "gui/app/app_state.h"
+#include "gui/app/services.h"
+
+namespace anthesis::gui {
+
+// What the Controller knows of a panel (the panels themselves live with the ImGui code).
+struct PanelInfo {
+  std::string id;     // "camera"
+  std::string title;  // "Camera"
+  DockArea default_area = DockArea::kLeft;
+  bool default_visible = true;
+};
+
+// Default visibility, areas and front tabs for the given panels.
+void ResetLayoutState(AppState& state, const std::vector<PanelInfo>& panels);
+
+class Controller {
+ public:
+  Controller(AppState& state, std::vector<PanelInfo> panels, Services& services);
+
+  // Applies the queued actions in order and records their verdicts.
+  void Process(std::vector<QueuedAction> queued);
+  // Applies one action now (shortcuts and tests); returns and records the verdict.
+  Status Apply(const Action& action, uint64_t sequence = 0);
+
+  // Once a frame, before the panels draw: pulls workers' results into the state and expires
+  // toasts.
+  void Update();
+
+  // Requests the frame benchmark's measurements (the frame loop feeds them).
+  void RecordFrame(double frame_ms, double scene_ms, double ui_ms);
+
+  // Makes `profile` the station's rig: controllers, scene structure and pose.
+  void InstallRig(std::shared_ptr<const robot::RigProfile> profile);
+
+  const std::vector<PanelInfo>& panels() const { return panels_; }
+
+ private:
+  Status Handle(const actions::Quit&);
+  Status Handle(const actions::ShowPanel&);
+  Status Handle(const actions::FocusPanel&);
+  Status Handle(const actions::MovePanel&);
+  Status Handle(const actions::ResetLayout&);
+  Status Handle(const actions::SetLayout&);
+  Status Handle(const actions::SetSetting&);
+  Status Handle(const actions::SaveSettings&);
+  Status Handle(const actions::SetViewPreset&);
+  Status Handle(const actions::OrbitView&);
+  Status Handle(const actions::SelectFlower&);
+  Status Handle(const actions::SelectFlowerAt&);
+  Status Handle(const actions::CancelTask&);
+  Status Handle(const actions::DismissToasts&);
+  Status Handle(const actions::RunFrameBenchmark&);
+  Status Handle(const actions::LoadRig&);
+  Status Handle(const actions::OpenCamera&);
+  Status Handle(const actions::CloseCamera&);
+  Status Handle(const actions::PauseCamera&);
+  Status Handle(const actions::StepCamera&);
+
+  void UpdateCamera();
+
+  Status Handle(const actions::ConnectMachine&);
+  Status Handle(const actions::DisconnectMachine&);
+  Status Handle(const actions::HomeMachine&);
+  Status Handle(const actions::UnlockMachine&);
+  Status Handle(const actions::FeedHold&);
+  Status Handle(const actions::ResumeMachine&);
+  Status Handle(const actions::SoftReset&);
+  Status Handle(const actions::JogStep&);
+  Status Handle(const actions::JogStart&);
+  Status Handle(const actions::JogStop&);
+  Status Handle(const actions::StopAll&);
+  Status Handle(const actions::SendLine&);
+  Status Handle(const actions::TrustPosition&);
+  Status Handle(const actions::EndEffector&);
+  Status Handle(const actions::WindowFocus&);
+
+  void UpdateMachine();
+  // The controller's profile entry, or an error naming the known ones.
+  Expected<const robot::ControllerProfile*> ControllerProfile(const std::string& name) const;
+  // A connected client, or why not.
+  Expected<robot::GrblClient*> ConnectedClient(const std::string& name);
+  // The controllers an action addresses ("all" = every connected one).
+  Expected<std::vector<std::string>> Addressed(const std::string& name, bool connected_only);
+  double JogFeed(const robot::ControllerProfile& controller, char axis, double requested) const;
+  // The arm's joint origins (base -> flange, then the tool point) in the carriage frame for the
+  // current joints, from the kinematics; nullopt without an arm or kinematics.
+  std::optional<std::vector<Eigen::Vector3d>> ArmPointsInCarriage() const;
+
+  Status RequirePanel(const std::string& id) const;
+
+  AppState& state_;
+  std::vector<PanelInfo> panels_;
+  Services& services_;
+  TaskRunner& tasks_;
+  CameraOptions sent_camera_options_;
+  bool camera_options_sent_ = false;
+  std::string reported_camera_error_;
+  std::set<std::string> jogs_held_;                  // continuous jogs the operator is holding
+  std::map<std::string, std::string> reported_link_;  // last link state told, per controller
+  std::map<std::string, int> reported_alarm_;
+  uint64_t posed_status_total_ = 0;                   // status reports behind the scene's pose
+  double ports_listed_at_s_ = -1e9;
+  std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
+};
+
+}  // namespace anthesis::gui
