@@ -148,6 +148,9 @@ Status LocatorOptions::Validate() const {
   if (!(petal_band_fraction > 0.0 && petal_band_fraction < 1.0)) return bad("petal band fraction must be in (0, 1)");
   if (boundary_px < 0 || min_plane_points < 3 || !(max_plane_rms_mm > 0.0)) return bad("petal plane options out of range");
   if (!(pixel_sigma_px >= 0.0 && baseline_sigma_mm >= 0.0)) return bad("error sigmas must be >= 0");
+  if (coarse_window_px < 0 || (coarse_window_px > 0 && coarse_window_px < 2)) {
+    return bad("coarse disparity window must be 0 (off) or >= 2 px");
+  }
   return Status::Ok();
 }
 
@@ -220,8 +223,12 @@ Expected<PlaneFit> FitPlaneRobust(const std::vector<Eigen::Vector3d>& points) {
   return fit;
 }
 
-FlowerLocator::FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher)
-    : stereo_(stereo), options_(options), matcher_(std::move(matcher)) {}
+FlowerLocator::FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher,
+                             StereoMatcher coarse_matcher)
+    : stereo_(stereo),
+      options_(options),
+      matcher_(std::move(matcher)),
+      coarse_matcher_(std::move(coarse_matcher)) {}
 
 Expected<FlowerLocator> FlowerLocator::Create(const RectifiedStereo& stereo, const LocatorOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
@@ -236,7 +243,17 @@ Expected<FlowerLocator> FlowerLocator::Create(const RectifiedStereo& stereo, con
   o.matching.max_disparity_px = near_disparity + 2.0;
   auto matcher = StereoMatcher::Create(o.disparity);
   if (!matcher.ok()) return matcher.error();
-  return FlowerLocator(stereo, o, std::move(*matcher));
+  // Half size: half the disparities; a smaller census window covers the same scene patch.
+  DisparityOptions coarse = o.disparity;
+  coarse.method = DisparityMethod::kCensus;
+  coarse.census_width = 7;
+  coarse.census_height = 5;
+  coarse.aggregation_window = 5;
+  coarse.max_disparity = std::max(2, (o.disparity.max_disparity + 1) / 2 + 1);
+  coarse.min_disparity = std::clamp(o.disparity.min_disparity / 2 - 1, 0, coarse.max_disparity - 1);
+  auto coarse_matcher = StereoMatcher::Create(coarse);
+  if (!coarse_matcher.ok()) return coarse_matcher.error();
+  return FlowerLocator(stereo, o, std::move(*matcher), std::move(*coarse_matcher));
 }
 
 Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second) {
@@ -281,9 +298,15 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
     rois.push_back(roi);
   }
   if (!rois.empty()) {
-    auto d = matcher_.ComputeInRois(left, right, rois);
+    std::vector<int> roi_ids(rois.size(), 0);
+    for (size_t i = 0; i < detections.flowers.size(); ++i) {
+      if (roi_of[i] >= 0) roi_ids[roi_of[i]] = detections.flowers[i].id;
+    }
+    std::vector<DisparityRoi> open;
+    for (const cv::Rect& r : rois) open.push_back({r, -1, -1});
+    auto d = RoiDisparity(left, right, labels, open, roi_ids);
     if (!d.ok()) return d.error();
-    result.rectified_disparity = d->disparity;
+    result.rectified_disparity = *d;
   } else {
     result.rectified_disparity = cv::Mat(left.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
   }
@@ -389,6 +412,76 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
   return result;
 }
 
+Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& labels,
+                                              std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids) {
+  const int lo = options_.disparity.min_disparity;
+  const int hi = options_.disparity.max_disparity;
+  const int window = options_.coarse_window_px;
+  std::vector<bool> windowed(rois.size(), false);  // the range came from the coarse pass
+  std::vector<size_t> open;                         // ROIs without a range
+  for (size_t i = 0; i < rois.size(); ++i) {
+    if (rois[i].min_disparity < 0 && rois[i].max_disparity < 0) open.push_back(i);
+  }
+  if (window > 0 && 2 * window < hi - lo && !open.empty()) {
+    // Coarse: each region's median disparity on the half-size pair.
+    cv::Mat half_left;
+    cv::Mat half_right;
+    cv::Mat half_labels;
+    try {
+      cv::resize(left, half_left, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+      cv::resize(right, half_right, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+      cv::resize(labels, half_labels, half_left.size(), 0, 0, cv::INTER_NEAREST);
+    } catch (const cv::Exception& e) {
+      return MakeError(ErrorCode::kInternal, std::string("coarse disparity failed: ") + e.what());
+    }
+    const cv::Rect half_frame(0, 0, half_left.cols, half_left.rows);
+    std::vector<cv::Rect> half_rois;
+    std::vector<size_t> half_of;
+    for (size_t i : open) {
+      const cv::Rect& r = rois[i].rect;
+      const cv::Rect h = cv::Rect(r.x / 2, r.y / 2, (r.width + 1) / 2, (r.height + 1) / 2) & half_frame;
+      if (h.area() == 0) continue;
+      half_rois.push_back(h);
+      half_of.push_back(i);
+    }
+    if (!half_rois.empty()) {
+      auto coarse = coarse_matcher_.ComputeInRois(half_left, half_right, half_rois);
+      if (!coarse.ok()) return coarse.error();
+      for (size_t k = 0; k < half_rois.size(); ++k) {
+        const cv::Rect& h = half_rois[k];
+        const size_t i = half_of[k];
+        auto region = RobustRegionDisparity(coarse->disparity(h), half_labels(h) == roi_ids[i], options_.region_depth);
+        if (!region.ok()) continue;  // searched over the whole range
+        const double d = 2.0 * region->disparity_px;
+        rois[i].min_disparity = std::clamp(static_cast<int>(std::floor(d)) - window, lo, hi - 2 * window);
+        rois[i].max_disparity = rois[i].min_disparity + 2 * window;
+        windowed[i] = true;
+      }
+    }
+  }
+  auto fine = matcher_.ComputeInRois(left, right, rois);
+  if (!fine.ok()) return fine.error();
+  cv::Mat disparity = fine->disparity;
+
+  // A region whose disparity sits at its window's edge was given the wrong window (the coarse
+  // pass saw something else): search it again over the whole range.
+  std::vector<cv::Rect> again;
+  for (size_t i = 0; i < rois.size(); ++i) {
+    if (!windowed[i]) continue;
+    const DisparityRoi& r = rois[i];
+    auto region = RobustRegionDisparity(disparity(r.rect), labels(r.rect) == roi_ids[i], options_.region_depth);
+    const bool at_low_edge = region.ok() && region->disparity_px < r.min_disparity + 1.0 && r.min_disparity > lo;
+    const bool at_high_edge = region.ok() && region->disparity_px > r.max_disparity - 1.0 && r.max_disparity < hi;
+    if (!region.ok() || at_low_edge || at_high_edge) again.push_back(r.rect);
+  }
+  if (!again.empty()) {
+    auto full = matcher_.ComputeInRois(left, right, again);
+    if (!full.ok()) return full.error();
+    for (const cv::Rect& r : again) full->disparity(r).copyTo(disparity(r));
+  }
+  return disparity;
+}
+
 Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right) {
   Stopwatch watch;
   auto l = DetectFlowers(left, options_.detector);
@@ -492,7 +585,9 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
       roi_feature.push_back(static_cast<int>(k));
     }
     if (!rois.empty()) {
-      auto d = matcher_.ComputeInRois(left_rect, right_rect, rois);
+      std::vector<int> roi_ids;
+      for (int k : roi_feature) roi_ids.push_back(left_detections.flowers[lf_of[k]].id);
+      auto d = RoiDisparity(left_rect, right_rect, left_labels, rois, roi_ids);
       if (!d.ok()) return d.error();
       std::vector<bool> right_taken(rf.size(), false);
       for (int j : final_right) {
@@ -504,7 +599,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
         const int k = roi_feature[r];
         const int id = left_detections.flowers[lf_of[k]].id;
         const cv::Rect& box = rois[r].rect;
-        auto region = RobustRegionDisparity(d->disparity(box), left_labels(box) == id, options_.region_depth);
+        auto region = RobustRegionDisparity((*d)(box), left_labels(box) == id, options_.region_depth);
         if (!region.ok()) continue;
         if (final_right[k] >= 0) {
           final_disparity[k] = region->disparity_px;  // the window was around the centroid match

@@ -45,6 +45,12 @@ struct LocatorOptions {
   DisparityOptions disparity;  // two-view: the matcher run in the flower ROIs
   double min_depth_mm = 120.0;  // working range: it sets the disparity search range
   double max_depth_mm = 700.0;
+  // Two-view, coarse to fine: census WTA on the half-size pair over the whole working range
+  // gives each flower its disparity, then the full-size matcher searches only +- this window
+  // around it (a flower spans a few mm of depth, the working range a hundred px of disparity);
+  // a flower whose disparity lands on the window's edge is searched again over the whole
+  // range. 0: one full-range pass.
+  int coarse_window_px = 16;
   RegionDepthOptions region_depth;   // the robust pistil depth
   double pistil_radius_fraction = 0.25;  // pistil region: a disc of this share of the ellipse's
                                          // semi-minor axis (kept within 3..15 px)
@@ -126,11 +132,18 @@ class FlowerLocator {
   const LocatorOptions& options() const { return options_; }
 
  private:
-  FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher);
+  FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher,
+                StereoMatcher coarse_matcher);
+
+  // The full-size disparity of the rectified pair in each ROI (+inf elsewhere); ROIs without a
+  // disparity range get one from the coarse pass over the pixels labelled with their id.
+  Expected<cv::Mat> RoiDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& labels,
+                                 std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids);
 
   RectifiedStereo stereo_;
   LocatorOptions options_;
   StereoMatcher matcher_;
+  StereoMatcher coarse_matcher_;  // half-size census WTA over the whole range
 };
 
 // Growth axis from the petal ellipse (in the reference camera frame): tilted by

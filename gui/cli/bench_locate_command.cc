@@ -40,6 +40,7 @@ struct BenchArgs {
   bool no_sweep = false;
   bool no_noise = false;
   int threads = 0;
+  int coarse_window_px = vision::LocatorOptions{}.coarse_window_px;
 };
 
 Expected<std::vector<double>> ParseList(const std::string& text) {
@@ -93,7 +94,9 @@ json SummaryJson(const LocateSummary& s, bool binocular) {
             {"median_axis_error_deg", Num(s.median_axis_error_deg)},
             {"mean_abs_depth_error_mm", Num(s.mean_abs_depth_error_mm)},
             {"median_stereo_ms", s.median_stereo_ms},
-            {"median_total_ms", s.median_total_ms}};
+            {"median_total_ms", s.median_total_ms},
+            {"median_stereo_cpu_ms", s.median_stereo_cpu_ms},
+            {"median_total_cpu_ms", s.median_total_cpu_ms}};
   if (binocular) {
     j["correct_matches"] = s.correct_matches;
     j["matching_rate"] = s.matching_rate;
@@ -182,6 +185,7 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
   o.first_seed = static_cast<uint64_t>(a.seed);
   o.sensor_effects = !a.no_noise;
   o.threads = a.threads;
+  o.locator.coarse_window_px = a.coarse_window_px;
   o.with_detector = a.keypoints != "truth";
   o.with_truth_keypoints = a.keypoints != "detector";
   if (binocular) {
@@ -232,7 +236,8 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
          << " detected in both; paper H: 85 %), " << run->false_matches << " false matches. Mean absolute depth "
          << "error " << range.mean_abs_depth_error_mm << " mm over 150-450 mm (target <= 5, paper < 14), "
          << all.mean_abs_depth_error_mm << " mm over 150-600 mm. Median time per pair: " << all.median_stereo_ms
-         << " ms stereo, " << all.median_total_ms << " ms with detection.\n\n";
+         << " ms stereo, " << all.median_total_ms << " ms with detection (process CPU time, both threads: "
+         << all.median_stereo_cpu_ms << " ms stereo, " << all.median_total_cpu_ms << " ms with detection).\n\n";
       md << "| distance (mm) | flowers | matched | mean actual d1 (mm) | mean calculated d2 (mm) | mean AE (mm) | max AE (mm) | mean RE |\n";
       md << "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
     } else {
@@ -240,7 +245,8 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
          << " flowers seen by both views (" << 100.0 * all.success_rate_detected << " % of the " << all.detected
          << " detected; paper C: 86.5 % lab, 83.1 % greenhouse); median 3D growth-axis error "
          << all.median_axis_error_deg << " deg (target <= 5). Median time per pair: " << all.median_stereo_ms
-         << " ms stereo, " << all.median_total_ms << " ms with detection.\n\n";
+         << " ms stereo, " << all.median_total_ms << " ms with detection (process CPU time, both threads: "
+         << all.median_stereo_cpu_ms << " ms stereo, " << all.median_total_cpu_ms << " ms with detection).\n\n";
       md << "| depth (mm) | flowers | located | success | mean abs dx (mm) | mean abs dy (mm) | mean abs dz (mm) | max abs dz (mm) | median axis error (deg) |\n";
       md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     }
@@ -382,6 +388,11 @@ void Run(const BenchArgs& a) {
       const double ms = r["median_stereo_ms"].get<double>();
       targets.push_back(Target(name + " locating all flowers of a pair <= 15 ms (stereo stage)" + tag, ms, 15.0,
                                ms <= 15.0, "ms"));
+      if (std::string(key) == "detector") {
+        const double total = r["median_total_ms"].get<double>();
+        targets.push_back(Target(name + " locating all flowers of a pair <= 15 ms (with 2D detection)" + tag, total,
+                                 15.0, total <= 15.0, "ms"));
+      }
     }
   }
   bar.Finish();
@@ -461,6 +472,10 @@ void RegisterBenchLocateCommand(CLI::App& bench) {
   cmd->add_flag("--no-sweep", args->no_sweep, "Skip the baseline sweep");
   cmd->add_flag("--no-noise", args->no_noise, "Clean renders (no sensor noise or blur)");
   cmd->add_option("--threads", args->threads, "Render threads (0 = all cores)")->capture_default_str();
+  cmd->add_option("--coarse-window", args->coarse_window_px,
+                  "Two-view and unmatched stamens: search +- this many px around the half-size disparity (0: the "
+                  "whole working range)")
+      ->capture_default_str();
   cmd->add_option("--json", args->json_out, "Write the results as JSON here");
   cmd->add_option("--report", args->report, "Write report.md and the PNG plots into this folder");
   cmd->callback([args] { Run(*args); });

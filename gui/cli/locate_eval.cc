@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <ctime>
 #include <map>
 
 #include <opencv2/imgproc.hpp>
@@ -114,6 +115,7 @@ Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions
                     const sim::RenderedView& second, bool binocular, bool truth, const sim::SceneOptions& scene,
                     uint64_t seed, LocateRun& run) {
   Stopwatch detect_watch;
+  const std::clock_t cpu_start = std::clock();
   DetectionResult d1;
   DetectionResult d2;
   if (truth) {
@@ -130,11 +132,16 @@ Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions
     }
   }
   const double detect_ms = truth ? 0.0 : detect_watch.ElapsedMs();
+  const std::clock_t cpu_stereo = std::clock();
   auto located = binocular ? locator.LocateBinocular(first.image, second.image, d1, d2)
                            : locator.LocateTwoView(first.image, second.image, d1);
   if (!located.ok()) return located.error();
   run.stereo_ms.push_back(located->timings.StereoMs());
   run.total_ms.push_back(located->timings.total_ms + detect_ms);
+  const std::clock_t cpu_end = std::clock();
+  const auto cpu_ms = [](std::clock_t a, std::clock_t b) { return 1000.0 * static_cast<double>(b - a) / CLOCKS_PER_SEC; };
+  run.stereo_cpu_ms.push_back(cpu_ms(cpu_stereo, cpu_end));
+  run.total_cpu_ms.push_back(cpu_ms(truth ? cpu_stereo : cpu_start, cpu_end));
 
   // Which true flower each detection is.
   // (True key points carry their flower's id.)
@@ -303,6 +310,8 @@ LocateSummary Summarise(const LocateRun& r, double depth_min_mm, double depth_ma
   if (depth_errors > 0) s.mean_abs_depth_error_mm = depth_error_sum / depth_errors;
   if (!r.stereo_ms.empty()) s.median_stereo_ms = Median(r.stereo_ms);
   if (!r.total_ms.empty()) s.median_total_ms = Median(r.total_ms);
+  if (!r.stereo_cpu_ms.empty()) s.median_stereo_cpu_ms = Median(r.stereo_cpu_ms);
+  if (!r.total_cpu_ms.empty()) s.median_total_cpu_ms = Median(r.total_cpu_ms);
   return s;
 }
 

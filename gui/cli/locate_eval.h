@@ -63,6 +63,9 @@ struct LocateRun {
   std::vector<FlowerOutcome> flowers;
   std::vector<double> stereo_ms;  // per pair: rectification + disparity/matching + 3D
   std::vector<double> total_ms;   // per pair: the same plus 2D detection
+  // The same as process CPU time (both threads): steadier than wall time on a shared machine.
+  std::vector<double> stereo_cpu_ms;
+  std::vector<double> total_cpu_ms;
   int false_matches = 0;          // binocular: located pairs of two different flowers
 };
 
@@ -89,6 +92,8 @@ struct LocateSummary {
   double mean_abs_depth_error_mm = std::nan("");  // located flowers
   double median_stereo_ms = 0.0;
   double median_total_ms = 0.0;
+  double median_stereo_cpu_ms = 0.0;
+  double median_total_cpu_ms = 0.0;
 };
 LocateSummary Summarise(const LocateRun& run, double depth_min_mm = -1e300, double depth_max_mm = 1e300);
 

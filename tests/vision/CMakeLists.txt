@@ -40,3 +40,9 @@ set(VISION_STEREO_TEST_SOURCES
 anthesis_add_test(NAME vision_stereo_tests
   SOURCES ${VISION_STEREO_TEST_SOURCES}
   DEPS anthesis::vision opencv_imgcodecs)
+# Localisation on rendered pairs (the simulated world lives in anthesis::robot, the evaluation
+# in anthesis::cli): accuracy floors on a fixed small set of scenes.
+anthesis_add_test(NAME vision_stereo_locate_tests
+  SOURCES flower_locator_test.cc
+  DEPS anthesis::cli
+  LABELS integration)

@@ -1,0 +1,90 @@
+// Accuracy floors of 3D flower localisation on a small fixed set of rendered pairs (the 100-
+// scene figures are `anthesis bench locate`), and the coarse-to-fine disparity search agreeing
+// with one full-range pass.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "gui/cli/locate_eval.h"
+#include "vision/flower_locator.h"
+
+namespace anthesis::cli {
+namespace {
+
+LocateEvalOptions Options(vision::Species species, int scenes, uint64_t first_seed) {
+  LocateEvalOptions o;
+  o.species = species;
+  o.scenes = scenes;
+  o.first_seed = first_seed;
+  if (species == vision::Species::kChrysanthemum) {
+    o.camera = calibration::CameraModel::Ideal(640, 480, 640.0, 319.5, 239.5);
+    o.baseline_mm = 48.49;
+  }
+  return o;
+}
+
+TEST(LocateFloors, CantaloupeTwoViewsMeetPaperCsCriterion) {
+  auto result = RunLocateEval(Options(vision::Species::kCantaloupe, 6, 200));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  ASSERT_TRUE(result->truth && result->detector);
+  const LocateSummary truth = Summarise(*result->truth);
+  ASSERT_GE(truth.eligible, 10);
+  // The stereo stage alone (true 2D key points): the 5 degrees; its 95 % is measured
+  // over 100 scenes by the bench (here one hard flower of 15, half hidden, misses by 0.3 mm).
+  EXPECT_GE(truth.success_rate, 0.9);
+  EXPECT_LE(truth.median_axis_error_deg, 5.0);
+  EXPECT_LE(truth.mean_abs_depth_error_mm, 3.0);
+  // With the 2D detector (its key point errors dominate): floors below the measured figures.
+  const LocateSummary detector = Summarise(*result->detector);
+  EXPECT_GE(detector.success_rate, 0.55);
+  EXPECT_LE(detector.median_axis_error_deg, 7.0);
+}
+
+TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
+  auto result = RunLocateEval(Options(vision::Species::kChrysanthemum, 6, 200));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  ASSERT_TRUE(result->truth && result->detector);
+  const LocateSummary truth = Summarise(*result->truth, 150.0, 450.0);
+  ASSERT_GE(truth.eligible, 15);
+  EXPECT_GE(Summarise(*result->truth).matching_rate, 0.9);
+  EXPECT_LE(truth.mean_abs_depth_error_mm, 5.0);
+  EXPECT_LE(result->truth->false_matches, 1);
+  const LocateSummary detector = Summarise(*result->detector, 150.0, 450.0);
+  EXPECT_LE(detector.mean_abs_depth_error_mm, 5.0);
+  EXPECT_GE(Summarise(*result->detector).matching_rate_detected, 0.8);
+}
+
+// Coarse to fine searches a window around each flower's half-size disparity: on rendered pairs
+// it must find the same pistil depths as one pass over the whole working range.
+TEST(LocateCoarseToFine, AgreesWithTheFullRangeSearch) {
+  LocateEvalOptions fast = Options(vision::Species::kCantaloupe, 3, 300);
+  fast.with_detector = false;
+  LocateEvalOptions full = fast;
+  full.locator.coarse_window_px = 0;
+  auto a = RunLocateEval(fast);
+  auto b = RunLocateEval(full);
+  ASSERT_TRUE(a.ok() && b.ok());
+  const auto& fa = a->truth->flowers;
+  const auto& fb = b->truth->flowers;
+  ASSERT_EQ(fa.size(), fb.size());
+  int compared = 0;
+  int same = 0;
+  int successes_fast = 0;
+  int successes_full = 0;
+  for (size_t i = 0; i < fa.size(); ++i) {
+    if (!fa[i].eligible) continue;
+    EXPECT_EQ(fa[i].status, fb[i].status) << "flower " << i;
+    successes_fast += fa[i].success ? 1 : 0;
+    successes_full += fb[i].success ? 1 : 0;
+    if (fa[i].status != vision::LocateStatus::kLocated || fb[i].status != vision::LocateStatus::kLocated) continue;
+    ++compared;
+    same += std::abs(fa[i].error_mm.z() - fb[i].error_mm.z()) < 1.0 ? 1 : 0;
+  }
+  EXPECT_GE(compared, 5);
+  // SGM over a narrower range settles a few hard pixels differently; depths agree otherwise.
+  EXPECT_GE(same, compared - 1);
+  EXPECT_GE(successes_fast, successes_full);
+}
+
+}  // namespace
+}  // namespace anthesis::cli
