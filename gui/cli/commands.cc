@@ -18,6 +18,7 @@ void RegisterAllCommands(CLI::App& app) {
 
   // Depth and 3D localisation (issue 3).
   RegisterDisparityCommand(app);
+  RegisterLocateCommand(app);
   RegisterBenchStereoCommand(*bench);
   RegisterBenchLocateCommand(*bench);
 
