@@ -49,7 +49,13 @@ case "$mode" in
   run)
     install_missing
     build build
-    exec build/bin/anthesis demo "$@"
+    # The station GUI on the simulated rig when there is a display; the headless detection
+    # demo on a rendered scene otherwise (a server, a CI box, an ssh session).
+    if [ -n "${DISPLAY:-}${WAYLAND_DISPLAY:-}" ]; then
+      exec build/bin/anthesis "$@"
+    fi
+    echo "setup: no display; running the headless demo (build/bin/anthesis demo)"
+    exec build/bin/anthesis demo
     ;;
   test)
     all=0
