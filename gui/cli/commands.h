@@ -20,6 +20,7 @@ void RegisterDemoCommand(CLI::App& app);
 
 // Depth and 3D localisation (issue 3).
 void RegisterDisparityCommand(CLI::App& app);
+void RegisterLocateCommand(CLI::App& app);
 void RegisterBenchStereoCommand(CLI::App& bench);
 void RegisterBenchLocateCommand(CLI::App& bench);
 
