@@ -186,7 +186,9 @@ json TableJson(const Table& table) {
       g[method] = ScoresJson(vision::MeanScores(scores));
       count = std::max(count, scores.size());
     }
-    j[group] = {{"count", count}, {"species", group == "white" ? "chrysanthemum" : "cantaloupe"}, {"methods", g}};
+    // White flowers and the "other" photos run as chrysanthemum are scored with that species.
+    const bool chrysanthemum = group == "white" || group == "other-as-chrysanthemum";
+    j[group] = {{"count", count}, {"species", chrysanthemum ? "chrysanthemum" : "cantaloupe"}, {"methods", g}};
   }
   return j;
 }

@@ -183,6 +183,12 @@ TEST(BenchSegmentReal, BestMeetsTheFloorsOnTheRealPhotos) {
     EXPECT_GE(j["halves"][half]["white"]["methods"]["best"]["f1"].get<double>(), 0.85) << half;
   }
   EXPECT_GE(j["per_image"].size(), 40u);
+  // Each group names the species its photos ran as.
+  EXPECT_EQ(j["groups"]["yellow"]["species"], "cantaloupe");
+  EXPECT_EQ(j["groups"]["white"]["species"], "chrysanthemum");
+  if (j["groups"].contains("other-as-chrysanthemum")) {
+    EXPECT_EQ(j["groups"]["other-as-chrysanthemum"]["species"], "chrysanthemum");
+  }
   std::filesystem::remove_all(dir);
 }
 
