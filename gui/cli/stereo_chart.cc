@@ -52,7 +52,7 @@ void PutText(cv::Mat& image, const std::string& text, cv::Point at, double scale
 
 cv::Mat Canvas(const ChartStyle& style, Frame& frame) {
   cv::Mat image(style.size, CV_8UC3, cv::Scalar(255, 255, 255));
-  frame.plot = cv::Rect(70, 45, style.size.width - 70 - 200, style.size.height - 45 - 60);
+  frame.plot = cv::Rect(70, 45, style.size.width - 70 - 250, style.size.height - 45 - 60);
   PutText(image, style.title, {style.size.width / 2, 25}, 0.6, 1, true);
   PutText(image, style.x_label, {frame.plot.x + frame.plot.width / 2, style.size.height - 15}, 0.45, 1, true);
   // Vertical y label, drawn rotated.
@@ -96,7 +96,12 @@ void DrawLegend(cv::Mat& image, const Frame& f, const std::vector<std::string>& 
   for (size_t i = 0; i < labels.size(); ++i) {
     const cv::Scalar c = kColours[i % std::size(kColours)];
     cv::rectangle(image, cv::Rect(f.plot.br().x + 15, y - 9, 14, 10), c, cv::FILLED);
-    PutText(image, labels[i], {f.plot.br().x + 35, y}, 0.42);
+    // Long labels get a smaller font rather than running off the picture.
+    const int room = image.cols - (f.plot.br().x + 35) - 4;
+    double scale = 0.42;
+    int baseline = 0;
+    while (scale > 0.3 && cv::getTextSize(labels[i], kFont, scale, 1, &baseline).width > room) scale -= 0.02;
+    PutText(image, labels[i], {f.plot.br().x + 35, y}, scale);
     y += 20;
   }
 }
