@@ -71,11 +71,13 @@ case "$mode" in
     [ "$all" -eq 1 ] && label_filter=()
     ctest --test-dir build "${label_filter[@]}" -j "$jobs" --output-on-failure --timeout 600
     if [ "${CI:-}" = "true" ]; then
-      # Sanitizer build: core modules and the CLI, no GUI or benchmarks; unit tests only.
-      # GCC 12 reports false -Wmaybe-uninitialized under the sanitizers, so no -Werror here:
-      # the release build above already turns warnings into errors.
-      build build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DANTHESIS_SANITIZE=ON -DANTHESIS_WERROR=OFF \
-        -DANTHESIS_BUILD_GUI=OFF -DANTHESIS_BUILD_BENCHMARKS=OFF
+      # Sanitizer pass: only the unit-test executables (and the libraries they need), at -O1
+      # with line tables (-g1), to keep CI short. GCC 12 reports false -Wmaybe-uninitialized
+      # under the sanitizers, so no -Werror here: the release build above has it.
+      cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+        -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DANTHESIS_SANITIZE=ON \
+        -DANTHESIS_WERROR=OFF -DANTHESIS_BUILD_GUI=OFF -DANTHESIS_BUILD_BENCHMARKS=OFF
+      cmake --build build-asan -j "$jobs" --target anthesis_unit_tests
       ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
         ctest --test-dir build-asan -L unit -j "$jobs" --output-on-failure --timeout 900
       # Short libFuzzer runs (label fuzz) when clang is there: only the fuzz targets are built.

@@ -26,6 +26,13 @@ function(anthesis_add_test)
   add_executable(${ARG_NAME} ${ARG_SOURCES})
   target_link_libraries(${ARG_NAME} PRIVATE ${ARG_DEPS} anthesis_test_support GTest::gmock_main
                                             anthesis_build_flags)
+  # `anthesis_unit_tests` builds only what `ctest -L unit` runs (the sanitizer pass in CI).
+  if("unit" IN_LIST ARG_LABELS)
+    if(NOT TARGET anthesis_unit_tests)
+      add_custom_target(anthesis_unit_tests)
+    endif()
+    add_dependencies(anthesis_unit_tests ${ARG_NAME})
+  endif()
   gtest_discover_tests(${ARG_NAME}
     DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT})
