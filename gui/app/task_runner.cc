@@ -88,6 +88,20 @@ void TaskRunner::Pump(AppState& state) {
     tasks = tasks_;
   }
   state.tasks.clear();
+  // What the bars show of a task; the caller holds task.mutex (fraction and stage move).
+  const auto view_of = [](const Task& task) {
+    TaskView view;
+    view.id = task.id;
+    view.name = task.name;
+    view.fraction = task.fraction;
+    view.stage = task.stage;
+    view.cancellable = task.cancellable;
+    view.status = task.applied ? task.status : TaskStatus::kRunning;
+    view.error = task.error;
+    view.elapsed_s = task.applied ? task.elapsed_s : task.clock.ElapsedMs() / 1000.0;
+    view.finished_at_s = task.finished_at_s;
+    return view;
+  };
   std::vector<int> to_remove;
   for (auto& task : tasks) {
     if (task->finished && !task->applied) {
@@ -108,37 +122,15 @@ void TaskRunner::Pump(AppState& state) {
         task->error = task->result.error().message;
         state.Notify(Severity::kError, task->name + " failed: " + task->error);
       }
-      TaskView done;
-      done.id = task->id;
-      done.name = task->name;
-      done.fraction = task->fraction;
-      done.stage = task->stage;
-      done.cancellable = task->cancellable;
-      done.status = task->status;
-      done.error = task->error;
-      done.elapsed_s = task->elapsed_s;
-      done.finished_at_s = task->finished_at_s;
-      state.finished_tasks.push_back(std::move(done));
+      state.finished_tasks.push_back(view_of(*task));
       while (state.finished_tasks.size() > 20) state.finished_tasks.pop_front();
     }
     if (task->applied && state.clock_s - task->finished_at_s > kFinishedVisibleS) {
       to_remove.push_back(task->id);
       continue;
     }
-    TaskView view;
-    {
-      std::lock_guard lock(task->mutex);
-      view.fraction = task->fraction;
-      view.stage = task->stage;
-    }
-    view.id = task->id;
-    view.name = task->name;
-    view.cancellable = task->cancellable;
-    view.status = task->applied ? task->status : TaskStatus::kRunning;
-    view.error = task->error;
-    view.elapsed_s = task->applied ? task->elapsed_s : task->clock.ElapsedMs() / 1000.0;
-    view.finished_at_s = task->finished_at_s;
-    state.tasks.push_back(std::move(view));
+    std::lock_guard lock(task->mutex);
+    state.tasks.push_back(view_of(*task));
   }
   if (!to_remove.empty()) {
     std::lock_guard lock(tasks_mutex_);
