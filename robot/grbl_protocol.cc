@@ -231,8 +231,9 @@ Expected<StatusReport> ParseStatusReport(std::string_view line) {
       if (values.size() > 1) report.spindle = values[1];
     } else if (name == "Bf") {
       std::vector<double> values;
+      // Bounded as in [OPT:]: a garbled count must not overflow the int it is stored in.
       if (!ParseNumberList(value, &values) || values.size() != 2 || values[0] < 0 ||
-          values[1] < 0) {
+          values[0] >= 10000 || values[1] < 0 || values[1] > (1 << 20)) {
         return ReportError(line, "bad Bf");
       }
       report.planner_free = static_cast<int>(values[0]);

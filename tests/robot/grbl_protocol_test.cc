@@ -75,6 +75,8 @@ TEST(GrblStatus, RejectsMalformedReports) {
   EXPECT_FALSE(ParseStatusReport("<Hold:x|MPos:0,0,0>").ok());
   EXPECT_FALSE(ParseStatusReport("<Idle|:3|MPos:0,0,0>").ok());
   EXPECT_FALSE(ParseStatusReport("<>").ok());
+  // Found by the fuzzer: a huge buffer count must be rejected, not cast to int.
+  EXPECT_FALSE(ParseStatusReport("<Jog|WPos:1,2,3|Bf:35,10000000000000023>").ok());
 }
 
 TEST(GrblBanner, RecognisesGrblGrblHalAndFluidNc) {
