@@ -3,9 +3,14 @@
 // use both cores.
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <random>
+#include <tuple>
+#include <vector>
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vision/census.h"
@@ -111,6 +116,73 @@ void BM_StereoSgmFlowerRois640x480(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(matcher.ComputeInRois(p.left, p.right, rois));
 }
 BENCHMARK(BM_StereoSgmFlowerRois640x480)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The Middlebury pairs of `anthesis bench stereo` (when $ANTHESIS_DATA_DIR/middlebury is there),
+// with the bench's settings: ours in its "sgm" mode and StereoSGBM in the bench's default
+// setting (arguments: pair, threads). Counters: the census and matching stages of our matcher,
+// ms per pair.
+struct MiddleburyPair {
+  cv::Mat left;
+  cv::Mat right;
+  int num_disparities = 0;
+};
+
+const MiddleburyPair* Middlebury(int index) {
+  static const std::vector<MiddleburyPair> pairs = [] {
+    const char* root = std::getenv("ANTHESIS_DATA_DIR");
+    const std::filesystem::path dir = std::filesystem::path(root != nullptr ? root : "../shared/data") / "middlebury";
+    std::vector<MiddleburyPair> out;
+    for (const auto& [scene, l, r, n] : {std::tuple{"tsukuba", "im3.png", "im4.png", 16},
+                                         std::tuple{"venus", "im2.png", "im6.png", 32}}) {
+      MiddleburyPair p;
+      p.left = cv::imread((dir / scene / l).string(), cv::IMREAD_GRAYSCALE);
+      p.right = cv::imread((dir / scene / r).string(), cv::IMREAD_GRAYSCALE);
+      p.num_disparities = n;
+      out.push_back(p);
+    }
+    return out;
+  }();
+  const MiddleburyPair& p = pairs[static_cast<size_t>(index)];
+  return p.left.empty() || p.right.empty() ? nullptr : &p;
+}
+
+void BM_StereoSgmMiddlebury(benchmark::State& state) {
+  const MiddleburyPair* p = Middlebury(static_cast<int>(state.range(0)));
+  if (p == nullptr) {
+    state.SkipWithError("no middlebury data (set ANTHESIS_DATA_DIR)");
+    return;
+  }
+  DisparityOptions o;
+  o.max_disparity = p->num_disparities - 1;
+  o.fill_invalid = true;
+  o.threads = static_cast<int>(state.range(1));
+  auto matcher = StereoMatcher::Create(o).value();
+  (void)matcher.Compute(p->left, p->right);
+  double census = 0.0;
+  double matching = 0.0;
+  for (auto _ : state) {
+    auto r = matcher.Compute(p->left, p->right);
+    census += r->timings.census_ms;
+    matching += r->timings.matching_ms;
+  }
+  state.counters["census_ms"] = benchmark::Counter(census, benchmark::Counter::kAvgIterations);
+  state.counters["matching_ms"] = benchmark::Counter(matching, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_StereoSgmMiddlebury)->ArgsProduct({{0, 1}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoOpenCvSgbmMiddlebury(benchmark::State& state) {
+  const MiddleburyPair* p = Middlebury(static_cast<int>(state.range(0)));
+  if (p == nullptr) {
+    state.SkipWithError("no middlebury data (set ANTHESIS_DATA_DIR)");
+    return;
+  }
+  // bench stereo's default: block 1, P1 = 4, P2 = 16, prefilter cap 63, MODE_HH.
+  auto sgbm = cv::StereoSGBM::create(0, p->num_disparities, 1, 4, 16, -1, 63, 0, 0, 0, cv::StereoSGBM::MODE_HH);
+  cv::Mat d;
+  sgbm->compute(p->left, p->right, d);
+  for (auto _ : state) sgbm->compute(p->left, p->right, d);
+}
+BENCHMARK(BM_StereoOpenCvSgbmMiddlebury)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // OpenCV's matchers on the same pair, with the bench's default parameters.
 void BM_StereoOpenCvBm640x480x64(benchmark::State& state) {

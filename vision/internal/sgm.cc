@@ -50,81 +50,125 @@ inline int16_t* PathAt(SgmPathRow& row, int x) {
 
 #if defined(__AVX512F__) && defined(__AVX512BW__)
 
-// AVX-512 version for up to 32 * kBlocks disparities: 32 path costs per register, the
-// along-the-row path kept in registers (reloading it would stall on store forwarding every
-// pixel), lanes beyond n held at infinity so the disparity range stays exact.
-template <int kBlocks>
-class Avx512Row {
- public:
-  Avx512Row(int n, int p1)
-      : p1_(_mm512_set1_epi16(static_cast<int16_t>(p1))), inf_(_mm512_set1_epi16(kInfinity)) {
-    const int tail = n - 32 * (kBlocks - 1);
-    tail_ = tail >= 32 ? 0xFFFFFFFFu : ((1u << tail) - 1u);
-    alignas(64) int16_t left[32];
-    alignas(64) int16_t right[32];
-    for (int i = 0; i < 32; ++i) {
-      left[i] = static_cast<int16_t>(i == 0 ? 32 + 31 : i - 1);   // lane i takes lane i - 1
-      right[i] = static_cast<int16_t>(i == 31 ? 32 + 0 : i + 1);  // lane i takes lane i + 1
-    }
-    shift_left_ = _mm512_load_si512(left);
-    shift_right_ = _mm512_load_si512(right);
-  }
-
+// The two register widths of the vector kernels: 512 bits (32 disparities per register) and,
+// for up to 16 disparities, 256 bits (AVX-512VL), which does not waste half of every register
+// and of the cost rows on a small range.
+struct Zmm {
+  using V = __m512i;
+  using Mask = __mmask32;
+  static constexpr int kLanes = 32;
+  static V Set1(int16_t v) { return _mm512_set1_epi16(v); }
+  static V Zero() { return _mm512_setzero_si512(); }
+  static V Load(const int16_t* p) { return _mm512_loadu_si512(p); }
+  static V Load(const uint16_t* p) { return _mm512_loadu_si512(p); }
+  static void Store(int16_t* p, V v) { _mm512_storeu_si512(p, v); }
+  static void Store(uint16_t* p, V v) { _mm512_storeu_si512(p, v); }
+  static V LoadCosts(const uint8_t* p) { return _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p))); }
+  static V Add(V a, V b) { return _mm512_add_epi16(a, b); }
+  static V Sub(V a, V b) { return _mm512_sub_epi16(a, b); }
+  static V Min(V a, V b) { return _mm512_min_epi16(a, b); }
+  static V MinU(V a, V b) { return _mm512_min_epu16(a, b); }
+  static V Blend(Mask m, V a, V b) { return _mm512_mask_blend_epi16(m, a, b); }
+  static V Permute(V a, V index, V b) { return _mm512_permutex2var_epi16(a, index, b); }
   // Minimum of the lanes (all in 0 .. kInfinity), as a scalar.
-  static int16_t Min(__m512i m) {
+  static int16_t MinLane(V m) {
     const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_castsi512_si256(_mm512_shuffle_i64x2(m, m, 0xEE)));
     const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
     return static_cast<int16_t>(_mm_cvtsi128_si32(q));
   }
+};
+
+struct Ymm {
+  using V = __m256i;
+  using Mask = __mmask16;
+  static constexpr int kLanes = 16;
+  static V Set1(int16_t v) { return _mm256_set1_epi16(v); }
+  static V Zero() { return _mm256_setzero_si256(); }
+  static V Load(const int16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+  static V Load(const uint16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+  static void Store(int16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
+  static void Store(uint16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
+  static V LoadCosts(const uint8_t* p) { return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))); }
+  static V Add(V a, V b) { return _mm256_add_epi16(a, b); }
+  static V Sub(V a, V b) { return _mm256_sub_epi16(a, b); }
+  static V Min(V a, V b) { return _mm256_min_epi16(a, b); }
+  static V MinU(V a, V b) { return _mm256_min_epu16(a, b); }
+  static V Blend(Mask m, V a, V b) { return _mm256_mask_blend_epi16(m, a, b); }
+  static V Permute(V a, V index, V b) { return _mm256_permutex2var_epi16(a, index, b); }
+  static int16_t MinLane(V m) {
+    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
+    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  }
+};
+
+// Vector version for up to S::kLanes * kBlocks disparities: S::kLanes path costs per register,
+// the along-the-row path kept in registers (reloading it would stall on store forwarding every
+// pixel), lanes beyond n held at infinity so the disparity range stays exact.
+template <typename S, int kBlocks>
+class SimdRow {
+ public:
+  using V = typename S::V;
+  static constexpr int kLanes = S::kLanes;
+
+  SimdRow(int n, int p1) : p1_(S::Set1(static_cast<int16_t>(p1))), inf_(S::Set1(kInfinity)) {
+    const int tail = n - kLanes * (kBlocks - 1);
+    tail_ = static_cast<typename S::Mask>(tail >= kLanes ? ~0u : ((1u << tail) - 1u));
+    alignas(64) int16_t left[kLanes];
+    alignas(64) int16_t right[kLanes];
+    for (int i = 0; i < kLanes; ++i) {
+      left[i] = static_cast<int16_t>(i == 0 ? kLanes + kLanes - 1 : i - 1);  // lane i takes lane i - 1
+      right[i] = static_cast<int16_t>(i == kLanes - 1 ? kLanes + 0 : i + 1);  // lane i takes lane i + 1
+    }
+    shift_left_ = S::Load(left);
+    shift_right_ = S::Load(right);
+  }
 
   // v = C + min(P, min(L, R) + P1, min_prev + P2) - min_prev, lanes >= n at infinity.
-  __m512i Step(__m512i c, __m512i p, __m512i l, __m512i r, __m512i prev_min, __m512i jump, int block) const {
-    const __m512i t = _mm512_add_epi16(_mm512_min_epi16(l, r), p1_);
-    const __m512i best = _mm512_min_epi16(_mm512_min_epi16(p, jump), t);
-    const __m512i v = _mm512_add_epi16(_mm512_sub_epi16(best, prev_min), c);
-    return block == kBlocks - 1 ? _mm512_mask_blend_epi16(tail_, inf_, v) : v;
+  V Step(V c, V p, V l, V r, V prev_min, V jump, int block) const {
+    const V t = S::Add(S::Min(l, r), p1_);
+    const V best = S::Min(S::Min(p, jump), t);
+    const V v = S::Add(S::Sub(best, prev_min), c);
+    return block == kBlocks - 1 ? S::Blend(tail_, inf_, v) : v;
   }
 
   // A path whose predecessor is in memory (previous row): writes cur, adds into sums.
-  int16_t FromMemory(const __m512i* c, const int16_t* prev, int16_t prev_min_scalar, int16_t p2, int16_t* cur,
-                     __m512i* sums) const {
-    const __m512i prev_min = _mm512_set1_epi16(prev_min_scalar);
-    const __m512i jump = _mm512_set1_epi16(static_cast<int16_t>(prev_min_scalar + p2));
-    __m512i m = inf_;
+  int16_t FromMemory(const V* c, const int16_t* prev, int16_t prev_min_scalar, int16_t p2, int16_t* cur, V* sums) const {
+    const V prev_min = S::Set1(prev_min_scalar);
+    const V jump = S::Set1(static_cast<int16_t>(prev_min_scalar + p2));
+    V m = inf_;
     for (int b = 0; b < kBlocks; ++b) {
-      const int16_t* q = prev + 32 * b;
-      const __m512i v = Step(c[b], _mm512_loadu_si512(q), _mm512_loadu_si512(q - 1), _mm512_loadu_si512(q + 1),
-                             prev_min, jump, b);
-      _mm512_storeu_si512(cur + 32 * b, v);
-      sums[b] = _mm512_add_epi16(sums[b], v);
-      m = _mm512_min_epu16(m, v);
+      const int16_t* q = prev + kLanes * b;
+      const V v = Step(c[b], S::Load(q), S::Load(q - 1), S::Load(q + 1), prev_min, jump, b);
+      S::Store(cur + kLanes * b, v);
+      sums[b] = S::Add(sums[b], v);
+      m = S::MinU(m, v);
     }
-    return Min(m);
+    return S::MinLane(m);
   }
 
   // The along-the-row path: h holds the previous pixel's costs and becomes this pixel's.
-  int16_t InRegisters(const __m512i* c, __m512i* h, int16_t prev_min_scalar, int16_t p2, __m512i* sums) const {
-    const __m512i prev_min = _mm512_set1_epi16(prev_min_scalar);
-    const __m512i jump = _mm512_set1_epi16(static_cast<int16_t>(prev_min_scalar + p2));
-    __m512i next[kBlocks];
-    __m512i m = inf_;
+  int16_t InRegisters(const V* c, V* h, int16_t prev_min_scalar, int16_t p2, V* sums) const {
+    const V prev_min = S::Set1(prev_min_scalar);
+    const V jump = S::Set1(static_cast<int16_t>(prev_min_scalar + p2));
+    V next[kBlocks];
+    V m = inf_;
     for (int b = 0; b < kBlocks; ++b) {
-      const __m512i l = _mm512_permutex2var_epi16(h[b], shift_left_, b == 0 ? inf_ : h[b - 1]);
-      const __m512i r = _mm512_permutex2var_epi16(h[b], shift_right_, b == kBlocks - 1 ? inf_ : h[b + 1]);
+      const V l = S::Permute(h[b], shift_left_, b == 0 ? inf_ : h[b - 1]);
+      const V r = S::Permute(h[b], shift_right_, b == kBlocks - 1 ? inf_ : h[b + 1]);
       next[b] = Step(c[b], h[b], l, r, prev_min, jump, b);
       sums[b] = next[b];  // the first path of the pixel
-      m = _mm512_min_epu16(m, next[b]);
+      m = S::MinU(m, next[b]);
     }
     for (int b = 0; b < kBlocks; ++b) h[b] = next[b];
-    return Min(m);
+    return S::MinLane(m);
   }
 
  private:
-  __m512i p1_;
-  __m512i inf_;
-  __m512i shift_left_;
-  __m512i shift_right_;
-  __mmask32 tail_ = 0;
+  V p1_;
+  V inf_;
+  V shift_left_;
+  V shift_right_;
+  typename S::Mask tail_ = 0;
 };
 
 #endif
@@ -137,10 +181,11 @@ class SgmPass {
       : width_(width), params_(params), forward_(forward), b_(buffers) {
     const int n = params.num_disparities;
     stride_ = CostStride(n);
-    blocks_ = (n + 31) / 32;
+    lanes_ = n <= 16 ? 16 : 32;  // the vector kernels' register width, in 16-bit lanes
+    blocks_ = (n + lanes_ - 1) / lanes_;
     const bool vector_layout = kHaveAvx512 && blocks_ <= 8 && !params.portable;
-    const int lstride = vector_layout ? 32 * (blocks_ + 1) : RoundUp(n + 2, 16);
-    const int offset = vector_layout ? 16 : 1;
+    const int lstride = vector_layout ? lanes_ * (blocks_ + 1) : RoundUp(n + 2, 16);
+    const int offset = vector_layout ? lanes_ / 2 : 1;
     b_.costs.resize(static_cast<size_t>(width) * stride_);
     b_.zero.assign(static_cast<size_t>(lstride), 0);
     InitPathRow(b_.horizontal[0], 1, lstride, offset);
@@ -168,15 +213,16 @@ class SgmPass {
   void ProcessRow(int y, const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     SetIntensityRows(y);
 #if defined(__AVX512F__) && defined(__AVX512BW__)
+    if (!params_.portable && lanes_ == 16) return ProcessRowSimd<Ymm, 1>(costs, sums, add);
     switch (params_.portable ? 0 : blocks_) {
-      case 1: return ProcessRowAvx512<1>(costs, sums, add);
-      case 2: return ProcessRowAvx512<2>(costs, sums, add);
-      case 3: return ProcessRowAvx512<3>(costs, sums, add);
-      case 4: return ProcessRowAvx512<4>(costs, sums, add);
-      case 5: return ProcessRowAvx512<5>(costs, sums, add);
-      case 6: return ProcessRowAvx512<6>(costs, sums, add);
-      case 7: return ProcessRowAvx512<7>(costs, sums, add);
-      case 8: return ProcessRowAvx512<8>(costs, sums, add);
+      case 1: return ProcessRowSimd<Zmm, 1>(costs, sums, add);
+      case 2: return ProcessRowSimd<Zmm, 2>(costs, sums, add);
+      case 3: return ProcessRowSimd<Zmm, 3>(costs, sums, add);
+      case 4: return ProcessRowSimd<Zmm, 4>(costs, sums, add);
+      case 5: return ProcessRowSimd<Zmm, 5>(costs, sums, add);
+      case 6: return ProcessRowSimd<Zmm, 6>(costs, sums, add);
+      case 7: return ProcessRowSimd<Zmm, 7>(costs, sums, add);
+      case 8: return ProcessRowSimd<Zmm, 8>(costs, sums, add);
       default: break;
     }
 #endif
@@ -250,9 +296,11 @@ class SgmPass {
   }
 
 #if defined(__AVX512F__) && defined(__AVX512BW__)
-  template <int kBlocks>
-  void ProcessRowAvx512(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
-    const Avx512Row<kBlocks> k(params_.num_disparities, params_.p1);
+  template <typename S, int kBlocks>
+  void ProcessRowSimd(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
+    using V = typename S::V;
+    constexpr int kLanes = S::kLanes;
+    const SimdRow<S, kBlocks> k(params_.num_disparities, params_.p1);
     const int w = width_;
     const int prev = row_count_ % 2;
     const int cur = 1 - prev;
@@ -262,18 +310,16 @@ class SgmPass {
     SgmPathRow* vertical = b_.vertical;
     SgmPathRow* dminus = b_.diagonal_minus;
     SgmPathRow* dplus = b_.diagonal_plus;
-    __m512i h[kBlocks];
-    for (int b = 0; b < kBlocks; ++b) h[b] = _mm512_setzero_si512();  // before the first pixel: L = C
+    V h[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) h[b] = S::Zero();  // before the first pixel: L = C
     int16_t h_min = 0;
 
     for (int i = 0; i < w; ++i) {
       const int x = forward_ ? i : w - 1 - i;
       const uint8_t* cp = costs + static_cast<size_t>(x) * stride_;
-      __m512i c[kBlocks];
-      __m512i s[kBlocks];
-      for (int b = 0; b < kBlocks; ++b) {
-        c[b] = _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(cp + 32 * b)));
-      }
+      V c[kBlocks];
+      V s[kBlocks];
+      for (int b = 0; b < kBlocks; ++b) c[b] = S::LoadCosts(cp + kLanes * b);
       const int x_before = forward_ ? x - 1 : x + 1;
       h_min = k.InRegisters(c, h, h_min, i == 0 ? 0 : P2(gray_row_, x_before, gray_row_, x), s);
       vertical[cur].minima[x] =
@@ -292,9 +338,9 @@ class SgmPass {
       uint16_t* out = sums + static_cast<size_t>(x) * stride_;
       if (add != nullptr) {
         const uint16_t* o = add + static_cast<size_t>(x) * stride_;
-        for (int b = 0; b < kBlocks; ++b) s[b] = _mm512_add_epi16(s[b], _mm512_loadu_si512(o + 32 * b));
+        for (int b = 0; b < kBlocks; ++b) s[b] = S::Add(s[b], S::Load(o + kLanes * b));
       }
-      for (int b = 0; b < kBlocks; ++b) _mm512_storeu_si512(out + 32 * b, s[b]);
+      for (int b = 0; b < kBlocks; ++b) S::Store(out + kLanes * b, s[b]);
     }
     ++row_count_;
   }
@@ -305,6 +351,7 @@ class SgmPass {
   bool forward_;
   SgmPassBuffers& b_;
   int stride_ = 0;
+  int lanes_ = 32;
   int blocks_ = 0;
   int zero_offset_ = 1;
   int row_count_ = 0;

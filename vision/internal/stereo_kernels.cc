@@ -146,6 +146,18 @@ void LeftWinners(const uint16_t* agg, int width, int stride, int n, bool vectori
     left_best[x] = static_cast<uint16_t>(best);
   }
 #if defined(__AVX512F__) && defined(__AVX512BW__)
+  if (vectorised && stride == 16) {
+    // Up to 16 disparities: one 256-bit register per pixel.
+    const __mmask16 tail_mask = n >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1u << n) - 1u);
+    const __m256i never = _mm256_set1_epi16(-1);
+    for (; x < width; ++x) {
+      const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+      const __m256i v = _mm256_mask_loadu_epi16(never, tail_mask, a);
+      const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1)));
+      const __mmask16 hit = _mm256_cmpeq_epi16_mask(v, _mm256_set1_epi16(static_cast<int16_t>(_mm_cvtsi128_si32(q))));
+      left_best[x] = static_cast<uint16_t>(__builtin_ctz(hit));
+    }
+  }
   if (vectorised && stride % 32 == 0) {
     const int blocks = stride / 32;
     const int tail = n - 32 * (blocks - 1);  // real lanes in the last block, 1..32
@@ -192,7 +204,7 @@ void RightWinners(const uint16_t* agg, int width, int stride, int n, bool vector
   // load meets a store of exactly its own block.
   const int first = std::max(n - 1, 0);  // from here on, every d has a right pixel
 #if defined(__AVX512F__) && defined(__AVX512BW__)
-  if (vectorised && stride % 32 == 0) {
+  if (vectorised && stride % 16 == 0) {
     const int quads = (n + 15) / 16;
     const int tail = n - 16 * (quads - 1);
     const __mmask16 tail_mask = tail >= 16 ? 0xFFFF : static_cast<__mmask16>((1u << tail) - 1u);

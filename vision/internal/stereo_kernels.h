@@ -32,8 +32,9 @@ inline constexpr bool kHaveAvx512 = false;
 inline constexpr int kCostLanes = 16;
 #endif
 
-// Entries per pixel in cost rows.
-inline int CostStride(int num_disparities) { return RoundUp(num_disparities, kCostLanes); }
+// Entries per pixel in cost rows. Up to 16 disparities take 16 entries (the vector kernels
+// then use 256-bit registers) rather than half-empty rows of 32.
+inline int CostStride(int num_disparities) { return RoundUp(num_disparities, num_disparities <= 16 ? 16 : kCostLanes); }
 
 // Census transform into `result` (its memory reused), with `padded` as scratch. Inputs are
 // already validated.
