@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdint>
+#include <cstdio>
 #include <map>
 
 #include <Eigen/Eigenvalues>
@@ -105,6 +107,56 @@ int LabelNear(const cv::Mat& labels, const Eigen::Vector2d& p, int r) {
   return best;
 }
 
+// How the mask's pixels with a valid disparity compare with the second rectified view at
+// (x - d, y): their mean colours. Means, not single pixels: a dark pistil core is as dark as a
+// shaded leaf pixel by pixel, but the region's mix of ring and core is not.
+struct SecondViewColour {
+  int pixels = 0;                 // pixels compared
+  double brightness_diff = 0.0;   // |mean grey level, first - second|
+  double brightness = 0.0;        // the brighter of the two means
+  double chromaticity_diff = 0.0; // L1 distance of the means' chromaticities (channel / sum)
+};
+
+SecondViewColour CompareWithSecondView(const cv::Mat& left, const cv::Mat& right, const cv::Mat& disparity,
+                                       const cv::Rect& roi, const cv::Mat& mask) {
+  const int channels = left.channels();
+  double sum_left[3] = {0.0, 0.0, 0.0};
+  double sum_right[3] = {0.0, 0.0, 0.0};
+  SecondViewColour out;
+  for (int y = 0; y < mask.rows; ++y) {
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    const float* d = disparity.ptr<float>(roi.y + y) + roi.x;
+    const uint8_t* l = left.ptr<uint8_t>(roi.y + y);
+    const uint8_t* r = right.ptr<uint8_t>(roi.y + y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (m[x] == 0 || !std::isfinite(d[x])) continue;
+      const int xl = roi.x + x;
+      const int xr = static_cast<int>(std::lround(xl - d[x]));
+      if (xr < 0 || xr >= right.cols) continue;
+      ++out.pixels;
+      for (int c = 0; c < channels; ++c) {
+        sum_left[c] += l[xl * channels + c];
+        sum_right[c] += r[xr * channels + c];
+      }
+    }
+  }
+  if (out.pixels == 0) return out;
+  double total_left = 0.0;
+  double total_right = 0.0;
+  for (int c = 0; c < channels; ++c) {
+    total_left += sum_left[c];
+    total_right += sum_right[c];
+  }
+  const double grey_left = total_left / (out.pixels * channels);
+  const double grey_right = total_right / (out.pixels * channels);
+  out.brightness_diff = std::abs(grey_left - grey_right);
+  out.brightness = std::max(grey_left, grey_right);
+  if (channels > 1 && total_left > 0.0 && total_right > 0.0) {
+    for (int c = 0; c < channels; ++c) out.chromaticity_diff += std::abs(sum_left[c] / total_left - sum_right[c] / total_right);
+  }
+  return out;
+}
+
 LocatedFlower FromDetection(const FlowerDetection& f) {
   LocatedFlower out;
   out.id = f.id;
@@ -146,6 +198,9 @@ Status LocatorOptions::Validate() const {
   }
   if (!(pistil_radius_fraction > 0.0 && pistil_radius_fraction <= 1.0)) return bad("pistil radius fraction must be in (0, 1]");
   if (!(petal_band_fraction > 0.0 && petal_band_fraction < 1.0)) return bad("petal band fraction must be in (0, 1)");
+  if (!(second_view_tolerance >= 0.0 && second_view_gain >= 0.0 && second_view_max_chromaticity_diff >= 0.0)) {
+    return bad("second-view colour tolerances must be >= 0");
+  }
   if (boundary_px < 0 || min_plane_points < 3 || !(max_plane_rms_mm > 0.0)) return bad("petal plane options out of range");
   if (!(pixel_sigma_px >= 0.0 && baseline_sigma_mm >= 0.0)) return bad("error sigmas must be >= 0");
   if (coarse_window_px < 0 || (coarse_window_px > 0 && coarse_window_px < 2)) {
@@ -347,6 +402,20 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
                    "the second view)";
       result.flowers.push_back(out);
       continue;
+    }
+    if (options_.second_view_check) {
+      const SecondViewColour c = CompareWithSecondView(left, right, disparity, roi, disc);
+      const bool brightness_ok =
+          c.brightness_diff <= options_.second_view_tolerance + options_.second_view_gain * c.brightness;
+      if (c.pixels > 0 && (!brightness_ok || c.chromaticity_diff > options_.second_view_max_chromaticity_diff)) {
+        char what[160];
+        std::snprintf(what, sizeof what,
+                      "pistil hidden in the second view (its colour there differs: %.0f grey levels, chromaticity %.2f)",
+                      c.brightness_diff, c.chromaticity_diff);
+        out.reason = what;
+        result.flowers.push_back(out);
+        continue;
+      }
     }
     auto pistil = stereo_.RectifiedToLeft(a, region->disparity_px);
     if (!pistil.ok()) {

@@ -56,6 +56,16 @@ struct LocatorOptions {
                                          // semi-minor axis (kept within 3..15 px)
   double petal_band_fraction = 0.35;  // outer band of the flower (share of its radius) for the
                                       // petal plane
+  // Two-view: the pistil region must look alike in both views where its disparity points:
+  // mean grey level within second_view_tolerance + second_view_gain times the brighter mean
+  // (shading and exposure may change a little), and mean chromaticities (channel / sum, L1)
+  // within second_view_max_chromaticity_diff (the same surface keeps its hue). Census matching
+  // ignores colour, and SGM fills a pistil hidden in the second view (a leaf in front) with
+  // its surroundings' disparity: without the check it would get the occluder's depth.
+  bool second_view_check = true;
+  double second_view_tolerance = 20.0;
+  double second_view_gain = 0.25;
+  double second_view_max_chromaticity_diff = 0.1;
   int boundary_px = 2;                // pixels along the outline left out (mixed disparities)
   int min_plane_points = 40;          // fewer valid band pixels: fall back to the ellipse
   double max_plane_rms_mm = 3.0;      // a rougher band is no plane: fall back to the ellipse

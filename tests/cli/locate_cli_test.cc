@@ -32,15 +32,12 @@ std::string Rig(const std::string& name) { return (SourceDir() / "resources" / "
 
 // Compares every located flower with the true flower whose pistil (stamen centre) is nearest
 // to its key point in the image, when that true key point is visible and within max_px (a
-// stamen centroid sits a few px off the pistil of a tilted flower). Returns how many were
-// compared and how many of those were within the error bounds: a single flower may miss
-// (the 2D key point of a half-hidden flower), the bench scores the rates over 100 scenes.
-struct Agreement {
+// stamen centroid sits a few px off the pistil of a tilted flower), and checks its errors;
+// returns how many were compared. With the second view's truth, a located flower must also
+// have its pistil visible there (a pistil hidden in the second view has no depth).
+int CheckAgainstTruth(const json& located, const json& truth, double max_px, double max_xy_mm, double max_z_mm,
+                      const json* second_truth = nullptr) {
   int compared = 0;
-  int within = 0;
-};
-Agreement CheckAgainstTruth(const json& located, const json& truth, double max_px, double max_xy_mm, double max_z_mm) {
-  Agreement a;
   for (const json& f : located["flowers"]) {
     if (f["status"] != "located") {
       EXPECT_FALSE(f["reason"].get<std::string>().empty()) << f.dump();
@@ -65,14 +62,21 @@ Agreement CheckAgainstTruth(const json& located, const json& truth, double max_p
       EXPECT_NEAR(std::hypot(axis[0].get<double>(), axis[1].get<double>(), axis[2].get<double>()), 1.0, 1e-6);
     }
     if (nearest == nullptr || best > max_px || !(*nearest)["pistil_visible"].get<bool>()) continue;
+    if (second_truth != nullptr) {
+      for (const json& t2 : (*second_truth)["flowers"]) {
+        if (t2["id"] == (*nearest)["id"]) {
+          EXPECT_TRUE(t2["pistil_visible"].get<bool>())
+              << "located a flower whose pistil the second view does not see: " << f.dump();
+        }
+      }
+    }
     const json& p = (*nearest)["pistil_in_camera_mm"];
-    ++a.compared;
-    const bool ok = std::abs(f["pistil_mm"][0].get<double>() - p[0].get<double>()) < max_xy_mm &&
-                    std::abs(f["pistil_mm"][1].get<double>() - p[1].get<double>()) < max_xy_mm &&
-                    std::abs(f["pistil_mm"][2].get<double>() - p[2].get<double>()) < max_z_mm;
-    a.within += ok ? 1 : 0;
+    EXPECT_NEAR(f["pistil_mm"][0].get<double>(), p[0].get<double>(), max_xy_mm) << f.dump();
+    EXPECT_NEAR(f["pistil_mm"][1].get<double>(), p[1].get<double>(), max_xy_mm) << f.dump();
+    EXPECT_NEAR(f["pistil_mm"][2].get<double>(), p[2].get<double>(), max_z_mm) << f.dump();
+    ++compared;
   }
-  return a;
+  return compared;
 }
 
 TEST(CliLocate, TwoViewsOfTheMovedCameraGivePistilsWithinPaperCsCriterion) {
@@ -98,9 +102,15 @@ TEST(CliLocate, TwoViewsOfTheMovedCameraGivePistilsWithinPaperCsCriterion) {
   EXPECT_GT(j["timings_ms"]["total"].get<double>(), 0.0);
   ASSERT_FALSE(j["flowers"].empty());
   // Paper C's success criterion: |dx|, |dy| < 3 mm and |dz| < 10 mm.
-  const Agreement a = CheckAgainstTruth(j, ReadJson(dir / "scene_000011_first.json"), 5.0, 3.0, 10.0);
-  EXPECT_GE(a.within, 2);
-  EXPECT_GE(a.within, a.compared - 1);
+  // Scene 11 has a flower whose pistil a leaf hides in the second view: it must come out as
+  // no_depth (pistil hidden in the second view), not at the leaf's depth.
+  const json second_truth = ReadJson(dir / "scene_000011_second.json");
+  EXPECT_GE(CheckAgainstTruth(j, ReadJson(dir / "scene_000011_first.json"), 5.0, 3.0, 10.0, &second_truth), 2);
+  bool hidden_reported = false;
+  for (const json& f : j["flowers"]) {
+    hidden_reported = hidden_reported || f["reason"].get<std::string>().find("hidden in the second view") != std::string::npos;
+  }
+  EXPECT_TRUE(hidden_reported) << j.dump();
   EXPECT_TRUE(fs::exists(overlay));
 
   // The same move given explicitly, and the human-readable summary.
@@ -134,9 +144,7 @@ TEST(CliLocate, BinocularHeadTriangulatesStamensWithinFiveMillimetres) {
       EXPECT_GE(f["right_id"].get<int>(), 0) << f.dump();
     }
   }
-  const Agreement a = CheckAgainstTruth(j, ReadJson(dir / "scene_000011_left.json"), 10.0, 3.0, 5.0);
-  EXPECT_GE(a.within, 3);
-  EXPECT_GE(a.within, a.compared - 1);
+  EXPECT_GE(CheckAgainstTruth(j, ReadJson(dir / "scene_000011_left.json"), 10.0, 3.0, 5.0), 3);
   fs::remove_all(dir);
 }
 
