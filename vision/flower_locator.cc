@@ -6,11 +6,13 @@
 #include <cstdint>
 #include <cstdio>
 #include <map>
+#include <optional>
 
 #include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/base/timing.h"
+#include "vision/internal/parallel.h"
 #include "vision/triangulation.h"
 
 namespace anthesis::vision {
@@ -18,6 +20,10 @@ namespace anthesis::vision {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// Context rectified around a flower ROI beyond its disparity range: the census (9x7), SGM
+// run-in (16 px) and aggregation windows of the full-size pass, and those of the half-size
+// coarse pass (at twice the scale).
+constexpr int kRectifyMarginPx = 40;
 const Eigen::Vector3d kNaN3 = Eigen::Vector3d::Constant(std::nan(""));
 
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
@@ -328,15 +334,8 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
   Stopwatch total;
   LocateResult result;
   Stopwatch stage;
-  cv::Mat left;
-  cv::Mat right;
-  ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(first, second, left, right));
-  const cv::Mat labels = stereo_.RectifyLeftMask(LabelImage(detections, first.size()));
-  result.timings.rectify_ms = stage.ElapsedMs();
-
   // ROIs: each flower's rectified outline, with room for the pistil disc.
-  stage.Restart();
-  const cv::Rect frame(0, 0, left.cols, left.rows);
+  const cv::Rect frame(cv::Point(0, 0), stereo_.image_size());
   std::vector<cv::Rect> rois;
   std::vector<int> roi_of(detections.flowers.size(), -1);
   for (size_t i = 0; i < detections.flowers.size(); ++i) {
@@ -352,6 +351,21 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
     roi_of[i] = static_cast<int>(rois.size());
     rois.push_back(roi);
   }
+  // Only what the matchers read is rectified: each ROI with the context of the census and SGM
+  // windows around it and the whole disparity range to its left, in both views.
+  std::vector<cv::Rect> needed;
+  for (const cv::Rect& r : rois) {
+    needed.push_back(cv::Rect(r.x - options_.disparity.max_disparity - kRectifyMarginPx, r.y - kRectifyMarginPx,
+                              r.width + options_.disparity.max_disparity + 2 * kRectifyMarginPx,
+                              r.height + 2 * kRectifyMarginPx));
+  }
+  cv::Mat left;
+  cv::Mat right;
+  ANTHESIS_RETURN_IF_ERROR(stereo_.RectifyRegions(first, second, needed, left, right));
+  const cv::Mat labels = stereo_.RectifyLeftMaskRegions(LabelImage(detections, first.size()), rois);
+  result.timings.rectify_ms = stage.ElapsedMs();
+
+  stage.Restart();
   if (!rois.empty()) {
     std::vector<int> roi_ids(rois.size(), 0);
     for (size_t i = 0; i < detections.flowers.size(); ++i) {
@@ -551,14 +565,21 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left, const cv::Mat
   return disparity;
 }
 
+Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right, const DetectorOptions& options) {
+  std::optional<Expected<DetectionResult>> found[2];
+  internal::RunWorkers(2, [&](int view) { found[view] = DetectFlowers(view == 0 ? left : right, options); });
+  for (const auto& f : found) {
+    if (!f->ok()) return f->error();
+  }
+  return PairDetections{std::move(**found[0]), std::move(**found[1])};
+}
+
 Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right) {
   Stopwatch watch;
-  auto l = DetectFlowers(left, options_.detector);
-  if (!l.ok()) return l.error();
-  auto r = DetectFlowers(right, options_.detector);
-  if (!r.ok()) return r.error();
+  auto detections = DetectFlowersInPair(left, right, options_.detector);
+  if (!detections.ok()) return detections.error();
   const double detect_ms = watch.ElapsedMs();
-  auto result = LocateBinocular(left, right, *l, *r);
+  auto result = LocateBinocular(left, right, detections->left, detections->right);
   if (!result.ok()) return result;
   result->timings.detect_ms = detect_ms;
   result->timings.total_ms += detect_ms;

@@ -156,6 +156,14 @@ class FlowerLocator {
   StereoMatcher coarse_matcher_;  // half-size census WTA over the whole range
 };
 
+// The 2D detections of both views of a binocular pair, the two views on the two cores (the
+// detector itself runs on one).
+struct PairDetections {
+  DetectionResult left;
+  DetectionResult right;
+};
+Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right, const DetectorOptions& options);
+
 // Growth axis from the petal ellipse (in the reference camera frame): tilted by
 // acos(b / a) from the direction to the camera, towards the image arrow A -> B. NaN when the
 // arrow is shorter than min_arrow_px and the tilt is not near 0.

@@ -195,6 +195,67 @@ Status RectifiedStereo::Rectify(const cv::Mat& left, const cv::Mat& right, cv::M
   return Status::Ok();
 }
 
+namespace {
+
+// The regions clipped to the frame, overlapping ones replaced by their bounding box until none
+// overlap (each pixel is then remapped once).
+std::vector<cv::Rect> MergedRegions(const std::vector<cv::Rect>& regions, cv::Size size) {
+  std::vector<cv::Rect> out;
+  for (const cv::Rect& r : regions) {
+    const cv::Rect c = r & cv::Rect(0, 0, size.width, size.height);
+    if (!c.empty()) out.push_back(c);
+  }
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (size_t i = 0; i < out.size() && !merged; ++i) {
+      for (size_t j = i + 1; j < out.size() && !merged; ++j) {
+        if ((out[i] & out[j]).empty()) continue;
+        out[i] |= out[j];
+        out.erase(out.begin() + static_cast<long>(j));
+        merged = true;
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Status RectifiedStereo::RectifyRegions(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Rect>& regions,
+                                       cv::Mat& left_rectified, cv::Mat& right_rectified) const {
+  if (identity_) return Rectify(left, right, left_rectified, right_rectified);
+  if (left.empty() || right.empty()) return MakeError(ErrorCode::kInvalidArgument, "cannot rectify an empty image");
+  if (left.cols != left_.width || left.rows != left_.height || right.size() != left.size() ||
+      right.type() != left.type()) {
+    return Rectify(left, right, left_rectified, right_rectified);  // its error message
+  }
+  try {
+    left_rectified.create(size_, left.type());
+    right_rectified.create(size_, right.type());
+    left_rectified.setTo(cv::Scalar::all(0));
+    right_rectified.setTo(cv::Scalar::all(0));
+    for (const cv::Rect& r : MergedRegions(regions, size_)) {
+      cv::Mat left_part = left_rectified(r);
+      cv::Mat right_part = right_rectified(r);
+      cv::remap(left, left_part, left_map_x_(r), left_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      cv::remap(right, right_part, right_map_x_(r), right_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    }
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
+  }
+  return Status::Ok();
+}
+
+cv::Mat RectifiedStereo::RectifyLeftMaskRegions(const cv::Mat& mask, const std::vector<cv::Rect>& regions) const {
+  if (identity_ || mask.empty()) return mask;
+  cv::Mat out(size_, mask.type(), cv::Scalar::all(0));
+  for (const cv::Rect& r : MergedRegions(regions, size_)) {
+    cv::Mat part = out(r);
+    cv::remap(mask, part, left_map_x_(r), cv::Mat(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
+  }
+  return out;
+}
+
 cv::Mat RectifiedStereo::RectifyLeftMask(const cv::Mat& mask) const {
   if (identity_ || mask.empty()) return mask;
   cv::Mat out;

@@ -10,6 +10,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
+
 #include <opencv2/core.hpp>
 
 #include "calibration/base/expected.h"
@@ -48,8 +50,15 @@ class RectifiedStereo {
   // Rectified images (same type as the inputs, size image_size()); no copy when the pair
   // needs no remapping.
   Status Rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat& left_rectified, cv::Mat& right_rectified) const;
+  // The same only inside `regions` of the rectified frame (clipped to it; overlapping ones
+  // merged), 0 elsewhere: what disparity in a few flower ROIs needs, for a fraction of the
+  // cost of whole frames. Errors as Rectify.
+  Status RectifyRegions(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Rect>& regions,
+                        cv::Mat& left_rectified, cv::Mat& right_rectified) const;
   // A mask (CV_8UC1) of the left image carried into rectified coordinates (nearest neighbour).
   cv::Mat RectifyLeftMask(const cv::Mat& mask) const;
+  // The same only inside `regions` (as RectifyRegions), 0 elsewhere.
+  cv::Mat RectifyLeftMaskRegions(const cv::Mat& mask, const std::vector<cv::Rect>& regions) const;
   cv::Mat RectifyRightMask(const cv::Mat& mask) const;
 
   // Left-image pixel (distorted, original) -> rectified pixel of the left view.
