@@ -96,7 +96,12 @@ json SummaryJson(const LocateSummary& s, bool binocular) {
             {"median_stereo_ms", s.median_stereo_ms},
             {"median_total_ms", s.median_total_ms},
             {"median_stereo_cpu_ms", s.median_stereo_cpu_ms},
-            {"median_total_cpu_ms", s.median_total_cpu_ms}};
+            {"median_total_cpu_ms", s.median_total_cpu_ms},
+            {"median_stage_ms",
+             {{"detect", s.median_detect_ms},
+              {"rectify", s.median_rectify_ms},
+              {"disparity", s.median_disparity_ms},
+              {"locate", s.median_locate_ms}}}};
   if (binocular) {
     j["correct_matches"] = s.correct_matches;
     j["matching_rate"] = s.matching_rate;

@@ -122,13 +122,15 @@ Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions
     d1 = TruthDetections(first);
     if (binocular) d2 = TruthDetections(second);
   } else {
-    auto a = vision::DetectFlowers(first.image, lo.detector);
-    if (!a.ok()) return a.error();
-    d1 = std::move(*a);
     if (binocular) {
-      auto b = vision::DetectFlowers(second.image, lo.detector);
-      if (!b.ok()) return b.error();
-      d2 = std::move(*b);
+      auto pair = vision::DetectFlowersInPair(first.image, second.image, lo.detector);
+      if (!pair.ok()) return pair.error();
+      d1 = std::move(pair->left);
+      d2 = std::move(pair->right);
+    } else {
+      auto a = vision::DetectFlowers(first.image, lo.detector);
+      if (!a.ok()) return a.error();
+      d1 = std::move(*a);
     }
   }
   const double detect_ms = truth ? 0.0 : detect_watch.ElapsedMs();
@@ -137,6 +139,10 @@ Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions
                            : locator.LocateTwoView(first.image, second.image, d1);
   if (!located.ok()) return located.error();
   run.stereo_ms.push_back(located->timings.StereoMs());
+  run.detect_ms.push_back(detect_ms);
+  run.rectify_ms.push_back(located->timings.rectify_ms);
+  run.disparity_ms.push_back(located->timings.disparity_ms);
+  run.locate_ms.push_back(located->timings.locate_ms);
   run.total_ms.push_back(located->timings.total_ms + detect_ms);
   const std::clock_t cpu_end = std::clock();
   const auto cpu_ms = [](std::clock_t a, std::clock_t b) { return 1000.0 * static_cast<double>(b - a) / CLOCKS_PER_SEC; };
@@ -312,6 +318,12 @@ LocateSummary Summarise(const LocateRun& r, double depth_min_mm, double depth_ma
   if (!r.total_ms.empty()) s.median_total_ms = Median(r.total_ms);
   if (!r.stereo_cpu_ms.empty()) s.median_stereo_cpu_ms = Median(r.stereo_cpu_ms);
   if (!r.total_cpu_ms.empty()) s.median_total_cpu_ms = Median(r.total_cpu_ms);
+  if (!r.detect_ms.empty()) {
+    s.median_detect_ms = Median(r.detect_ms);
+    s.median_rectify_ms = Median(r.rectify_ms);
+    s.median_disparity_ms = Median(r.disparity_ms);
+    s.median_locate_ms = Median(r.locate_ms);
+  }
   return s;
 }
 

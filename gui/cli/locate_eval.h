@@ -66,6 +66,12 @@ struct LocateRun {
   // The same as process CPU time (both threads): steadier than wall time on a shared machine.
   std::vector<double> stereo_cpu_ms;
   std::vector<double> total_cpu_ms;
+  // Per pair, wall time of each stage (where the time goes): 2D detection (0 with true key
+  // points), rectification, disparity / matching, 3D.
+  std::vector<double> detect_ms;
+  std::vector<double> rectify_ms;
+  std::vector<double> disparity_ms;
+  std::vector<double> locate_ms;
   int false_matches = 0;          // binocular: located pairs of two different flowers
 };
 
@@ -94,6 +100,10 @@ struct LocateSummary {
   double median_total_ms = 0.0;
   double median_stereo_cpu_ms = 0.0;
   double median_total_cpu_ms = 0.0;
+  double median_detect_ms = 0.0;  // medians of the stages, each on its own
+  double median_rectify_ms = 0.0;
+  double median_disparity_ms = 0.0;
+  double median_locate_ms = 0.0;
 };
 LocateSummary Summarise(const LocateRun& run, double depth_min_mm = -1e300, double depth_max_mm = 1e300);
 
