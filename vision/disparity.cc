@@ -139,6 +139,7 @@ struct DisparityWorkspace {
   cv::Mat gray_left;
   cv::Mat gray_right;
   cv::Mat padded;
+  cv::Mat padded_right;
   CensusImage census_left;
   CensusImage census_right;
   std::vector<uint64_t> right_reversed;
@@ -256,10 +257,23 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
                               const DisparityOptions& options, int threads, int x_offset) {
   DisparityResult result;
   Stopwatch stage;
-  const CensusOptions census_options{options.census_width, options.census_height, threads};
-  internal::CensusInto(left, census_options, ws.padded, ws.census_left);
-  internal::CensusInto(right, census_options, ws.padded, ws.census_right);
-  ReverseRows(ws.census_right, ws.right_reversed);
+  if (internal::WorkerCount(threads, 2) >= 2) {
+    // One image per core: one parallel region instead of two.
+    const CensusOptions one{options.census_width, options.census_height, 1};
+    internal::RunWorkers(2, [&](int worker) {
+      if (worker == 0) {
+        internal::CensusInto(left, one, ws.padded, ws.census_left);
+      } else {
+        internal::CensusInto(right, one, ws.padded_right, ws.census_right);
+        ReverseRows(ws.census_right, ws.right_reversed);
+      }
+    });
+  } else {
+    const CensusOptions census_options{options.census_width, options.census_height, threads};
+    internal::CensusInto(left, census_options, ws.padded, ws.census_left);
+    internal::CensusInto(right, census_options, ws.padded_right, ws.census_right);
+    ReverseRows(ws.census_right, ws.right_reversed);
+  }
   result.timings.census_ms = stage.ElapsedMs();
 
   stage.Restart();

@@ -495,8 +495,17 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
   return result;
 }
 
-Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& labels,
+Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const cv::Mat& right_image, const cv::Mat& labels,
                                               std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids) {
+  // Grey once for the (up to three) matcher passes, and a third of the pixels to downsize.
+  cv::Mat left = left_image;
+  cv::Mat right = right_image;
+  try {
+    if (left_image.type() == CV_8UC3) cv::cvtColor(left_image, left, cv::COLOR_BGR2GRAY);
+    if (right_image.type() == CV_8UC3) cv::cvtColor(right_image, right, cv::COLOR_BGR2GRAY);
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("disparity input conversion failed: ") + e.what());
+  }
   const int lo = options_.disparity.min_disparity;
   const int hi = options_.disparity.max_disparity;
   const int window = options_.coarse_window_px;
