@@ -247,8 +247,9 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
       md << "| --- | --- | --- | --- | --- | --- | --- | --- |\n";
     } else {
       md << "Success (|dx|, |dy| < 3 mm and |dz| < 10 mm) " << 100.0 * all.success_rate << " % of " << all.eligible
-         << " flowers seen by both views (" << 100.0 * all.success_rate_detected << " % of the " << all.detected
-         << " detected; paper C: 86.5 % lab, 83.1 % greenhouse); median 3D growth-axis error "
+         << " flowers with the pistil visible in both views (" << 100.0 * all.success_rate_detected << " % of the "
+         << all.detected << " detected; paper C: 86.5 % lab, 83.1 % greenhouse, over the flowers it located); median "
+         << "3D growth-axis error "
          << all.median_axis_error_deg << " deg (target <= 5). Median time per pair: " << all.median_stereo_ms
          << " ms stereo, " << all.median_total_ms << " ms with detection (process CPU time, both threads: "
          << all.median_stereo_cpu_ms << " ms stereo, " << all.median_total_cpu_ms << " ms with detection).\n\n";
@@ -453,6 +454,23 @@ void Run(const BenchArgs& a) {
     std::printf("%s %s: %.4g (limit %.4g %s)\n", t["met"].get<bool>() ? "MET " : "MISS", t["name"].get<std::string>().c_str(),
                 t["value"].is_null() ? std::nan("") : t["value"].get<double>(), t["limit"].get<double>(),
                 t["unit"].get<std::string>().c_str());
+  }
+  // The rates with both denominators: every flower both views see (the target's), and only
+  // those the 2D stage found (how the papers count: over the flowers they located).
+  for (const json& sp : out["species"]) {
+    const bool binocular = sp["mode"] == "binocular";
+    for (const char* key : {"detector", "truth_keypoints"}) {
+      if (!sp.contains(key)) continue;
+      const json& r = sp[key];
+      const int good = binocular ? r["correct_matches"].get<int>() : r["successes"].get<int>();
+      std::printf("%s (%s): %s %d / %d = %.1f %% of the flowers %s, %d / %d = %.1f %% of those detected%s\n",
+                  sp["species"].get<std::string>().c_str(), std::string(key) == "detector" ? "detector" : "true key points",
+                  binocular ? "matched" : "success", good, r["eligible"].get<int>(),
+                  100.0 * (binocular ? r["matching_rate"] : r["success_rate"]).get<double>(),
+                  binocular ? "both views see" : "with the pistil visible in both views", good, r["detected"].get<int>(),
+                  100.0 * (binocular ? r["matching_rate_detected"] : r["success_rate_detected"]).get<double>(),
+                  binocular ? " in both views" : "");
+    }
   }
 }
 
