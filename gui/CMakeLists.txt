@@ -25,6 +25,7 @@ set(CLI_STEREO_SOURCES
   cli/bench_locate_command.cc
   cli/bench_stereo_command.cc
   cli/disparity_command.cc
+  cli/locate_command.cc
   cli/locate_eval.cc
   cli/opencv_stereo.cc
   cli/pfm_io.cc
@@ -36,6 +37,7 @@ set(CLI_STEREO_SOURCES
 set(CLI_CALIBRATION_SOURCES
   cli/bench_calibration_command.cc
   cli/calib_command.cc
+  cli/calib_rig_command.cc
   cli/calibrate_command.cc
   cli/calibration_json.cc
 )
@@ -89,8 +91,10 @@ if(ANTHESIS_BUILD_GUI)
     app/camera_service.cc
     app/controller.cc
     app/controller_machine.cc
+    app/controller_pair.cc
     app/frame_sources.cc
     app/machine_service.cc
+    app/pair_locator.cc
     app/persistence.cc
     app/rig_geometry.cc
     app/rig_state.cc

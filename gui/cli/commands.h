@@ -20,6 +20,7 @@ void RegisterDemoCommand(CLI::App& app);
 
 // Depth and 3D localisation (issue 3).
 void RegisterDisparityCommand(CLI::App& app);
+void RegisterLocateCommand(CLI::App& app);
 void RegisterBenchStereoCommand(CLI::App& bench);
 void RegisterBenchLocateCommand(CLI::App& bench);
 
@@ -27,6 +28,8 @@ void RegisterBenchLocateCommand(CLI::App& bench);
 void RegisterCalibrateCommand(CLI::App& app);
 void RegisterCalibShowCommand(CLI::App& calib);
 void RegisterCalibConvertCommand(CLI::App& calib);
+void RegisterCalibGantryCommand(CLI::App& calib);
+void RegisterCalibHandEyeCommand(CLI::App& calib);
 void RegisterBenchCalibrationCommand(CLI::App& bench);
 
 // Rig: gantry, arm, emulators (issue 5).
