@@ -50,6 +50,8 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   }
   EXPECT_GE(located, 2);
   EXPECT_EQ(on["scene"]["flowers"].size(), static_cast<size_t>(located));
+  // Every marker says why it is (not) reachable.
+  for (const auto& f : on["scene"]["flowers"]) EXPECT_FALSE(f["reach_note"].get<std::string>().empty()) << f.dump();
 
   const cv::Mat png_on = ReadPng(run.out_dir / "markers_on.png");
   const cv::Mat png_off = ReadPng(run.out_dir / "markers_off.png");
@@ -78,18 +80,21 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
     const int n = cv::countNonZero(changed(around));
     EXPECT_GT(n, 10) << "nothing drawn at flower " << marker["flower_id"];
     changed_total += n;
-    // Reachable markers are green.
+    // Reachable markers are green, unreachable ones red (the approach planner's verdict).
     const cv::Mat region = png_on(around);
-    int green = 0;
+    int green = 0, red = 0;
     for (int y = 0; y < region.rows; ++y) {
       for (int x = 0; x < region.cols; ++x) {
         if (!changed(around).at<uchar>(y, x)) continue;
         const cv::Vec3b c = region.at<cv::Vec3b>(y, x);
         green += c[1] > c[2] + 10 && c[1] > c[0] + 10;
+        red += c[2] > c[1] + 10 && c[2] > c[0] + 10;
       }
     }
     if (marker["reachable"].get<bool>()) {
       EXPECT_GT(green, n / 4) << "flower " << marker["flower_id"];
+    } else {
+      EXPECT_GT(red, n / 4) << "flower " << marker["flower_id"];
     }
   }
   EXPECT_GT(changed_total, 0);
@@ -101,6 +106,45 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   bool flagged = false;
   for (const auto& f : selected["scene"]["flowers"]) flagged = flagged || (f["id"] == 1 && f["selected"] == true);
   EXPECT_TRUE(flagged);
+
+  // The move to flower 3's approach start: refused unconfirmed; confirmed, the arm ends where
+  // the planner's joint move said when the flower is reachable, else the planner's reason is shown.
+  const auto after = ReadJson(run.out_dir / "after_goto.json");
+  int reachable = 0;
+  nlohmann::json flower3;
+  for (const auto& f : after["scene"]["flowers"]) {
+    reachable += f["reachable"].get<bool>() ? 1 : 0;
+    if (f["id"] == 3) flower3 = f;
+  }
+  EXPECT_GE(reachable, 1) << "no flower of this scene is reachable";
+  std::vector<nlohmann::json> goto_verdicts;
+  for (const auto& a : after["actions"]) {
+    if (a["action"] == "goto_flower") goto_verdicts.push_back(a);
+  }
+  ASSERT_EQ(goto_verdicts.size(), 2u);
+  EXPECT_FALSE(goto_verdicts[0]["ok"].get<bool>());
+  EXPECT_NE(goto_verdicts[0]["error"].get<std::string>().find("not confirmed"), std::string::npos);
+  ASSERT_FALSE(flower3.is_null());
+  if (flower3["reachable"].get<bool>()) {
+    EXPECT_TRUE(goto_verdicts[1]["ok"].get<bool>()) << goto_verdicts[1].dump();
+    std::string line;
+    for (const auto& n : after["log"]) {
+      const std::string text = n["text"].get<std::string>();
+      if (text.find("approach start of flower #3") != std::string::npos) line = text.substr(text.find("(G1") + 1);
+    }
+    ASSERT_FALSE(line.empty()) << "no joint move was sent";
+    // "G1X263.199Y-119.535Z151.895A...": each axis ends where the line sent it.
+    for (const char axis : std::string("XYZABC")) {
+      const size_t at = line.find(axis, 2);
+      ASSERT_NE(at, std::string::npos) << line;
+      const double wanted = std::stod(line.substr(at + 1));
+      const double reached = after["rig"]["arm"]["axes"][std::string(1, axis)]["position"].get<double>();
+      EXPECT_NEAR(reached, wanted, 0.01) << axis << " in " << line;
+    }
+  } else {
+    EXPECT_FALSE(goto_verdicts[1]["ok"].get<bool>());
+    EXPECT_EQ(goto_verdicts[1]["error"], flower3["reach_note"]);
+  }
 
   const auto summary = ReadJson(run.out_dir / "summary.json");
   EXPECT_TRUE(summary["ok"].get<bool>());
