@@ -12,6 +12,7 @@ set(VISION_2D_SOURCES
   fcm.cc
   flower_regions.cc
   grey_transform.cc
+  growth_axis.cc
   internal/components.cc
   keypoints.cc
   mask_cleanup.cc

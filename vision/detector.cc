@@ -108,12 +108,22 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
     }
   }
   flower.orientation_deg = std::numeric_limits<double>::quiet_NaN();
+  flower.paper_orientation_deg = std::numeric_limits<double>::quiet_NaN();
   if (flower.pistil_found) {
+    flower.paper_orientation_deg = OrientationDeg(flower.pistil, flower.ellipse.centre);
     EllipseFit centred = flower.ellipse;
     centred.centre = flower.centre;
     const OrientationEstimate o = EstimateOrientation(flower.pistil, centred, options.orientation);
     flower.orientation_deg = o.orientation_deg;
     flower.orientation_sigma_deg = o.sigma_deg;
+    if (options.growth_axis) {
+      flower.growth = EstimateGrowthAxis(region.contour, flower.pistil, flower.centre,
+                                         options.camera ? &*options.camera : nullptr, options.growth);
+      if (flower.growth.valid && std::isfinite(flower.growth.orientation_deg)) {
+        flower.orientation_deg = flower.growth.orientation_deg;
+        flower.orientation_sigma_deg = flower.growth.sigma_deg;
+      }
+    }
   } else {
     flower.pistil = flower.centre;
   }
@@ -144,6 +154,8 @@ Status DetectorOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(stamen.Validate());
   ANTHESIS_RETURN_IF_ERROR(orientation.Validate());
   ANTHESIS_RETURN_IF_ERROR(split.Validate());
+  ANTHESIS_RETURN_IF_ERROR(growth.Validate());
+  if (camera) ANTHESIS_RETURN_IF_ERROR(camera->Validate());
   if (petal_tips != 0 && (petal_tips < 3 || petal_tips > 12)) {
     return MakeError(ErrorCode::kInvalidArgument, "petal_tips must be 0 or in [3, 12]");
   }
@@ -152,6 +164,13 @@ Status DetectorOptions::Validate() const {
 
 Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const DetectorOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  if (options.camera && !image_bgr.empty() &&
+      (options.camera->width != image_bgr.cols || options.camera->height != image_bgr.rows)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "camera model is " + std::to_string(options.camera->width) + "x" +
+                         std::to_string(options.camera->height) + " but the image is " +
+                         std::to_string(image_bgr.cols) + "x" + std::to_string(image_bgr.rows));
+  }
   Stopwatch total;
   DetectionResult result;
   result.species = options.species;

@@ -9,7 +9,9 @@
 #include <opencv2/core.hpp>
 
 #include "calibration/base/expected.h"
+#include "calibration/camera_model.h"
 #include "vision/flower_regions.h"
+#include "vision/growth_axis.h"
 #include "vision/keypoints.h"
 #include "vision/segmentation.h"
 #include "vision/species.h"
@@ -44,6 +46,13 @@ struct DetectorOptions {
   // are found (cantaloupe: 5), else the ellipse centre (paper C). 0 = always the ellipse.
   int petal_tips = 5;
   SplitOptions split;                // touching flowers
+  // Growth orientation from the silhouette's second moments (GrowthAxis), fused with the
+  // arrow A -> centre; false = the arrow alone (paper C's method with the centre above).
+  bool growth_axis = true;
+  GrowthAxisOptions growth;
+  // The lens model of the images: the moments are then taken in the undistorted view facing
+  // the pistil and FlowerDetection::growth.axis_in_camera is set. Without it, in the image.
+  std::optional<calibration::CameraModel> camera;
 
   Status Validate() const;
 };
@@ -58,9 +67,16 @@ struct FlowerDetection {
   cv::Point2d centre;              // B used for the orientation: the petal-tip centre when the
                                    // tips were found, else the ellipse centre
   bool centre_from_tips = false;   // which of the two `centre` is
-  double orientation_deg = 0.0;    // image angle of A -> centre, [0, 360); NaN when unknown
-  double orientation_sigma_deg = 0.0;  // expected error of orientation_deg (see OrientationOptions)
-  double tilt_deg = 0.0;           // acos(b / a), [0, 90]
+  // Growth orientation: image angle at A of the growth direction, [0, 360); NaN when no
+  // pistil was found. With growth_axis (the default) it is `growth.orientation_deg`, else the
+  // image angle of A -> centre.
+  double orientation_deg = 0.0;
+  double orientation_sigma_deg = 0.0;  // its expected error, degrees
+  // Paper C's method, kept beside it: the image angle of A -> ellipse centre, and the tilt
+  // acos(b / a) of the AMS ellipse, [0, 90].
+  double paper_orientation_deg = 0.0;
+  double tilt_deg = 0.0;
+  GrowthAxis growth;               // the silhouette-moment estimate (valid = false when not run)
   // Confidence in [0, 1]: IoU of the fitted ellipse with the flower region (is it a flower-
   // shaped blob?) times the key-point confidence (circularity of the pistil contour, 1 for a
   // stamen disc found by colour, 0.5 when no pistil was found).

@@ -38,6 +38,7 @@ struct BenchVisionArgs {
   std::string json_out;
   int examples = 6;
   bool no_pixel_fcm = false;
+  std::string overlay_dir;  // every scene's truth overlay, full size, when set
 };
 
 std::vector<double> Finite(const std::vector<double>& v) {
@@ -75,6 +76,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
   const fs::path dir = json_path.has_parent_path() ? json_path.parent_path() : fs::path(".");
   const std::string stem = json_path.stem().string();
   OrFail(cmd, EnsureDirectory(dir));
+  if (!args.overlay_dir.empty()) OrFail(cmd, EnsureDirectory(args.overlay_dir));
 
   const auto scene_options = robot::sim::SceneOptions::ForSpecies(species);
   const auto renderer = OrFail(cmd, robot::sim::SceneRenderer::Create(scene_options.camera));
@@ -118,7 +120,8 @@ void RunBenchVision(const BenchVisionArgs& args) {
     for (const auto& t : eval.detect_timings) stage_ms[t.stage].push_back(t.ms);
     detect_ms.push_back(eval.detect_ms);
     json errors = json::array();
-    for (const auto& f : eval.flowers) {
+    for (auto f : eval.flowers) {
+      f.seed = seed;
       flowers.push_back(f);
       errors.push_back(std::isfinite(f.orientation_error_deg) ? json(f.orientation_error_deg) : json(nullptr));
     }
@@ -131,6 +134,10 @@ void RunBenchVision(const BenchVisionArgs& args) {
     matched_detections += eval.matched_detections;
     if (static_cast<int>(examples.size()) < args.examples) {
       examples.push_back(OrFail(cmd, TruthOverlay(view, eval.detection)));
+    }
+    if (!args.overlay_dir.empty()) {
+      OrFail(cmd, WriteImage(fs::path(args.overlay_dir) / ("scene_" + std::to_string(seed) + ".png"),
+                             OrFail(cmd, TruthOverlay(view, eval.detection))));
     }
   }
   bar.Finish();
@@ -149,30 +156,62 @@ void RunBenchVision(const BenchVisionArgs& args) {
     tilt_errors.push_back(std::abs(f.tilt_est_deg - f.tilt_true_deg));
     if (!f.pistil_found) ++missing_pistil;
   }
-  // Orientation by tilt band: low tilts have short arrows and are the hard cases.
-  json by_tilt = json::array();
-  for (double lo = 0.0; lo < 90.0; lo += 15.0) {
+  // Orientation by tilt band (low tilts have short arrows and round outlines: the hard cases)
+  // and by true arrow length |AB|, for the product's estimate and paper C's arrow.
+  const auto band_stats = [&](double FlowerEval::*error, double FlowerEval::*key, double lo, double hi) {
     std::vector<double> band;
     for (const auto& f : flowers) {
-      if (f.tilt_true_deg >= lo && f.tilt_true_deg < lo + 15.0) band.push_back(f.orientation_error_deg);
+      if (f.*key >= lo && f.*key < hi) band.push_back(f.*error);
     }
-    if (band.empty()) continue;
-    by_tilt.push_back({{"tilt_lo_deg", lo}, {"tilt_hi_deg", lo + 15.0}, {"count", band.size()},
-                       {"mean_deg", Finite(band).empty() ? json(nullptr) : json(Mean(Finite(band)))},
-                       {"within_5deg", ShareAtMost(band, 5.0)}});
-  }
-  // ... and by true arrow length |AB|: a fixed key-point error costs more angle on a short arrow.
-  json by_arrow = json::array();
-  for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{{0, 4}, {4, 8}, {8, 12}, {12, 1e9}}) {
-    std::vector<double> band;
-    for (const auto& f : flowers) {
-      if (f.arrow_length_px >= lo && f.arrow_length_px < hi) band.push_back(f.orientation_error_deg);
+    const auto fin = Finite(band);
+    return json{{"count", band.size()},
+                {"mean_deg", fin.empty() ? json(nullptr) : json(Mean(fin))},
+                {"median_deg", fin.empty() ? json(nullptr) : json(Median(fin))},
+                {"within_5deg", ShareAtMost(band, 5.0)}};
+  };
+  const auto bands = [&](double FlowerEval::*error) {
+    json by_tilt = json::array();
+    for (double lo = 0.0; lo < 90.0; lo += 15.0) {
+      json b = band_stats(error, &FlowerEval::tilt_true_deg, lo, lo + 15.0);
+      if (b["count"].get<size_t>() == 0) continue;
+      b["tilt_lo_deg"] = lo;
+      b["tilt_hi_deg"] = lo + 15.0;
+      by_tilt.push_back(b);
     }
-    if (band.empty()) continue;
-    by_arrow.push_back({{"arrow_lo_px", lo}, {"arrow_hi_px", hi >= 1e9 ? json(nullptr) : json(hi)},
-                        {"count", band.size()},
-                        {"median_deg", Finite(band).empty() ? json(nullptr) : json(Median(Finite(band)))},
-                        {"within_5deg", ShareAtMost(band, 5.0)}});
+    json by_arrow = json::array();
+    for (const auto& [lo, hi] : std::vector<std::pair<double, double>>{{0, 4}, {4, 8}, {8, 12}, {12, 1e9}}) {
+      json b = band_stats(error, &FlowerEval::arrow_length_px, lo, hi);
+      if (b["count"].get<size_t>() == 0) continue;
+      b["arrow_lo_px"] = lo;
+      b["arrow_hi_px"] = hi >= 1e9 ? json(nullptr) : json(hi);
+      by_arrow.push_back(b);
+    }
+    return std::make_pair(by_tilt, by_arrow);
+  };
+  const auto [by_tilt, by_arrow] = bands(&FlowerEval::orientation_error_deg);
+  const auto [paper_by_tilt, paper_by_arrow] = bands(&FlowerEval::paper_orientation_error_deg);
+  std::vector<double> paper_errors;
+  std::vector<double> axis_errors;
+  std::vector<double> growth_tilt_errors;
+  std::vector<double> axis_3d_errors;
+  json flower_list = json::array();
+  for (const auto& f : flowers) {
+    paper_errors.push_back(f.paper_orientation_error_deg);
+    axis_errors.push_back(f.axis_error_deg);
+    growth_tilt_errors.push_back(std::abs(f.growth_tilt_est_deg - f.tilt_true_deg));
+    axis_3d_errors.push_back(f.axis_in_camera_error_deg);
+    const auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+    flower_list.push_back({{"seed", f.seed}, {"truth_id", f.truth_id}, {"iou", f.iou},
+                           {"visible_fraction", f.visible_fraction}, {"tilt_true_deg", f.tilt_true_deg},
+                           {"arrow_length_px", f.arrow_length_px}, {"orientation_true_deg", f.orientation_true_deg},
+                           {"orientation_error_deg", num(f.orientation_error_deg)},
+                           {"paper_orientation_error_deg", num(f.paper_orientation_error_deg)},
+                           {"arrow_error_deg", num(f.arrow_error_deg)}, {"axis_error_deg", num(f.axis_error_deg)}, {"axis_side_error_deg", num(f.axis_side_error_deg)},
+                           {"tilt_est_deg", f.tilt_est_deg}, {"growth_tilt_est_deg", num(f.growth_tilt_est_deg)},
+                           {"axis_ratio", f.axis_ratio}, {"asymmetry", f.asymmetry},
+                           {"sign_confidence", f.sign_confidence}, {"growth_source", f.growth_source},
+                           {"axis_in_camera_error_deg", num(f.axis_in_camera_error_deg)},
+                           {"pistil_error_px", num(f.pistil_error_px)}, {"centre_error_px", f.centre_error_px}});
   }
   json segmentation = json::object();
   for (const auto& [method, scores] : seg_scores) {
@@ -198,7 +237,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
   const std::string pistil_png = stem + "-pistil.png";
   const std::string seg_png = stem + "-segmentation.png";
   const std::string examples_png = stem + "-examples.png";
-  HistogramPlot orientation_plot{"Orientation error (A->B vs truth), " + args.species, "degrees", 0.0, 30.0, 30, 5.0, "within"};
+  HistogramPlot orientation_plot{"Growth orientation error vs truth, " + args.species, "degrees", 0.0, 30.0, 30, 5.0, "within"};
   OrFail(cmd, WriteImage(dir / orientation_png, PlotHistogram(orientation_errors, orientation_plot)));
   HistogramPlot pistil_plot{"Pistil point A error, " + args.species, "pixels", 0.0, 10.0, 40, 2.0, "within"};
   OrFail(cmd, WriteImage(dir / pistil_png, PlotHistogram(pistil_errors, pistil_plot)));
@@ -222,7 +261,14 @@ void RunBenchVision(const BenchVisionArgs& args) {
       {"orientation",
        {{"errors_deg", Distribution(orientation_errors)}, {"within_5deg", within5},
         {"within_5deg_counting_missing_pistils", within5_all}, {"missing_pistil", missing_pistil},
-        {"by_tilt", by_tilt}, {"by_arrow_length", by_arrow}}},
+        {"by_tilt", by_tilt}, {"by_arrow_length", by_arrow},
+        {"paper",
+         {{"method", "paper C: image angle of A -> AMS ellipse centre B"},
+          {"errors_deg", Distribution(paper_errors)}, {"within_5deg", ShareAtMost(paper_errors, 5.0)},
+          {"by_tilt", paper_by_tilt}, {"by_arrow_length", paper_by_arrow}}},
+        {"axis_only_errors_deg", Distribution(axis_errors)}}},
+      {"growth_tilt_abs_error_deg", Distribution(growth_tilt_errors)},
+      {"axis_in_camera_error_deg", Distribution(axis_3d_errors)},
       {"tilt_abs_error_deg", Distribution(tilt_errors)},
       {"pistil_error_px", Distribution(pistil_errors)},
       {"centre_error_px", Distribution(centre_errors)},
@@ -236,6 +282,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
       {"report", stem + ".md"},
       {"plots", {orientation_png, pistil_png, seg_png, examples_png}},
       {"per_scene", per_scene},
+      {"flowers", flower_list},
   };
   OrFail(cmd, WriteJsonFile(json_path, j));
 
@@ -258,7 +305,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
   std::snprintf(line, sizeof(line), "Recall %.4f (%d of %d target flowers), precision %.4f (%d of %d detections).\n\n",
                 j["detection"]["recall"].get<double>(), matched_targets, targets,
                 j["detection"]["precision"].get<double>(), matched_detections, detections);
-  md << line << "Matching: " << j["matching"].get<std::string>() << ".\n\n## Growth orientation (arrow A -> B)\n\n";
+  md << line << "Matching: " << j["matching"].get<std::string>() << ".\n\n## Growth orientation (silhouette moments in the pistil-facing view, fused with A -> B)\n\n";
   const auto& od = j["orientation"]["errors_deg"];
   if (od["count"].get<int>() > 0) {
     std::snprintf(line, sizeof(line),
@@ -268,29 +315,52 @@ void RunBenchVision(const BenchVisionArgs& args) {
                   od["median"].get<double>(), od["p95"].get<double>(), od["max"].get<double>());
     md << line;
   }
-  md << "| true tilt | flowers | mean error (deg) | within 5 deg |\n| --- | --- | --- | --- |\n";
-  for (const auto& b : by_tilt) {
-    std::snprintf(line, sizeof(line), "| %.0f-%.0f deg | %d | %s | %.1f %% |\n", b["tilt_lo_deg"].get<double>(),
-                  b["tilt_hi_deg"].get<double>(), b["count"].get<int>(),
-                  b["mean_deg"].is_null() ? "-" : std::to_string(b["mean_deg"].get<double>()).substr(0, 5).c_str(),
-                  100.0 * b["within_5deg"].get<double>());
+  const auto num_or_dash = [](const json& v) {
+    if (v.is_null()) return std::string("-");
+    char buf[32];
+    std::snprintf(buf, sizeof(buf), "%.2f", v.get<double>());
+    return std::string(buf);
+  };
+  md << "Paper C's arrow A -> ellipse centre B on the same flowers: within 5 deg "
+     << num_or_dash(json(100.0 * j["orientation"]["paper"]["within_5deg"].get<double>())) << " %, mean "
+     << num_or_dash(j["orientation"]["paper"]["errors_deg"]["mean"]) << " deg.\n\n";
+  md << "| true tilt | flowers | mean error (deg) | within 5 deg | paper C mean | paper C within 5 deg |\n"
+        "| --- | --- | --- | --- | --- | --- |\n";
+  for (size_t i = 0; i < by_tilt.size(); ++i) {
+    const auto& b = by_tilt[i];
+    const auto& p = paper_by_tilt[i];
+    std::snprintf(line, sizeof(line), "| %.0f-%.0f deg | %d | %s | %.1f %% | %s | %.1f %% |\n",
+                  b["tilt_lo_deg"].get<double>(), b["tilt_hi_deg"].get<double>(), b["count"].get<int>(),
+                  num_or_dash(b["mean_deg"]).c_str(), 100.0 * b["within_5deg"].get<double>(),
+                  num_or_dash(p["mean_deg"]).c_str(), 100.0 * p["within_5deg"].get<double>());
     md << line;
   }
-  md << "\n| true arrow \\|AB\\| | flowers | median error (deg) | within 5 deg |\n| --- | --- | --- | --- |\n";
-  for (const auto& b : by_arrow) {
-    std::snprintf(line, sizeof(line), "| %s px | %d | %s | %.1f %% |\n",
-                  b["arrow_hi_px"].is_null() ? (">= " + std::to_string(static_cast<int>(b["arrow_lo_px"].get<double>()))).c_str()
-                                             : (std::to_string(static_cast<int>(b["arrow_lo_px"].get<double>())) + "-" +
-                                                std::to_string(static_cast<int>(b["arrow_hi_px"].get<double>()))).c_str(),
-                  b["count"].get<int>(),
-                  b["median_deg"].is_null() ? "-" : std::to_string(b["median_deg"].get<double>()).substr(0, 5).c_str(),
-                  100.0 * b["within_5deg"].get<double>());
+  md << "\n| true arrow \\|AB\\| | flowers | median error (deg) | within 5 deg | paper C median | paper C within 5 deg |\n"
+        "| --- | --- | --- | --- | --- | --- |\n";
+  for (size_t i = 0; i < by_arrow.size(); ++i) {
+    const auto& b = by_arrow[i];
+    const auto& p = paper_by_arrow[i];
+    const int lo = static_cast<int>(b["arrow_lo_px"].get<double>());
+    const std::string range = b["arrow_hi_px"].is_null()
+                                  ? ">= " + std::to_string(lo)
+                                  : std::to_string(lo) + "-" + std::to_string(static_cast<int>(b["arrow_hi_px"].get<double>()));
+    std::snprintf(line, sizeof(line), "| %s px | %d | %s | %.1f %% | %s | %.1f %% |\n", range.c_str(),
+                  b["count"].get<int>(), num_or_dash(b["median_deg"]).c_str(), 100.0 * b["within_5deg"].get<double>(),
+                  num_or_dash(p["median_deg"]).c_str(), 100.0 * p["within_5deg"].get<double>());
     md << line;
+  }
+  const auto& a3 = j["axis_in_camera_error_deg"];
+  if (a3["count"].get<int>() > 0) {
+    md << "\n3D growth axis (monocular, from the orientation and the pistil-facing view's axis ratio) vs the truth: "
+          "median "
+       << num_or_dash(a3["median"]) << " deg, p95 " << num_or_dash(a3["p95"]) << " deg (n = " << a3["count"].get<int>()
+       << ").\n";
   }
   md << "\n![orientation](" << orientation_png << ")\n\n## Key points\n\n";
   for (const auto& [name, key] : std::vector<std::pair<std::string, std::string>>{
-           {"pistil A (px)", "pistil_error_px"}, {"ellipse centre B (px)", "centre_error_px"},
-           {"stamen centroid (px)", "stamen_error_px"}, {"tilt (deg)", "tilt_abs_error_deg"}}) {
+           {"pistil A (px)", "pistil_error_px"}, {"centre B, petal tips or ellipse (px)", "centre_error_px"},
+           {"stamen centroid (px)", "stamen_error_px"}, {"tilt, paper C's AMS ellipse (deg)", "tilt_abs_error_deg"},
+           {"tilt, silhouette moments (deg)", "growth_tilt_abs_error_deg"}}) {
     const auto& d = j[key];
     if (d["count"].get<int>() == 0) continue;
     std::snprintf(line, sizeof(line), "- %s: mean %.2f, median %.2f, p95 %.2f (n = %d)\n", name.c_str(),
@@ -334,6 +404,8 @@ void RegisterBenchVisionCommand(CLI::App& bench) {
   cmd->add_option("--seed", args->seed, "Seed of the first scene (scene i uses seed + i)")->capture_default_str();
   cmd->add_option("--json", args->json_out, "Output JSON; OUT.md and OUT-*.png are written beside it")->required();
   cmd->add_option("--examples", args->examples, "Example overlays in the report")->capture_default_str();
+  cmd->add_option("--overlay-dir", args->overlay_dir,
+                  "Also write every scene's detections with the truth, full size, as DIR/scene_SEED.png");
   cmd->add_flag("--no-pixel-fcm", args->no_pixel_fcm, "Chrysanthemum: skip the slow pixel-wise FCM");
   cmd->callback([args] { RunBenchVision(*args); });
 }

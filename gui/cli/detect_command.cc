@@ -1,4 +1,4 @@
-// `anthesis detect --species S IMAGE [--overlay-out O.png] [--json]`: flowers with pistil A,
+// `anthesis detect --species S IMAGE [--camera CAM.yaml] [--overlay-out O.png] [--json]`: flowers with pistil A,
 // ellipse centre B, growth orientation, tilt, score (and stamen centroids), plus timings.
 #include <cmath>
 #include <cstdio>
@@ -8,6 +8,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "calibration/camera_file.h"
 #include "gui/cli/cli_common.h"
 #include "gui/cli/commands.h"
 #include "gui/cli/vision_json.h"
@@ -25,6 +26,7 @@ struct DetectArgs {
   std::string overlay_out;
   bool json = false;
   bool no_contours = false;
+  std::string camera;  // calibration file of the image's camera (optional)
 };
 
 void PrintTable(const vision::DetectionResult& result) {
@@ -50,7 +52,16 @@ void RunDetect(const DetectArgs& args) {
   vision::DetectorOptions options;
   options.species = OrFail(cmd, vision::ParseSpecies(args.species));
   options.segmentation.method = OrFail(cmd, vision::ParseSegmentationMethod(args.method));
+  if (!args.camera.empty()) {
+    const auto file = OrFail(cmd, calibration::LoadCalibrationFile(args.camera));
+    if (!file.camera) Fail(cmd, MakeError(ErrorCode::kInvalidArgument, "'" + args.camera + "' holds no camera"));
+    options.camera = *file.camera;
+  }
   const cv::Mat image = OrFail(cmd, ReadImage(args.image));
+  if (options.camera && options.camera->width == 0 && options.camera->height == 0) {
+    options.camera->width = image.cols;  // a file without the image size (stereo intrinsics.yml)
+    options.camera->height = image.rows;
+  }
   const vision::DetectionResult result = OrFail(cmd, vision::DetectFlowers(image, options));
   if (!args.overlay_out.empty()) {
     const cv::Mat overlay = OrFail(cmd, vision::RenderOverlay(image, result));
@@ -90,6 +101,9 @@ void RegisterDetectCommand(CLI::App& app) {
   cmd->add_option("image", args->image, "Input image")->required();
   cmd->add_option("--overlay-out", args->overlay_out, "Write the detections drawn on the image (PNG)");
   cmd->add_flag("--json", args->json, "Print the result as JSON (docs/json/detect.md)");
+  cmd->add_option("--camera", args->camera,
+                  "Calibration file of the camera (OpenCV YAML or ROS camera_info): the growth axis is then "
+                  "measured free of lens distortion and perspective, and its 3D direction is reported");
   cmd->add_flag("--no-contours", args->no_contours, "Leave the contour point lists out of the JSON");
   cmd->callback([args] { RunDetect(*args); });
 }

@@ -1,5 +1,6 @@
 #include "gui/cli/vision_eval.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -54,6 +55,7 @@ Expected<SceneEval> EvaluateView(const robot::sim::RenderedView& view, const Vis
 
   vision::DetectorOptions detector = options.detector;
   detector.species = options.species;
+  if (options.use_camera && !detector.camera) detector.camera = view.truth.camera;
   auto detection = vision::DetectFlowers(view.image, detector);
   if (!detection.ok()) return detection.error();
   eval.detection = std::move(*detection);
@@ -92,6 +94,33 @@ Expected<SceneEval> EvaluateView(const robot::sim::RenderedView& view, const Vis
     fe.stamen_error_px = f.stamen_centroid && t.stamen_visible_pixels > 0
                              ? cv::norm(*f.stamen_centroid - ToCv(t.stamen_centroid_px))
                              : kNaN;
+    fe.paper_orientation_error_deg = f.pistil_found && std::isfinite(f.paper_orientation_deg)
+                                         ? vision::AngleDifferenceDeg(f.paper_orientation_deg, t.orientation_deg)
+                                         : kNaN;
+    const double arrow_deg = vision::OrientationDeg(f.pistil, f.centre);
+    fe.arrow_error_deg = f.pistil_found && std::isfinite(arrow_deg)
+                             ? vision::AngleDifferenceDeg(arrow_deg, t.orientation_deg)
+                             : kNaN;
+    fe.visible_fraction = t.visible_fraction;
+    fe.axis_error_deg = kNaN;
+    fe.axis_side_error_deg = kNaN;
+    fe.growth_tilt_est_deg = kNaN;
+    fe.axis_in_camera_error_deg = kNaN;
+    if (f.growth.valid) {
+      const double d = vision::AngleDifferenceDeg(f.growth.axis_deg, t.orientation_deg);
+      fe.axis_error_deg = std::min(d, 180.0 - d);
+      fe.axis_side_error_deg = vision::AngleDifferenceDeg(f.growth.axis_side_deg, t.orientation_deg);
+      fe.growth_tilt_est_deg = f.growth.tilt_deg;
+      fe.axis_ratio = f.growth.axis_ratio;
+      fe.asymmetry = f.growth.asymmetry;
+      fe.sign_confidence = f.growth.sign_confidence;
+      fe.growth_source = f.growth.source;
+      if (f.growth.axis_in_camera) {
+        const cv::Vec3d& a = *f.growth.axis_in_camera;
+        const double dot = a[0] * t.axis_in_camera.x() + a[1] * t.axis_in_camera.y() + a[2] * t.axis_in_camera.z();
+        fe.axis_in_camera_error_deg = std::acos(std::clamp(dot, -1.0, 1.0)) * 180.0 / M_PI;
+      }
+    }
     eval.flowers.push_back(fe);
   }
   return eval;

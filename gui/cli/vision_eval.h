@@ -35,10 +35,14 @@ struct VisionEvalOptions {
   double min_visible_fraction = 0.6;  // target flowers: at least this share visible
   int min_visible_px = 300;           // ... and this many visible pixels
   double match_iou = 0.3;             // detection <-> flower IoU needed for a match
+  // Give the detector the view's camera model (lens distortion, perspective) unless
+  // detector.camera is already set; false = the detector works without one.
+  bool use_camera = true;
 };
 
 // One matched target flower.
 struct FlowerEval {
+  uint64_t seed = 0;  // scene seed (set by the caller that knows it)
   int truth_id = 0;
   double iou = 0.0;
   bool pistil_found = false;
@@ -51,6 +55,18 @@ struct FlowerEval {
   double pistil_error_px = 0.0;       // |A_est - A_true|; NaN without a pistil
   double centre_error_px = 0.0;       // |B_est - B_true|
   double stamen_error_px = 0.0;       // chrysanthemum: |stamen centroid est - true|; else NaN
+  // Paper C's arrow A -> ellipse centre, and the parts of the silhouette-moment estimate.
+  double paper_orientation_error_deg = 0.0;  // NaN without a pistil
+  double arrow_error_deg = 0.0;      // A -> centre (petal tips or ellipse) alone; NaN without a pistil
+  double axis_error_deg = 0.0;       // minor axis vs truth, side ignored, [0, 90]; NaN if none
+  double axis_side_error_deg = 0.0;  // minor axis on the centroid's side vs truth
+  double growth_tilt_est_deg = 0.0;  // acos(b/a) in the pistil-facing view; NaN if none
+  double axis_ratio = 0.0;
+  double asymmetry = 0.0;
+  double sign_confidence = 0.0;
+  std::string growth_source;         // "axis", "fused", "arrow" or "" (not run)
+  double visible_fraction = 0.0;     // truth
+  double axis_in_camera_error_deg = 0.0;  // angle between the 3D axis estimate and the truth; NaN if none
 };
 
 struct SceneEval {

@@ -17,6 +17,23 @@ json TimingsJson(const vision::StageTimings& timings, double total_ms) {
   return j;
 }
 
+json GrowthJson(const vision::GrowthAxis& g) {
+  if (!g.valid) return nullptr;
+  json axis = nullptr;
+  if (g.axis_in_camera) axis = json::array({(*g.axis_in_camera)[0], (*g.axis_in_camera)[1], (*g.axis_in_camera)[2]});
+  return {{"orientation_deg", NumberOrNull(g.orientation_deg)},
+          {"sigma_deg", g.sigma_deg},
+          {"source", g.source},
+          {"axis_deg", g.axis_deg},
+          {"axis_sigma_deg", g.axis_sigma_deg},
+          {"axis_ratio", g.axis_ratio},
+          {"tilt_deg", g.tilt_deg},
+          {"sign_confidence", g.sign_confidence},
+          {"asymmetry", g.asymmetry},
+          {"perspective", g.perspective},
+          {"axis_in_camera", axis}};
+}
+
 json FlowerJson(const vision::FlowerDetection& f, bool with_contour) {
   json j = {
       {"id", f.id},
@@ -33,6 +50,10 @@ json FlowerJson(const vision::FlowerDetection& f, bool with_contour) {
       {"orientation_deg", NumberOrNull(f.orientation_deg)},
       {"orientation_sigma_deg", NumberOrNull(f.pistil_found ? f.orientation_sigma_deg : NAN)},
       {"tilt_deg", f.tilt_deg},
+      {"paper", {{"centre_b", PointJson(f.ellipse.centre)},
+                 {"orientation_deg", NumberOrNull(f.paper_orientation_deg)},
+                 {"tilt_deg", f.tilt_deg}}},
+      {"growth", GrowthJson(f.growth)},
       {"score", f.score},
   };
   if (f.stamen_centroid) {

@@ -19,6 +19,9 @@ nlohmann::json NumberOrNull(double value);
 
 nlohmann::json PointJson(const cv::Point2d& p);
 
+// The silhouette-moment growth axis of one flower (null when it was not estimated).
+nlohmann::json GrowthJson(const vision::GrowthAxis& growth);
+
 nlohmann::json FlowerJson(const vision::FlowerDetection& flower, bool with_contour = true);
 
 // Everything the segmentation reports except the mask pixels.

@@ -6,6 +6,7 @@ anthesis_add_test(NAME vision_2d_tests
     detection_matching_test.cc
     detector_test.cc
     fcm_test.cc
+    growth_axis_test.cc
     keypoints_test.cc
     mask_cleanup_test.cc
     segmentation_test.cc

@@ -52,8 +52,15 @@ TEST_P(BothSpecies, FindsEachFlowerWithItsPistilOrientationAndTilt) {
   EXPECT_NEAR(a.pistil.y, 80.0, 0.7);
   EXPECT_NEAR(b.pistil.x, 240.0, 0.7);
   EXPECT_NEAR(b.pistil.y, 143.0, 0.7);
-  EXPECT_LT(AngleDifferenceDeg(a.orientation_deg, 180.0), 3.0);
+  // Paper C's arrow A -> ellipse centre is exactly what was drawn.
+  EXPECT_LT(AngleDifferenceDeg(a.paper_orientation_deg, 180.0), 3.0);
+  EXPECT_LT(AngleDifferenceDeg(b.paper_orientation_deg, 90.0), 3.0);
+  // b is drawn like a tilted flower (minor axis along A -> B): the fused estimate agrees.
+  ASSERT_TRUE(b.growth.valid);
   EXPECT_LT(AngleDifferenceDeg(b.orientation_deg, 90.0), 3.0);
+  EXPECT_LT(std::abs(std::remainder(b.growth.axis_deg - 90.0, 180.0)), 2.0);
+  // a is not (minor axis at 10 deg, arrow at 180 deg): the fused estimate lies between the two.
+  EXPECT_LT(AngleDifferenceDeg(a.orientation_deg, 185.0), 5.5);
   EXPECT_NEAR(a.ellipse.centre.x, 90.0, 0.7);
   EXPECT_NEAR(a.ellipse.semi_major_px, 45.0, 1.5);
   EXPECT_NEAR(a.tilt_deg, std::acos(30.0 / 45.0) * 180 / M_PI, 2.5);

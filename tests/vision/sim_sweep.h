@@ -24,10 +24,19 @@ struct Sweep {
   int matched_targets = 0;
   int detections = 0;
   int matched_detections = 0;
-  std::vector<double> orientation_errors;
+  std::vector<double> orientation_errors;        // the detector's (growth axis fused with A -> B)
+  std::vector<double> paper_orientation_errors;  // paper C's A -> ellipse centre
+  std::vector<double> axis_3d_errors;            // monocular 3D growth axis vs truth, deg
   std::vector<double> pistil_errors;
   std::vector<double> stamen_errors;
 };
+
+inline double ShareWithin(const std::vector<double>& v, double limit) {
+  if (v.empty()) return 0.0;
+  int n = 0;
+  for (double x : v) n += x <= limit ? 1 : 0;
+  return static_cast<double>(n) / v.size();
+}
 
 inline Sweep RunSweep(vision::Species species, uint64_t first_seed, int scenes) {
   Sweep out;
@@ -52,6 +61,10 @@ inline Sweep RunSweep(vision::Species species, uint64_t first_seed, int scenes) 
     out.matched_detections += eval->matched_detections;
     for (const auto& f : eval->flowers) {
       if (std::isfinite(f.orientation_error_deg)) out.orientation_errors.push_back(f.orientation_error_deg);
+      if (std::isfinite(f.paper_orientation_error_deg)) {
+        out.paper_orientation_errors.push_back(f.paper_orientation_error_deg);
+      }
+      if (std::isfinite(f.axis_in_camera_error_deg)) out.axis_3d_errors.push_back(f.axis_in_camera_error_deg);
       if (std::isfinite(f.pistil_error_px)) out.pistil_errors.push_back(f.pistil_error_px);
       if (std::isfinite(f.stamen_error_px)) out.stamen_errors.push_back(f.stamen_error_px);
     }
@@ -63,14 +76,14 @@ inline Sweep RunSweep(vision::Species species, uint64_t first_seed, int scenes) 
               out.matched_targets, out.targets, out.matched_detections, out.detections,
               out.pistil_errors.empty() ? NAN : Median(out.pistil_errors),
               out.stamen_errors.empty() ? NAN : Median(out.stamen_errors));
+  std::printf("  orientation within 5 deg %.3f (median %.2f), paper C %.3f (median %.2f), 3D axis median %.2f deg\n",
+              ShareWithin(out.orientation_errors, 5.0),
+              out.orientation_errors.empty() ? NAN : Median(out.orientation_errors),
+              ShareWithin(out.paper_orientation_errors, 5.0),
+              out.paper_orientation_errors.empty() ? NAN : Median(out.paper_orientation_errors),
+              out.axis_3d_errors.empty() ? NAN : Median(out.axis_3d_errors));
   return out;
 }
 
-inline double ShareWithin(const std::vector<double>& v, double limit) {
-  if (v.empty()) return 0.0;
-  int n = 0;
-  for (double x : v) n += x <= limit ? 1 : 0;
-  return static_cast<double>(n) / v.size();
-}
 
 }  // namespace anthesis::cli::testing

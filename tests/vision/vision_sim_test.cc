@@ -20,9 +20,13 @@ TEST(VisionOnRenderedScenes, CantaloupeFloors) {
   EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.85);
   EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.85);
   EXPECT_LE(Median(s.pistil_errors), 1.0);
-  // Regression floor for the orientation (below the 95 % target; see docs/vision-2d.md).
-  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.15);
-  EXPECT_LE(Median(s.orientation_errors), 20.0);
+  // Regression floors for the orientation (below the 95 % target; see docs/vision-2d.md).
+  // Measured on these 12 scenes: growth axis 37.8 % within 5 deg, median 9.0 deg; paper C's
+  // arrow 18.9 %, median 21.4 deg; monocular 3D axis median 9.2 deg.
+  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.32);
+  EXPECT_LE(Median(s.orientation_errors), 11.0);
+  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), ShareWithin(s.paper_orientation_errors, 5.0) + 0.1);
+  EXPECT_LE(Median(s.axis_3d_errors), 11.0);
 }
 
 TEST(VisionOnRenderedScenes, ChrysanthemumFloors) {
