@@ -23,7 +23,7 @@ std::vector<SyntheticFlower> TwoFlowers() {
   a.centre = {100, 90};
   a.semi_major = 45;
   a.semi_minor = 32;
-  a.angle_deg = 30;
+  a.angle_deg = 90;  // like a flower tilted along A -> B: the minor axis lies along the arrow
   a.pistil_offset = {-8, 0};
   a.pistil_radius = 5;
   SyntheticFlower b;
@@ -103,6 +103,10 @@ TEST_F(VisionCli, DetectJsonListsEachFlowerWithItsKeyPoints) {
   const double orientation = f["orientation_deg"].get<double>();  // A -> B points right: 0 deg
   EXPECT_LT(std::min(orientation, 360.0 - orientation), 4.0) << orientation;
   EXPECT_GT(f["tilt_deg"].get<double>(), 30.0);
+  EXPECT_NEAR(std::remainder(f["paper"]["orientation_deg"].get<double>(), 360.0), 0.0, 4.0);
+  ASSERT_TRUE(f["growth"].is_object());
+  EXPECT_NEAR(std::remainder(f["growth"]["axis_deg"].get<double>(), 180.0), 0.0, 3.0);
+  EXPECT_TRUE(f["growth"]["axis_in_camera"].is_null());  // no --camera
   EXPECT_GT(f["score"].get<double>(), 0.5);
   EXPECT_GT(f["contour"].size(), 50u);
   EXPECT_FALSE(f.contains("stamen_centroid"));
@@ -117,6 +121,43 @@ TEST_F(VisionCli, DetectJsonListsEachFlowerWithItsKeyPoints) {
   ASSERT_EQ(jc["flowers"].size(), 2u);
   EXPECT_TRUE(jc["flowers"][0].contains("stamen_centroid"));
   EXPECT_FALSE(jc["flowers"][0].contains("contour"));
+}
+
+TEST_F(VisionCli, DetectWithACameraFileReportsTheGrowthAxisInTheCameraFrame) {
+  const std::string camera = (dir_ / "camera.yaml").string();
+  {
+    std::ofstream out(camera);
+    out << "%YAML:1.0\n---\nimage_width: 320\nimage_height: 240\n"
+           "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+           "   data: [ 400., 0., 160., 0., 400., 120., 0., 0., 1. ]\n"
+           "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+           "   data: [ 0., 0., 0., 0., 0. ]\n";
+  }
+  const auto r = RunCommand(Bin() + " detect --species cantaloupe " + yellow_ + " --camera " + camera + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output);
+  ASSERT_EQ(j["flowers"].size(), 2u);
+  const auto& g = j["flowers"][0]["growth"];
+  EXPECT_TRUE(g["perspective"].get<bool>());
+  ASSERT_EQ(g["axis_in_camera"].size(), 3u);
+  const double x = g["axis_in_camera"][0], y = g["axis_in_camera"][1], z = g["axis_in_camera"][2];
+  EXPECT_NEAR(x * x + y * y + z * z, 1.0, 1e-6);
+  EXPECT_GT(x, 0.3);  // leans right (orientation ~0 deg) ...
+  EXPECT_LT(z, -0.5);  // ... and faces the camera
+  // A camera of another image size is a bad input.
+  {
+    std::ofstream out(camera);
+    out << "%YAML:1.0\n---\nimage_width: 640\nimage_height: 480\n"
+           "camera_matrix: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+           "   data: [ 400., 0., 320., 0., 400., 240., 0., 0., 1. ]\n"
+           "distortion_coefficients: !!opencv-matrix\n   rows: 1\n   cols: 5\n   dt: d\n"
+           "   data: [ 0., 0., 0., 0., 0. ]\n";
+  }
+  const auto bad = RunCommand(Bin() + " detect --species cantaloupe " + yellow_ + " --camera " + camera + " 2>&1");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("camera model is 640x480"), std::string::npos) << bad.output;
+  const auto missing = RunCommand(Bin() + " detect --species cantaloupe " + yellow_ + " --camera " + camera + ".none");
+  EXPECT_EQ(missing.exit_code, 2) << missing.output;
 }
 
 TEST_F(VisionCli, DetectPrintsATableWithoutJson) {
