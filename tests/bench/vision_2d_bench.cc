@@ -136,6 +136,7 @@ void Detect(benchmark::State& state, Species species) {
   const cv::Mat& frame = Frame(species);
   DetectorOptions options;
   options.species = species;
+  options.camera = robot::sim::SceneOptions::ForSpecies(species).camera;  // growth axis with the lens model
   size_t flowers = 0;
   for (auto _ : state) {
     auto result = DetectFlowers(frame, options);
