@@ -163,6 +163,41 @@ SecondViewColour CompareWithSecondView(const cv::Mat& left, const cv::Mat& right
   return out;
 }
 
+// The detector's monocular growth axis (camera frame) and its expected error (rad): the
+// image direction's error scaled by sin(tilt), and the tilt's from the outline's axis ratio
+// (its noise grows with the outline's asymmetry; d tilt = d(b/a) / sin(tilt)).
+struct MonocularAxis {
+  Eigen::Vector3d axis = Eigen::Vector3d::Constant(std::nan(""));
+  double sigma_rad = std::nan("");
+};
+
+MonocularAxis MonocularAxisOf(const FlowerDetection& f, const GrowthAxisOptions& o) {
+  MonocularAxis m;
+  if (!f.growth.valid || !f.growth.axis_in_camera || !std::isfinite(f.growth.orientation_deg)) return m;
+  const cv::Vec3d& a = *f.growth.axis_in_camera;
+  m.axis = Eigen::Vector3d(a[0], a[1], a[2]).normalized();
+  const double tilt = f.growth.tilt_deg * kPi / 180.0;
+  const double orientation_sigma = std::min(f.growth.sigma_deg, 180.0) * kPi / 180.0;
+  const double ratio_sigma = o.axis_noise * (1.0 + o.asymmetry_gain * f.growth.asymmetry);
+  const double tilt_sigma = std::min(ratio_sigma / std::max(std::sin(tilt), 0.2), 0.5);
+  m.sigma_rad = std::hypot(std::sin(tilt) * orientation_sigma, tilt_sigma);
+  return m;
+}
+
+// Weighted mean of two unit axes by 1 / sigma^2 (sigmas in rad); when they are more than
+// 45 deg apart one of them is wrong: the one with the smaller error is kept.
+Eigen::Vector3d FuseAxes(const Eigen::Vector3d& a, double sigma_a, const Eigen::Vector3d& b, double sigma_b,
+                         double* sigma) {
+  if (a.dot(b) < std::cos(kPi / 4.0)) {
+    *sigma = std::min(sigma_a, sigma_b);
+    return sigma_a <= sigma_b ? a : b;
+  }
+  const double wa = 1.0 / (sigma_a * sigma_a);
+  const double wb = 1.0 / (sigma_b * sigma_b);
+  *sigma = 1.0 / std::sqrt(wa + wb);
+  return (wa * a + wb * b).normalized();
+}
+
 LocatedFlower FromDetection(const FlowerDetection& f) {
   LocatedFlower out;
   out.id = f.id;
@@ -190,6 +225,8 @@ const char* AxisSourceName(AxisSource source) {
     case AxisSource::kNone: return "none";
     case AxisSource::kPetalPlane: return "petal_plane";
     case AxisSource::kEllipse: return "ellipse";
+    case AxisSource::kMonocular: return "monocular";
+    case AxisSource::kFused: return "fused";
   }
   return "none";
 }
@@ -314,7 +351,14 @@ Expected<FlowerLocator> FlowerLocator::Create(const RectifiedStereo& stereo, con
   coarse.min_disparity = std::clamp(o.disparity.min_disparity / 2 - 1, 0, coarse.max_disparity - 1);
   auto coarse_matcher = StereoMatcher::Create(coarse);
   if (!coarse_matcher.ok()) return coarse_matcher.error();
-  return FlowerLocator(stereo, o, std::move(*matcher), std::move(*coarse_matcher));
+  DetectorOptions right_detector = o.detector;
+  if (!o.detector.camera) {
+    o.detector.camera = stereo.left_camera();
+    right_detector.camera = stereo.right_camera();
+  }
+  FlowerLocator locator(stereo, o, std::move(*matcher), std::move(*coarse_matcher));
+  locator.right_detector_ = right_detector;
+  return locator;
 }
 
 Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second) {
@@ -468,14 +512,32 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
       }
     }
     Eigen::Vector3d axis = kNaN3;
+    double axis_sigma = std::nan("");
     if (static_cast<int>(points.size()) >= options_.min_plane_points) {
       auto plane = FitPlaneRobust(points);
       if (plane.ok() && plane->rms_mm <= options_.max_plane_rms_mm) {
         axis = plane->normal;
         if (axis.dot(-plane->centroid) < 0.0) axis = -axis;  // the side the camera sees
         out.axis_source = AxisSource::kPetalPlane;
+        // Normal error ~ sqrt(2) rms / (R sqrt(N)) for N points on a ring of radius R, with
+        // neighbouring disparities sharing their matching window (as for the pistil depth).
+        const double radius_mm = flower_radius * out.pistil_mm.z() / stereo_.rig().focal_px;
+        const double independent = std::max(1.0, plane->inliers * step * step / options_.region_depth.correlated_pixels);
+        axis_sigma = std::sqrt(2.0) * std::max(plane->rms_mm, 0.1) / (std::max(radius_mm, 1.0) * std::sqrt(independent));
       }
     }
+    const MonocularAxis mono = MonocularAxisOf(f, options_.detector.growth);
+    if (options_.axis_mode != AxisMode::kStereo && mono.axis.allFinite()) {
+      if (options_.axis_mode == AxisMode::kFused && axis.allFinite()) {
+        axis = FuseAxes(axis, axis_sigma, mono.axis, mono.sigma_rad, &axis_sigma);
+        out.axis_source = AxisSource::kFused;
+      } else {
+        axis = mono.axis;
+        axis_sigma = mono.sigma_rad;
+        out.axis_source = AxisSource::kMonocular;
+      }
+    }
+    if (axis.allFinite()) out.axis_sigma_deg = axis_sigma * 180.0 / kPi;
     if (!axis.allFinite()) {
       axis = EllipseGrowthAxis(stereo_, out.pistil_px, out.centre_px, f.tilt_deg);
       if (axis.allFinite()) out.axis_source = AxisSource::kEllipse;
@@ -574,9 +636,12 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
   return disparity;
 }
 
-Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right, const DetectorOptions& options) {
+Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right,
+                                             const DetectorOptions& left_options, const DetectorOptions& right_options) {
   std::optional<Expected<DetectionResult>> found[2];
-  internal::RunWorkers(2, [&](int view) { found[view] = DetectFlowers(view == 0 ? left : right, options); });
+  internal::RunWorkers(2, [&](int view) {
+    found[view] = view == 0 ? DetectFlowers(left, left_options) : DetectFlowers(right, right_options);
+  });
   for (const auto& f : found) {
     if (!f->ok()) return f->error();
   }
@@ -585,7 +650,7 @@ Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat&
 
 Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right) {
   Stopwatch watch;
-  auto detections = DetectFlowersInPair(left, right, options_.detector);
+  auto detections = DetectFlowersInPair(left, right, options_.detector, right_detector_);
   if (!detections.ok()) return detections.error();
   const double detect_ms = watch.ElapsedMs();
   auto result = LocateBinocular(left, right, detections->left, detections->right);
@@ -762,10 +827,15 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     out.pistil_covariance_mm2 = CovarianceInLeft(stereo_, lf[k].centroid_px, disparity, options_.pixel_sigma_px,
                                                  out.disparity_sigma_px, options_.baseline_sigma_mm);
     out.depth_sigma_mm = std::sqrt(out.pistil_covariance_mm2(2, 2));
-    const Eigen::Vector3d axis = EllipseGrowthAxis(stereo_, out.pistil_px, out.centre_px, f.tilt_deg);
+    // No petal plane from two centroids: the detector's monocular axis, else the ellipse.
+    const MonocularAxis mono = MonocularAxisOf(f, options_.detector.growth);
+    const bool use_mono = options_.axis_mode != AxisMode::kStereo && mono.axis.allFinite();
+    const Eigen::Vector3d axis =
+        use_mono ? mono.axis : EllipseGrowthAxis(stereo_, out.pistil_px, out.centre_px, f.tilt_deg);
     if (axis.allFinite()) {
       out.growth_axis = axis;
-      out.axis_source = AxisSource::kEllipse;
+      out.axis_source = use_mono ? AxisSource::kMonocular : AxisSource::kEllipse;
+      if (use_mono) out.axis_sigma_deg = mono.sigma_rad * 180.0 / kPi;
       out.tilt_deg = TiltDeg(out.pistil_mm, axis);
       const Eigen::Vector3d ray_b = stereo_.rect_from_left().transpose() *
                                     RectifiedRay(stereo_, stereo_.LeftToRectified(out.centre_px));

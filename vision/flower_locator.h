@@ -37,8 +37,19 @@ enum class AxisSource {
   kNone,        // no growth axis
   kPetalPlane,  // normal of a robust plane through the outer petal band (3D from disparity)
   kEllipse,     // petal ellipse: tilt acos(b/a) towards the image arrow A -> B
+  kMonocular,   // the detector's monocular axis (silhouette moments in the pistil-facing view)
+  kFused,       // petal plane and monocular axis averaged by their expected errors
 };
-const char* AxisSourceName(AxisSource source);  // "none", "petal_plane", "ellipse"
+// "none", "petal_plane", "ellipse", "monocular", "fused"
+const char* AxisSourceName(AxisSource source);
+
+// Which growth axes the locator combines.
+enum class AxisMode {
+  kStereo,     // the petal plane, the ellipse when there is no plane (stereo-v2)
+  kFused,      // the petal plane and the detector's monocular axis weighted by their expected
+               // errors; either alone when the other is missing; the ellipse last
+  kMonocular,  // the detector's monocular axis; the petal plane, then the ellipse, without it
+};
 
 struct LocatorOptions {
   DetectorOptions detector;    // the 2D detector (its species decides what is looked for)
@@ -67,6 +78,7 @@ struct LocatorOptions {
   double second_view_gain = 0.25;
   double second_view_max_chromaticity_diff = 0.1;
   int boundary_px = 2;                // pixels along the outline left out (mixed disparities)
+  AxisMode axis_mode = AxisMode::kFused;
   int min_plane_points = 40;          // fewer valid band pixels: fall back to the ellipse
   double max_plane_rms_mm = 3.0;      // a rougher band is no plane: fall back to the ellipse
   FeatureMatchOptions matching;       // binocular (its disparity range comes from the depths)
@@ -94,6 +106,7 @@ struct LocatedFlower {
   Eigen::Vector3d centre_mm = Eigen::Vector3d::Constant(std::nan(""));  // B: on the axis, nearest to B's ray
   Eigen::Vector3d growth_axis = Eigen::Vector3d::Constant(std::nan(""));  // unit, A -> B
   AxisSource axis_source = AxisSource::kNone;
+  double axis_sigma_deg = std::nan("");  // expected error of growth_axis (plane, monocular or fused)
   double tilt_deg = std::nan("");  // angle between the axis and the direction to the camera
   Eigen::Matrix3d pistil_covariance_mm2 = Eigen::Matrix3d::Zero();
   double depth_sigma_mm = std::nan("");     // 1-sigma of the pistil depth
@@ -139,6 +152,10 @@ class FlowerLocator {
                                          const DetectionResult& right_detections);
 
   const RectifiedStereo& stereo() const { return stereo_; }
+  // The detector options for each view: options().detector with that view's lens model (so
+  // the detector's monocular growth axis is in the camera frame).
+  const DetectorOptions& left_detector() const { return options_.detector; }
+  const DetectorOptions& right_detector() const { return right_detector_; }
   const LocatorOptions& options() const { return options_; }
 
  private:
@@ -154,6 +171,7 @@ class FlowerLocator {
   LocatorOptions options_;
   StereoMatcher matcher_;
   StereoMatcher coarse_matcher_;  // half-size census WTA over the whole range
+  DetectorOptions right_detector_;
 };
 
 // The 2D detections of both views of a binocular pair, the two views on the two cores (the
@@ -162,7 +180,8 @@ struct PairDetections {
   DetectionResult left;
   DetectionResult right;
 };
-Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right, const DetectorOptions& options);
+Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right,
+                                             const DetectorOptions& left_options, const DetectorOptions& right_options);
 
 // Growth axis from the petal ellipse (in the reference camera frame): tilted by
 // acos(b / a) from the direction to the camera, towards the image arrow A -> B. NaN when the

@@ -75,6 +75,8 @@ class RectifiedStereo {
   // The rectified geometry in the (unmirrored) rectified frame, for triangulation and depth.
   const RectifiedRig& rig() const { return rig_; }
   cv::Size image_size() const { return size_; }
+  const calibration::CameraModel& left_camera() const { return left_; }
+  const calibration::CameraModel& right_camera() const { return right_; }
   bool mirrored() const { return mirrored_; }
   bool identity() const { return identity_; }
   // Angle (deg) the views were turned by to rectify them.

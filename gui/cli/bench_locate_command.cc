@@ -41,6 +41,7 @@ struct BenchArgs {
   bool no_noise = false;
   int threads = 0;
   int coarse_window_px = vision::LocatorOptions{}.coarse_window_px;
+  std::string axis_mode = "fused";
 };
 
 Expected<std::vector<double>> ParseList(const std::string& text) {
@@ -191,6 +192,9 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
   o.sensor_effects = !a.no_noise;
   o.threads = a.threads;
   o.locator.coarse_window_px = a.coarse_window_px;
+  o.locator.axis_mode = a.axis_mode == "stereo"      ? vision::AxisMode::kStereo
+                        : a.axis_mode == "monocular" ? vision::AxisMode::kMonocular
+                                                     : vision::AxisMode::kFused;
   o.with_detector = a.keypoints != "truth";
   o.with_truth_keypoints = a.keypoints != "detector";
   if (binocular) {
@@ -403,6 +407,7 @@ void Run(const BenchArgs& a) {
   }
   bar.Finish();
   out["targets"] = targets;
+  out["axis_mode"] = a.axis_mode;
   out["load_average"] = [] {
     std::ifstream in("/proc/loadavg");
     double load = -1.0;
@@ -498,6 +503,11 @@ void RegisterBenchLocateCommand(CLI::App& bench) {
   cmd->add_option("--coarse-window", args->coarse_window_px,
                   "Two-view and unmatched stamens: search +- this many px around the half-size disparity (0: the "
                   "whole working range)")
+      ->capture_default_str();
+  cmd->add_option("--axis-mode", args->axis_mode,
+                  "Growth axis: stereo (petal plane, ellipse without it), fused (petal plane and the detector's "
+                  "monocular axis by their errors) or monocular")
+      ->check(CLI::IsMember({"stereo", "fused", "monocular"}))
       ->capture_default_str();
   cmd->add_option("--json", args->json_out, "Write the results as JSON here");
   cmd->add_option("--report", args->report, "Write report.md and the PNG plots into this folder");

@@ -174,6 +174,7 @@ void Run(const LocateArgs& a) {
           {"centre_mm", Vec(f.centre_mm)},
           {"growth_axis", Vec(f.growth_axis)},
           {"axis_source", vision::AxisSourceName(f.axis_source)},
+          {"axis_sigma_deg", Num(f.axis_sigma_deg)},
           {"tilt_deg", Num(f.tilt_deg)},
           {"depth_sigma_mm", Num(f.depth_sigma_mm)},
           {"pistil_covariance_mm2", f.status == vision::LocateStatus::kLocated ? covariance : nlohmann::json(nullptr)},

@@ -123,12 +123,12 @@ Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions
     if (binocular) d2 = TruthDetections(second);
   } else {
     if (binocular) {
-      auto pair = vision::DetectFlowersInPair(first.image, second.image, lo.detector);
+      auto pair = vision::DetectFlowersInPair(first.image, second.image, locator.left_detector(), locator.right_detector());
       if (!pair.ok()) return pair.error();
       d1 = std::move(pair->left);
       d2 = std::move(pair->right);
     } else {
-      auto a = vision::DetectFlowers(first.image, lo.detector);
+      auto a = vision::DetectFlowers(first.image, locator.left_detector());
       if (!a.ok()) return a.error();
       d1 = std::move(*a);
     }
