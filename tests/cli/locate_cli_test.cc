@@ -60,6 +60,10 @@ int CheckAgainstTruth(const json& located, const json& truth, double max_px, dou
     EXPECT_FALSE(axis.is_null()) << f.dump();
     if (!axis.is_null()) {
       EXPECT_NEAR(std::hypot(axis[0].get<double>(), axis[1].get<double>(), axis[2].get<double>()), 1.0, 1e-6);
+      // Every source but the ellipse fallback comes with its expected error.
+      if (f["axis_source"] != "ellipse") {
+        EXPECT_GT(f["axis_sigma_deg"].get<double>(), 0.0) << f.dump();
+      }
     }
     if (nearest == nullptr || best > max_px || !(*nearest)["pistil_visible"].get<bool>()) continue;
     if (second_truth != nullptr) {
