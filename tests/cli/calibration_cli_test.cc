@@ -198,10 +198,16 @@ TEST_F(CalibrationCli, TooFewBoardsIsAFailedJob) {
 TEST_F(CalibrationCli, CtrlCCancelsAndWritesNothing) {
   const fs::path out = Out("cancel");
   const fs::path file = out / "rig.yaml";
-  // A stereo job (24 images, several seconds) interrupted two seconds in, as Ctrl-C would.
+  // A stereo job (24 images, several seconds) interrupted as Ctrl-C would, once it has installed
+  // its SIGINT handler (bit 2 of SigCgt) and half a second more. A fixed delay raced the start-up
+  // under load: a background job of `sh` starts with SIGINT ignored, so an early signal was lost.
   const std::string job = AnthesisBinary().string() + " calibrate --board 9x6 --square-mm 25" + Views() + " --right" +
                           Views("right") + " --out " + file.string() + " --json " + (out / "rig.json").string();
-  const auto result = RunCommand("sh -c '" + job + " & pid=$!; sleep 2; kill -INT $pid; wait $pid; echo exit=$?'", true);
+  const std::string wait_for_handler =
+      R"(i=0; while [ $i -lt 600 ]; do c=$(sed -n "s/^SigCgt:[[:space:]]*//p" /proc/$pid/status 2>/dev/null); )"
+      R"(d=${c#"${c%?}"}; [ -n "$d" ] && [ $(( 0x$d & 2 )) -ne 0 ] && break; i=$((i+1)); sleep 0.05; done; sleep 0.5; )";
+  const auto result =
+      RunCommand("sh -c '" + job + " & pid=$!; " + wait_for_handler + "kill -INT $pid; wait $pid; echo exit=$?'", true);
   EXPECT_NE(result.output.find("exit=130"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("cancelled"), std::string::npos) << "stopped by the command, not by the signal: " << result.output;
   EXPECT_FALSE(fs::exists(file));
