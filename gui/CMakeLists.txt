@@ -95,10 +95,13 @@ if(ANTHESIS_BUILD_GUI)
     app/controller_calibration.cc
     app/controller_machine.cc
     app/controller_pair.cc
+    app/controller_rig_calibration.cc
     app/frame_sources.cc
     app/machine_service.cc
     app/pair_locator.cc
     app/persistence.cc
+    app/rig_board.cc
+    app/rig_calibration_view.cc
     app/rig_geometry.cc
     app/rig_state.cc
     app/scene_content.cc

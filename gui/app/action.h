@@ -412,6 +412,30 @@ struct CalibSave {
   }
 };
 
+struct CalibRigRun {
+  static constexpr const char* kName = "calib_rig_run";
+  static constexpr const char* kHelp = "camera to rig: drive the gantry through capture poses around where it is, take the board at each, solve camera-to-gantry on a worker";
+  double step_mm = 40.0;
+  double feed = 1500.0;
+  template <class F> void Fields(F&& f) {
+    f("step_mm", step_mm, Need::kOptional, "move of each axis between the poses (5..200 mm)");
+    f("feed", feed, Need::kOptional, "feed of the capture moves, mm/min");
+  }
+};
+
+struct CalibRigCancel {
+  static constexpr const char* kName = "calib_rig_cancel";
+  static constexpr const char* kHelp = "stop the camera-to-rig step (no further moves; the move under way ends at its checked target)";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibRigSave {
+  static constexpr const char* kName = "calib_rig_save";
+  static constexpr const char* kHelp = "save the camera-to-rig result as JSON (the fields of `anthesis calib gantry --json`)";
+  std::string path;
+  template <class F> void Fields(F&& f) { f("path", path, Need::kRequired, "file to write (.json)"); }
+};
+
 }  // namespace actions
 
 using Action = std::variant<actions::Quit,
@@ -459,7 +483,10 @@ using Action = std::variant<actions::Quit,
                             actions::CalibClearViews,
                             actions::CalibSolve,
                             actions::CalibCancel,
-                            actions::CalibSave>;
+                            actions::CalibSave,
+                            actions::CalibRigRun,
+                            actions::CalibRigCancel,
+                            actions::CalibRigSave>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

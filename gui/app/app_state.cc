@@ -169,6 +169,7 @@ nlohmann::json AppState::ToJson() const {
   j["camera"] = camera.ToJson();
   j["pair"] = pair.ToJson();
   j["calibration"] = calibration.ToJson();
+  j["calibration_rig"] = calibration_rig.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},
                 {"last_ms", frame.last_ms},

@@ -15,6 +15,7 @@
 #include "gui/app/calibration_view.h"
 #include "gui/app/camera_service.h"
 #include "gui/app/pair_locator.h"
+#include "gui/app/rig_calibration_view.h"
 #include "gui/app/rig_state.h"
 #include "gui/app/scene_content.h"
 #include "gui/app/settings.h"
@@ -153,6 +154,7 @@ struct AppState {
   CameraView camera;   // live frames and detections
   PairView pair;       // the last view pair's depth and 3D flowers
   CalibrationView calibration;  // the calibration wizard
+  RigCalibrationView calibration_rig;  // its camera-to-rig step
 
   FrameStats frame;
   FrameBenchmark benchmark;

@@ -56,6 +56,7 @@ void Controller::Update() {
   UpdateMachine();
   UpdatePair();
   UpdateCalibration();
+  UpdateRigCalibration();
   std::erase_if(state_.toasts, [&](const Notice& n) {
     const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
     return state_.clock_s - n.time_s > life;
@@ -332,7 +333,7 @@ CameraOptions CameraOptionsFrom(const Settings& s) {
 void Controller::UpdateCamera() {
   CameraOptions wanted = CameraOptionsFrom(state_.settings);
   // A printed board in front of the camera has no flowers: spare the detector's time.
-  if (IsBoardSpec(state_.camera.source)) wanted.detection = false;
+  if (IsBoardSpec(state_.camera.source) || IsRigBoardSpec(state_.camera.source)) wanted.detection = false;
   if (!camera_options_sent_ || !wanted.SameDetection(sent_camera_options_) ||
       !wanted.SameOverlay(sent_camera_options_)) {
     services_.camera.SetOptions(wanted);
@@ -368,9 +369,12 @@ Status Controller::Handle(const actions::OpenCamera& a) {
   tasks_.Start("Open camera", [this, spec, request](const Progress& progress) -> Expected<StateUpdate> {
     progress.Report(0.2, spec);
     std::unique_ptr<robot::CameraSource> source;
+    auto placed = std::make_shared<std::optional<RigBoardTarget>>();
     {
       std::lock_guard lock(services_.sim_world_mutex);
-      auto opened = OpenFrameSource(spec, request, &services_.sim_world);
+      RigBoardTarget target;
+      auto opened = OpenFrameSource(spec, request, &services_.sim_world, &target);
+      if (IsRigBoardSpec(spec)) *placed = target;
       if (!opened.ok()) return opened.error();
       source = std::move(opened).value();
       if (IsSimulatedSpec(spec)) {
@@ -379,8 +383,9 @@ Status Controller::Handle(const actions::OpenCamera& a) {
       }
     }
     auto holder = std::make_shared<std::unique_ptr<robot::CameraSource>>(std::move(source));
-    return StateUpdate([this, holder, spec](AppState& state) {
+    return StateUpdate([this, holder, spec, placed](AppState& state) {
       services_.camera.Open(std::move(*holder));
+      rig_board_ = *placed;
       state.camera.source = spec;
       state.settings.camera_source = spec;  // remembered for the next session
       reported_camera_error_.clear();

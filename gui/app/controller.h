@@ -13,6 +13,7 @@
 #include "gui/app/action.h"
 #include "gui/app/action_queue.h"
 #include "gui/app/app_state.h"
+#include "gui/app/rig_board.h"
 #include "gui/app/services.h"
 #include "robot/approach_planner.h"
 
@@ -104,6 +105,15 @@ class Controller {
   Status RequireCalibration() const;
   void UpdateCalibration();
 
+  Status Handle(const actions::CalibRigRun&);
+  Status Handle(const actions::CalibRigCancel&);
+  Status Handle(const actions::CalibRigSave&);
+  void UpdateRigCalibration();
+  void FailRigCalibration(const std::string& why);
+  void StartRigSolve();
+  // Refuses gantry motion while the camera-to-rig step drives the gantry.
+  Status RequireGantryFree() const;
+
   Status Handle(const actions::GoToFlower&);
   Status Handle(const actions::CapturePair&);
   void UpdatePair();
@@ -158,6 +168,27 @@ class Controller {
     double last_pose_gap_mm = 0.0;  // between the move and the newest frame's pose
   };
   PairCapture pair_;
+
+  // The camera-to-rig step's capture sequence, stepped once a frame like the view pair.
+  struct RigCapture {
+    enum class Phase { kIdle, kMoving, kSettling, kSolving };
+    Phase phase = Phase::kIdle;
+    double phase_started_s = 0.0;
+    int64_t wait_after_us = 0;
+    std::string camera;
+    calibration::CameraModel model;
+    calibration::ChessboardSpec board;
+    bool board_on_carriage = false;
+    std::map<char, double> start;
+    std::vector<std::map<char, double>> poses;
+    size_t next = 0;  // the pose being reached
+    double feed = 0.0;
+    std::optional<robot::CommandFuture> move;
+    std::vector<cv::Mat> images;  // one per visited pose
+    int task_id = -1;
+  };
+  RigCapture rig_capture_;
+  std::optional<RigBoardTarget> rig_board_;  // where the open "rigboard" source placed its board
   int64_t calib_submitted_sequence_ = -1;  // camera snapshot last handed to the calibration worker
   int calib_reported_capture_ = -1;
   int selected_for_path_ = -2;

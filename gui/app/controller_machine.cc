@@ -143,6 +143,7 @@ Status Controller::Handle(const actions::DisconnectMachine& a) {
 }
 
 Status Controller::Handle(const actions::HomeMachine& a) {
+  if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
   auto client = ConnectedClient(a.controller);
   if (!client.ok()) return client.error();
   services_.machine.Track(a.controller, "home", (*client)->Home());
@@ -183,6 +184,7 @@ Status Controller::Handle(const actions::SoftReset& a) {
 }
 
 Status Controller::Handle(const actions::JogStep& a) {
+  if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
   if (a.axis.size() != 1) return MakeError(ErrorCode::kInvalidArgument, "axis must be one letter, got '" + a.axis + "'");
   auto profile = ControllerProfile(a.controller);
   if (!profile.ok()) return profile.error();
@@ -201,6 +203,7 @@ Status Controller::Handle(const actions::JogStep& a) {
 }
 
 Status Controller::Handle(const actions::JogStart& a) {
+  if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
   if (a.axis.size() != 1) return MakeError(ErrorCode::kInvalidArgument, "axis must be one letter, got '" + a.axis + "'");
   if (a.direction == 0.0) return MakeError(ErrorCode::kInvalidArgument, "direction must be +1 or -1");
   auto profile = ControllerProfile(a.controller);
@@ -242,6 +245,7 @@ Status Controller::Handle(const actions::StopAll&) {
 }
 
 Status Controller::Handle(const actions::SendLine& a) {
+  if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
   auto client = ConnectedClient(a.controller);
   if (!client.ok()) return client.error();
   services_.machine.Track(a.controller, "'" + a.line + "'", (*client)->Send(a.line));

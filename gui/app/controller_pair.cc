@@ -18,11 +18,6 @@ constexpr double kFrameTimeoutS = 10.0;
 constexpr double kMoveTimeoutS = 120.0;
 constexpr int64_t kSettleUs = 500000;  // a real camera frame this long after arriving shows the new pose
 
-bool HasPose(const robot::Frame& frame) {
-  return !frame.camera_from_world.rotation.isApprox(Eigen::Quaterniond::Identity()) ||
-         frame.camera_from_world.translation.norm() > 1e-9;
-}
-
 // The camera-source text of a profile camera (its `source` field).
 std::string ProfileSourceSpec(const robot::CameraProfile& camera) {
   if (camera.source == "sim") return "sim:" + camera.name;
@@ -38,6 +33,7 @@ Status Controller::Handle(const actions::CapturePair& a) {
   if (pair_.phase != PairCapture::Phase::kIdle) {
     return MakeError(ErrorCode::kFailedPrecondition, "a view pair is already being taken");
   }
+  ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
   if (!state_.rig.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile is loaded");
   if (!state_.camera.stats.open || !state_.camera.latest) {
     return MakeError(ErrorCode::kFailedPrecondition, "open the camera first");
@@ -196,7 +192,7 @@ void Controller::UpdatePair() {
     input.second_camera = input.first_camera;
     const Rigid3 gantry_from_first = GantryFromCamera(*camera, pair_.first_position);
     const Rigid3 gantry_from_second = GantryFromCamera(*camera, second_position);
-    if (HasPose(pair_.first->frame) && HasPose(latest->frame)) {
+    if (FrameHasPose(pair_.first->frame) && FrameHasPose(latest->frame)) {
       // Both rendered at known poses (checked above): the motion between them is exact.
       input.second_from_first = latest->frame.camera_from_world * pair_.first->frame.camera_from_world.Inverse();
     } else {
@@ -216,7 +212,7 @@ void Controller::UpdatePair() {
 
 bool Controller::FrameAt(const robot::Frame& frame, const robot::CameraProfile& camera,
                          const std::map<char, double>& position) {
-  if (!HasPose(frame)) return true;  // a real camera: the settle time after arriving has to do
+  if (!FrameHasPose(frame)) return true;  // a real camera: the settle time after arriving has to do
   std::optional<Rigid3> gantry_from_world;
   {
     std::lock_guard lock(services_.sim_frame_mutex);

@@ -13,9 +13,17 @@ bool IsSimulatedSpec(const std::string& spec) { return spec == "sim" || spec.rfi
 
 bool IsBoardSpec(const std::string& spec) { return spec == "board" || spec.rfind("board:", 0) == 0; }
 
+bool IsRigBoardSpec(const std::string& spec) { return spec == "rigboard" || spec.rfind("rigboard:", 0) == 0; }
+
 std::string SimulatedCameraName(const std::string& spec) {
+  if (IsRigBoardSpec(spec)) return spec.size() > 9 ? spec.substr(9) : "";
   if (IsBoardSpec(spec)) return spec.size() > 6 ? spec.substr(6) : "";
   return spec.size() > 4 ? spec.substr(4) : "";
+}
+
+bool FrameHasPose(const robot::Frame& frame) {
+  return !frame.camera_from_world.rotation.isApprox(Eigen::Quaterniond::Identity()) ||
+         frame.camera_from_world.translation.norm() > 1e-9;
 }
 
 namespace {
@@ -68,10 +76,39 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenBoardSource(const SimCameraRe
   return std::unique_ptr<robot::CameraSource>(std::move(source).value());
 }
 
+// The rig camera looking at a board fixed to the rig, from wherever the gantry is.
+Expected<std::unique_ptr<robot::CameraSource>> OpenRigBoardSource(const SimCameraRequest& sim,
+                                                                  const robot::CameraProfile& camera,
+                                                                  RigBoardTarget* placed) {
+  robot::sim::ChessboardSceneOptions scene;
+  scene.inner_cols = sim.board_cols;
+  scene.inner_rows = sim.board_rows;
+  scene.square_mm = sim.board_square_mm;
+  auto world = robot::sim::MakeChessboardWorld(scene, sim.seed);
+  if (!world.ok()) return world.error();
+  calibration::ChessboardSpec board;
+  board.cols = sim.board_cols;
+  board.rows = sim.board_rows;
+  board.square_mm = sim.board_square_mm;
+  const AxisPositions start = sim.position ? sim.position->Get() : AxisPositions{};
+  auto target = PlaceRigBoard(camera, start, board, scene.margin_mm);
+  if (!target.ok()) return target.error();
+  robot::SimulatedCameraOptions options;
+  options.fps = sim.fps;
+  options.render.threads = 1;
+  auto source = robot::SimulatedCameraSource::Create(*world, ProfileCameraModel(camera), target->CameraFromWorld(start), options);
+  if (!source.ok()) return source.error();
+  (*source)->SetPoseProvider([target = *target, position = sim.position]() {
+    return target.CameraFromWorld(position ? position->Get() : AxisPositions{});
+  });
+  if (placed != nullptr) *placed = *target;
+  return std::unique_ptr<robot::CameraSource>(std::move(source).value());
+}
+
 }  // namespace
 
 Status CheckSourceSpec(const std::string& spec) {
-  if (IsSimulatedSpec(spec) || IsBoardSpec(spec)) return Status::Ok();
+  if (IsSimulatedSpec(spec) || IsBoardSpec(spec) || IsRigBoardSpec(spec)) return Status::Ok();
   auto parsed = robot::ParseCameraSourceSpec(spec);
   if (!parsed.ok()) return parsed.error();
   return parsed->Validate();
@@ -79,11 +116,13 @@ Status CheckSourceSpec(const std::string& spec) {
 
 Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string& spec,
                                                                const SimCameraRequest& sim,
-                                                               SimWorld* world) {
-  if (IsBoardSpec(spec)) {
+                                                               SimWorld* world,
+                                                               RigBoardTarget* placed) {
+  if (IsBoardSpec(spec) || IsRigBoardSpec(spec)) {
     if (!sim.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile for the simulated camera");
     const robot::CameraProfile* camera = FindProfileCamera(*sim.profile, SimulatedCameraName(spec));
     if (camera == nullptr) return UnknownCamera(*sim.profile, SimulatedCameraName(spec));
+    if (IsRigBoardSpec(spec)) return OpenRigBoardSource(sim, *camera, placed);
     return OpenBoardSource(sim, *camera);
   }
   if (!IsSimulatedSpec(spec)) {

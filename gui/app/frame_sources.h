@@ -2,13 +2,16 @@
 // rig's camera, rendered from the gantry's current position), "v4l2:/dev/videoN", "video:PATH",
 // "folder:PATH" (with robot/camera_source.h's ?loop&fps=N&size=WxH options), and "board" or
 // "board:CAMERA": the rig camera looking at a simulated printed chessboard that an operator
-// holds still in one pose after another (for the calibration wizard).
+// holds still in one pose after another (for the calibration wizard), and "rigboard" or
+// "rigboard:CAMERA": the rig camera looking at a board fixed to the rig (gui/app/rig_board.h),
+// rendered from the gantry's current position (for the wizard's camera-to-rig step).
 #pragma once
 
 #include <memory>
 #include <string>
 
 #include "calibration/base/expected.h"
+#include "gui/app/rig_board.h"
 #include "gui/app/sim_world.h"
 #include "robot/camera_source.h"
 #include "robot/rig_profile.h"
@@ -33,12 +36,17 @@ struct SimCameraRequest {
 Status CheckSourceSpec(const std::string& spec);
 bool IsSimulatedSpec(const std::string& spec);
 bool IsBoardSpec(const std::string& spec);
+bool IsRigBoardSpec(const std::string& spec);
 std::string SimulatedCameraName(const std::string& spec);  // "" for "sim"
+// Whether a frame says where it was taken from (simulated frames do, real cameras do not).
+bool FrameHasPose(const robot::Frame& frame);
 
 // Opens the source (may take a moment: a V4L2 device, a renderer's ray table): call it from a
-// worker. `world` is reused when it fits the request, else regenerated into it.
+// worker. `world` is reused when it fits the request, else regenerated into it. A "rigboard"
+// source tells where it placed its board through `placed` (when given).
 Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string& spec,
                                                                const SimCameraRequest& sim,
-                                                               SimWorld* world);
+                                                               SimWorld* world,
+                                                               RigBoardTarget* placed = nullptr);
 
 }  // namespace anthesis::gui

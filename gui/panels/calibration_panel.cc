@@ -32,6 +32,8 @@ void CalibrationPanel::Draw(PanelContext& context) {
     ImGui::TextWrapped(
         "Open a camera on the Camera panel (\"board\" shows a simulated printed board), choose the board and the lens "
         "model, then Start. Hold the board still in varied poses: far and near, tilted, in every part of the image.");
+    ImGui::Separator();
+    DrawRigStep(context);
     return;
   }
   ImGui::Separator();
@@ -49,6 +51,95 @@ void CalibrationPanel::Draw(PanelContext& context) {
     DrawViews(context);
     DrawReport(context);
   }
+  ImGui::Separator();
+  DrawRigStep(context);
+}
+
+void CalibrationPanel::DrawRigStep(PanelContext& context) {
+  const RigCalibrationView& rig = context.state.calibration_rig;
+  nlohmann::json& ui = context.ui["calibration"];
+  const float scale = context.fonts.scale;
+  if (!ImGui::CollapsingHeader("Camera to rig", ImGuiTreeNodeFlags_DefaultOpen)) return;
+  const ImVec2 top = ImGui::GetCursorScreenPos();
+  ImGui::TextWrapped(
+      "Show the rig board (\"rigboard\" on the simulated rig) and home the gantry; Run drives the gantry through the "
+      "corners of a box around where it stands and solves the camera's rotation to the gantry axes and the travel per "
+      "commanded mm.");
+  ImGui::BeginDisabled(rig.running());
+  ImGui::SetNextItemWidth(80.0f * scale);
+  ImGui::InputFloat("step mm", &rig_step_mm_, 0.0f, 0.0f, "%.0f");
+  ImGui::SameLine();
+  if (ImGui::Button("Run")) context.actions.Post(actions::CalibRigRun{static_cast<double>(rig_step_mm_), 1500.0});
+  ImGui::EndDisabled();
+  if (rig.running()) {
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel##rig")) context.actions.Post(actions::CalibRigCancel{});
+    ImGui::SameLine();
+    ImGui::ProgressBar(static_cast<float>(rig.fraction), ImVec2(220.0f * scale, 0), rig.stage.c_str());
+  }
+  if (rig.phase == "failed" || rig.phase == "cancelled") {
+    ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s: %s", rig.phase.c_str(), rig.error.c_str());
+  }
+  if (rig.poses.empty()) return;
+  ImGui::Text("camera %s (%s), intrinsics from the %s; %d of %zu poses visited", rig.camera.c_str(),
+              rig.board_on_carriage ? "fixed, board on the carriage" : "on the carriage, board fixed",
+              rig.intrinsics_from.c_str(), rig.visited, rig.poses.size());
+  if (!rig.last_view_bgr.empty()) {
+    if (rig_view_revision_ != rig.revision) {
+      rig_view_texture_.Upload(rig.last_view_bgr);
+      rig_view_revision_ = rig.revision;
+    }
+    ui["rig_view_rect"] = FittedImage(rig_view_texture_, std::min(240.0f * scale, ImGui::GetContentRegionAvail().x * 0.45f),
+                                      180.0f * scale);
+    ImGui::SameLine();
+  }
+  ImGui::BeginGroup();
+  if (rig.result) {
+    const calibration::GantryCalibration& g = *rig.result;
+    const Eigen::Vector3d r = RotationVectorDeg(g.camera_from_gantry);
+    ImGui::Text("RMS %.3f px, straight-line fit %.3f mm", g.rms_px, g.linear_fit_rms_mm);
+    ImGui::Text("camera_from_gantry (deg) %.3f %.3f %.3f", r.x(), r.y(), r.z());
+    ImGui::Text("  +- %.3f %.3f %.3f", g.rotation_std_deg.x(), g.rotation_std_deg.y(), g.rotation_std_deg.z());
+    const char* axes = "XYZ";
+    for (int a = 0; a < 3; ++a) {
+      if (!g.axis_moved[static_cast<size_t>(a)]) continue;
+      ImGui::Text("%c travel/mm %.5f +- %.5f -> steps/mm x %.5f", axes[a], g.axis_scale(a), g.axis_scale_std(a),
+                  g.steps_per_mm_factor(a));
+    }
+    if (std::isfinite(g.axis_angles_deg(0))) ImGui::Text("X-Y angle %.3f deg", g.axis_angles_deg(0));
+    ImGui::TextWrapped("%s", g.observability.c_str());
+  }
+  // Per-view errors.
+  if (!rig.views.empty() && ImGui::BeginTable("##rig_views", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV)) {
+    ImGui::TableSetupColumn("pose X Y Z");
+    ImGui::TableSetupColumn("board");
+    ImGui::TableSetupColumn("RMS px");
+    ImGui::TableHeadersRow();
+    for (const auto& v : rig.views) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::Text("%.1f %.1f %.1f", v.position_mm.x(), v.position_mm.y(), v.position_mm.z());
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(v.board_found ? "found" : v.note.c_str());
+      ImGui::TableNextColumn();
+      if (std::isfinite(v.rms_px)) {
+        ImGui::Text("%.3f", v.rms_px);
+      } else {
+        ImGui::TextDisabled("-");
+      }
+    }
+    ImGui::EndTable();
+  }
+  if (rig.result) {
+    ImGui::SetNextItemWidth(220.0f * scale);
+    ImGui::InputText("##rig_save_path", rig_save_path_, sizeof(rig_save_path_));
+    ImGui::SameLine();
+    if (ImGui::Button("Save JSON")) context.actions.Post(actions::CalibRigSave{rig_save_path_});
+    for (const auto& f : rig.saved) ImGui::TextDisabled("saved %s", f.c_str());
+  }
+  ImGui::EndGroup();
+  const ImVec2 bottom = ImGui::GetCursorScreenPos();
+  ui["rig_rect"] = {top.x, top.y, ImGui::GetContentRegionAvail().x, bottom.y - top.y};
 }
 
 void CalibrationPanel::DrawSetup(PanelContext& context) {

@@ -2,7 +2,8 @@
 // X / Y / Size / Skew bars and the coverage heat map, the next-pose hint, auto-capture, the
 // views with their per-view error and removal effect, the solve with progress, the report
 // (std devs, held-out error, OpenCV on the same corners, the uncertainty map) and saving as
-// OpenCV or ROS YAML.
+// OpenCV or ROS YAML; the camera-to-rig step, which drives the gantry through capture poses
+// and solves the camera's rotation to the gantry axes and the travel per commanded mm.
 #pragma once
 
 #include <string>
@@ -22,6 +23,7 @@ class CalibrationPanel : public Panel {
   void DrawLive(PanelContext& context);
   void DrawViews(PanelContext& context);
   void DrawReport(PanelContext& context);
+  void DrawRigStep(PanelContext& context);
 
   Texture preview_texture_;
   int64_t preview_sequence_ = -1;
@@ -32,6 +34,10 @@ class CalibrationPanel : public Panel {
   float square_mm_ = 0.0f;
   int model_index_ = -1;
   char save_path_[512] = "camera.yaml";
+  Texture rig_view_texture_;
+  uint64_t rig_view_revision_ = 0;
+  float rig_step_mm_ = 40.0f;
+  char rig_save_path_[512] = "camera_to_gantry.json";
 };
 
 }  // namespace anthesis::gui

@@ -204,6 +204,18 @@ float DrawStatusBar(PanelContext& context) {
     ImGui::SameLine();
     if (ImGui::SmallButton("Cancel##calibration")) context.actions.Post(actions::CalibCancel{});
   }
+  // The camera-to-rig step's moves and captures are stepped by the Controller, not a task.
+  if (state.calibration_rig.phase == "moving" || state.calibration_rig.phase == "settling") {
+    ImGui::SameLine();
+    ImGui::TextDisabled("|");
+    ImGui::SameLine();
+    char overlay[160];
+    std::snprintf(overlay, sizeof(overlay), "Camera to rig %.0f%% %s", state.calibration_rig.fraction * 100.0,
+                  state.calibration_rig.stage.c_str());
+    ImGui::ProgressBar(static_cast<float>(state.calibration_rig.fraction), ImVec2(260.0f * context.fonts.scale, 0), overlay);
+    ImGui::SameLine();
+    if (ImGui::SmallButton("Cancel##rig")) context.actions.Post(actions::CalibRigCancel{});
+  }
   ImGui::End();
   ImGui::PopStyleVar(2);
   return height;

@@ -1,0 +1,51 @@
+// What the Calibration wizard's camera-to-rig step shows: the capture poses the wizard drives
+// the gantry through, each view taken there (board found, its error after the solve), and the
+// solved camera-to-gantry rotation, travel per commanded mm and axis squareness.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "calibration/rig_calibration.h"
+
+namespace anthesis::gui {
+
+struct RigCaptureView {
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // commanded gantry X Y Z
+  bool board_found = false;
+  double rms_px = std::nan("");  // after the solve
+  std::string note;              // why it was left out
+};
+
+struct RigCalibrationView {
+  // idle, moving, settling, solving, done, failed, cancelled
+  std::string phase = "idle";
+  double fraction = 0.0;
+  std::string stage;
+  std::string error;
+  std::string camera;               // the profile camera
+  bool board_on_carriage = false;   // fixed camera, board on the carriage
+  std::string intrinsics_from;      // "calibration wizard" or "rig profile"
+  std::vector<Eigen::Vector3d> poses;  // planned, machine coordinates
+  int visited = 0;                     // poses reached and captured
+  std::vector<RigCaptureView> views;
+  cv::Mat last_view_bgr;               // the last view with its corners drawn
+  uint64_t revision = 0;               // increases with every new picture or result
+  std::optional<calibration::GantryCalibration> result;
+  std::vector<std::string> saved;
+
+  bool running() const { return phase == "moving" || phase == "settling" || phase == "solving"; }
+  nlohmann::json ToJson() const;
+  // The result as written by `calib_rig_save` (the same fields as `anthesis calib gantry --json`).
+  nlohmann::json ResultJson() const;
+};
+
+// camera_from_gantry as an angle-axis rotation vector, degrees.
+Eigen::Vector3d RotationVectorDeg(const Eigen::Quaterniond& rotation);
+
+}  // namespace anthesis::gui
