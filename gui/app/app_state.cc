@@ -126,6 +126,7 @@ nlohmann::json PairView::ToJson() const {
                       {"density", density},
                       {"max_disparity_px", max_disparity_px},
                       {"disparity_ms", disparity_ms},
+                      {"locate_ms", locate_ms},
                       {"total_ms", total_ms},
                       {"cloud_points", cloud_points},
                       {"depth_width", depth_bgr.cols},
@@ -142,7 +143,8 @@ nlohmann::json PairView::ToJson() const {
                     {"sigma_mm", {std::sqrt(f.covariance(0, 0)), std::sqrt(f.covariance(1, 1)), std::sqrt(f.covariance(2, 2))}},
                     {"depth_mm", f.depth_mm},
                     {"disparity_px", f.disparity_px},
-                    {"disparity_sigma_px", f.disparity_sigma_px}});
+                    {"disparity_sigma_px", f.disparity_sigma_px},
+                    {"axis_source", f.axis_source}});
   }
   j["flowers"] = list;
   j["located"] = located;

@@ -137,6 +137,7 @@ struct PairView {
   double density = 0.0;
   int max_disparity_px = 0;
   double disparity_ms = 0.0;
+  double locate_ms = 0.0;
   double total_ms = 0.0;
   size_t cloud_points = 0;
   nlohmann::json ToJson() const;

@@ -130,7 +130,7 @@ void Controller::UpdatePair() {
         if (!right_from_left.ok()) return FailPair(right_from_left.error().message);
         input.second_from_first = *right_from_left;
         input.gantry_from_first_camera = GantryFromCamera(*camera, pair_.first_position);
-        input.detections = latest->detections;
+        input.binocular = true;
         const std::string spec = IsSimulatedSpec(state_.camera.source) ? "sim:" + right->name : ProfileSourceSpec(*right);
         return StartPairCompute(std::move(input), spec);
       }
@@ -200,7 +200,6 @@ void Controller::UpdatePair() {
     }
     input.gantry_from_first_camera = gantry_from_first;
     input.detections = pair_.first->detections;
-    input.nearest_depth_mm = 180.0;
     StartPairCompute(std::move(input), "");
   } else if (waited > kFrameTimeoutS) {
     char why[160];
@@ -237,6 +236,7 @@ void Controller::StartPairCompute(PairInput input, const std::string& second_vie
   request.seed = static_cast<uint64_t>(state_.settings.sim_seed);
   request.fps = 0.0;
   request.position = services_.gantry_position;
+  input.species = request.species;
   tasks_.Start("Depth from view pair", [this, input, second_view_spec, request](const Progress& progress) mutable
                    -> Expected<StateUpdate> {
     if (!second_view_spec.empty()) {
@@ -267,6 +267,7 @@ void Controller::StartPairCompute(PairInput input, const std::string& second_vie
       view.density = shared->density;
       view.max_disparity_px = shared->max_disparity_px;
       view.disparity_ms = shared->disparity_ms;
+      view.locate_ms = shared->locate_ms;
       view.total_ms = shared->total_ms;
       view.cloud_points = shared->cloud ? shared->cloud->points.size() : 0;
       state.scene.cloud = shared->cloud;

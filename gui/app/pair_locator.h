@@ -1,11 +1,10 @@
-// The depth view and the located flowers of one view pair, from the stereo module's pieces:
-// rectification (a binocular pair, or one camera moved by the gantry), SGM disparity, robust
-// region disparity at each flower's pistil, triangulation with its covariance, and the growth
-// axis as the normal of the flower's own 3D points. Runs on a worker (a few hundred ms).
+// The located flowers of one view pair from the product's locator (vision/flower_locator.h,
+// with the options `anthesis locate` uses), so the station shows exactly what the command
+// computes: a binocular pair (paper H) or one camera moved by the gantry (paper C). Beside it,
+// for the operator's depth view and the 3D point cloud, a full-frame SGM disparity of the same
+// rectified pair. Runs on a worker (one to three seconds on this machine).
 //
 // Frames: results are in the gantry frame (mm) through gantry_from_first_camera.
-// This composes vision/ building blocks because no higher-level "locate" API is published yet;
-// it should move behind the stereo module's locate call once that exists.
 #pragma once
 
 #include <memory>
@@ -31,22 +30,25 @@ struct PairInput {
   calibration::CameraModel second_camera;
   Rigid3 second_from_first;         // second camera frame from first camera frame (mm)
   Rigid3 gantry_from_first_camera;  // where the first camera was
-  std::shared_ptr<const vision::DetectionResult> detections;  // of the first view
-  double nearest_depth_mm = 150.0;  // sets the disparity search range
+  bool binocular = false;           // two cameras (else one camera moved between the views)
+  vision::Species species = vision::Species::kCantaloupe;
+  // Of the first view, for a one-camera pair (the binocular locator detects in both views).
+  std::shared_ptr<const vision::DetectionResult> detections;
   double point_step_px = 3.0;       // point cloud sampling
 };
 
 struct LocatedFlower {
   int id = -1;  // the first view's detection id
   bool located = false;
-  std::string status;  // "located", or why not ("too few valid disparities at the pistil")
+  std::string status;  // "located", or why not (the locator's status and reason)
   Eigen::Vector3d pistil = Eigen::Vector3d::Zero();       // gantry frame, mm
   Eigen::Vector3d growth_axis = Eigen::Vector3d::UnitZ();  // unit, gantry frame, facing the camera
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // mm^2, gantry frame
   double depth_mm = 0.0;       // along the first camera's optical axis
   double disparity_px = 0.0;
   double disparity_sigma_px = 0.0;
-  double radius_mm = 20.0;     // from the ellipse's semi-major axis at that depth
+  double radius_mm = 20.0;     // from the detection's box at that depth
+  std::string axis_source;     // petal_plane, ellipse or none (then facing the camera)
 };
 
 struct PairResult {
@@ -54,9 +56,10 @@ struct PairResult {
   std::shared_ptr<ScenePointCloud> cloud;  // gantry frame
   std::vector<LocatedFlower> flowers;
   double baseline_mm = 0.0;
-  double density = 0.0;       // valid disparities / pixels
+  double density = 0.0;       // valid disparities / pixels of the full-frame disparity
   int max_disparity_px = 0;
-  double disparity_ms = 0.0;
+  double disparity_ms = 0.0;  // the full-frame disparity (depth view and cloud)
+  double locate_ms = 0.0;     // the locator
   double total_ms = 0.0;
 };
 

@@ -7,8 +7,9 @@ anthesis_add_test(NAME gui_unit_tests
   LABELS unit)
 
 anthesis_add_test(NAME gui_tests
-  SOURCES calibration_test.cc camera_test.cc camera_to_rig_test.cc gui_test_support.cc scene_test.cc shell_test.cc
-  DEPS anthesis::calibration anthesis::robot nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
+  SOURCES binocular_test.cc calibration_test.cc camera_test.cc camera_to_rig_test.cc gui_test_support.cc scene_test.cc
+          shell_test.cc
+  DEPS anthesis::gui anthesis::calibration anthesis::robot nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
   LABELS gui
   TIMEOUT 300)
 add_dependencies(gui_tests anthesis)
