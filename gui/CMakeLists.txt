@@ -93,6 +93,7 @@ if(ANTHESIS_BUILD_GUI)
     app/camera_service.cc
     app/controller.cc
     app/controller_calibration.cc
+    app/controller_goto.cc
     app/controller_machine.cc
     app/controller_pair.cc
     app/controller_rig_calibration.cc

@@ -333,9 +333,16 @@ struct CapturePair {
   }
 };
 
+struct PlanGoto {
+  static constexpr const char* kName = "plan_goto";
+  static constexpr const char* kHelp = "plan the gantry + arm move to a located flower's approach start and show it (nothing moves)";
+  int id = -1;
+  template <class F> void Fields(F&& f) { f("id", id, Need::kRequired, "flower id (-1: the selected flower)"); }
+};
+
 struct GoToFlower {
   static constexpr const char* kName = "goto_flower";
-  static constexpr const char* kHelp = "move the arm to a located flower's approach start (needs confirmed=true, as the dialog's OK)";
+  static constexpr const char* kHelp = "move the gantry (when needed) and then the arm to a located flower's approach start (needs confirmed=true, as the dialog's OK)";
   int id = -1;
   bool confirmed = false;
   template <class F> void Fields(F&& f) {
@@ -474,6 +481,7 @@ using Action = std::variant<actions::Quit,
                             actions::EndEffector,
                             actions::WindowFocus,
                             actions::CapturePair,
+                            actions::PlanGoto,
                             actions::GoToFlower,
                             actions::CalibStart,
                             actions::CalibStop,

@@ -151,6 +151,30 @@ nlohmann::json PairView::ToJson() const {
   return j;
 }
 
+nlohmann::json GotoPlanView::ToJson() const {
+  auto axes = [](const std::map<char, double>& m) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [axis, value] : m) j[std::string(1, axis)] = value;
+    return j;
+  };
+  nlohmann::json path_json = nlohmann::json::array();
+  for (const auto& p : path) path_json.push_back({p.x(), p.y(), p.z()});
+  return {{"flower_id", flower_id},
+          {"ok", ok},
+          {"reason", reason},
+          {"gantry_from", axes(gantry_from)},
+          {"gantry_to", axes(gantry_to)},
+          {"gantry_moves", gantry_moves},
+          {"arm_joints_deg", arm_joints_deg},
+          {"arm_line", arm_line},
+          {"path", path_json},
+          {"min_clearance_mm", min_clearance_mm},
+          {"arm_sweep_clearance_mm", arm_sweep_clearance_mm},
+          {"plan_ms", plan_ms},
+          {"phase", phase},
+          {"error", error}};
+}
+
 nlohmann::json AppState::ToJson() const {
   nlohmann::json j;
   j["clock_s"] = clock_s;
@@ -172,6 +196,7 @@ nlohmann::json AppState::ToJson() const {
   j["pair"] = pair.ToJson();
   j["calibration"] = calibration.ToJson();
   j["calibration_rig"] = calibration_rig.ToJson();
+  j["goto"] = goto_plan.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},
                 {"last_ms", frame.last_ms},

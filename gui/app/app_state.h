@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <deque>
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -112,6 +113,26 @@ struct ActionRecord {
   double time_s = 0.0;
 };
 
+// The planned (and then executed) move to a flower's approach start: the gantry first when the
+// flower is out of the arm's reach from where the carriage stands, then the arm.
+struct GotoPlanView {
+  int flower_id = -1;
+  bool ok = false;
+  std::string reason;  // why there is no plan
+  std::map<char, double> gantry_from;  // machine position now
+  std::map<char, double> gantry_to;    // the position the plan needs (== from: no gantry move)
+  bool gantry_moves = false;
+  std::array<double, 6> arm_joints_deg{};  // DH joints at the approach start
+  std::string arm_line;                    // the arm controller's move
+  std::vector<Eigen::Vector3d> path;       // tool tip: now, after the gantry move, approach start ... standoff
+  double min_clearance_mm = 0.0;           // the approach's clearance to other flowers
+  double arm_sweep_clearance_mm = 0.0;     // arm to the flowers while the gantry moves
+  double plan_ms = 0.0;
+  std::string phase = "idle";  // idle, planned, gantry, arm, done, failed
+  std::string error;
+  nlohmann::json ToJson() const;
+};
+
 struct Selection {
   int flower_id = -1;  // -1: none
 };
@@ -154,6 +175,7 @@ struct AppState {
   SceneContent scene;  // what the 3D view shows
   CameraView camera;   // live frames and detections
   PairView pair;       // the last view pair's depth and 3D flowers
+  GotoPlanView goto_plan;  // the move to the selected flower
   CalibrationView calibration;  // the calibration wizard
   RigCalibrationView calibration_rig;  // its camera-to-rig step
 

@@ -57,6 +57,7 @@ void Controller::Update() {
   UpdatePair();
   UpdateCalibration();
   UpdateRigCalibration();
+  UpdateGoto();
   std::erase_if(state_.toasts, [&](const Notice& n) {
     const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
     return state_.clock_s - n.time_s > life;

@@ -137,6 +137,16 @@ class Controller {
   // The approach plan to a located flower at the carriage's current position (pollination
   // rigs with an arm), or why there is none.
   Expected<robot::ApproachPlan> PlanFlowerApproach(int flower_id) const;
+  // The same with the carriage at `position` and the arm at `current`.
+  Expected<robot::ApproachPlan> PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
+                                                     const robot::JointAngles& current) const;
+  // Go to a flower: the gantry position that brings it into the arm's reach (the current one
+  // when it already is), the approach there, the arm kept clear of the flowers while the
+  // gantry moves, and every target inside the soft limits; or why not.
+  Expected<GotoPlanView> PlanGoto(int flower_id) const;
+  Status Handle(const actions::PlanGoto&);
+  void UpdateGoto();
+  void FailGoto(const std::string& why);
 
   Status RequirePanel(const std::string& id) const;
 
@@ -188,10 +198,20 @@ class Controller {
     int task_id = -1;
   };
   RigCapture rig_capture_;
+
+  // The go-to-flower sequence: the gantry move, then the arm's joint move.
+  struct GotoRun {
+    enum class Phase { kIdle, kGantry, kArm };
+    Phase phase = Phase::kIdle;
+    double phase_started_s = 0.0;
+    std::optional<robot::CommandFuture> move;
+  };
+  GotoRun goto_;
   std::optional<RigBoardTarget> rig_board_;  // where the open "rigboard" source placed its board
   int64_t calib_submitted_sequence_ = -1;  // camera snapshot last handed to the calibration worker
   int calib_reported_capture_ = -1;
   int selected_for_path_ = -2;
+  std::vector<double> reach_pose_key_;  // carriage and arm pose the markers' reachability is for
   std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
 };
 

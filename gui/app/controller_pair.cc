@@ -98,7 +98,19 @@ void Controller::FailPair(const std::string& why) {
 }
 
 void Controller::UpdatePair() {
-  if (selected_for_path_ != state_.selection.flower_id) RefreshSceneFlowers();
+  // Reachability depends on where the carriage and the arm are: re-planned once they stop.
+  std::vector<double> pose_key(state_.rig.arm_joints_deg.begin(), state_.rig.arm_joints_deg.end());
+  bool still = true;
+  for (const ControllerView& c : state_.rig.controllers) {
+    still = still && c.state != "Run" && c.state != "Jog" && c.state != "Home";
+    if (c.name == "gantry") {
+      for (const auto& axis : c.axes) pose_key.push_back(axis.position);
+    }
+  }
+  if (selected_for_path_ != state_.selection.flower_id || (still && pose_key != reach_pose_key_)) {
+    reach_pose_key_ = pose_key;
+    RefreshSceneFlowers();
+  }
   if (pair_.phase == PairCapture::Phase::kComputing && !tasks_.AnyRunning("Depth from view pair")) {
     // The worker ended without a result (its error is already in the log).
     const std::string why = state_.finished_tasks.empty() ? "the computation failed" : state_.finished_tasks.back().error;
@@ -296,6 +308,15 @@ robot::FlowerTarget TargetInCarriage(const LocatedFlower& f, const Rigid3& carri
 }  // namespace
 
 Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) const {
+  AxisPositions position;
+  if (const ControllerView* gantry = state_.rig.Find("gantry")) {
+    for (const auto& axis : gantry->axes) position[axis.letter] = axis.position;
+  }
+  return PlanFlowerApproachAt(flower_id, position, CurrentArmJoints());
+}
+
+Expected<robot::ApproachPlan> Controller::PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
+                                                               const robot::JointAngles& current) const {
   if (!state_.rig.profile || !state_.rig.profile->arm || !state_.rig.profile->pollination) {
     return MakeError(ErrorCode::kUnsupported, "this rig has no arm to plan an approach with");
   }
@@ -303,10 +324,6 @@ Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) cons
   const robot::ArmMount& mount = *profile.arm;
   auto arm = robot::ArmKinematics::Create(mount.arm);
   if (!arm.ok()) return arm.error();
-  AxisPositions position;
-  if (const ControllerView* gantry = state_.rig.Find("gantry")) {
-    for (const auto& axis : gantry->axes) position[axis.letter] = axis.position;
-  }
   const Rigid3 carriage_from_gantry = GantryFromCarriage(position).Inverse();
   const LocatedFlower* target = nullptr;
   std::vector<robot::FlowerTarget> others;
@@ -321,32 +338,8 @@ Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) cons
   if (target == nullptr) return MakeError(ErrorCode::kNotFound, "no located flower #" + std::to_string(flower_id));
   const robot::FlowerTarget in_base =
       robot::FlowerInBase(TargetInCarriage(*target, carriage_from_gantry), mount.carriage_from_base);
-  return robot::PlanApproach(*arm, in_base, others, CurrentArmJoints(),
+  return robot::PlanApproach(*arm, in_base, others, current,
                              robot::ApproachOptions::FromProfile(*profile.pollination));
-}
-
-Status Controller::Handle(const actions::GoToFlower& a) {
-  const int id = a.id >= 0 ? a.id : state_.selection.flower_id;
-  if (id < 0) return MakeError(ErrorCode::kInvalidArgument, "select a flower first");
-  if (!a.confirmed) return MakeError(ErrorCode::kFailedPrecondition, "the move to flower #" + std::to_string(id) + " was not confirmed");
-  if (state_.rig.stopped) return MakeError(ErrorCode::kFailedPrecondition, "STOP is active: resume or reset first");
-  if (!state_.rig.profile || !state_.rig.profile->arm) return MakeError(ErrorCode::kUnsupported, "this rig has no arm");
-  const robot::ArmMount& mount = *state_.rig.profile->arm;
-  auto client = ConnectedClient(mount.controller);
-  if (!client.ok()) return client.error();
-  const ControllerView* arm_view = state_.rig.Find(mount.controller);
-  if (arm_view == nullptr || arm_view->state != "Idle") {
-    return MakeError(ErrorCode::kFailedPrecondition, "the arm must be Idle (home or unlock it first)");
-  }
-  auto plan = PlanFlowerApproach(id);
-  if (!plan.ok()) return plan.error();
-  auto controller = ControllerProfile(mount.controller);
-  if (!controller.ok()) return controller.error();
-  auto line = robot::JointMoveLine(plan->approach.front(), mount, **controller, state_.settings.jog_feed_deg_min);
-  if (!line.ok()) return line.error();
-  services_.machine.Track(mount.controller, "approach flower #" + std::to_string(id), (*client)->Send(*line));
-  state_.Notify(Severity::kInfo, "arm: to the approach start of flower #" + std::to_string(id) + " (" + *line + ")", false);
-  return Status::Ok();
 }
 
 void Controller::RefreshSceneFlowers() {
@@ -374,7 +367,9 @@ void Controller::RefreshSceneFlowers() {
     }
     marker.selected = f.id == state_.selection.flower_id;
     scene.flowers.push_back(marker);
-    if (marker.selected && state_.rig.profile) {
+    if (marker.selected && state_.goto_plan.ok && state_.goto_plan.flower_id == f.id) {
+      scene.approach_path = state_.goto_plan.path;  // the planned gantry + arm motion
+    } else if (marker.selected && state_.rig.profile) {
       // The planned straight approach along the growth axis: from the approach start to the
       // standoff (pollination), or from above down to the stamen (picking).
       const auto& profile = *state_.rig.profile;

@@ -46,6 +46,9 @@ Status Controller::RequireGantryFree() const {
   if (rig_capture_.phase == RigCapture::Phase::kMoving || rig_capture_.phase == RigCapture::Phase::kSettling) {
     return MakeError(ErrorCode::kFailedPrecondition, "the camera-to-rig step is driving the gantry: cancel it first");
   }
+  if (goto_.phase == GotoRun::Phase::kGantry) {
+    return MakeError(ErrorCode::kFailedPrecondition, "the gantry is moving to a flower: wait or STOP");
+  }
   return Status::Ok();
 }
 

@@ -61,27 +61,54 @@ void MachinePanel::Draw(PanelContext& context) {
     ImGui::SameLine();
     if (ImGui::Button("Reset all")) context.actions.Post(actions::SoftReset{"all"});
   }
-  // The selected flower's approach, after a confirmation (the arm moves on its own).
+  // The selected flower's approach: planned and shown first (gantry + arm), moved after a
+  // confirmation.
   const SceneFlower* selected = nullptr;
   for (const auto& f : state.scene.flowers) {
     if (f.id == state.selection.flower_id) selected = &f;
   }
+  const GotoPlanView& plan = state.goto_plan;
   if (selected != nullptr && rig.profile->arm) {
     char label[64];
     std::snprintf(label, sizeof(label), "Go to flower #%d", selected->id);
-    ImGui::BeginDisabled(!selected->reachable || rig.stopped);
-    if (ImGui::Button(label)) ImGui::OpenPopup("Go to the flower?");
+    const bool moving = plan.phase == "gantry" || plan.phase == "arm";
+    ImGui::BeginDisabled(rig.stopped || moving);
+    if (ImGui::Button(label)) {
+      context.actions.Post(actions::PlanGoto{selected->id});
+      ImGui::OpenPopup("Go to the flower?");
+    }
     ImGui::EndDisabled();
-    if (!selected->reach_note.empty() && ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
-      ImGui::SetTooltip("%s", selected->reach_note.c_str());
+    if (moving) {
+      ImGui::SameLine();
+      ImGui::TextColored(ImVec4(0.9f, 0.8f, 0.3f, 1.0f), "moving: %s", plan.phase.c_str());
+    } else if (plan.flower_id == selected->id && !plan.ok && !plan.reason.empty()) {
+      ImGui::SameLine();
+      ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "unreachable");
+      if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", plan.reason.c_str());
     }
     if (ImGui::BeginPopupModal("Go to the flower?", nullptr, ImGuiWindowFlags_AlwaysAutoResize)) {
-      ImGui::Text("Move the arm to the approach start of flower #%d?", selected->id);
-      ImGui::TextDisabled("Keep clear of the arm; STOP (Esc) holds every controller.");
+      const bool ready = plan.ok && plan.flower_id == selected->id;
+      if (!ready) {
+        ImGui::TextWrapped("%s", plan.reason.empty() ? "planning..." : plan.reason.c_str());
+      } else {
+        ImGui::Text("Move to the approach start of flower #%d (the path is drawn in the 3D view):", selected->id);
+        if (plan.gantry_moves) {
+          for (const auto& [axis, to] : plan.gantry_to) {
+            ImGui::BulletText("gantry %c %.1f -> %.1f mm", axis, plan.gantry_from.at(axis), to);
+          }
+          ImGui::BulletText("arm clear of the flowers by %.0f mm while the gantry moves", plan.arm_sweep_clearance_mm);
+        } else {
+          ImGui::BulletText("the gantry stays where it is");
+        }
+        ImGui::BulletText("then the arm: %s", plan.arm_line.c_str());
+      }
+      ImGui::TextDisabled("Keep clear of the machine; STOP (Esc) holds every controller.");
+      ImGui::BeginDisabled(!ready);
       if (ImGui::Button("Move")) {
         context.actions.Post(actions::GoToFlower{selected->id, true});
         ImGui::CloseCurrentPopup();
       }
+      ImGui::EndDisabled();
       ImGui::SameLine();
       if (ImGui::Button("Cancel")) ImGui::CloseCurrentPopup();
       ImGui::EndPopup();

@@ -125,14 +125,11 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   EXPECT_FALSE(goto_verdicts[0]["ok"].get<bool>());
   EXPECT_NE(goto_verdicts[0]["error"].get<std::string>().find("not confirmed"), std::string::npos);
   ASSERT_FALSE(flower3.is_null());
-  if (flower3["reachable"].get<bool>()) {
+  // Planned with a gantry move when needed (tests/gui/goto_test.cc covers that case).
+  if (after["goto"]["ok"].get<bool>()) {
     EXPECT_TRUE(goto_verdicts[1]["ok"].get<bool>()) << goto_verdicts[1].dump();
-    std::string line;
-    for (const auto& n : after["log"]) {
-      const std::string text = n["text"].get<std::string>();
-      if (text.find("approach start of flower #3") != std::string::npos) line = text.substr(text.find("(G1") + 1);
-    }
-    ASSERT_FALSE(line.empty()) << "no joint move was sent";
+    EXPECT_EQ(after["goto"]["phase"], "done") << after["goto"].dump();
+    const std::string line = after["goto"]["arm_line"].get<std::string>();
     // "G1X263.199Y-119.535Z151.895A...": each axis ends where the line sent it.
     for (const char axis : std::string("XYZABC")) {
       const size_t at = line.find(axis, 2);
@@ -143,7 +140,8 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
     }
   } else {
     EXPECT_FALSE(goto_verdicts[1]["ok"].get<bool>());
-    EXPECT_EQ(goto_verdicts[1]["error"], flower3["reach_note"]);
+    EXPECT_EQ(goto_verdicts[1]["error"], after["goto"]["reason"]);
+    EXPECT_FALSE(flower3["reachable"].get<bool>());
   }
 
   const auto summary = ReadJson(run.out_dir / "summary.json");
