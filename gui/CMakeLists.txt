@@ -109,6 +109,7 @@ if(ANTHESIS_BUILD_GUI)
     app/settings.cc
     app/sim_world.cc
     app/task_runner.cc
+    app/thread_priority.cc
   )
   set(GUI_SCRIPT_SOURCES
     script/condition.cc

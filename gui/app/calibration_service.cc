@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/report_image.h"
+#include "gui/app/thread_priority.h"
 
 namespace anthesis::gui {
 
@@ -22,7 +23,10 @@ Status CalibrationService::Start(const calibration::SessionOptions& options) {
     empty->coverage = session_->Coverage();
     latest_ = empty;
   }
-  worker_ = std::thread([this] { Run(); });
+  worker_ = std::thread([this] {
+    LowerThisThreadPriority();
+    Run();
+  });
   return Status::Ok();
 }
 

@@ -1,5 +1,7 @@
 #include "gui/app/camera_service.h"
 
+#include "gui/app/thread_priority.h"
+
 #include <chrono>
 
 #include "calibration/base/timing.h"
@@ -54,8 +56,14 @@ void CameraService::Open(std::unique_ptr<robot::CameraSource> source) {
   stats_.open = true;
   stats_.paused = paused_;
   stats_.description = source_->Describe();
-  capture_thread_ = std::thread([this] { CaptureLoop(); });
-  detect_thread_ = std::thread([this] { DetectLoop(); });
+  capture_thread_ = std::thread([this] {
+    LowerThisThreadPriority();
+    CaptureLoop();
+  });
+  detect_thread_ = std::thread([this] {
+    LowerThisThreadPriority();
+    DetectLoop();
+  });
 }
 
 void CameraService::Close() {

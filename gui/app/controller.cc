@@ -290,6 +290,7 @@ void Controller::InstallRig(std::shared_ptr<const robot::RigProfile> profile) {
   }
   BuildRigStructure(*profile, state_.scene);
   UpdateRigPose(*profile, home, ArmPointsInCarriage(), state_.scene);
+  posed_once_ = false;  // the next status report poses the new rig
   services_.gantry_position->Set(home);
   state_.scene_view.revision++;  // frame the new rig with the current preset
   state_.scene_view.is_orbit = false;

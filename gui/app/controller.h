@@ -161,6 +161,9 @@ class Controller {
   std::map<std::string, std::string> reported_link_;  // last link state told, per controller
   std::map<std::string, int> reported_alarm_;
   uint64_t posed_status_total_ = 0;                   // status reports behind the scene's pose
+  bool posed_once_ = false;
+  AxisPositions posed_gantry_;                        // the pose the 3D view shows
+  std::array<double, 6> posed_arm_joints_{};
   double ports_listed_at_s_ = -1e9;
 
   // The view-pair capture, stepped once a frame (never waiting on the UI thread).

@@ -406,7 +406,13 @@ void Controller::UpdateMachine() {
     posed_status_total_ = status_total;
     if (!have_gantry) gantry_position = HomePositions(*state_.rig.profile);
     services_.gantry_position->Set(gantry_position);
-    UpdateRigPose(*state_.rig.profile, gantry_position, ArmPointsInCarriage(), state_.scene);
+    // The 3D view's actors are rebuilt only when something moved (reports come at 10 Hz).
+    if (!posed_once_ || gantry_position != posed_gantry_ || state_.rig.arm_joints_deg != posed_arm_joints_) {
+      posed_once_ = true;
+      posed_gantry_ = gantry_position;
+      posed_arm_joints_ = state_.rig.arm_joints_deg;
+      UpdateRigPose(*state_.rig.profile, gantry_position, ArmPointsInCarriage(), state_.scene);
+    }
   }
 }
 

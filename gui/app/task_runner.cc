@@ -1,5 +1,7 @@
 #include "gui/app/task_runner.h"
 
+#include "gui/app/thread_priority.h"
+
 #include <exception>
 
 namespace anthesis::gui {
@@ -31,6 +33,7 @@ int TaskRunner::Start(std::string name, TaskBody body, bool cancellable) {
   task->cancellable = cancellable;
   Task* raw = task.get();
   task->thread = std::thread([raw, body = std::move(body)] {
+    LowerThisThreadPriority();
     Progress progress(
         [raw](double fraction, std::string_view stage) {
           std::lock_guard lock(raw->mutex);

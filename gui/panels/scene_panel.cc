@@ -167,7 +167,8 @@ void ScenePanel::Draw(PanelContext& context) {
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   const int width = std::max(16, static_cast<int>(avail.x));
   const int height = std::max(16, static_cast<int>(avail.y));
-  viewport_->renderer()->ResetCameraClippingRange();
+  // Only when something changed: resetting the clipping range touches the camera.
+  if (viewport_->NeedsRender(width, height)) viewport_->renderer()->ResetCameraClippingRange();
   Stopwatch render_clock;
   const unsigned int texture = viewport_->Render(width, height);
   context.scene_render_ms += render_clock.ElapsedMs();
@@ -195,6 +196,7 @@ void ScenePanel::Draw(PanelContext& context) {
   nlohmann::json& ui = context.ui["scene"];
   ui["viewport_rect"] = {origin.x, origin.y, width, height};
   ui["rendered"] = texture != 0;
+  ui["renders"] = viewport_->renders();
   ui["camera"] = {{"position", Vec(viewport_->CameraPosition())},
                   {"focal_point", Vec(viewport_->CameraFocalPoint())}};
   ui["layers"] = actors_->LayerCounts();

@@ -11,6 +11,8 @@
 #include <vtkInteractorStyleTrackballCamera.h>
 #include <vtkNew.h>
 #include <vtkOpenGLFramebufferObject.h>
+#include <vtkProp.h>
+#include <vtkPropCollection.h>
 #include <vtkRenderer.h>
 #include <vtkTextureObject.h>
 
@@ -50,7 +52,29 @@ VtkViewport::~VtkViewport() {
 vtkRenderer* VtkViewport::renderer() const { return renderer_; }
 vtkCamera* VtkViewport::camera() const { return renderer_->GetActiveCamera(); }
 
+uint64_t VtkViewport::ContentStamp() const {
+  // Not the renderer's own MTime: projecting markers (SetWorldPoint) touches it every frame.
+  uint64_t stamp = camera()->GetMTime();
+  vtkPropCollection* props = renderer_->GetViewProps();
+  uint64_t count = 0;
+  props->InitTraversal();
+  while (vtkProp* prop = props->GetNextProp()) {
+    stamp = std::max<uint64_t>(stamp, prop->GetRedrawMTime());
+    ++count;
+  }
+  // MTimes come from one global counter: a new prop is newer than everything before it; a
+  // removed one changes the count.
+  return stamp * 1024 + (count & 1023);
+}
+
+bool VtkViewport::NeedsRender(int width, int height) const {
+  width = std::max(width, 16);
+  height = std::max(height, 16);
+  return !initialised_ || rendered_texture_ == 0 || width != width_ || height != height_ || ContentStamp() != rendered_stamp_;
+}
+
 unsigned int VtkViewport::Render(int width, int height) {
+  if (!NeedsRender(width, height)) return rendered_texture_;
   width = std::max(width, 16);
   height = std::max(height, 16);
   if (!initialised_) {
@@ -66,6 +90,7 @@ unsigned int VtkViewport::Render(int width, int height) {
   }
   window_->SetIsCurrent(true);
   window_->Render();
+  ++renders_;
   unsigned int texture = 0;
   if (vtkOpenGLFramebufferObject* fbo = window_->GetDisplayFramebuffer()) {
     if (vtkTextureObject* colour = fbo->GetColorAttachmentAsTextureObject(0)) {
@@ -73,6 +98,8 @@ unsigned int VtkViewport::Render(int width, int height) {
     }
   }
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  rendered_texture_ = texture;
+  rendered_stamp_ = ContentStamp();  // after the render, which may touch the camera
   return texture;
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <optional>
 
 #include <Eigen/Core>
@@ -27,8 +28,13 @@ class VtkViewport {
   vtkCamera* camera() const;
 
   // Renders at the given size in pixels and returns the colour texture to draw (GL name), or
-  // 0 when nothing could be rendered. Rebinds the default framebuffer afterwards.
+  // 0 when nothing could be rendered. Rebinds the default framebuffer afterwards. When neither
+  // the size, the camera nor any prop changed since the last render, the last image is
+  // returned without rendering (software GL spends most of a frame there).
   unsigned int Render(int width, int height);
+  // Whether Render would draw anew (the scene, the camera or the size changed).
+  bool NeedsRender(int width, int height) const;
+  uint64_t renders() const { return renders_; }
   int width() const { return width_; }
   int height() const { return height_; }
 
@@ -51,9 +57,15 @@ class VtkViewport {
   vtkGenericOpenGLRenderWindow* window_ = nullptr;
   vtkGenericRenderWindowInteractor* interactor_ = nullptr;
   vtkRenderer* renderer_ = nullptr;
+  // Modification time of everything that changes the image: the camera and the props.
+  uint64_t ContentStamp() const;
+
   int width_ = 0;
   int height_ = 0;
   bool initialised_ = false;
+  uint64_t rendered_stamp_ = 0;
+  unsigned int rendered_texture_ = 0;
+  uint64_t renders_ = 0;
 };
 
 }  // namespace anthesis::gui
