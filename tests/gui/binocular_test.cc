@@ -1,6 +1,8 @@
 // A binocular view pair off-screen on the simulated harvester (paper H): chrysanthemums located
 // by the product's locator, their pistils in the gantry frame against the simulated world's
 // truth (the same world the station renders), and the depth view's pixels.
+#include <cstdio>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -31,6 +33,7 @@ TEST(GuiBinocular, ChrysanthemumsLocatedWithinBoundsOfTheTruthAndTheDepthView) {
   const Rigid3 gantry_from_camera = gui::GantryFromCamera(profile->cameras[0], gui::AxisPositions{});
 
   int located = 0;
+  double worst_depth_error = 0.0, worst_lateral_error = 0.0;
   for (const auto& f : pair["flowers"]) {
     if (!f["located"].get<bool>()) continue;
     ++located;
@@ -50,7 +53,11 @@ TEST(GuiBinocular, ChrysanthemumsLocatedWithinBoundsOfTheTruthAndTheDepthView) {
     EXPECT_NEAR(in_camera.z(), truth_in_camera.z(), 0.03 * truth_in_camera.z()) << f.dump();
     EXPECT_LT((in_camera - truth_in_camera).head<2>().norm(), 10.0) << f.dump();
     EXPECT_NEAR(f["depth_mm"].get<double>(), in_camera.z(), 1e-6);
+    worst_depth_error = std::max(worst_depth_error, std::abs(in_camera.z() - truth_in_camera.z()));
+    worst_lateral_error = std::max(worst_lateral_error, (in_camera - truth_in_camera).head<2>().norm());
   }
+  std::printf("binocular pair: %d flowers located, worst depth error %.2f mm, worst lateral error %.2f mm\n", located,
+              worst_depth_error, worst_lateral_error);
   EXPECT_GE(located, 2) << pair.dump();
 
   // The depth view beside the camera image: a colour disparity map with valid (non-black) pixels.

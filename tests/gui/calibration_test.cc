@@ -14,31 +14,10 @@
 namespace anthesis::testing {
 namespace {
 
-std::string ScriptWithSaveDir(const std::filesystem::path& save_dir) {
-  std::ifstream in(GuiScript("calibration.script"));
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string script = text.str();
-  for (size_t at = script.find("SAVE_DIR"); at != std::string::npos; at = script.find("SAVE_DIR", at)) {
-    script.replace(at, 8, save_dir.string());
-  }
-  return script;
-}
-
-// Share of strongly coloured pixels (drawChessboardCorners' rainbow) in a BGR image.
-double ColouredShare(const cv::Mat& bgr) {
-  cv::Mat hsv;
-  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
-  cv::Mat channels[3];
-  cv::split(hsv, channels);
-  const cv::Mat coloured = (channels[1] > 120) & (channels[2] > 80);
-  return static_cast<double>(cv::countNonZero(coloured)) / std::max(1, bgr.cols * bgr.rows);
-}
-
 TEST(GuiCalibration, CaptureViewsSolveRemoveAndSave) {
   ANTHESIS_REQUIRE_XVFB();
   const std::filesystem::path save_dir = MakeTempDir("gui-calib-save");
-  const StationRun run = RunOffscreenText(ScriptWithSaveDir(save_dir), "calibration");
+  const StationRun run = RunOffscreenText(GuiScriptWithSaveDir("calibration.script", save_dir), "calibration");
   ASSERT_EQ(run.exit_code, 0) << run.output;
 
   // Live corners: the board found with all 54 corners, drawn in colour over the grey board.

@@ -15,26 +15,6 @@
 namespace anthesis::testing {
 namespace {
 
-std::string ScriptWithSaveDir(const std::filesystem::path& save_dir) {
-  std::ifstream in(GuiScript("camera_to_rig.script"));
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string script = text.str();
-  for (size_t at = script.find("SAVE_DIR"); at != std::string::npos; at = script.find("SAVE_DIR", at)) {
-    script.replace(at, 8, save_dir.string());
-  }
-  return script;
-}
-
-double ColouredShare(const cv::Mat& bgr) {
-  cv::Mat hsv;
-  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
-  cv::Mat channels[3];
-  cv::split(hsv, channels);
-  const cv::Mat coloured = (channels[1] > 120) & (channels[2] > 80);
-  return static_cast<double>(cv::countNonZero(coloured)) / std::max(1, bgr.cols * bgr.rows);
-}
-
 bool Refused(const nlohmann::json& dump, const std::string& action, const std::string& words) {
   for (const auto& a : dump["actions"]) {
     if (a["action"] == action && !a["ok"].get<bool>() && a["error"].get<std::string>().find(words) != std::string::npos) return true;
@@ -46,7 +26,7 @@ TEST(GuiCameraToRig, DrivesTheEmulatedGantryThroughThePosesAndSolvesCameraToGant
   ANTHESIS_REQUIRE_XVFB();
   const std::filesystem::path rig = SourceDir() / "resources" / "rigs" / "harvester.yaml";
   const std::filesystem::path save_dir = MakeTempDir("gui-rig-save");
-  const StationRun run = RunOffscreenText(ScriptWithSaveDir(save_dir), "camera_to_rig", "--sim-speed 20 --rig " + rig.string());
+  const StationRun run = RunOffscreenText(GuiScriptWithSaveDir("camera_to_rig.script", save_dir), "camera_to_rig", "--sim-speed 20 --rig " + rig.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
 
   // Refused before homing, for a box beyond the travel, and jogs while the step drives the gantry.

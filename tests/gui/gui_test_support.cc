@@ -7,9 +7,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <memory>
+#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -83,6 +85,26 @@ const XvfbDisplay& SharedXvfb() {
 }
 
 fs::path GuiScript(const std::string& file) { return SourceDir() / "tests" / "gui" / "scripts" / file; }
+
+std::string GuiScriptWithSaveDir(const std::string& file, const fs::path& save_dir) {
+  std::ifstream in(GuiScript(file));
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string script = text.str();
+  for (size_t at = script.find("SAVE_DIR"); at != std::string::npos; at = script.find("SAVE_DIR", at)) {
+    script.replace(at, 8, save_dir.string());
+  }
+  return script;
+}
+
+double ColouredShare(const cv::Mat& bgr) {
+  cv::Mat hsv;
+  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
+  cv::Mat channels[3];
+  cv::split(hsv, channels);
+  const cv::Mat coloured = (channels[1] > 120) & (channels[2] > 80);
+  return static_cast<double>(cv::countNonZero(coloured)) / std::max(1, bgr.cols * bgr.rows);
+}
 
 StationRun RunOffscreen(const fs::path& script, const std::string& name, const std::string& extra_args) {
   StationRun run;

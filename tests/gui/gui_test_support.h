@@ -53,6 +53,8 @@ StationRun RunOffscreenText(const std::string& text, const std::string& name,
                             const std::string& extra_args = "");
 
 std::filesystem::path GuiScript(const std::string& file);  // tests/gui/scripts/<file>
+// The text of tests/gui/scripts/<file> with every SAVE_DIR replaced by `save_dir`.
+std::string GuiScriptWithSaveDir(const std::string& file, const std::filesystem::path& save_dir);
 nlohmann::json ReadJson(const std::filesystem::path& path);
 cv::Mat ReadPng(const std::filesystem::path& path);
 
@@ -60,6 +62,8 @@ cv::Mat ReadPng(const std::filesystem::path& path);
 cv::Mat Crop(const cv::Mat& image, const nlohmann::json& rect);
 // Mean per-channel standard deviation of a region: 0 for a flat fill.
 double Contrast(const cv::Mat& region);
+// Share of strongly coloured pixels (drawChessboardCorners' rainbow) in a BGR region.
+double ColouredShare(const cv::Mat& bgr);
 // Mean absolute difference between two regions of the same size.
 double MeanAbsDiff(const cv::Mat& a, const cv::Mat& b);
 // Pixels whose largest channel difference exceeds `threshold` (-1 for different sizes).
