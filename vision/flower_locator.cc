@@ -3,12 +3,16 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <cstdint>
+#include <cstdio>
 #include <map>
+#include <optional>
 
 #include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/base/timing.h"
+#include "vision/internal/parallel.h"
 #include "vision/triangulation.h"
 
 namespace anthesis::vision {
@@ -16,6 +20,10 @@ namespace anthesis::vision {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// Context rectified around a flower ROI beyond its disparity range: the census (9x7), SGM
+// run-in (16 px) and aggregation windows of the full-size pass, and those of the half-size
+// coarse pass (at twice the scale).
+constexpr int kRectifyMarginPx = 40;
 const Eigen::Vector3d kNaN3 = Eigen::Vector3d::Constant(std::nan(""));
 
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
@@ -105,6 +113,56 @@ int LabelNear(const cv::Mat& labels, const Eigen::Vector2d& p, int r) {
   return best;
 }
 
+// How the mask's pixels with a valid disparity compare with the second rectified view at
+// (x - d, y): their mean colours. Means, not single pixels: a dark pistil core is as dark as a
+// shaded leaf pixel by pixel, but the region's mix of ring and core is not.
+struct SecondViewColour {
+  int pixels = 0;                 // pixels compared
+  double brightness_diff = 0.0;   // |mean grey level, first - second|
+  double brightness = 0.0;        // the brighter of the two means
+  double chromaticity_diff = 0.0; // L1 distance of the means' chromaticities (channel / sum)
+};
+
+SecondViewColour CompareWithSecondView(const cv::Mat& left, const cv::Mat& right, const cv::Mat& disparity,
+                                       const cv::Rect& roi, const cv::Mat& mask) {
+  const int channels = left.channels();
+  double sum_left[3] = {0.0, 0.0, 0.0};
+  double sum_right[3] = {0.0, 0.0, 0.0};
+  SecondViewColour out;
+  for (int y = 0; y < mask.rows; ++y) {
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    const float* d = disparity.ptr<float>(roi.y + y) + roi.x;
+    const uint8_t* l = left.ptr<uint8_t>(roi.y + y);
+    const uint8_t* r = right.ptr<uint8_t>(roi.y + y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (m[x] == 0 || !std::isfinite(d[x])) continue;
+      const int xl = roi.x + x;
+      const int xr = static_cast<int>(std::lround(xl - d[x]));
+      if (xr < 0 || xr >= right.cols) continue;
+      ++out.pixels;
+      for (int c = 0; c < channels; ++c) {
+        sum_left[c] += l[xl * channels + c];
+        sum_right[c] += r[xr * channels + c];
+      }
+    }
+  }
+  if (out.pixels == 0) return out;
+  double total_left = 0.0;
+  double total_right = 0.0;
+  for (int c = 0; c < channels; ++c) {
+    total_left += sum_left[c];
+    total_right += sum_right[c];
+  }
+  const double grey_left = total_left / (out.pixels * channels);
+  const double grey_right = total_right / (out.pixels * channels);
+  out.brightness_diff = std::abs(grey_left - grey_right);
+  out.brightness = std::max(grey_left, grey_right);
+  if (channels > 1 && total_left > 0.0 && total_right > 0.0) {
+    for (int c = 0; c < channels; ++c) out.chromaticity_diff += std::abs(sum_left[c] / total_left - sum_right[c] / total_right);
+  }
+  return out;
+}
+
 LocatedFlower FromDetection(const FlowerDetection& f) {
   LocatedFlower out;
   out.id = f.id;
@@ -146,6 +204,9 @@ Status LocatorOptions::Validate() const {
   }
   if (!(pistil_radius_fraction > 0.0 && pistil_radius_fraction <= 1.0)) return bad("pistil radius fraction must be in (0, 1]");
   if (!(petal_band_fraction > 0.0 && petal_band_fraction < 1.0)) return bad("petal band fraction must be in (0, 1)");
+  if (!(second_view_tolerance >= 0.0 && second_view_gain >= 0.0 && second_view_max_chromaticity_diff >= 0.0)) {
+    return bad("second-view colour tolerances must be >= 0");
+  }
   if (boundary_px < 0 || min_plane_points < 3 || !(max_plane_rms_mm > 0.0)) return bad("petal plane options out of range");
   if (!(pixel_sigma_px >= 0.0 && baseline_sigma_mm >= 0.0)) return bad("error sigmas must be >= 0");
   if (coarse_window_px < 0 || (coarse_window_px > 0 && coarse_window_px < 2)) {
@@ -273,15 +334,8 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
   Stopwatch total;
   LocateResult result;
   Stopwatch stage;
-  cv::Mat left;
-  cv::Mat right;
-  ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(first, second, left, right));
-  const cv::Mat labels = stereo_.RectifyLeftMask(LabelImage(detections, first.size()));
-  result.timings.rectify_ms = stage.ElapsedMs();
-
   // ROIs: each flower's rectified outline, with room for the pistil disc.
-  stage.Restart();
-  const cv::Rect frame(0, 0, left.cols, left.rows);
+  const cv::Rect frame(cv::Point(0, 0), stereo_.image_size());
   std::vector<cv::Rect> rois;
   std::vector<int> roi_of(detections.flowers.size(), -1);
   for (size_t i = 0; i < detections.flowers.size(); ++i) {
@@ -297,6 +351,21 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
     roi_of[i] = static_cast<int>(rois.size());
     rois.push_back(roi);
   }
+  // Only what the matchers read is rectified: each ROI with the context of the census and SGM
+  // windows around it and the whole disparity range to its left, in both views.
+  std::vector<cv::Rect> needed;
+  for (const cv::Rect& r : rois) {
+    needed.push_back(cv::Rect(r.x - options_.disparity.max_disparity - kRectifyMarginPx, r.y - kRectifyMarginPx,
+                              r.width + options_.disparity.max_disparity + 2 * kRectifyMarginPx,
+                              r.height + 2 * kRectifyMarginPx));
+  }
+  cv::Mat left;
+  cv::Mat right;
+  ANTHESIS_RETURN_IF_ERROR(stereo_.RectifyRegions(first, second, needed, left, right));
+  const cv::Mat labels = stereo_.RectifyLeftMaskRegions(LabelImage(detections, first.size()), rois);
+  result.timings.rectify_ms = stage.ElapsedMs();
+
+  stage.Restart();
   if (!rois.empty()) {
     std::vector<int> roi_ids(rois.size(), 0);
     for (size_t i = 0; i < detections.flowers.size(); ++i) {
@@ -347,6 +416,20 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
                    "the second view)";
       result.flowers.push_back(out);
       continue;
+    }
+    if (options_.second_view_check) {
+      const SecondViewColour c = CompareWithSecondView(left, right, disparity, roi, disc);
+      const bool brightness_ok =
+          c.brightness_diff <= options_.second_view_tolerance + options_.second_view_gain * c.brightness;
+      if (c.pixels > 0 && (!brightness_ok || c.chromaticity_diff > options_.second_view_max_chromaticity_diff)) {
+        char what[160];
+        std::snprintf(what, sizeof what,
+                      "pistil hidden in the second view (its colour there differs: %.0f grey levels, chromaticity %.2f)",
+                      c.brightness_diff, c.chromaticity_diff);
+        out.reason = what;
+        result.flowers.push_back(out);
+        continue;
+      }
     }
     auto pistil = stereo_.RectifiedToLeft(a, region->disparity_px);
     if (!pistil.ok()) {
@@ -482,14 +565,21 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left, const cv::Mat
   return disparity;
 }
 
+Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right, const DetectorOptions& options) {
+  std::optional<Expected<DetectionResult>> found[2];
+  internal::RunWorkers(2, [&](int view) { found[view] = DetectFlowers(view == 0 ? left : right, options); });
+  for (const auto& f : found) {
+    if (!f->ok()) return f->error();
+  }
+  return PairDetections{std::move(**found[0]), std::move(**found[1])};
+}
+
 Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right) {
   Stopwatch watch;
-  auto l = DetectFlowers(left, options_.detector);
-  if (!l.ok()) return l.error();
-  auto r = DetectFlowers(right, options_.detector);
-  if (!r.ok()) return r.error();
+  auto detections = DetectFlowersInPair(left, right, options_.detector);
+  if (!detections.ok()) return detections.error();
   const double detect_ms = watch.ElapsedMs();
-  auto result = LocateBinocular(left, right, *l, *r);
+  auto result = LocateBinocular(left, right, detections->left, detections->right);
   if (!result.ok()) return result;
   result->timings.detect_ms = detect_ms;
   result->timings.total_ms += detect_ms;
