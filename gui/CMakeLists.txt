@@ -93,18 +93,23 @@ if(ANTHESIS_BUILD_GUI)
     app/camera_service.cc
     app/controller.cc
     app/controller_calibration.cc
+    app/controller_goto.cc
     app/controller_machine.cc
     app/controller_pair.cc
+    app/controller_rig_calibration.cc
     app/frame_sources.cc
     app/machine_service.cc
     app/pair_locator.cc
     app/persistence.cc
+    app/rig_board.cc
+    app/rig_calibration_view.cc
     app/rig_geometry.cc
     app/rig_state.cc
     app/scene_content.cc
     app/settings.cc
     app/sim_world.cc
     app/task_runner.cc
+    app/thread_priority.cc
   )
   set(GUI_SCRIPT_SOURCES
     script/condition.cc

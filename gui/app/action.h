@@ -333,9 +333,16 @@ struct CapturePair {
   }
 };
 
+struct PlanGoto {
+  static constexpr const char* kName = "plan_goto";
+  static constexpr const char* kHelp = "plan the gantry + arm move to a located flower's approach start and show it (nothing moves)";
+  int id = -1;
+  template <class F> void Fields(F&& f) { f("id", id, Need::kRequired, "flower id (-1: the selected flower)"); }
+};
+
 struct GoToFlower {
   static constexpr const char* kName = "goto_flower";
-  static constexpr const char* kHelp = "move the arm to a located flower's approach start (needs confirmed=true, as the dialog's OK)";
+  static constexpr const char* kHelp = "move the gantry (when needed) and then the arm to a located flower's approach start (needs confirmed=true, as the dialog's OK)";
   int id = -1;
   bool confirmed = false;
   template <class F> void Fields(F&& f) {
@@ -412,6 +419,30 @@ struct CalibSave {
   }
 };
 
+struct CalibRigRun {
+  static constexpr const char* kName = "calib_rig_run";
+  static constexpr const char* kHelp = "camera to rig: drive the gantry through capture poses around where it is, take the board at each, solve camera-to-gantry on a worker";
+  double step_mm = 40.0;
+  double feed = 1500.0;
+  template <class F> void Fields(F&& f) {
+    f("step_mm", step_mm, Need::kOptional, "move of each axis between the poses (5..200 mm)");
+    f("feed", feed, Need::kOptional, "feed of the capture moves, mm/min");
+  }
+};
+
+struct CalibRigCancel {
+  static constexpr const char* kName = "calib_rig_cancel";
+  static constexpr const char* kHelp = "stop the camera-to-rig step (no further moves; the move under way ends at its checked target)";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibRigSave {
+  static constexpr const char* kName = "calib_rig_save";
+  static constexpr const char* kHelp = "save the camera-to-rig result as JSON (the fields of `anthesis calib gantry --json`)";
+  std::string path;
+  template <class F> void Fields(F&& f) { f("path", path, Need::kRequired, "file to write (.json)"); }
+};
+
 }  // namespace actions
 
 using Action = std::variant<actions::Quit,
@@ -450,6 +481,7 @@ using Action = std::variant<actions::Quit,
                             actions::EndEffector,
                             actions::WindowFocus,
                             actions::CapturePair,
+                            actions::PlanGoto,
                             actions::GoToFlower,
                             actions::CalibStart,
                             actions::CalibStop,
@@ -459,7 +491,10 @@ using Action = std::variant<actions::Quit,
                             actions::CalibClearViews,
                             actions::CalibSolve,
                             actions::CalibCancel,
-                            actions::CalibSave>;
+                            actions::CalibSave,
+                            actions::CalibRigRun,
+                            actions::CalibRigCancel,
+                            actions::CalibRigSave>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

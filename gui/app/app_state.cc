@@ -126,6 +126,7 @@ nlohmann::json PairView::ToJson() const {
                       {"density", density},
                       {"max_disparity_px", max_disparity_px},
                       {"disparity_ms", disparity_ms},
+                      {"locate_ms", locate_ms},
                       {"total_ms", total_ms},
                       {"cloud_points", cloud_points},
                       {"depth_width", depth_bgr.cols},
@@ -142,11 +143,36 @@ nlohmann::json PairView::ToJson() const {
                     {"sigma_mm", {std::sqrt(f.covariance(0, 0)), std::sqrt(f.covariance(1, 1)), std::sqrt(f.covariance(2, 2))}},
                     {"depth_mm", f.depth_mm},
                     {"disparity_px", f.disparity_px},
-                    {"disparity_sigma_px", f.disparity_sigma_px}});
+                    {"disparity_sigma_px", f.disparity_sigma_px},
+                    {"axis_source", f.axis_source}});
   }
   j["flowers"] = list;
   j["located"] = located;
   return j;
+}
+
+nlohmann::json GotoPlanView::ToJson() const {
+  auto axes = [](const std::map<char, double>& m) {
+    nlohmann::json j = nlohmann::json::object();
+    for (const auto& [axis, value] : m) j[std::string(1, axis)] = value;
+    return j;
+  };
+  nlohmann::json path_json = nlohmann::json::array();
+  for (const auto& p : path) path_json.push_back({p.x(), p.y(), p.z()});
+  return {{"flower_id", flower_id},
+          {"ok", ok},
+          {"reason", reason},
+          {"gantry_from", axes(gantry_from)},
+          {"gantry_to", axes(gantry_to)},
+          {"gantry_moves", gantry_moves},
+          {"arm_joints_deg", arm_joints_deg},
+          {"arm_line", arm_line},
+          {"path", path_json},
+          {"min_clearance_mm", min_clearance_mm},
+          {"arm_sweep_clearance_mm", arm_sweep_clearance_mm},
+          {"plan_ms", plan_ms},
+          {"phase", phase},
+          {"error", error}};
 }
 
 nlohmann::json AppState::ToJson() const {
@@ -169,6 +195,8 @@ nlohmann::json AppState::ToJson() const {
   j["camera"] = camera.ToJson();
   j["pair"] = pair.ToJson();
   j["calibration"] = calibration.ToJson();
+  j["calibration_rig"] = calibration_rig.ToJson();
+  j["goto"] = goto_plan.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},
                 {"last_ms", frame.last_ms},

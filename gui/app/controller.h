@@ -13,6 +13,7 @@
 #include "gui/app/action.h"
 #include "gui/app/action_queue.h"
 #include "gui/app/app_state.h"
+#include "gui/app/rig_board.h"
 #include "gui/app/services.h"
 #include "robot/approach_planner.h"
 
@@ -104,6 +105,15 @@ class Controller {
   Status RequireCalibration() const;
   void UpdateCalibration();
 
+  Status Handle(const actions::CalibRigRun&);
+  Status Handle(const actions::CalibRigCancel&);
+  Status Handle(const actions::CalibRigSave&);
+  void UpdateRigCalibration();
+  void FailRigCalibration(const std::string& why);
+  void StartRigSolve();
+  // Refuses gantry motion while the camera-to-rig step drives the gantry.
+  Status RequireGantryFree() const;
+
   Status Handle(const actions::GoToFlower&);
   Status Handle(const actions::CapturePair&);
   void UpdatePair();
@@ -127,6 +137,16 @@ class Controller {
   // The approach plan to a located flower at the carriage's current position (pollination
   // rigs with an arm), or why there is none.
   Expected<robot::ApproachPlan> PlanFlowerApproach(int flower_id) const;
+  // The same with the carriage at `position` and the arm at `current`.
+  Expected<robot::ApproachPlan> PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
+                                                     const robot::JointAngles& current) const;
+  // Go to a flower: the gantry position that brings it into the arm's reach (the current one
+  // when it already is), the approach there, the arm kept clear of the flowers while the
+  // gantry moves, and every target inside the soft limits; or why not.
+  Expected<GotoPlanView> PlanGoto(int flower_id) const;
+  Status Handle(const actions::PlanGoto&);
+  void UpdateGoto();
+  void FailGoto(const std::string& why);
 
   Status RequirePanel(const std::string& id) const;
 
@@ -141,6 +161,9 @@ class Controller {
   std::map<std::string, std::string> reported_link_;  // last link state told, per controller
   std::map<std::string, int> reported_alarm_;
   uint64_t posed_status_total_ = 0;                   // status reports behind the scene's pose
+  bool posed_once_ = false;
+  AxisPositions posed_gantry_;                        // the pose the 3D view shows
+  std::array<double, 6> posed_arm_joints_{};
   double ports_listed_at_s_ = -1e9;
 
   // The view-pair capture, stepped once a frame (never waiting on the UI thread).
@@ -158,9 +181,40 @@ class Controller {
     double last_pose_gap_mm = 0.0;  // between the move and the newest frame's pose
   };
   PairCapture pair_;
+
+  // The camera-to-rig step's capture sequence, stepped once a frame like the view pair.
+  struct RigCapture {
+    enum class Phase { kIdle, kMoving, kSettling, kSolving };
+    Phase phase = Phase::kIdle;
+    double phase_started_s = 0.0;
+    int64_t wait_after_us = 0;
+    std::string camera;
+    calibration::CameraModel model;
+    calibration::ChessboardSpec board;
+    bool board_on_carriage = false;
+    std::map<char, double> start;
+    std::vector<std::map<char, double>> poses;
+    size_t next = 0;  // the pose being reached
+    double feed = 0.0;
+    std::optional<robot::CommandFuture> move;
+    std::vector<cv::Mat> images;  // one per visited pose
+    int task_id = -1;
+  };
+  RigCapture rig_capture_;
+
+  // The go-to-flower sequence: the gantry move, then the arm's joint move.
+  struct GotoRun {
+    enum class Phase { kIdle, kGantry, kArm };
+    Phase phase = Phase::kIdle;
+    double phase_started_s = 0.0;
+    std::optional<robot::CommandFuture> move;
+  };
+  GotoRun goto_;
+  std::optional<RigBoardTarget> rig_board_;  // where the open "rigboard" source placed its board
   int64_t calib_submitted_sequence_ = -1;  // camera snapshot last handed to the calibration worker
   int calib_reported_capture_ = -1;
   int selected_for_path_ = -2;
+  std::vector<double> reach_pose_key_;  // carriage and arm pose the markers' reachability is for
   std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
 };
 

@@ -18,11 +18,6 @@ constexpr double kFrameTimeoutS = 10.0;
 constexpr double kMoveTimeoutS = 120.0;
 constexpr int64_t kSettleUs = 500000;  // a real camera frame this long after arriving shows the new pose
 
-bool HasPose(const robot::Frame& frame) {
-  return !frame.camera_from_world.rotation.isApprox(Eigen::Quaterniond::Identity()) ||
-         frame.camera_from_world.translation.norm() > 1e-9;
-}
-
 // The camera-source text of a profile camera (its `source` field).
 std::string ProfileSourceSpec(const robot::CameraProfile& camera) {
   if (camera.source == "sim") return "sim:" + camera.name;
@@ -38,6 +33,7 @@ Status Controller::Handle(const actions::CapturePair& a) {
   if (pair_.phase != PairCapture::Phase::kIdle) {
     return MakeError(ErrorCode::kFailedPrecondition, "a view pair is already being taken");
   }
+  ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
   if (!state_.rig.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile is loaded");
   if (!state_.camera.stats.open || !state_.camera.latest) {
     return MakeError(ErrorCode::kFailedPrecondition, "open the camera first");
@@ -102,7 +98,19 @@ void Controller::FailPair(const std::string& why) {
 }
 
 void Controller::UpdatePair() {
-  if (selected_for_path_ != state_.selection.flower_id) RefreshSceneFlowers();
+  // Reachability depends on where the carriage and the arm are: re-planned once they stop.
+  std::vector<double> pose_key(state_.rig.arm_joints_deg.begin(), state_.rig.arm_joints_deg.end());
+  bool still = true;
+  for (const ControllerView& c : state_.rig.controllers) {
+    still = still && c.state != "Run" && c.state != "Jog" && c.state != "Home";
+    if (c.name == "gantry") {
+      for (const auto& axis : c.axes) pose_key.push_back(axis.position);
+    }
+  }
+  if (selected_for_path_ != state_.selection.flower_id || (still && pose_key != reach_pose_key_)) {
+    reach_pose_key_ = pose_key;
+    RefreshSceneFlowers();
+  }
   if (pair_.phase == PairCapture::Phase::kComputing && !tasks_.AnyRunning("Depth from view pair")) {
     // The worker ended without a result (its error is already in the log).
     const std::string why = state_.finished_tasks.empty() ? "the computation failed" : state_.finished_tasks.back().error;
@@ -134,7 +142,7 @@ void Controller::UpdatePair() {
         if (!right_from_left.ok()) return FailPair(right_from_left.error().message);
         input.second_from_first = *right_from_left;
         input.gantry_from_first_camera = GantryFromCamera(*camera, pair_.first_position);
-        input.detections = latest->detections;
+        input.binocular = true;
         const std::string spec = IsSimulatedSpec(state_.camera.source) ? "sim:" + right->name : ProfileSourceSpec(*right);
         return StartPairCompute(std::move(input), spec);
       }
@@ -196,7 +204,7 @@ void Controller::UpdatePair() {
     input.second_camera = input.first_camera;
     const Rigid3 gantry_from_first = GantryFromCamera(*camera, pair_.first_position);
     const Rigid3 gantry_from_second = GantryFromCamera(*camera, second_position);
-    if (HasPose(pair_.first->frame) && HasPose(latest->frame)) {
+    if (FrameHasPose(pair_.first->frame) && FrameHasPose(latest->frame)) {
       // Both rendered at known poses (checked above): the motion between them is exact.
       input.second_from_first = latest->frame.camera_from_world * pair_.first->frame.camera_from_world.Inverse();
     } else {
@@ -204,7 +212,6 @@ void Controller::UpdatePair() {
     }
     input.gantry_from_first_camera = gantry_from_first;
     input.detections = pair_.first->detections;
-    input.nearest_depth_mm = 180.0;
     StartPairCompute(std::move(input), "");
   } else if (waited > kFrameTimeoutS) {
     char why[160];
@@ -216,7 +223,7 @@ void Controller::UpdatePair() {
 
 bool Controller::FrameAt(const robot::Frame& frame, const robot::CameraProfile& camera,
                          const std::map<char, double>& position) {
-  if (!HasPose(frame)) return true;  // a real camera: the settle time after arriving has to do
+  if (!FrameHasPose(frame)) return true;  // a real camera: the settle time after arriving has to do
   std::optional<Rigid3> gantry_from_world;
   {
     std::lock_guard lock(services_.sim_frame_mutex);
@@ -241,6 +248,7 @@ void Controller::StartPairCompute(PairInput input, const std::string& second_vie
   request.seed = static_cast<uint64_t>(state_.settings.sim_seed);
   request.fps = 0.0;
   request.position = services_.gantry_position;
+  input.species = request.species;
   tasks_.Start("Depth from view pair", [this, input, second_view_spec, request](const Progress& progress) mutable
                    -> Expected<StateUpdate> {
     if (!second_view_spec.empty()) {
@@ -271,6 +279,7 @@ void Controller::StartPairCompute(PairInput input, const std::string& second_vie
       view.density = shared->density;
       view.max_disparity_px = shared->max_disparity_px;
       view.disparity_ms = shared->disparity_ms;
+      view.locate_ms = shared->locate_ms;
       view.total_ms = shared->total_ms;
       view.cloud_points = shared->cloud ? shared->cloud->points.size() : 0;
       state.scene.cloud = shared->cloud;
@@ -299,6 +308,15 @@ robot::FlowerTarget TargetInCarriage(const LocatedFlower& f, const Rigid3& carri
 }  // namespace
 
 Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) const {
+  AxisPositions position;
+  if (const ControllerView* gantry = state_.rig.Find("gantry")) {
+    for (const auto& axis : gantry->axes) position[axis.letter] = axis.position;
+  }
+  return PlanFlowerApproachAt(flower_id, position, CurrentArmJoints());
+}
+
+Expected<robot::ApproachPlan> Controller::PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
+                                                               const robot::JointAngles& current) const {
   if (!state_.rig.profile || !state_.rig.profile->arm || !state_.rig.profile->pollination) {
     return MakeError(ErrorCode::kUnsupported, "this rig has no arm to plan an approach with");
   }
@@ -306,10 +324,6 @@ Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) cons
   const robot::ArmMount& mount = *profile.arm;
   auto arm = robot::ArmKinematics::Create(mount.arm);
   if (!arm.ok()) return arm.error();
-  AxisPositions position;
-  if (const ControllerView* gantry = state_.rig.Find("gantry")) {
-    for (const auto& axis : gantry->axes) position[axis.letter] = axis.position;
-  }
   const Rigid3 carriage_from_gantry = GantryFromCarriage(position).Inverse();
   const LocatedFlower* target = nullptr;
   std::vector<robot::FlowerTarget> others;
@@ -324,32 +338,8 @@ Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) cons
   if (target == nullptr) return MakeError(ErrorCode::kNotFound, "no located flower #" + std::to_string(flower_id));
   const robot::FlowerTarget in_base =
       robot::FlowerInBase(TargetInCarriage(*target, carriage_from_gantry), mount.carriage_from_base);
-  return robot::PlanApproach(*arm, in_base, others, CurrentArmJoints(),
+  return robot::PlanApproach(*arm, in_base, others, current,
                              robot::ApproachOptions::FromProfile(*profile.pollination));
-}
-
-Status Controller::Handle(const actions::GoToFlower& a) {
-  const int id = a.id >= 0 ? a.id : state_.selection.flower_id;
-  if (id < 0) return MakeError(ErrorCode::kInvalidArgument, "select a flower first");
-  if (!a.confirmed) return MakeError(ErrorCode::kFailedPrecondition, "the move to flower #" + std::to_string(id) + " was not confirmed");
-  if (state_.rig.stopped) return MakeError(ErrorCode::kFailedPrecondition, "STOP is active: resume or reset first");
-  if (!state_.rig.profile || !state_.rig.profile->arm) return MakeError(ErrorCode::kUnsupported, "this rig has no arm");
-  const robot::ArmMount& mount = *state_.rig.profile->arm;
-  auto client = ConnectedClient(mount.controller);
-  if (!client.ok()) return client.error();
-  const ControllerView* arm_view = state_.rig.Find(mount.controller);
-  if (arm_view == nullptr || arm_view->state != "Idle") {
-    return MakeError(ErrorCode::kFailedPrecondition, "the arm must be Idle (home or unlock it first)");
-  }
-  auto plan = PlanFlowerApproach(id);
-  if (!plan.ok()) return plan.error();
-  auto controller = ControllerProfile(mount.controller);
-  if (!controller.ok()) return controller.error();
-  auto line = robot::JointMoveLine(plan->approach.front(), mount, **controller, state_.settings.jog_feed_deg_min);
-  if (!line.ok()) return line.error();
-  services_.machine.Track(mount.controller, "approach flower #" + std::to_string(id), (*client)->Send(*line));
-  state_.Notify(Severity::kInfo, "arm: to the approach start of flower #" + std::to_string(id) + " (" + *line + ")", false);
-  return Status::Ok();
 }
 
 void Controller::RefreshSceneFlowers() {
@@ -377,7 +367,9 @@ void Controller::RefreshSceneFlowers() {
     }
     marker.selected = f.id == state_.selection.flower_id;
     scene.flowers.push_back(marker);
-    if (marker.selected && state_.rig.profile) {
+    if (marker.selected && state_.goto_plan.ok && state_.goto_plan.flower_id == f.id) {
+      scene.approach_path = state_.goto_plan.path;  // the planned gantry + arm motion
+    } else if (marker.selected && state_.rig.profile) {
       // The planned straight approach along the growth axis: from the approach start to the
       // standoff (pollination), or from above down to the stamen (picking).
       const auto& profile = *state_.rig.profile;
