@@ -16,15 +16,18 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 // Centre of a circle through the outline of a dark blob: rays from `seed` (ROI coordinates),
-// each giving the point of steepest dark-to-bright rise within [0.4, 2.2] x radius, then an
-// algebraic circle fit with one pass of outlier rejection. Returns false when the outline is
-// not a credible circle.
+// each giving the point of steepest dark-to-bright rise within [0.4 radius, 2 max_radius + 1],
+// then a RANSAC circle of radius [0.5 radius, max_radius] and an algebraic fit of its inliers.
+// max_radius > radius lets a blob that is only the shaded crescent of a larger, half-lit
+// stigma find the whole stigma's outline. Returns false when the outline is not a credible
+// circle.
 bool FitStigmaCircle(const cv::Mat& grey_f, const cv::Mat& allowed, const cv::Point2d& seed, double radius,
-                     cv::Point2d* centre) {
+                     double max_radius, cv::Point2d* centre) {
   constexpr int kRays = 48;
   std::vector<cv::Point2d> edge;
+  max_radius = std::max(max_radius, 2.0 * radius);
   const double r0 = 0.4 * radius;
-  const double r1 = 2.2 * radius + 1.0;
+  const double r1 = std::max(2.2 * radius, 2.0 * max_radius) + 1.0;
   const double step = 0.25;
   auto sample = [&](double x, double y, float* v) {
     if (x < 0 || y < 0 || x > grey_f.cols - 1.001 || y > grey_f.rows - 1.001) return false;
@@ -114,7 +117,7 @@ bool FitStigmaCircle(const cv::Mat& grey_f, const cv::Mat& allowed, const cv::Po
       cv::Point2d cc;
       double rr = 0.0;
       if (!circle3(pts[i], pts[j], pts[k], &cc, &rr)) continue;
-      if (rr < 0.5 * radius || rr > 2.0 * radius) continue;
+      if (rr < 0.5 * radius || rr > max_radius) continue;
       size_t count = 0;
       for (const auto& p : pts) count += std::abs(cv::norm(p - cc) - rr) < tolerance ? 1 : 0;
       if (count > best_count) {
@@ -130,7 +133,7 @@ bool FitStigmaCircle(const cv::Mat& grey_f, const cv::Mat& allowed, const cv::Po
     if (std::abs(cv::norm(p - c) - rad) < tolerance) inliers.push_back(p);
   }
   if (inliers.size() < static_cast<size_t>(kRays) / 3 || !fit(inliers, &c, &rad)) return false;
-  if (rad < 0.6 * radius || rad > 1.8 * radius || cv::norm(c - seed) > radius) return false;
+  if (rad < 0.6 * radius || rad > max_radius || cv::norm(c - seed) > std::max(radius, rad)) return false;
   *centre = c;
   return true;
 }
@@ -151,7 +154,9 @@ Status PistilOptions::Validate() const {
                   boundary_px >= 0 && boundary_px <= 50 && open_radius_px >= 0 &&
                   open_radius_px <= 20 && min_area_px >= 1 && std::isfinite(max_area_fraction) &&
                   max_area_fraction > 0.0 && max_area_fraction <= 1.0 &&
-                  std::isfinite(max_offset_fraction) && max_offset_fraction > 0.0;
+                  std::isfinite(max_offset_fraction) && max_offset_fraction > 0.0 &&
+                  std::isfinite(max_stigma_radius_fraction) && max_stigma_radius_fraction > 0.0 &&
+                  max_stigma_radius_fraction <= 2.0;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "pistil options out of range (blur sigma 0..20 px, window fraction 0..5, "
@@ -242,12 +247,31 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
       result.contrast = around_mean > 0.0 ? std::clamp(1.0 - blob_mean / around_mean, 0.0, 1.0) : 0.0;
       const double offset = cv::norm(centre - region_centre) / radius;
       result.score = result.circularity * result.contrast * std::exp(-offset * offset / 0.18);
+      // A blob that is not round is the stigma merged with a shadow or a dark fold: the
+      // stigma is its thickest part, the centre of the largest inscribed disc.
+      cv::Point2d seed = centre;
+      double seed_radius = std::sqrt(std::max(contour_area, 1.0) / kPi);
+      if (result.circularity < options.inscribed_below_circularity) {
+        cv::Mat dist;
+        cv::distanceTransform(blob, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+        double top = 0.0;
+        cv::minMaxLoc(dist, nullptr, &top);
+        if (top >= 1.5) {
+          const cv::Moments ridge = cv::moments(dist >= top - 0.5, true);
+          if (ridge.m00 > 0.0) {
+            seed = {ridge.m10 / ridge.m00, ridge.m01 / ridge.m00};
+            seed_radius = top;
+            result.point = seed + cv::Point2d(roi.x, roi.y);
+          }
+        }
+      }
       if (options.refine_circle) {
         cv::Point2d refined;
         cv::Mat allowed;
         cv::dilate(region_mask, allowed, cv::Mat(), cv::Point(-1, -1), 2);
-        const double blob_radius = std::sqrt(std::max(contour_area, 1.0) / kPi);
-        if (FitStigmaCircle(grey_f, allowed, centre, blob_radius, &refined)) {
+        // A stigma is at most about half the flower's radius across.
+        if (FitStigmaCircle(grey_f, allowed, seed, seed_radius, options.max_stigma_radius_fraction * radius,
+                            &refined)) {
           result.point = refined + cv::Point2d(roi.x, roi.y);
           result.refined = true;
         }

@@ -37,6 +37,12 @@ struct PistilOptions {
   // bright step along rays from the blob), so a stigma lit on one side is not located by its
   // shaded half only.
   bool refine_circle = true;
+  // Largest stigma circle the refinement may fit, share of the flower's equivalent radius (the
+  // dark blob can be only the shaded half of a stigma lit from one side).
+  double max_stigma_radius_fraction = 0.45;
+  // Blobs less circular than this are a stigma merged with a shadow or a dark fold: A starts
+  // from the centre of the blob's largest inscribed disc instead of its centroid (0 = never).
+  double inscribed_below_circularity = 0.8;
 
   Status Validate() const;
 };

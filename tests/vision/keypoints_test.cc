@@ -109,6 +109,30 @@ TEST(FindPistil, ReportsNotFoundOnAUniformFlower) {
   EXPECT_FALSE(pistil->found);
 }
 
+TEST(FindPistil, AStigmaMergedWithAShadowIsLocatedAtItsThickestPart) {
+  // A dark stigma disc (r = 6 px at (45, 50)) with a thinner dark shadow streak attached on
+  // its right: the blob's centroid lies in the streak, the stigma's centre does not.
+  cv::Mat img(100, 100, CV_8UC3, testing::kLeafGreen());
+  FillEllipse(img, {50, 50}, 34, 34, 0, testing::kPetalYellow());
+  cv::rectangle(img, cv::Point(45, 47), cv::Point(72, 53), testing::kPistilDark(), cv::FILLED);
+  FillEllipse(img, {45, 50}, 6, 6, 0, testing::kPistilDark());
+  cv::Mat mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  FillEllipse(mask, {50, 50}, 34, 34, 0, cv::Scalar(255));
+  const cv::Rect roi(15, 15, 71, 71);
+  const auto pistil = FindPistil(img, mask(roi).clone(), roi, PistilOptions{});
+  ASSERT_TRUE(pistil.ok());
+  ASSERT_TRUE(pistil->found);
+  EXPECT_NEAR(pistil->point.x, 45.0, 1.0);
+  EXPECT_NEAR(pistil->point.y, 50.0, 1.0);
+  // Without the inscribed-disc start A would be pulled into the streak.
+  PistilOptions centroid_only;
+  centroid_only.inscribed_below_circularity = 0.0;
+  centroid_only.refine_circle = false;
+  const auto plain = FindPistil(img, mask(roi).clone(), roi, centroid_only);
+  ASSERT_TRUE(plain.ok() && plain->found);
+  EXPECT_GT(plain->point.x, 49.0);
+}
+
 TEST(FindPistil, RejectsBadInput) {
   cv::Mat img(50, 50, CV_8UC3, cv::Scalar(1, 2, 3));
   cv::Mat mask(10, 10, CV_8UC1, cv::Scalar(255));

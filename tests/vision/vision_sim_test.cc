@@ -21,8 +21,8 @@ TEST(VisionOnRenderedScenes, CantaloupeFloors) {
   EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.85);
   EXPECT_LE(Median(s.pistil_errors), 1.0);
   // Regression floors for the orientation (below the 95 % target; see docs/vision-2d.md).
-  // Measured on these 12 scenes: growth axis 37.8 % within 5 deg, median 9.0 deg; paper C's
-  // arrow 18.9 %, median 21.4 deg; monocular 3D axis median 9.2 deg.
+  // Measured on these 12 scenes: growth axis 40.5 % within 5 deg, median 7.2 deg; paper C's
+  // arrow 21.6 %, median 20.6 deg; monocular 3D axis median 6.9 deg.
   EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.32);
   EXPECT_LE(Median(s.orientation_errors), 11.0);
   EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), ShareWithin(s.paper_orientation_errors, 5.0) + 0.1);
