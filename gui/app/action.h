@@ -121,6 +121,13 @@ struct SelectFlower {
   template <class F> void Fields(F&& f) { f("id", id, Need::kRequired, "flower id, -1 for none"); }
 };
 
+struct SelectLocatedFlower {
+  static constexpr const char* kName = "select_located_flower";
+  static constexpr const char* kHelp = "select the k-th located flower of the last view pair (0 = the first), as picking it in the list does";
+  int index = 0;
+  template <class F> void Fields(F&& f) { f("index", index, Need::kOptional, "0-based place among the located flowers"); }
+};
+
 struct SelectFlowerAt {
   static constexpr const char* kName = "select_flower_at";
   static constexpr const char* kHelp = "select the flower under an image pixel, as a click does";
@@ -457,6 +464,7 @@ using Action = std::variant<actions::Quit,
                             actions::OrbitView,
                             actions::SelectFlower,
                             actions::SelectFlowerAt,
+                            actions::SelectLocatedFlower,
                             actions::CancelTask,
                             actions::DismissToasts,
                             actions::RunFrameBenchmark,

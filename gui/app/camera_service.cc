@@ -96,6 +96,9 @@ void CameraService::SetPaused(bool paused) {
     std::lock_guard lock(mutex_);
     paused_ = paused;
     stats_.paused = paused;
+    // Frozen means the frame on screen stays: a frame captured before the freeze and not yet
+    // shown is dropped (the detector also drops one it was working on, see DetectLoop).
+    if (paused && pending_frame_ && !pending_is_step_) pending_frame_.reset();
   }
   capture_wake_.notify_all();
 }
@@ -125,11 +128,15 @@ void CameraService::CaptureLoop() {
   int consecutive_timeouts = 0;
   while (true) {
     robot::CameraSource* source = nullptr;
+    bool step = false;  // this capture is a Step() of the frozen camera
     {
       std::unique_lock lock(mutex_);
       capture_wake_.wait(lock, [this] { return !running_ || !paused_ || steps_requested_ > 0; });
       if (!running_) return;
-      if (paused_) --steps_requested_;
+      if (paused_) {
+        --steps_requested_;
+        step = true;
+      }
       source = source_.get();
     }
     Expected<robot::Frame> frame = source->Next(kWait);
@@ -140,7 +147,7 @@ void CameraService::CaptureLoop() {
       if (code == ErrorCode::kTimeout) {
         ++stats_.timeouts;
         stats_.stalled = ++consecutive_timeouts >= kStalledAfter;
-        if (paused_) ++steps_requested_;  // a step that got no frame is retried
+        if (step) ++steps_requested_;  // a step that got no frame is retried
         continue;
       }
       if (code == ErrorCode::kParseError) {
@@ -157,8 +164,10 @@ void CameraService::CaptureLoop() {
     }
     consecutive_timeouts = 0;
     stats_.stalled = false;
+    if (paused_ && !step) continue;  // the camera was frozen while this frame was on its way
     if (pending_frame_) ++stats_.frames_dropped;
     pending_frame_ = std::move(frame).value();
+    pending_is_step_ = step;
     ++stats_.frames_captured;
     stats_.capture_fps = PushAndRate(capture_times_s_, NowSeconds());
     detect_wake_.notify_all();
@@ -171,6 +180,7 @@ void CameraService::DetectLoop() {
   std::string detection_error;
   CameraOptions used;
   bool have_result = false;
+  bool frame_is_step = false;
   uint64_t seen_revision = ~0ull;
   double detect_ms = 0.0;  // of the last detection actually run
   while (true) {
@@ -184,6 +194,7 @@ void CameraService::DetectLoop() {
       if (!running_ && !pending_frame_) return;
       if (pending_frame_) {
         frame = std::move(*pending_frame_);
+        frame_is_step = pending_is_step_;
         pending_frame_.reset();
         new_frame = true;
       }
@@ -227,6 +238,22 @@ void CameraService::DetectLoop() {
     used = options;
     have_result = true;
     std::lock_guard lock(mutex_);
+    if (new_frame && paused_ && !frame_is_step) {
+      // Frozen while this frame was being detected: keep the frame that was on screen at the
+      // freeze, and look at the options again for it.
+      if (latest_) {
+        frame = latest_->frame;
+        detections = latest_->detections;
+        detection_error = latest_->detection_error;
+        detect_ms = latest_->detect_ms;
+        used = latest_->drawn_with;
+      } else {
+        frame.reset();
+        have_result = false;
+      }
+      seen_revision = ~0ull;
+      continue;
+    }
     snapshot->sequence = next_sequence_++;
     latest_ = std::move(snapshot);
     ++stats_.frames_processed;

@@ -94,6 +94,7 @@ class CameraService {
 
   // Capture -> detection hand-over: only the newest frame waits.
   std::optional<robot::Frame> pending_frame_;
+  bool pending_is_step_ = false;  // pending_frame_ was asked for by Step() while frozen
   CameraOptions options_;
   uint64_t options_revision_ = 0;
 

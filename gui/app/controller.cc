@@ -215,6 +215,20 @@ Status Controller::Handle(const actions::SelectFlower& a) {
   return Status::Ok();
 }
 
+Status Controller::Handle(const actions::SelectLocatedFlower& a) {
+  if (a.index < 0) return MakeError(ErrorCode::kInvalidArgument, "the index of a located flower must be 0 or more");
+  int seen = 0;
+  for (const auto& f : state_.pair.flowers) {
+    if (!f.located) continue;
+    if (seen++ == a.index) {
+      state_.selection.flower_id = f.id;
+      return Status::Ok();
+    }
+  }
+  return MakeError(ErrorCode::kNotFound, "the last view pair has " + std::to_string(seen) + " located flowers, no #" +
+                                             std::to_string(a.index) + " among them");
+}
+
 Status Controller::Handle(const actions::SelectFlowerAt& a) {
   const auto& latest = state_.camera.latest;
   if (!latest || !latest->detections) {

@@ -64,6 +64,7 @@ class Controller {
   Status Handle(const actions::OrbitView&);
   Status Handle(const actions::SelectFlower&);
   Status Handle(const actions::SelectFlowerAt&);
+  Status Handle(const actions::SelectLocatedFlower&);
   Status Handle(const actions::CancelTask&);
   Status Handle(const actions::DismissToasts&);
   Status Handle(const actions::RunFrameBenchmark&);

@@ -62,7 +62,7 @@ TEST(GuiGoto, GantryThenArmToTheFlowersApproachAfterConfirmation) {
   // From there the flower is reachable without another gantry move.
   bool reachable = false;
   for (const auto& f : arrived["scene"]["flowers"]) {
-    if (f["id"] == 1) reachable = f["reachable"].get<bool>();
+    if (f["id"] == arrived["selection"]["flower_id"]) reachable = f["reachable"].get<bool>();
   }
   EXPECT_TRUE(reachable);
 }

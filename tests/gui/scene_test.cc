@@ -100,21 +100,25 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   EXPECT_GT(changed_total, 0);
   // The selected flower has its approach path drawn.
   const auto selected = ReadJson(run.out_dir / "selected.json");
-  EXPECT_EQ(selected["selection"]["flower_id"], 1);
+  // The first located flower (ids follow the detector, so the script picks by place, not by id).
+  const int selected_id = selected["selection"]["flower_id"].get<int>();
+  EXPECT_GE(selected_id, 1);
   EXPECT_GE(selected["scene"]["approach_path_points"].get<int>(), 2);
   EXPECT_GE(selected["ui"]["scene"]["layers"]["path"].get<int>(), 1);
   bool flagged = false;
-  for (const auto& f : selected["scene"]["flowers"]) flagged = flagged || (f["id"] == 1 && f["selected"] == true);
+  for (const auto& f : selected["scene"]["flowers"]) flagged = flagged || (f["id"] == selected_id && f["selected"] == true);
   EXPECT_TRUE(flagged);
 
-  // The move to flower 3's approach start: refused unconfirmed; confirmed, the arm ends where
+  // The move to the second located flower's approach start: refused unconfirmed; confirmed, the arm ends where
   // the planner's joint move said when the flower is reachable, else the planner's reason is shown.
   const auto after = ReadJson(run.out_dir / "after_goto.json");
   int reachable = 0;
-  nlohmann::json flower3;
+  nlohmann::json moved;  // the second located flower, selected for the move
+  const int move_id = after["selection"]["flower_id"].get<int>();
+  EXPECT_NE(move_id, selected_id);
   for (const auto& f : after["scene"]["flowers"]) {
     reachable += f["reachable"].get<bool>() ? 1 : 0;
-    if (f["id"] == 3) flower3 = f;
+    if (f["id"] == move_id) moved = f;
   }
   EXPECT_GE(reachable, 1) << "no flower of this scene is reachable";
   std::vector<nlohmann::json> goto_verdicts;
@@ -124,7 +128,7 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   ASSERT_EQ(goto_verdicts.size(), 2u);
   EXPECT_FALSE(goto_verdicts[0]["ok"].get<bool>());
   EXPECT_NE(goto_verdicts[0]["error"].get<std::string>().find("not confirmed"), std::string::npos);
-  ASSERT_FALSE(flower3.is_null());
+  ASSERT_FALSE(moved.is_null());
   // Planned with a gantry move when needed (tests/gui/goto_test.cc covers that case).
   if (after["goto"]["ok"].get<bool>()) {
     EXPECT_TRUE(goto_verdicts[1]["ok"].get<bool>()) << goto_verdicts[1].dump();
@@ -141,7 +145,7 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   } else {
     EXPECT_FALSE(goto_verdicts[1]["ok"].get<bool>());
     EXPECT_EQ(goto_verdicts[1]["error"], after["goto"]["reason"]);
-    EXPECT_FALSE(flower3["reachable"].get<bool>());
+    EXPECT_FALSE(moved["reachable"].get<bool>());
   }
 
   const auto summary = ReadJson(run.out_dir / "summary.json");
