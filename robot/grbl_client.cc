@@ -249,6 +249,7 @@ MachineSnapshot GrblClient::Snapshot() const {
   s.max_bytes_in_flight = stream_.max_in_flight_bytes();
   s.rx_buffer_bytes = static_cast<int>(stream_.rx_buffer_bytes());
   s.jogging = jog_active_;
+  s.position_settling = resync_pending_;
   s.last_jog_cancel_sent_us = last_jog_cancel_sent_us_.load();
   return s;
 }

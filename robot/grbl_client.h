@@ -98,6 +98,7 @@ struct MachineSnapshot {
   bool reset_required = false;     // a hard/soft limit alarm waits for SoftReset()
   bool homed = false;
   bool position_trusted = false;   // homed, or vouched for by the operator
+  bool position_settling = false;  // after a stop, reset or homing: motion waits for the next status report
   bool check_mode = false;
   bool jogging = false;            // a continuous jog is active
   int rx_buffer_bytes = 128;

@@ -363,6 +363,7 @@ void Controller::UpdateMachine() {
     view.jogging = snap.jogging;
     view.status_count = snap.status_reports;
     view.position_trusted = snap.position_trusted;
+    view.settling = snap.position_settling;
     view.reset_required = snap.reset_required;
     view.messages = snap.messages;
     for (size_t i = 0; i < view.axes.size() && i < snap.mpos.size(); ++i) {

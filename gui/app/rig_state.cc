@@ -75,6 +75,7 @@ nlohmann::json RigState::ToJson() const {
                  {"version", c.version},
                  {"homed", c.homed},
                  {"position_trusted", c.position_trusted},
+                 {"settling", c.settling},
                  {"reset_required", c.reset_required},
                  {"messages", c.messages},
                  {"alarm_code", c.alarm_code},

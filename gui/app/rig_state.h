@@ -36,6 +36,7 @@ struct ControllerView {
   std::string version;                 // from the banner
   bool homed = false;
   bool position_trusted = false;       // homed, or vouched for by the operator
+  bool settling = false;               // motion refused until the next status report (after a stop, reset, homing)
   bool reset_required = false;         // a limit alarm waits for a soft reset
   int alarm_code = 0;                  // 0: none
   std::string alarm_text;              // what the alarm means
