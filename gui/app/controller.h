@@ -139,6 +139,8 @@ class Controller {
   // rigs with an arm), or why there is none.
   Expected<robot::ApproachPlan> PlanFlowerApproach(int flower_id) const;
   // The same with the carriage at `position` and the arm at `current`.
+  // The arm's kinematics for approach planning; an error on a rig without an arm or pollination settings.
+  Expected<robot::ArmKinematics> PlanningArm() const;
   Expected<robot::ApproachPlan> PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
                                                      const robot::JointAngles& current) const;
   // Go to a flower: the gantry position that brings it into the arm's reach (the current one

@@ -38,13 +38,10 @@ bool SamePosition(const std::map<char, double>& a, const std::map<char, double>&
 
 Expected<GotoPlanView> Controller::PlanGoto(int flower_id) const {
   Stopwatch clock;
-  if (!state_.rig.profile || !state_.rig.profile->arm || !state_.rig.profile->pollination) {
-    return MakeError(ErrorCode::kUnsupported, "this rig has no arm to plan an approach with");
-  }
+  auto arm = PlanningArm();
+  if (!arm.ok()) return arm.error();
   const robot::RigProfile& profile = *state_.rig.profile;
   const robot::ArmMount& mount = *profile.arm;
-  auto arm = robot::ArmKinematics::Create(mount.arm);
-  if (!arm.ok()) return arm.error();
   const LocatedFlower* target = nullptr;
   for (const auto& f : state_.pair.flowers) {
     if (f.located && f.id == flower_id) target = &f;

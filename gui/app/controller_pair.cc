@@ -315,15 +315,19 @@ Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) cons
   return PlanFlowerApproachAt(flower_id, position, CurrentArmJoints());
 }
 
-Expected<robot::ApproachPlan> Controller::PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
-                                                               const robot::JointAngles& current) const {
+Expected<robot::ArmKinematics> Controller::PlanningArm() const {
   if (!state_.rig.profile || !state_.rig.profile->arm || !state_.rig.profile->pollination) {
     return MakeError(ErrorCode::kUnsupported, "this rig has no arm to plan an approach with");
   }
+  return robot::ArmKinematics::Create(state_.rig.profile->arm->arm);
+}
+
+Expected<robot::ApproachPlan> Controller::PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
+                                                               const robot::JointAngles& current) const {
+  auto arm = PlanningArm();
+  if (!arm.ok()) return arm.error();
   const robot::RigProfile& profile = *state_.rig.profile;
   const robot::ArmMount& mount = *profile.arm;
-  auto arm = robot::ArmKinematics::Create(mount.arm);
-  if (!arm.ok()) return arm.error();
   const Rigid3 carriage_from_gantry = GantryFromCarriage(position).Inverse();
   const LocatedFlower* target = nullptr;
   std::vector<robot::FlowerTarget> others;

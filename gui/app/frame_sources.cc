@@ -41,14 +41,20 @@ Error UnknownCamera(const robot::RigProfile& profile, const std::string& name) {
 
 constexpr int kBoardPoses = 48;
 
-// The rig camera in front of a printed board, the board moved to a new pose every hold_s
-// seconds as an operator does; poses vary distance, tilt, roll and place in the image.
-Expected<std::unique_ptr<robot::CameraSource>> OpenBoardSource(const SimCameraRequest& sim,
-                                                               const robot::CameraProfile& camera) {
+// The printed board the request asks for.
+robot::sim::ChessboardSceneOptions BoardScene(const SimCameraRequest& sim) {
   robot::sim::ChessboardSceneOptions scene;
   scene.inner_cols = sim.board_cols;
   scene.inner_rows = sim.board_rows;
   scene.square_mm = sim.board_square_mm;
+  return scene;
+}
+
+// The rig camera in front of a printed board, the board moved to a new pose every hold_s
+// seconds as an operator does; poses vary distance, tilt, roll and place in the image.
+Expected<std::unique_ptr<robot::CameraSource>> OpenBoardSource(const SimCameraRequest& sim,
+                                                               const robot::CameraProfile& camera) {
+  const robot::sim::ChessboardSceneOptions scene = BoardScene(sim);
   auto world = robot::sim::MakeChessboardWorld(scene, sim.seed);
   if (!world.ok()) return world.error();
   if (!world->chessboard) return MakeError(ErrorCode::kInternal, "the chessboard scene has no board");
@@ -80,10 +86,7 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenBoardSource(const SimCameraRe
 Expected<std::unique_ptr<robot::CameraSource>> OpenRigBoardSource(const SimCameraRequest& sim,
                                                                   const robot::CameraProfile& camera,
                                                                   RigBoardTarget* placed) {
-  robot::sim::ChessboardSceneOptions scene;
-  scene.inner_cols = sim.board_cols;
-  scene.inner_rows = sim.board_rows;
-  scene.square_mm = sim.board_square_mm;
+  const robot::sim::ChessboardSceneOptions scene = BoardScene(sim);
   auto world = robot::sim::MakeChessboardWorld(scene, sim.seed);
   if (!world.ok()) return world.error();
   calibration::ChessboardSpec board;
