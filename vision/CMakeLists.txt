@@ -30,6 +30,7 @@ set(VISION_STEREO_SOURCES
   disparity_metrics.cc
   disparity_visual.cc
   flower_locator.cc
+  guided_matching.cc
   region_depth.cc
   stereo_matching.cc
   stereo_rectification.cc
