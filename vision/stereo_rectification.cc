@@ -288,6 +288,24 @@ Eigen::Vector2d RectifiedStereo::RightToRectified(const Eigen::Vector2d& right_p
   return ToRectified(right_, rect_from_right_, right_px);
 }
 
+Eigen::Vector2d RectifiedStereo::FromRectified(const calibration::CameraModel& camera,
+                                               const Eigen::Matrix3d& rect_from_camera, Eigen::Vector2d p) const {
+  if (identity_) return p;
+  if (mirrored_) p.x() = size_.width - 1 - p.x();
+  const Eigen::Vector3d ray = rect_from_camera.transpose() *
+                              Eigen::Vector3d((p.x() - rig_.cx) / rig_.focal_px, (p.y() - rig_.cy) / rig_.focal_px, 1.0);
+  if (!(ray.z() > 0.0)) return {std::nan(""), std::nan("")};
+  return camera.Project(ray);
+}
+
+Eigen::Vector2d RectifiedStereo::RectifiedToLeftPixel(const Eigen::Vector2d& rectified_px) const {
+  return FromRectified(left_, rect_from_left_, rectified_px);
+}
+
+Eigen::Vector2d RectifiedStereo::RectifiedToRightPixel(const Eigen::Vector2d& rectified_px) const {
+  return FromRectified(right_, rect_from_right_, rectified_px);
+}
+
 Expected<Eigen::Vector3d> RectifiedStereo::RectifiedToLeft(const Eigen::Vector2d& rectified_px,
                                                            double disparity_px) const {
   Eigen::Vector2d p = rectified_px;

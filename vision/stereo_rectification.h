@@ -65,12 +65,17 @@ class RectifiedStereo {
   Eigen::Vector2d LeftToRectified(const Eigen::Vector2d& left_px) const;
   // Right-image pixel (distorted, original) -> rectified pixel of the right view.
   Eigen::Vector2d RightToRectified(const Eigen::Vector2d& right_px) const;
+  // Rectified pixel of the left / right view -> pixel of the original (distorted) image: the
+  // inverses of LeftToRectified / RightToRectified (NaN behind the camera).
+  Eigen::Vector2d RectifiedToLeftPixel(const Eigen::Vector2d& rectified_px) const;
+  Eigen::Vector2d RectifiedToRightPixel(const Eigen::Vector2d& rectified_px) const;
   // Rectified left pixel + disparity -> point in the original left camera frame (mm).
   Expected<Eigen::Vector3d> RectifiedToLeft(const Eigen::Vector2d& rectified_px, double disparity_px) const;
   // Point in the original left camera frame -> rectified left pixel and disparity.
   Expected<RectifiedObservation> LeftPointToRectified(const Eigen::Vector3d& point_in_left_mm) const;
   // Rotation of the rectified frame relative to the original left camera frame.
   const Eigen::Matrix3d& rect_from_left() const { return rect_from_left_; }
+  const Eigen::Matrix3d& rect_from_right() const { return rect_from_right_; }
 
   // The rectified geometry in the (unmirrored) rectified frame, for triangulation and depth.
   const RectifiedRig& rig() const { return rig_; }
@@ -85,6 +90,8 @@ class RectifiedStereo {
  private:
   Eigen::Vector2d ToRectified(const calibration::CameraModel& camera, const Eigen::Matrix3d& rect_from_camera,
                               const Eigen::Vector2d& px) const;
+  Eigen::Vector2d FromRectified(const calibration::CameraModel& camera, const Eigen::Matrix3d& rect_from_camera,
+                                Eigen::Vector2d rectified_px) const;
 
   calibration::CameraModel left_;
   calibration::CameraModel right_;

@@ -61,6 +61,9 @@ void ExpectRowsAlignAndPointsRoundTrip(const RectifiedStereo& s, const CameraMod
     const Eigen::Vector2d lr = s.LeftToRectified(l);
     const Eigen::Vector2d rr = s.RightToRectified(r);
     EXPECT_NEAR(lr.y(), rr.y(), 1e-4);
+    // And back to the original pixels.
+    EXPECT_LT((s.RectifiedToLeftPixel(lr) - l).norm(), 1e-3);
+    EXPECT_LT((s.RectifiedToRightPixel(rr) - r).norm(), 1e-3);
     const double d = lr.x() - rr.x();
     ASSERT_GT(d, 0.0);
     const auto back = s.RectifiedToLeft(lr, d);
