@@ -19,6 +19,7 @@
 #include "calibration/base/expected.h"
 #include "vision/detector.h"
 #include "vision/disparity.h"
+#include "vision/guided_matching.h"
 #include "vision/region_depth.h"
 #include "vision/stereo_matching.h"
 #include "vision/stereo_rectification.h"
@@ -42,6 +43,24 @@ enum class AxisSource {
 };
 // "none", "petal_plane", "ellipse", "monocular", "fused"
 const char* AxisSourceName(AxisSource source);
+
+// Binocular: how a flower's partner in the other view was found.
+enum class MatchMethod {
+  kNone,      // not matched (or two-view)
+  kCentroid,  // stamen centroids under the epipolar, uniqueness and disparity-gradient rules
+  kDense,     // dense disparity of the stamen region landed on a right-view stamen
+  kGuided,    // one view's detector missed it: its patch found along the epipolar line
+};
+// "none", "centroid", "dense", "guided"
+const char* MatchMethodName(MatchMethod method);
+
+// Binocular: which views' detectors found the flower.
+enum class DetectedIn {
+  kLeft,   // the reference view only (two-view: always)
+  kRight,  // the right view only (located by guided matching into the left view)
+  kBoth,
+};
+const char* DetectedInName(DetectedIn views);  // "left", "right", "both"
 
 // Which growth axes the locator combines.
 enum class AxisMode {
@@ -88,6 +107,12 @@ struct LocatorOptions {
   // is matched to it.
   bool refine_with_disparity = true;
   double refine_window_px = 8.0;      // search +- this around a centroid match's disparity
+  // Binocular, beyond paper H: a flower that only one view's detector found (the other missed
+  // it) is searched for along its epipolar line in the other view (vision/guided_matching.h),
+  // within the disparity range; the match must not land on another matched flower, must be
+  // unique among the guided matches and keep the disparity-gradient limit with every match.
+  bool guided_matching = true;
+  GuidedMatchOptions guided;
   double pixel_sigma_px = 0.7;        // 2D error of A / the stamen centroids, per axis
   double baseline_sigma_mm = 0.05;    // error of the baseline (gantry repeatability, calibration)
 
@@ -113,8 +138,13 @@ struct LocatedFlower {
   double disparity_px = std::nan("");       // rectified disparity used
   double disparity_sigma_px = std::nan("");
   int disparity_pixels = 0;                 // two-view: valid disparities in the pistil region
-  int right_id = -1;                        // binocular: matched detection in the right view
+  int right_id = -1;                        // binocular: matched detection in the right view (-1: none,
+                                            // e.g. a guided match where the right detector saw nothing)
   bool dense_match = false;                 // binocular: the match or its depth came from dense disparity
+  MatchMethod match_method = MatchMethod::kNone;  // binocular: how the partner was found
+  DetectedIn detected_in = DetectedIn::kLeft;     // binocular: which views' detectors found it
+  Eigen::Vector2d right_px = Eigen::Vector2d::Constant(std::nan(""));  // binocular: the partner's feature, right image px
+  double match_score = std::nan("");        // binocular, guided: NCC of the match along the line
   double epipolar_error_px = std::nan("");  // binocular: y_l - y_r of the match
 };
 
@@ -128,8 +158,11 @@ struct LocateTimings {
 };
 
 struct LocateResult {
-  std::vector<LocatedFlower> flowers;  // one per reference-view detection, by its id
+  // One per reference-view detection, by its id; binocular: then the flowers only the right
+  // view's detector found and guided matching located (ids after the reference view's).
+  std::vector<LocatedFlower> flowers;
   int right_detections = 0;            // binocular: detections in the right view
+  int right_only_unlocated = 0;        // binocular: right detections with no partner and not located
   int matched = 0;
   cv::Mat rectified_disparity;         // two-view: CV_32FC1 ROI disparity (rectified, +inf elsewhere)
   LocateTimings timings;

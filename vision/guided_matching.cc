@@ -39,10 +39,10 @@ Expected<GuidedMatch> GuidedEpipolarMatch(const cv::Mat& reference, const cv::Ma
   const int height = reference.rows;
   const int cx = static_cast<int>(std::lround(point_px.x()));
   const int cy = static_cast<int>(std::lround(point_px.y()));
-  // The patch, shrunk to fit the reference view.
-  int half = std::clamp(static_cast<int>(std::lround(o.patch_scale * radius_px)), o.min_half_patch_px, o.max_half_patch_px);
-  half = std::min({half, cx, cy, width - 1 - cx, height - 1 - cy});
-  if (half < o.min_half_patch_px) {
+  // The whole patch must lie in the reference view: a feature cut by the image border (a
+  // flower half out of view) has no reliable centre to match.
+  const int half = std::clamp(static_cast<int>(std::lround(o.patch_scale * radius_px)), o.min_half_patch_px, o.max_half_patch_px);
+  if (half > std::min({cx, cy, width - 1 - cx, height - 1 - cy})) {
     out.reason = "too near the image border to match by its patch";
     return out;
   }

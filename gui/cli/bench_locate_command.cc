@@ -107,6 +107,8 @@ json SummaryJson(const LocateSummary& s, bool binocular) {
     j["correct_matches"] = s.correct_matches;
     j["matching_rate"] = s.matching_rate;
     j["matching_rate_detected"] = s.matching_rate_detected;
+    j["guided_matches"] = s.guided;
+    j["located_undetected"] = s.located_undetected;
   } else {
     j["successes"] = s.successes;
     j["success_rate"] = s.success_rate;
@@ -161,7 +163,10 @@ json FlowersJson(const LocateRun& run) {
                    {"visible_fraction", f.visible_fraction},
                    {"eligible", f.eligible},
                    {"detected", f.detected},
+                   {"detected_left", f.detected_left},
+                   {"detected_right", f.detected_right},
                    {"status", vision::LocateStatusName(f.status)},
+                   {"match_method", f.match_method},
                    {"correct_match", f.correct_match},
                    {"keypoint_error_px", Num(f.pistil_px_error)},
                    {"error_mm", {Num(f.error_mm.x()), Num(f.error_mm.y()), Num(f.error_mm.z())}},
@@ -231,6 +236,7 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
     const LocateSummary all = Summarise(*run);
     json r = SummaryJson(all, binocular);
     r["false_matches"] = run->false_matches;
+    r["false_guided_matches"] = run->false_guided_matches;
     r["buckets"] = BucketsJson(*run, buckets, binocular);
     if (binocular) r["working_range_150_450"] = SummaryJson(Summarise(*run, 150.0, 450.0), true);
     r["flowers"] = FlowersJson(*run);
@@ -468,13 +474,18 @@ void Run(const BenchArgs& a) {
       if (!sp.contains(key)) continue;
       const json& r = sp[key];
       const int good = binocular ? r["correct_matches"].get<int>() : r["successes"].get<int>();
+      const double rate_detected = (binocular ? r["matching_rate_detected"] : r["success_rate_detected"]).get<double>();
+      const int good_detected = static_cast<int>(std::lround(rate_detected * r["detected"].get<int>()));
       std::printf("%s (%s): %s %d / %d = %.1f %% of the flowers %s, %d / %d = %.1f %% of those detected%s\n",
                   sp["species"].get<std::string>().c_str(), std::string(key) == "detector" ? "detector" : "true key points",
                   binocular ? "matched" : "success", good, r["eligible"].get<int>(),
                   100.0 * (binocular ? r["matching_rate"] : r["success_rate"]).get<double>(),
-                  binocular ? "both views see" : "with the pistil visible in both views", good, r["detected"].get<int>(),
-                  100.0 * (binocular ? r["matching_rate_detected"] : r["success_rate_detected"]).get<double>(),
-                  binocular ? " in both views" : "");
+                  binocular ? "both views see" : "with the pistil visible in both views", good_detected,
+                  r["detected"].get<int>(), 100.0 * rate_detected, binocular ? " in both views" : "");
+      if (binocular) {
+        std::printf("  located by guided matching: %d; located though not found by both detectors: %d\n",
+                    r["guided_matches"].get<int>(), r["located_undetected"].get<int>());
+      }
     }
   }
 }

@@ -62,6 +62,11 @@ nlohmann::json Vec(const Eigen::Vector3d& v) {
   return {v.x(), v.y(), v.z()};
 }
 
+nlohmann::json Vec2(const Eigen::Vector2d& v) {
+  if (!v.allFinite()) return nullptr;
+  return {v.x(), v.y()};
+}
+
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 void Run(const LocateArgs& a) {
@@ -149,6 +154,7 @@ void Run(const LocateArgs& a) {
           {"remapped", !stereo->identity()}}},
         {"depth_range_mm", {options.min_depth_mm, options.max_depth_mm}},
         {"right_detections", result.right_detections},
+        {"right_only_unlocated", result.right_only_unlocated},
         {"located", result.matched},
         {"flowers", nlohmann::json::array()},
         {"timings_ms",
@@ -183,6 +189,10 @@ void Run(const LocateArgs& a) {
           {"disparity_pixels", f.disparity_pixels},
           {"right_id", f.right_id},
           {"dense_match", f.dense_match},
+          {"match_method", vision::MatchMethodName(f.match_method)},
+          {"detected_in", vision::DetectedInName(f.detected_in)},
+          {"right_px", Vec2(f.right_px)},
+          {"match_score", Num(f.match_score)},
           {"epipolar_error_px", Num(f.epipolar_error_px)},
       });
     }

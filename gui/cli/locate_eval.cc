@@ -151,18 +151,35 @@ Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions
 
   // Which true flower each detection is.
   // (True key points carry their flower's id.)
-  std::vector<int> left_truth(d1.flowers.size());
-  for (size_t i = 0; i < d1.flowers.size(); ++i) {
-    left_truth[i] = truth ? d1.flowers[i].id : TrueIdOf(d1.flowers[i], first.instance_mask);
+  // Binocular flowers only the right view's detector found (guided matching) come after the
+  // left detections: their true flower is the one under their left pistil.
+  std::vector<int> left_truth(located->flowers.size(), 0);
+  for (size_t i = 0; i < located->flowers.size(); ++i) {
+    if (i < d1.flowers.size()) {
+      left_truth[i] = truth ? d1.flowers[i].id : TrueIdOf(d1.flowers[i], first.instance_mask);
+    } else if (located->flowers[i].pistil_px.allFinite()) {
+      const Eigen::Vector2d& p = located->flowers[i].pistil_px;
+      left_truth[i] = IdAt(first.instance_mask, cv::Point2d(p.x(), p.y()));
+    }
   }
   std::map<int, int> right_truth_by_id;
   for (const FlowerDetection& f : d2.flowers) {
     right_truth_by_id[f.id] = truth ? f.id : TrueIdOf(f, second.instance_mask);
   }
+  // The true flower of a located flower's partner: its right detection's, or for a guided
+  // match onto a flower the right detector missed, the one under the partner point.
+  auto right_truth_of = [&](const vision::LocatedFlower& lf) {
+    if (lf.right_id >= 0) return right_truth_by_id[lf.right_id];
+    if (!lf.right_px.allFinite()) return 0;
+    return IdAt(second.instance_mask, cv::Point2d(lf.right_px.x(), lf.right_px.y()));
+  };
   if (binocular) {
     for (size_t i = 0; i < located->flowers.size(); ++i) {
       const auto& lf = located->flowers[i];
-      if (lf.status == LocateStatus::kLocated && right_truth_by_id[lf.right_id] != left_truth[i]) ++run.false_matches;
+      if (lf.status == LocateStatus::kLocated && right_truth_of(lf) != left_truth[i]) {
+        ++run.false_matches;
+        if (lf.match_method == vision::MatchMethod::kGuided) ++run.false_guided_matches;
+      }
     }
   }
 
@@ -193,17 +210,22 @@ Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions
         index = static_cast<int>(i);
       }
     }
-    bool right_detected = !binocular;
+    bool right_detected = false;
     for (const auto& [id, truth_id] : right_truth_by_id) right_detected = right_detected || truth_id == t.id;
-    out.detected = index >= 0 && right_detected;
+    bool left_detected = false;
+    for (size_t i = 0; i < d1.flowers.size(); ++i) left_detected = left_detected || left_truth[i] == t.id;
+    out.detected_left = left_detected;
+    out.detected_right = right_detected;
+    out.detected = left_detected && (right_detected || !binocular);
     if (index >= 0) {
       const vision::LocatedFlower& lf = located->flowers[index];
       out.status = lf.status;
       out.reason = lf.reason;
+      out.match_method = vision::MatchMethodName(lf.match_method);
       const Eigen::Vector2d truth_px = binocular && t.stamen_visible_pixels > 0 ? t.stamen_centroid_px : t.pistil_px;
       out.pistil_px_error = (lf.pistil_px - truth_px).norm();
       if (lf.status == LocateStatus::kLocated) {
-        out.correct_match = !binocular || right_truth_by_id[lf.right_id] == t.id;
+        out.correct_match = !binocular || right_truth_of(lf) == t.id;
         out.error_mm = lf.pistil_mm - t.pistil_in_camera;
         out.depth_sigma_mm = lf.depth_sigma_mm;
         out.axis_source = vision::AxisSourceName(lf.axis_source);
@@ -293,14 +315,23 @@ LocateSummary Summarise(const LocateRun& r, double depth_min_mm, double depth_ma
   std::vector<double> axis_errors;
   double depth_error_sum = 0.0;
   int depth_errors = 0;
+  int successes_detected = 0;
+  int correct_detected = 0;
   for (const FlowerOutcome& f : r.flowers) {
     if (!f.eligible || f.depth_true_mm < depth_min_mm || f.depth_true_mm >= depth_max_mm) continue;
     ++s.eligible;
     s.detected += f.detected ? 1 : 0;
-    if (!f.detected || f.status != LocateStatus::kLocated) continue;
+    // Guided matching locates flowers one view's detector missed: they count (the issue's
+    // figures are over all eligible flowers); matching_rate_detected stays over the
+    // flowers both detectors found.
+    if (f.status != LocateStatus::kLocated) continue;
     ++s.located;
+    if (f.match_method == "guided") ++s.guided;
+    if (!f.detected) ++s.located_undetected;
     s.successes += f.success ? 1 : 0;
     s.correct_matches += f.correct_match ? 1 : 0;
+    successes_detected += f.detected && f.success ? 1 : 0;
+    correct_detected += f.detected && f.correct_match ? 1 : 0;
     if (std::isfinite(f.axis_error_deg)) axis_errors.push_back(f.axis_error_deg);
     if (f.correct_match && std::isfinite(f.error_mm.z())) {
       depth_error_sum += std::abs(f.error_mm.z());
@@ -309,9 +340,9 @@ LocateSummary Summarise(const LocateRun& r, double depth_min_mm, double depth_ma
   }
   auto share = [](int a, int b) { return b > 0 ? static_cast<double>(a) / b : 0.0; };
   s.success_rate = share(s.successes, s.eligible);
-  s.success_rate_detected = share(s.successes, s.detected);
+  s.success_rate_detected = share(successes_detected, s.detected);
   s.matching_rate = share(s.correct_matches, s.eligible);
-  s.matching_rate_detected = share(s.correct_matches, s.detected);
+  s.matching_rate_detected = share(correct_detected, s.detected);
   if (!axis_errors.empty()) s.median_axis_error_deg = Median(axis_errors);
   if (depth_errors > 0) s.mean_abs_depth_error_mm = depth_error_sum / depth_errors;
   if (!r.stereo_ms.empty()) s.median_stereo_ms = Median(r.stereo_ms);

@@ -47,6 +47,9 @@ struct FlowerOutcome {
   double visible_fraction = 0.0;
   bool eligible = false;    // a fair target: mostly visible (both views for binocular), pistil seen
   bool detected = false;    // a detection was associated with it (both views for binocular)
+  bool detected_left = false;   // the reference view's detector found it
+  bool detected_right = false;  // binocular: the right view's detector found it
+  std::string match_method = "none";  // binocular: centroid, dense or guided (vision::MatchMethodName)
   vision::LocateStatus status = vision::LocateStatus::kUnmatched;  // of that detection
   bool correct_match = false;  // binocular: the right partner is the same flower
   double pistil_px_error = std::nan("");  // |2D key point A used - true A|, px (reference view)
@@ -73,6 +76,7 @@ struct LocateRun {
   std::vector<double> disparity_ms;
   std::vector<double> locate_ms;
   int false_matches = 0;          // binocular: located pairs of two different flowers
+  int false_guided_matches = 0;   // of those, made by guided matching
 };
 
 struct LocateEvalResult {
@@ -87,13 +91,15 @@ Expected<LocateEvalResult> RunLocateEval(const LocateEvalOptions& options, const
 struct LocateSummary {
   int eligible = 0;
   int detected = 0;
-  int located = 0;      // eligible, detected and located
+  int located = 0;      // eligible and located (binocular: guided matching included)
+  int guided = 0;       // of those, located by guided matching
+  int located_undetected = 0;  // of those, not found by both detectors (guided matching)
   int successes = 0;    // cantaloupe criterion
   int correct_matches = 0;
   double success_rate = 0.0;           // successes / eligible
-  double success_rate_detected = 0.0;  // successes / detected
+  double success_rate_detected = 0.0;  // successes among the detected / detected
   double matching_rate = 0.0;          // correct matches / eligible (binocular)
-  double matching_rate_detected = 0.0;  // correct matches / detected in both views
+  double matching_rate_detected = 0.0;  // correct matches among those detected in both views / detected
   double median_axis_error_deg = std::nan("");
   double mean_abs_depth_error_mm = std::nan("");  // located flowers
   double median_stereo_ms = 0.0;

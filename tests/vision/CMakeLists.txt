@@ -32,6 +32,7 @@ set(VISION_STEREO_TEST_SOURCES
   census_test.cc
   disparity_test.cc
   disparity_metrics_test.cc
+  guided_locate_test.cc
   guided_matching_test.cc
   region_depth_test.cc
   stereo_kernels_test.cc
