@@ -178,6 +178,10 @@ int OwnStamenAt(const cv::Mat& stamen_labels, const Eigen::Vector2d& p, const st
   return id;  // a detection without a feature point: its stamen all the same
 }
 
+// Guided matching searches only for stamens of at least this many pixels: a few stamen pixels
+// peeking past a leaf give a patch of mostly leaf, which matches the leaf.
+constexpr int kMinGuidedStamenPx = 20;
+
 // Share of the pixels labelled `id` in the reference view whose colour in the other view at
 // x + shift_px (same row, +-1 px) looks alike: 3x3 means (against sensor noise), grey level
 // and chromaticity within the second-view tolerances. Most of a stamen half hidden in one
@@ -226,7 +230,7 @@ double ColourAgreement(const cv::Mat& reference, const cv::Mat& other, const cv:
       }
     }
   }
-  return compared > 0 ? static_cast<double>(agreeing) / compared : 0.0;
+  return compared >= kMinGuidedStamenPx / 2 ? static_cast<double>(agreeing) / compared : 0.0;
 }
 constexpr double kMinColourAgreement = 0.5;  // most of the stamen must agree
 
@@ -958,6 +962,10 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     std::vector<int> landed_feature(lf.size(), -1);
     for (size_t k = 0; k < lf.size(); ++k) {
       if (final_right[k] >= 0 || matches->left[k].status != MatchStatus::kUnmatched) continue;
+      if (lf[k].area_px > 0.0 && lf[k].area_px < kMinGuidedStamenPx) {
+        left_guided[k].reason = "too small a stamen to search for";
+        continue;
+      }
       const FlowerDetection& f = left_detections.flowers[lf_of[k]];
       auto g = GuidedEpipolarMatch(left_rect, right_rect, lf[k].centroid_px, radius_of(f, lf[k].area_px), lo, hi,
                                    EpipolarDirection::kLeftToRight, options_.guided);
@@ -1025,6 +1033,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
       }
     }
     for (int j : right_open) {
+      if (rf[j].area_px > 0.0 && rf[j].area_px < kMinGuidedStamenPx) continue;
       const FlowerDetection& f = right_detections.flowers[rf_of[j]];
       auto g = GuidedEpipolarMatch(right_rect, left_rect, rf[j].centroid_px, radius_of(f, rf[j].area_px), lo, hi,
                                    EpipolarDirection::kRightToLeft, options_.guided);

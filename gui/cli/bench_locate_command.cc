@@ -42,6 +42,7 @@ struct BenchArgs {
   int threads = 0;
   int coarse_window_px = vision::LocatorOptions{}.coarse_window_px;
   std::string axis_mode = "fused";
+  bool no_guided = false;
 };
 
 Expected<std::vector<double>> ParseList(const std::string& text) {
@@ -197,6 +198,7 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
   o.sensor_effects = !a.no_noise;
   o.threads = a.threads;
   o.locator.coarse_window_px = a.coarse_window_px;
+  o.locator.guided_matching = !a.no_guided;
   o.locator.axis_mode = a.axis_mode == "stereo"      ? vision::AxisMode::kStereo
                         : a.axis_mode == "monocular" ? vision::AxisMode::kMonocular
                                                      : vision::AxisMode::kFused;
@@ -414,6 +416,7 @@ void Run(const BenchArgs& a) {
   bar.Finish();
   out["targets"] = targets;
   out["axis_mode"] = a.axis_mode;
+  out["guided_matching"] = !a.no_guided;
   out["load_average"] = [] {
     std::ifstream in("/proc/loadavg");
     double load = -1.0;
@@ -520,6 +523,8 @@ void RegisterBenchLocateCommand(CLI::App& bench) {
                   "monocular axis by their errors) or monocular")
       ->check(CLI::IsMember({"stereo", "fused", "monocular"}))
       ->capture_default_str();
+  cmd->add_flag("--no-guided", args->no_guided,
+                "Binocular: no guided matching of flowers one view's detector missed (as stereo-v3)");
   cmd->add_option("--json", args->json_out, "Write the results as JSON here");
   cmd->add_option("--report", args->report, "Write report.md and the PNG plots into this folder");
   cmd->callback([args] { Run(*args); });

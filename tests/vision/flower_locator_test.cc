@@ -52,6 +52,11 @@ TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
   const LocateSummary detector = Summarise(*result->detector, 150.0, 450.0);
   EXPECT_LE(detector.mean_abs_depth_error_mm, 5.0);
   EXPECT_GE(Summarise(*result->detector).matching_rate_detected, 0.8);
+  // Over every flower both views see, guided matching included (session 4: 32 / 38 = 84 %
+  // on these scenes, 27 / 38 = 71 % with --no-guided), with no false guided match.
+  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.75);
+  EXPECT_GE(Summarise(*result->detector).guided, 3);
+  EXPECT_LE(result->detector->false_guided_matches, 1);
 }
 
 // Coarse to fine searches a window around each flower's half-size disparity: on rendered pairs
