@@ -825,10 +825,21 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     double sigma_px = std::nan("");
   };
   std::vector<std::optional<DenseGuess>> left_dense(lf.size());  // unmatched stamens' dense disparity
-  if (options_.refine_with_disparity && !lf.empty()) {
+  // The rectified pair and stamen labels (by detection id), made once for the dense
+  // refinement and guided matching.
+  cv::Mat left_stamens;
+  cv::Mat right_stamens;
+  auto rectify_once = [&]() -> Status {
+    if (!left_rect.empty()) return Status::Ok();
     ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
-    const cv::Mat left_labels = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size()));
-    const cv::Mat right_labels = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size()));
+    left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size()));
+    right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size()));
+    return Status::Ok();
+  };
+  if (options_.refine_with_disparity && !lf.empty()) {
+    ANTHESIS_RETURN_IF_ERROR(rectify_once());
+    const cv::Mat& left_labels = left_stamens;
+    const cv::Mat& right_labels = right_stamens;
     const cv::Rect frame(0, 0, left_rect.cols, left_rect.rows);
     std::vector<DisparityRoi> rois;
     std::vector<int> roi_feature;
@@ -905,11 +916,9 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
   };
   std::vector<RightGuided> right_guided;
   if (options_.guided_matching && !(lf.empty() && rf.empty())) {
-    if (left_rect.empty()) ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
+    ANTHESIS_RETURN_IF_ERROR(rectify_once());
     // A landing on a right stamen is a landing on that detection (outlines overlap where
     // flowers do: the stamen says whose it is).
-    const cv::Mat left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size()));
-    const cv::Mat right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size()));
     const double lo = options_.matching.min_disparity_px;
     const double hi = options_.matching.max_disparity_px;
     auto radius_of = [](const FlowerDetection& f, double area) {
@@ -993,20 +1002,42 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
         right_open.push_back(static_cast<int>(j));
       }
     }
+    // Their patches first; the dense disparity only for those the patch did not find.
+    std::vector<std::optional<GuidedMatch>> right_patch(rf.size());
+    for (int j : right_open) {
+      if (rf[j].area_px > 0.0 && rf[j].area_px < kMinGuidedStamenPx) continue;
+      const FlowerDetection& f = right_detections.flowers[rf_of[j]];
+      auto g = GuidedEpipolarMatch(right_rect, left_rect, rf[j].centroid_px, radius_of(f, rf[j].area_px), lo, hi,
+                                   EpipolarDirection::kRightToLeft, options_.guided);
+      if (!g.ok()) return g.error();
+      right_patch[j] = *g;
+    }
+    std::vector<int> right_dense_wanted;
+    for (int j : right_open) {
+      if (right_patch[j] && right_patch[j]->status == MatchStatus::kUnmatched) right_dense_wanted.push_back(j);
+    }
     std::vector<std::optional<DenseGuess>> right_dense(rf.size());
-    if (options_.refine_with_disparity && !right_open.empty()) {
+    if (options_.refine_with_disparity && !right_dense_wanted.empty()) {
       cv::Mat mirrored_left;
       cv::Mat mirrored_right;
       cv::Mat mirrored_labels;
-      cv::flip(right_rect, mirrored_left, 1);
-      cv::flip(left_rect, mirrored_right, 1);
+      try {
+        cv::Mat grey_left = left_rect;
+        cv::Mat grey_right = right_rect;
+        if (left_rect.type() == CV_8UC3) cv::cvtColor(left_rect, grey_left, cv::COLOR_BGR2GRAY);
+        if (right_rect.type() == CV_8UC3) cv::cvtColor(right_rect, grey_right, cv::COLOR_BGR2GRAY);
+        cv::flip(grey_right, mirrored_left, 1);
+        cv::flip(grey_left, mirrored_right, 1);
+      } catch (const cv::Exception& e) {
+        return MakeError(ErrorCode::kInternal, std::string("mirroring the pair failed: ") + e.what());
+      }
       cv::flip(right_stamens, mirrored_labels, 1);
       const int w = right_rect.cols;
       const cv::Rect frame(0, 0, w, right_rect.rows);
       std::vector<DisparityRoi> rois;
       std::vector<int> ids;
       std::vector<int> roi_feature;
-      for (int j : right_open) {
+      for (int j : right_dense_wanted) {
         const int id = right_detections.flowers[rf_of[j]].id;
         const Eigen::Vector2d c(w - 1 - rf[j].centroid_px.x(), rf[j].centroid_px.y());
         const cv::Point p(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));
@@ -1033,12 +1064,10 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
       }
     }
     for (int j : right_open) {
-      if (rf[j].area_px > 0.0 && rf[j].area_px < kMinGuidedStamenPx) continue;
+      if (!right_patch[j]) continue;
       const FlowerDetection& f = right_detections.flowers[rf_of[j]];
-      auto g = GuidedEpipolarMatch(right_rect, left_rect, rf[j].centroid_px, radius_of(f, rf[j].area_px), lo, hi,
-                                   EpipolarDirection::kRightToLeft, options_.guided);
-      if (!g.ok()) return g.error();
-      const GuidedMatch m = decide(*g, right_dense[j], right_rect, left_rect, right_stamens, f.id, rf[j].centroid_px, 1.0);
+      const GuidedMatch m = decide(*right_patch[j], right_dense[j], right_rect, left_rect, right_stamens, f.id,
+                                   rf[j].centroid_px, 1.0);
       // Where a left stamen lies, that flower had its own chance: no second guess.
       if (m.status == MatchStatus::kMatched && OwnStamenAt(left_stamens, m.other_px, lf, lf_of, left_detections) == 0) {
         right_guided.push_back({j, m});
