@@ -139,10 +139,16 @@ Status SplitOptions::Validate() const {
   const bool ok = std::isfinite(max_ellipse_iou) && max_ellipse_iou >= 0.0 && max_ellipse_iou <= 1.0 &&
                   std::isfinite(min_seed_circularity) && min_seed_circularity >= 0.0 && min_seed_circularity <= 1.0 &&
                   std::isfinite(min_seed_area_ratio) && min_seed_area_ratio >= 0.0 && min_seed_area_ratio <= 1.0 &&
-                  std::isfinite(min_seed_separation) && min_seed_separation >= 0.0;
+                  std::isfinite(min_seed_separation) && min_seed_separation >= 0.0 &&
+                  std::isfinite(peaks.min_peak_px) && peaks.min_peak_px >= 0.0 &&
+                  std::isfinite(peaks.min_peak_ratio) && peaks.min_peak_ratio >= 0.0 && peaks.min_peak_ratio <= 1.0 &&
+                  std::isfinite(peaks.min_rise_px) && peaks.min_rise_px >= 0.0 &&
+                  std::isfinite(peaks.min_rise_fraction) && peaks.min_rise_fraction >= 0.0 &&
+                  peaks.min_rise_fraction <= 1.0;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
-                     "split options out of range (IoU, circularity and area ratio in [0, 1], separation >= 0)");
+                     "split options out of range (IoU, circularity, area ratio, peak ratio and rise fraction in "
+                     "[0, 1], separation, peak depth and rise >= 0)");
   }
   return Status::Ok();
 }
@@ -208,6 +214,10 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
         if (whole_fit->second < options.split.max_ellipse_iou) {
           auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
           if (!seeds.ok()) return seeds.error();
+          if (options.split.distance_peaks && seeds->size() < 2) {
+            auto peaks = FindDistancePeaks(region_mask, options.split.peaks);
+            if (peaks.size() >= 2) *seeds = std::move(peaks);
+          }
           if (seeds->size() >= 2) {
             for (auto& part : SplitBySeeds(region_mask, *seeds)) {
               FlowerRegion sub;

@@ -22,7 +22,8 @@ namespace anthesis::vision {
 
 // Splitting of touching flowers that segmentation fused into one region (paper C's failure
 // case 1): a region one ellipse fits badly and that holds two or more pistils (cantaloupe) or
-// stamen discs (chrysanthemum) is cut by a watershed flooded from them (SplitBySeeds).
+// stamen discs (chrysanthemum), or two or more flower-sized bulges joined by necks, is cut by
+// a watershed flooded from them (SplitBySeeds).
 struct SplitOptions {
   bool enabled = true;
   double max_ellipse_iou = 0.85;      // regions fitted better than this are one flower
@@ -30,6 +31,11 @@ struct SplitOptions {
   double min_seed_area_ratio = 0.25;  // seeds have at least this share of the largest seed's area
   double min_seed_separation = 0.5;   // seeds closer than this share of the region's equivalent
                                       // radius sqrt(area / pi) are one seed
+  // Seeds from the region's shape as well (FindDistancePeaks): two or more significant maxima
+  // of the distance to the outline (flowers joined by a neck) split the region even when
+  // fewer than two pistils are seen (a pistil hidden in shade or lost to a fold).
+  bool distance_peaks = true;
+  DistancePeakOptions peaks;
 
   Status Validate() const;
 };

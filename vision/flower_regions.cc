@@ -81,6 +81,74 @@ std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<
   return parts;
 }
 
+std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const DistancePeakOptions& options) {
+  std::vector<cv::Point2d> peaks;
+  if (region_mask.empty()) return peaks;
+  cv::Mat dist;
+  cv::distanceTransform(region_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const int cols = dist.cols;
+  std::vector<int> order;
+  order.reserve(static_cast<size_t>(cv::countNonZero(region_mask)));
+  for (int y = 0; y < dist.rows; ++y) {
+    const float* d = dist.ptr<float>(y);
+    for (int x = 0; x < cols; ++x) {
+      if (d[x] > 0.f) order.push_back(y * cols + x);
+    }
+  }
+  if (order.empty()) return peaks;
+  const float* d = dist.ptr<float>(0);  // continuous (freshly allocated)
+  std::stable_sort(order.begin(), order.end(), [d](int a, int b) { return d[a] > d[b]; });
+  // Union-find over the pixels processed so far, highest first: each component remembers its
+  // maximum; where two meet, the lower one's rise above the meeting level is its persistence.
+  std::vector<int> parent(dist.total(), -1);
+  std::vector<int> peak_of(dist.total(), -1);  // for roots: the pixel of the component's maximum
+  auto find = [&](int i) {
+    while (parent[i] != i) {
+      parent[i] = parent[parent[i]];
+      i = parent[i];
+    }
+    return i;
+  };
+  const double top = d[order.front()];
+  std::vector<int> significant;
+  auto qualifies = [&](int peak_pixel, double level) {
+    const double h = d[peak_pixel];
+    const double rise = h - level;
+    return h >= options.min_peak_px && h >= options.min_peak_ratio * top &&
+           rise >= std::max(options.min_rise_px, options.min_rise_fraction * h);
+  };
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  for (const int p : order) {
+    parent[p] = p;
+    peak_of[p] = p;
+    const int x = p % cols;
+    const int y = p / cols;
+    for (int k = 0; k < 8; ++k) {
+      const int nx = x + kDx[k];
+      const int ny = y + kDy[k];
+      if (nx < 0 || ny < 0 || nx >= cols || ny >= dist.rows) continue;
+      const int q = ny * cols + nx;
+      if (parent[q] < 0) continue;
+      const int a = find(p);
+      const int b = find(q);
+      if (a == b) continue;
+      // The component with the lower maximum ends here, at level d[p].
+      const bool a_higher = d[peak_of[a]] >= d[peak_of[b]];
+      const int high = a_higher ? a : b;
+      const int low = a_higher ? b : a;
+      if (qualifies(peak_of[low], d[p])) significant.push_back(peak_of[low]);
+      parent[low] = high;
+    }
+  }
+  // The component that absorbed all others ends at level 0 (with equal maxima it need not be
+  // the one of order.front()).
+  if (top >= options.min_peak_px) significant.push_back(peak_of[find(order.front())]);
+  std::stable_sort(significant.begin(), significant.end(), [d](int a, int b) { return d[a] > d[b]; });
+  for (const int s : significant) peaks.emplace_back(s % cols, s / cols);
+  return peaks;
+}
+
 bool DescribeRegion(const cv::Mat& part_mask, const cv::Point& offset, int label, FlowerRegion* region) {
   const cv::Moments m = cv::moments(part_mask, true);
   if (m.m00 <= 0.0) return false;

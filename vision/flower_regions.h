@@ -44,6 +44,21 @@ cv::Mat RegionMask(const RegionSet& set, int label, const cv::Rect& roi);
 // mask's size); a seed outside the region gets an empty part.
 std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<cv::Point2d>& seeds);
 
+// Centres of the flowers fused into one region, found without looking at the image: the
+// significant maxima of the distance to the outline. Two touching flowers give two maxima
+// joined by a neck (a saddle of the distance); a maximum counts when it rises above the
+// saddle that joins it to a higher one by at least max(min_rise_px, min_rise_fraction x its
+// height), is at least min_peak_px deep and at least min_peak_ratio of the highest maximum
+// (petal lobes and ragged edges give shallow bumps that do not qualify). Returns the maxima
+// in the mask's frame, highest first (one point for a single blob, none for an empty mask).
+struct DistancePeakOptions {
+  double min_peak_px = 4.0;
+  double min_peak_ratio = 0.35;
+  double min_rise_px = 2.0;
+  double min_rise_fraction = 0.4;
+};
+std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const DistancePeakOptions& options = {});
+
 // A FlowerRegion (bbox, area, centroid, outer contour) for a 0/255 part mask whose top-left
 // pixel sits at `offset` in the image. Returns false for an empty part.
 bool DescribeRegion(const cv::Mat& part_mask, const cv::Point& offset, int label, FlowerRegion* region);

@@ -186,6 +186,35 @@ TEST_P(TouchingFlowers, AreSplitIntoOneDetectionEach) {
   }
 }
 
+TEST(TouchingFlowers, AreSplitByTheirShapeWhenOnlyOnePistilIsSeen) {
+  SyntheticFlower a;
+  a.centre = {100, 100};
+  a.semi_major = 40;
+  a.semi_minor = 36;
+  a.pistil_offset = {-3, 2};
+  a.pistil_radius = 5;
+  SyntheticFlower b = a;
+  b.centre = {176, 104};  // touches a over a short neck
+  b.pistil_radius = 0;    // its pistil is not visible (shade, a fold)
+  const cv::Mat img = DrawScene({300, 220}, {a, b}, false);
+  DetectorOptions options;
+  options.split.distance_peaks = false;
+  const auto pistils_only = DetectFlowers(img, options);
+  ASSERT_TRUE(pistils_only.ok());
+  EXPECT_EQ(pistils_only->flowers.size(), 1u) << "one pistil seed cannot split the region";
+  options.split.distance_peaks = true;
+  const auto split = DetectFlowers(img, options);
+  ASSERT_TRUE(split.ok()) << split.error().message;
+  ASSERT_EQ(split->flowers.size(), 2u);
+  std::vector<cv::Point2d> centres = {split->flowers[0].ellipse.centre, split->flowers[1].ellipse.centre};
+  std::sort(centres.begin(), centres.end(), [](auto& p, auto& q) { return p.x < q.x; });
+  EXPECT_NEAR(centres[0].x, 100.0, 3.0);
+  EXPECT_NEAR(centres[1].x, 176.0, 3.0);
+  for (const auto& f : split->flowers) EXPECT_GT(f.area_px, 3500);
+  options.split.peaks.min_rise_fraction = 1.5;
+  EXPECT_FALSE(DetectFlowers(img, options).ok());
+}
+
 INSTANTIATE_TEST_SUITE_P(Species, TouchingFlowers, ::testing::Values(Species::kCantaloupe, Species::kChrysanthemum));
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "vision/mask_cleanup.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -84,6 +86,49 @@ TEST(FlowerRegions, FiltersByAreaAndGivesContours) {
   EXPECT_EQ(ExtractFlowerRegions(mask, drop)->regions.size(), 1u);
   drop.min_area_px = 0;
   EXPECT_FALSE(ExtractFlowerRegions(mask, drop).ok());
+}
+
+TEST(FindDistancePeaks, GivesOnePeakPerDiscJoinedByANeck) {
+  cv::Mat mask = cv::Mat::zeros(100, 160, CV_8UC1);
+  cv::circle(mask, {45, 50}, 28, cv::Scalar(255), cv::FILLED);
+  cv::circle(mask, {112, 52}, 22, cv::Scalar(255), cv::FILLED);
+  cv::rectangle(mask, cv::Rect(60, 45, 40, 9), cv::Scalar(255), cv::FILLED);  // neck, 9 px wide
+  const auto peaks = FindDistancePeaks(mask);
+  ASSERT_EQ(peaks.size(), 2u);
+  EXPECT_NEAR(peaks[0].x, 45.0, 1.5);  // the deeper disc first
+  EXPECT_NEAR(peaks[0].y, 50.0, 1.5);
+  EXPECT_NEAR(peaks[1].x, 112.0, 1.5);
+  EXPECT_NEAR(peaks[1].y, 52.0, 1.5);
+  // Overlapping so much that the saddle is barely below the smaller disc: one flower shape.
+  cv::Mat fused = cv::Mat::zeros(100, 160, CV_8UC1);
+  cv::circle(fused, {60, 50}, 28, cv::Scalar(255), cv::FILLED);
+  cv::circle(fused, {85, 50}, 26, cv::Scalar(255), cv::FILLED);
+  EXPECT_EQ(FindDistancePeaks(fused).size(), 1u);
+}
+
+TEST(FindDistancePeaks, IgnoresPetalLobesSmallBlobsAndEmptyMasks) {
+  // A five-petal flower: the lobes bulge but rise no saddle above the centre.
+  cv::Mat flower = cv::Mat::zeros(120, 120, CV_8UC1);
+  cv::circle(flower, {60, 60}, 22, cv::Scalar(255), cv::FILLED);
+  for (int k = 0; k < 5; ++k) {
+    const double th = 2.0 * 3.14159265358979 * k / 5.0;
+    cv::circle(flower, {60 + static_cast<int>(28 * std::cos(th)), 60 + static_cast<int>(28 * std::sin(th))}, 16,
+               cv::Scalar(255), cv::FILLED);
+  }
+  const auto peaks = FindDistancePeaks(flower);
+  ASSERT_EQ(peaks.size(), 1u);
+  EXPECT_LT(cv::norm(peaks[0] - cv::Point2d(60, 60)), 4.0);
+  // A small bud on a neck is below min_peak_ratio of the flower: not a second flower.
+  cv::Mat bud = cv::Mat::zeros(100, 160, CV_8UC1);
+  cv::circle(bud, {50, 50}, 30, cv::Scalar(255), cv::FILLED);
+  cv::circle(bud, {95, 50}, 7, cv::Scalar(255), cv::FILLED);
+  cv::rectangle(bud, cv::Rect(75, 48, 15, 4), cv::Scalar(255), cv::FILLED);
+  EXPECT_EQ(FindDistancePeaks(bud).size(), 1u);
+  DistancePeakOptions loose;
+  loose.min_peak_ratio = 0.1;
+  EXPECT_EQ(FindDistancePeaks(bud, loose).size(), 2u);
+  EXPECT_TRUE(FindDistancePeaks(cv::Mat::zeros(20, 20, CV_8UC1)).empty());
+  EXPECT_TRUE(FindDistancePeaks(cv::Mat()).empty());
 }
 
 TEST(ScoreMask, CountsOnlyLabelledPixels) {
