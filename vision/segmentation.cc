@@ -48,10 +48,16 @@ Status SegmentByThreshold(const cv::Mat& image_bgr, Species species,
   auto histogram = ComputeHistogram(*grey);
   if (!histogram.ok()) return histogram.error();
   if (two_level) {
-    auto thresholds = ComputeTwoLevelThresholds(*histogram);
+    // The dead zone on the histogram (levels <= D -> 0, the rest shifted down by D) equals it
+    // on the image, without another pass over the pixels.
+    const int dead_zone = result.grey == GreyTransform::kYellowness ? options.yellowness_dead_zone : 0;
+    Histogram256 shifted{};
+    for (int i = 0; i < 256; ++i) shifted[std::max(0, i - dead_zone)] += (*histogram)[i];
+    auto thresholds = ComputeTwoLevelThresholds(shifted);
     if (!thresholds.ok()) return thresholds.error();
     result.two_level = *thresholds;
-    result.threshold = thresholds->global;
+    result.dead_zone = dead_zone;
+    result.threshold = thresholds->global + dead_zone;
   } else {
     auto otsu = OtsuThreshold(*histogram);
     if (!otsu.ok()) return otsu.error();
@@ -198,6 +204,9 @@ Status SegmentationOptions::Validate() const {
     return MakeError(ErrorCode::kInvalidArgument, "fcm_petal_reach must be in [1, 20]");
   }
   if (fcm_min_stamen_px < 1) return MakeError(ErrorCode::kInvalidArgument, "fcm_min_stamen_px must be >= 1");
+  if (yellowness_dead_zone < 0 || yellowness_dead_zone > 200) {
+    return MakeError(ErrorCode::kInvalidArgument, "yellowness_dead_zone must be in [0, 200]");
+  }
   ANTHESIS_RETURN_IF_ERROR(cleanup.Validate());
   ANTHESIS_RETURN_IF_ERROR(fcm.Validate());
   ANTHESIS_RETURN_IF_ERROR(best.Validate());

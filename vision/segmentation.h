@@ -61,6 +61,12 @@ struct SegmentationOptions {
   // twolevel / otsu: grey image to threshold; unset = DefaultTwoLevelGrey(species) for
   // twolevel and luma for otsu.
   std::optional<GreyTransform> grey;
+  // twolevel on the yellowness image: levels up to this are leaf and soil noise (the colour of
+  // a dim green pixel scatters over the first few tens of levels) and count as level 0 for the
+  // paper's rule, the levels above shift down by as much. The rule itself is unchanged; only
+  // the grey image it sees is ours. Without it, a dim scene whose flowers cover under 2 % of
+  // the frame gets T = mu2 inside the leaves' noise. 0 = off.
+  int yellowness_dead_zone = 20;
   MaskCleanupOptions cleanup;     // applied to every method's raw mask
   FcmOptions fcm;                 // fcm / fcm-pixel (paper H: c = 3, m = 1.8, eps = 0.001)
   // fcm / fcm-pixel, chrysanthemum: petals are the lowest class within this many stamen-disc
@@ -77,6 +83,9 @@ struct SegmentationResult {
   SegmentationMethod method = SegmentationMethod::kBest;
   GreyTransform grey = GreyTransform::kLuma;  // the image that was thresholded or clustered
   double threshold = 0.0;  // grey level used (pixels above it are flower); NaN for fcm
+  // twolevel: the dead zone applied (SegmentationOptions::yellowness_dead_zone, 0 = none);
+  // two_level's levels are those of the shifted image, threshold = its T + dead_zone.
+  int dead_zone = 0;
   std::optional<TwoLevelThresholds> two_level;  // twolevel: lambda_a, lambda_g, mu1, mu2, T
   // fcm / fcm-pixel: ascending centres (saturation levels), iterations, and the class image
   // (CV_8UC1, 0 = lowest saturation .. clusters-1 = highest = stamens).

@@ -83,7 +83,7 @@ json SegmentationJson(const vision::SegmentationResult& r) {
     j["two_level"] = {{"lambda_a", t.lambda_a}, {"lambda_g", t.lambda_g}, {"mu1", t.mu1},
                       {"mu2", t.mu2},           {"mass_lower", t.mass_lower},
                       {"mass_upper", t.mass_upper}, {"global", t.global},
-                      {"global_is", t.global_is_mu1 ? "mu1" : "mu2"}};
+                      {"global_is", t.global_is_mu1 ? "mu1" : "mu2"}, {"dead_zone", r.dead_zone}};
   } else {
     j["two_level"] = nullptr;
   }

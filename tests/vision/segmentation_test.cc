@@ -68,7 +68,42 @@ TEST(SegmentFlowers, TwoLevelReportsItsThresholds) {
   ASSERT_TRUE(seg->two_level.has_value());
   EXPECT_EQ(seg->grey, GreyTransform::kYellowness);
   EXPECT_LT(seg->two_level->mu1, seg->two_level->mu2);
-  EXPECT_DOUBLE_EQ(seg->threshold, seg->two_level->global);
+  EXPECT_DOUBLE_EQ(seg->threshold, seg->two_level->global + seg->dead_zone);
+  EXPECT_EQ(seg->dead_zone, options.yellowness_dead_zone);
+}
+
+TEST(SegmentFlowers, TwoLevelDeadZoneKeepsTheThresholdOutOfDimLeafNoise) {
+  // A dim scene: leaves whose yellowness scatters over levels 0..19, one small flower (1.5 %).
+  cv::Mat img(240, 320, CV_8UC3);
+  cv::RNG rng(7);
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(80 - rng.uniform(0, 12)), 80, 80);  // B, G, R
+    }
+  }
+  cv::Mat truth = cv::Mat::zeros(img.size(), CV_8UC1);
+  cv::circle(img, {160, 120}, 19, cv::Scalar(40, 200, 200), cv::FILLED);
+  cv::circle(truth, {160, 120}, 19, cv::Scalar(255), cv::FILLED);
+  const cv::Mat yellow = *ComputeGrey(img, GreyTransform::kYellowness);
+  double leaf_max = 0.0;
+  cv::minMaxLoc(yellow, nullptr, &leaf_max, nullptr, nullptr, truth == 0);
+  ASSERT_LT(leaf_max, 20.0);
+  SegmentationOptions options;
+  options.method = SegmentationMethod::kTwoLevel;
+  options.yellowness_dead_zone = 0;  // paper C's rule on the plain yellowness image
+  const auto plain = SegmentFlowers(img, Species::kCantaloupe, options);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_LT(plain->threshold, leaf_max) << "T falls inside the leaves' noise";
+  EXPECT_LT(ScoreMask(plain->mask, truth)->f1, 0.5);
+  options.yellowness_dead_zone = 20;
+  const auto dead = SegmentFlowers(img, Species::kCantaloupe, options);
+  ASSERT_TRUE(dead.ok());
+  EXPECT_EQ(dead->dead_zone, 20);
+  EXPECT_GT(dead->threshold, leaf_max);
+  EXPECT_DOUBLE_EQ(dead->threshold, dead->two_level->global + 20);
+  EXPECT_GT(ScoreMask(dead->mask, truth)->f1, 0.97);
+  options.yellowness_dead_zone = -1;
+  EXPECT_FALSE(SegmentFlowers(img, Species::kCantaloupe, options).ok());
 }
 
 TEST(SegmentFlowers, FastAndPixelFcmGiveTheSameMask) {
