@@ -108,6 +108,7 @@ if(ANTHESIS_BUILD_GUI)
     app/scene_content.cc
     app/settings.cc
     app/sim_world.cc
+    app/stereo_board_source.cc
     app/task_runner.cc
     app/thread_priority.cc
   )

@@ -349,7 +349,9 @@ CameraOptions CameraOptionsFrom(const Settings& s) {
 void Controller::UpdateCamera() {
   CameraOptions wanted = CameraOptionsFrom(state_.settings);
   // A printed board in front of the camera has no flowers: spare the detector's time.
-  if (IsBoardSpec(state_.camera.source) || IsRigBoardSpec(state_.camera.source)) wanted.detection = false;
+  if (IsBoardSpec(state_.camera.source) || IsRigBoardSpec(state_.camera.source) || IsStereoBoardSpec(state_.camera.source)) {
+    wanted.detection = false;
+  }
   if (!camera_options_sent_ || !wanted.SameDetection(sent_camera_options_) ||
       !wanted.SameOverlay(sent_camera_options_)) {
     services_.camera.SetOptions(wanted);

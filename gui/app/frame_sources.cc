@@ -4,6 +4,7 @@
 #include <chrono>
 #include <vector>
 
+#include "gui/app/stereo_board_source.h"
 #include "robot/sim/chessboard_scene.h"
 #include "robot/sim_camera_source.h"
 
@@ -15,7 +16,10 @@ bool IsBoardSpec(const std::string& spec) { return spec == "board" || spec.rfind
 
 bool IsRigBoardSpec(const std::string& spec) { return spec == "rigboard" || spec.rfind("rigboard:", 0) == 0; }
 
+bool IsStereoBoardSpec(const std::string& spec) { return spec == "stereoboard" || spec.rfind("stereoboard:", 0) == 0; }
+
 std::string SimulatedCameraName(const std::string& spec) {
+  if (IsStereoBoardSpec(spec)) return spec.size() > 12 ? spec.substr(12) : "";
   if (IsRigBoardSpec(spec)) return spec.size() > 9 ? spec.substr(9) : "";
   if (IsBoardSpec(spec)) return spec.size() > 6 ? spec.substr(6) : "";
   return spec.size() > 4 ? spec.substr(4) : "";
@@ -112,6 +116,11 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenRigBoardSource(const SimCamer
 
 Status CheckSourceSpec(const std::string& spec) {
   if (IsSimulatedSpec(spec) || IsBoardSpec(spec) || IsRigBoardSpec(spec)) return Status::Ok();
+  if (IsStereoBoardSpec(spec)) {
+    auto names = ParseStereoCameraNames(SimulatedCameraName(spec));
+    if (!names.ok()) return names.error();
+    return Status::Ok();
+  }
   auto parsed = robot::ParseCameraSourceSpec(spec);
   if (!parsed.ok()) return parsed.error();
   return parsed->Validate();
@@ -121,6 +130,23 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string
                                                                const SimCameraRequest& sim,
                                                                SimWorld* world,
                                                                RigBoardTarget* placed) {
+  if (IsStereoBoardSpec(spec)) {
+    if (!sim.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile for the simulated cameras");
+    auto names = ParseStereoCameraNames(SimulatedCameraName(spec));
+    if (!names.ok()) return names.error();
+    StereoBoardRequest request;
+    request.left = names->first;
+    request.right = names->second;
+    request.board_cols = sim.board_cols;
+    request.board_rows = sim.board_rows;
+    request.board_square_mm = sim.board_square_mm;
+    request.hold_s = sim.board_hold_s;
+    request.fps = sim.fps;
+    request.seed = sim.seed;
+    auto source = StereoBoardSource::Create(*sim.profile, request);
+    if (!source.ok()) return source.error();
+    return std::unique_ptr<robot::CameraSource>(std::move(source).value());
+  }
   if (IsBoardSpec(spec) || IsRigBoardSpec(spec)) {
     if (!sim.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile for the simulated camera");
     const robot::CameraProfile* camera = FindProfileCamera(*sim.profile, SimulatedCameraName(spec));

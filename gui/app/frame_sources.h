@@ -37,7 +37,10 @@ Status CheckSourceSpec(const std::string& spec);
 bool IsSimulatedSpec(const std::string& spec);
 bool IsBoardSpec(const std::string& spec);
 bool IsRigBoardSpec(const std::string& spec);
-std::string SimulatedCameraName(const std::string& spec);  // "" for "sim"
+// "stereoboard" or "stereoboard:LEFT,RIGHT": both cameras of the rig's stereo pair in front of
+// one held board, side by side in one frame (gui/app/stereo_board_source.h).
+bool IsStereoBoardSpec(const std::string& spec);
+std::string SimulatedCameraName(const std::string& spec);  // "" for "sim"; "LEFT,RIGHT" for stereoboard
 // Whether a frame says where it was taken from (simulated frames do, real cameras do not).
 bool FrameHasPose(const robot::Frame& frame);
 
