@@ -175,7 +175,7 @@ struct OpenCamera {
   static constexpr const char* kHelp = "open a camera source for the Camera panel";
   std::string source;
   template <class F> void Fields(F&& f) {
-    f("source", source, Need::kRequired, "sim[:CAMERA], board[:CAMERA] (a simulated chessboard), v4l2:/dev/videoN, video:PATH or folder:PATH");
+    f("source", source, Need::kRequired, "sim[:CAMERA], board[:CAMERA] (a simulated chessboard), stereoboard[:LEFT,RIGHT] (the stereo pair and a held board, side by side), v4l2:/dev/videoN, video:PATH or folder:PATH");
   }
 };
 
@@ -364,10 +364,12 @@ struct CalibStart {
   std::string board;
   double square_mm = 0.0;
   std::string model;
+  bool stereo = false;
   template <class F> void Fields(F&& f) {
     f("board", board, Need::kOptional, "inner corners COLSxROWS, e.g. 9x6 (default: calibration.board)");
     f("square_mm", square_mm, Need::kOptional, "square side in mm (default: calibration.square_mm)");
     f("model", model, Need::kOptional, "pinhole5, pinhole8 or fisheye (default: calibration.model)");
+    f("stereo", stereo, Need::kOptional, "a stereo pair: side-by-side frames (left | right), e.g. the stereoboard source");
   }
 };
 

@@ -21,6 +21,7 @@ struct CalibrationView {
   std::string board;  // "9x6"
   double square_mm = 0.0;
   std::string model;  // pinhole5, pinhole8, fisheye
+  bool stereo = false;  // a stereo pair on side-by-side frames
   bool auto_capture = false;
   std::shared_ptr<const CalibrationSnapshot> snapshot;  // null until the worker's first frame
 
@@ -33,6 +34,8 @@ struct CalibrationView {
   std::map<int, double> view_rms_px;      // view id -> inlier RMS in the solve
   std::map<int, double> view_effect_sigmas;  // view id -> shift of the intrinsics without it
   std::map<int, std::string> view_rejected;  // view id -> why the solve left it out
+  // Stereo: view (pair) id -> the joint solution's RMS in the left and the right camera.
+  std::map<int, std::pair<double, double>> pair_rms_px;
   cv::Mat uncertainty_bgr;                // colour uncertainty map of the report
   uint64_t report_revision = 0;
   std::vector<std::string> saved;         // files written

@@ -5,6 +5,7 @@
 
 #include "calibration/camera_file.h"
 #include "gui/app/controller.h"
+#include "gui/app/frame_sources.h"
 
 namespace anthesis::gui {
 
@@ -43,6 +44,7 @@ Status Controller::Handle(const actions::CalibStart& a) {
   }
   calibration::SessionOptions options;
   options.board = *board;
+  options.stereo = a.stereo;
   options.auto_capture.enabled = state_.settings.calib_auto_capture;
   ANTHESIS_RETURN_IF_ERROR(services_.calibration.Start(options));
   state_.settings.calib_board = board_text;
@@ -53,11 +55,15 @@ Status Controller::Handle(const actions::CalibStart& a) {
   view.board = board_text;
   view.square_mm = square;
   view.model = model_text;
+  view.stereo = a.stereo;
   view.auto_capture = options.auto_capture.enabled;
   state_.calibration = std::move(view);
   calib_submitted_sequence_ = -1;
   calib_reported_capture_ = -1;
   if (!state_.camera.stats.open) state_.Notify(Severity::kWarning, "calibration: open a camera to see the board");
+  if (a.stereo && state_.camera.stats.open && !IsStereoBoardSpec(state_.camera.source)) {
+    state_.Notify(Severity::kWarning, "stereo calibration: the camera must deliver side-by-side frames (left | right)");
+  }
   return Status::Ok();
 }
 
@@ -177,8 +183,21 @@ void Controller::UpdateCalibration() {
   view.solve_state = "done";
   view.solve_fraction = 1.0;
   AdoptReport(view, std::make_shared<const calibration::CalibrationReport>(std::move(*result).value()));
+  if (view.report->stereo) {
+    auto rectifier = std::make_shared<StereoRectifier>();
+    rectifier->left = view.report->stereo->left;
+    rectifier->right = view.report->stereo->right;
+    rectifier->rectification = view.report->stereo->rectification;
+    services_.calibration.SetRectifier(std::move(rectifier));
+  }
   services_.calibration.RefreshViews();
   char text[200];
+  if (const auto& st = view.report->stereo) {
+    std::snprintf(text, sizeof(text), "stereo solved: baseline %.2f mm, RMS %.3f px over %d pairs, epipolar RMS %.3f px",
+                  st->right_from_left.translation.norm(), st->rms_px, st->pairs_used, st->epipolar.rms_px);
+    state_.Notify(Severity::kInfo, text, true);
+    return;
+  }
   const auto& left = view.report->left;
   std::snprintf(text, sizeof(text), "calibration solved: RMS %.3f px over %zu views, held-out %.3f px",
                 left.calibration.rms_px, left.calibration.views.size(),

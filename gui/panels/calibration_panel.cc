@@ -31,7 +31,8 @@ void CalibrationPanel::Draw(PanelContext& context) {
   if (!context.state.calibration.active) {
     ImGui::TextWrapped(
         "Open a camera on the Camera panel (\"board\" shows a simulated printed board), choose the board and the lens "
-        "model, then Start. Hold the board still in varied poses: far and near, tilted, in every part of the image.");
+        "model, then Start. Hold the board still in varied poses: far and near, tilted, in every part of the image. "
+        "Stereo: a side-by-side camera (\"stereoboard\": the rig's stereo pair), both cameras must see the whole board.");
     ImGui::Separator();
     DrawRigStep(context);
     return;
@@ -165,11 +166,18 @@ void CalibrationPanel::DrawSetup(PanelContext& context) {
   ImGui::SameLine();
   ImGui::SetNextItemWidth(100.0f * scale);
   ImGui::Combo("model", &model_index_, kModels, 3);
+  ImGui::SameLine();
+  if (view.active) stereo_ = view.stereo;
+  ImGui::Checkbox("stereo", &stereo_);
+  if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
+    ImGui::SetTooltip("calibrate a stereo pair from side-by-side frames (left | right)");
+  }
   ImGui::EndDisabled();
   ImGui::SameLine();
   if (!view.active) {
     if (ImGui::Button("Start")) {
-      context.actions.Post(actions::CalibStart{board_text_, static_cast<double>(square_mm_), kModels[model_index_]});
+      context.actions.Post(
+          actions::CalibStart{board_text_, static_cast<double>(square_mm_), kModels[model_index_], stereo_});
     }
     return;
   }
@@ -206,6 +214,10 @@ void CalibrationPanel::DrawLive(PanelContext& context) {
                         : fb.board_found                                      ? ImVec4(0.9f, 0.9f, 0.5f, 1.0f)
                                                                               : ImVec4(1.0f, 0.6f, 0.4f, 1.0f);
   ImGui::TextColored(colour, "%s", fb.message.empty() ? calibration::CaptureDecisionName(fb.decision) : fb.message.c_str());
+  if (view.stereo) {
+    ImGui::Text("left | right:  board %s in the left, %s in the right", fb.left_found ? "found" : "not found",
+                fb.right_found ? "found" : "not found");
+  }
   if (!snap->coverage.hint.text.empty()) ImGui::Text("Next: %s", snap->coverage.hint.text.c_str());
 
   if (snap->frame_sequence != preview_sequence_) {
@@ -246,7 +258,7 @@ void CalibrationPanel::DrawViews(PanelContext& context) {
   const CalibrationView& view = context.state.calibration;
   const CalibrationSnapshot* snap = view.snapshot.get();
   const size_t count = snap ? snap->views.size() : 0;
-  ImGui::Text("%zu view%s", count, count == 1 ? "" : "s");
+  ImGui::Text("%zu %s%s", count, view.stereo ? "pair" : "view", count == 1 ? "" : "s");
   if (count == 0) return;
   ImGui::SameLine();
   if (ImGui::SmallButton("Clear all")) context.actions.Post(actions::CalibClearViews{});
@@ -257,7 +269,7 @@ void CalibrationPanel::DrawViews(PanelContext& context) {
   ImGui::TableSetupColumn("id");
   ImGui::TableSetupColumn("tilt");
   ImGui::TableSetupColumn("quality");
-  ImGui::TableSetupColumn("RMS px");
+  ImGui::TableSetupColumn(view.stereo ? "RMS px L / R" : "RMS px");
   ImGui::TableSetupColumn("effect");
   ImGui::TableSetupColumn("");
   ImGui::TableHeadersRow();
@@ -273,7 +285,11 @@ void CalibrationPanel::DrawViews(PanelContext& context) {
     ImGui::TableNextColumn();
     ImGui::TextUnformatted(v.quality.usable() ? "usable" : v.quality.Summary().c_str());
     ImGui::TableNextColumn();
-    if (auto it = view.view_rms_px.find(v.id); it != view.view_rms_px.end()) {
+    if (auto pair = view.pair_rms_px.find(v.id); view.stereo && pair != view.pair_rms_px.end()) {
+      const bool is_worst = view.view_rms_px.count(v.id) && view.view_rms_px.at(v.id) >= worst && view.view_rms_px.size() > 1;
+      const ImVec4 colour = is_worst ? ImVec4(1.0f, 0.6f, 0.3f, 1.0f) : ImGui::GetStyleColorVec4(ImGuiCol_Text);
+      ImGui::TextColored(colour, "%.3f/%.3f", pair->second.first, pair->second.second);
+    } else if (auto it = view.view_rms_px.find(v.id); it != view.view_rms_px.end()) {
       if (it->second >= worst && view.view_rms_px.size() > 1) {
         ImGui::TextColored(ImVec4(1.0f, 0.6f, 0.3f, 1.0f), "%.3f", it->second);
       } else {
@@ -306,6 +322,10 @@ void CalibrationPanel::DrawReport(PanelContext& context) {
     ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "solve %s: %s", view.solve_state.c_str(), view.solve_error.c_str());
   }
   if (!view.report) return;
+  if (view.report->stereo) {
+    DrawStereoReport(context);
+    return;
+  }
   const calibration::CameraReport& left = view.report->left;
   const calibration::MonoCalibration& c = left.calibration;
   ImGui::Text("RMS %.3f px over %zu views (%d corners rejected)", c.rms_px, c.views.size(), c.corners_rejected);
@@ -344,13 +364,72 @@ void CalibrationPanel::DrawReport(PanelContext& context) {
     ImGui::EndGroup();
   }
   for (const auto& note : left.notes) ImGui::TextDisabled("%s", note.c_str());
+  DrawSave(context);
+}
+
+void CalibrationPanel::DrawSave(PanelContext& context) {
   ImGui::SetNextItemWidth(240.0f * context.fonts.scale);
   ImGui::InputText("##save_path", save_path_, sizeof(save_path_));
   ImGui::SameLine();
   if (ImGui::Button("Save OpenCV")) context.actions.Post(actions::CalibSave{save_path_, "opencv"});
   ImGui::SameLine();
   if (ImGui::Button("Save ROS")) context.actions.Post(actions::CalibSave{save_path_, "ros"});
-  for (const auto& f : view.saved) ImGui::TextDisabled("saved %s", f.c_str());
+  for (const auto& f : context.state.calibration.saved) ImGui::TextDisabled("saved %s", f.c_str());
+}
+
+void CalibrationPanel::DrawStereoReport(PanelContext& context) {
+  const CalibrationView& view = context.state.calibration;
+  const calibration::StereoCalibration& st = *view.report->stereo;
+  auto estimate = [&st](const char* name) -> const calibration::ParameterEstimate* {
+    for (const auto& p : st.pose) {
+      if (p.name == name) return &p;
+    }
+    return nullptr;
+  };
+  if (const auto* b = estimate("baseline")) {
+    ImGui::Text("baseline %.3f +- %.3f mm", b->value, b->std_dev);
+  }
+  const Eigen::Vector3d t = st.right_from_left.translation;
+  ImGui::Text("T (right from left) %.3f %.3f %.3f mm", t.x(), t.y(), t.z());
+  const auto* rx = estimate("rx_deg");
+  const auto* ry = estimate("ry_deg");
+  const auto* rz = estimate("rz_deg");
+  if (rx && ry && rz) {
+    ImGui::TextWrapped("R (deg) %.3f %.3f %.3f  +- %.3f %.3f %.3f", rx->value, ry->value, rz->value, rx->std_dev, ry->std_dev,
+                rz->std_dev);
+  }
+  ImGui::Text("RMS %.3f px over %d pairs (plain OpenCV %.3f px)", st.rms_px, st.pairs_used, st.opencv_rms_px);
+  if (!st.rejected_pairs.empty()) ImGui::TextDisabled("%zu pairs left out", st.rejected_pairs.size());
+  ImGui::TextWrapped("epipolar error after rectification: median %.3f, RMS %.3f, p95 %.3f, max %.3f px",
+              st.epipolar.median_px, st.epipolar.rms_px, st.epipolar.p95_px, st.epipolar.max_px);
+  auto intrinsics = [](const char* side, const std::vector<calibration::ParameterEstimate>& p) {
+    if (p.size() < 4) return;
+    ImGui::TextWrapped("%s fx %.2f fy %.2f cx %.2f cy %.2f (+- %.2f %.2f %.2f %.2f)", side, p[0].value, p[1].value, p[2].value,
+                p[3].value, p[0].std_dev, p[1].std_dev, p[2].std_dev, p[3].std_dev);
+  };
+  intrinsics("left ", st.left_intrinsics);
+  intrinsics("right", st.right_intrinsics);
+  if (!st.covariance_note.empty()) ImGui::TextDisabled("%s", st.covariance_note.c_str());
+
+  // The rectified live view: corresponding points on the same row in both halves.
+  const CalibrationSnapshot* snap = view.snapshot.get();
+  if (snap != nullptr && !snap->rectified_bgr.empty()) {
+    if (snap->rectified_sequence != rectified_sequence_) {
+      rectified_texture_.Upload(snap->rectified_bgr);
+      rectified_sequence_ = snap->rectified_sequence;
+    }
+    if (std::isfinite(snap->live_epipolar_rms_px)) {
+      ImGui::Text("rectified (live): corners' row difference RMS %.2f, max %.2f px", snap->live_epipolar_rms_px,
+                  snap->live_epipolar_max_px);
+    } else {
+      ImGui::TextUnformatted("rectified (live)");
+    }
+    const float width = ImGui::GetContentRegionAvail().x;
+    const float room = ImGui::GetContentRegionAvail().y - ImGui::GetFrameHeightWithSpacing() - 4.0f;
+    context.ui["calibration"]["rectified_rect"] =
+        FittedImage(rectified_texture_, width, std::max(40.0f, std::min(0.4f * width, room)));
+  }
+  DrawSave(context);
 }
 
 }  // namespace anthesis::gui

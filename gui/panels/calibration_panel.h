@@ -23,6 +23,8 @@ class CalibrationPanel : public Panel {
   void DrawLive(PanelContext& context);
   void DrawViews(PanelContext& context);
   void DrawReport(PanelContext& context);
+  void DrawStereoReport(PanelContext& context);
+  void DrawSave(PanelContext& context);
   void DrawRigStep(PanelContext& context);
 
   Texture preview_texture_;
@@ -33,6 +35,9 @@ class CalibrationPanel : public Panel {
   char board_text_[32] = "";
   float square_mm_ = 0.0f;
   int model_index_ = -1;
+  bool stereo_ = false;
+  Texture rectified_texture_;
+  int64_t rectified_sequence_ = -1;
   char save_path_[512] = "camera.yaml";
   Texture rig_view_texture_;
   uint64_t rig_view_revision_ = 0;

@@ -8,7 +8,7 @@ anthesis_add_test(NAME gui_unit_tests
 
 anthesis_add_test(NAME gui_tests
   SOURCES binocular_test.cc calibration_test.cc camera_test.cc camera_to_rig_test.cc gui_test_support.cc scene_test.cc
-          goto_test.cc shell_test.cc
+          goto_test.cc shell_test.cc stereo_calibration_test.cc
   DEPS anthesis::gui anthesis::calibration anthesis::robot nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc
   LABELS gui
   TIMEOUT 300)
