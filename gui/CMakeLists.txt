@@ -98,6 +98,7 @@ if(ANTHESIS_BUILD_GUI)
     app/controller_pair.cc
     app/controller_rig_calibration.cc
     app/frame_sources.cc
+    app/goto_planner.cc
     app/machine_service.cc
     app/pair_locator.cc
     app/persistence.cc

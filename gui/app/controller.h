@@ -12,6 +12,7 @@
 
 #include "gui/app/action.h"
 #include "gui/app/action_queue.h"
+#include "gui/app/goto_planner.h"
 #include "gui/app/app_state.h"
 #include "gui/app/rig_board.h"
 #include "gui/app/services.h"
@@ -44,7 +45,8 @@ class Controller {
   void Update();
 
   // Requests the frame benchmark's measurements (the frame loop feeds them).
-  void RecordFrame(double frame_ms, double scene_ms, double ui_ms);
+  void RecordFrame(const FrameTiming& timing);
+  void RecordFrame(double frame_ms, double scene_ms, double ui_ms);  // build = ui_ms
 
   // Makes `profile` the station's rig: controllers, scene structure and pose.
   void InstallRig(std::shared_ptr<const robot::RigProfile> profile);
@@ -138,15 +140,15 @@ class Controller {
   // The approach plan to a located flower at the carriage's current position (pollination
   // rigs with an arm), or why there is none.
   Expected<robot::ApproachPlan> PlanFlowerApproach(int flower_id) const;
-  // The same with the carriage at `position` and the arm at `current`.
-  // The arm's kinematics for approach planning; an error on a rig without an arm or pollination settings.
-  Expected<robot::ArmKinematics> PlanningArm() const;
-  Expected<robot::ApproachPlan> PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
-                                                     const robot::JointAngles& current) const;
-  // Go to a flower: the gantry position that brings it into the arm's reach (the current one
-  // when it already is), the approach there, the arm kept clear of the flowers while the
-  // gantry moves, and every target inside the soft limits; or why not.
-  Expected<GotoPlanView> PlanGoto(int flower_id) const;
+  // What go-to planning needs, copied for a worker.
+  PlanningInputs CurrentPlanningInputs() const;
+  // Go to a flower: plans on a worker (gui/app/goto_planner.h); the plan comes back to
+  // AdoptGotoPlan on the UI thread, which starts the move when asked to.
+  Status StartGotoPlanning(int flower_id, bool then_move);
+  void AdoptGotoPlan(const Expected<GotoPlanView>& plan, const PlanningInputs& inputs, int flower_id, bool then_move);
+  bool GotoPlanIsCurrent(int flower_id) const;  // the shown plan was made from the rig as it stands
+  Status GotoPreconditions();
+  Status StartGotoMove();  // runs state_.goto_plan
   Status Handle(const actions::PlanGoto&);
   void UpdateGoto();
   void FailGoto(const std::string& why);
@@ -213,6 +215,7 @@ class Controller {
     std::optional<robot::CommandFuture> move;
   };
   GotoRun goto_;
+  std::optional<PlanningInputs> goto_plan_inputs_;  // what the shown plan was made from
   std::optional<RigBoardTarget> rig_board_;  // where the open "rigboard" source placed its board
   int64_t calib_submitted_sequence_ = -1;  // camera snapshot last handed to the calibration worker
   int calib_reported_capture_ = -1;

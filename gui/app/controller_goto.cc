@@ -8,9 +8,8 @@
 #include <chrono>
 #include <cmath>
 
-#include "calibration/base/timing.h"
 #include "gui/app/controller.h"
-#include "robot/arm_kinematics.h"
+#include "gui/app/goto_planner.h"
 
 namespace anthesis::gui {
 
@@ -19,165 +18,82 @@ namespace {
 constexpr double kMoveTimeoutS = 120.0;
 constexpr double kArrivedMm = 0.01;
 constexpr double kArrivedDeg = 0.05;
-constexpr double kSweepStepMm = 10.0;
-// Gantry positions tried around the one that puts the flower straight in front of the arm.
-constexpr double kCandidateOffsetsMm[] = {0.0, 40.0, -40.0, 80.0, -80.0, 120.0, -120.0, 160.0, -160.0};
-
-double Distance(const std::map<char, double>& a, const std::map<char, double>& b) {
-  double sum = 0.0;
-  for (const auto& [axis, value] : a) {
-    auto it = b.find(axis);
-    if (it != b.end()) sum += (value - it->second) * (value - it->second);
-  }
-  return std::sqrt(sum);
-}
-
-bool SamePosition(const std::map<char, double>& a, const std::map<char, double>& b) { return Distance(a, b) < 1e-6; }
+constexpr const char* kPlanTask = "Plan go-to";
 
 }  // namespace
 
-Expected<GotoPlanView> Controller::PlanGoto(int flower_id) const {
-  Stopwatch clock;
-  auto arm = PlanningArm();
-  if (!arm.ok()) return arm.error();
-  const robot::RigProfile& profile = *state_.rig.profile;
-  const robot::ArmMount& mount = *profile.arm;
-  const LocatedFlower* target = nullptr;
-  for (const auto& f : state_.pair.flowers) {
-    if (f.located && f.id == flower_id) target = &f;
+PlanningInputs Controller::CurrentPlanningInputs() const {
+  PlanningInputs inputs;
+  inputs.profile = state_.rig.profile;
+  inputs.flowers = state_.pair.flowers;
+  if (const ControllerView* gantry = state_.rig.Find("gantry")) {
+    for (const auto& axis : gantry->axes) inputs.gantry[axis.letter] = axis.position;
   }
-  if (target == nullptr) return MakeError(ErrorCode::kNotFound, "no located flower #" + std::to_string(flower_id));
-  const robot::ControllerProfile* gantry_profile = profile.FindController("gantry");
-  const ControllerView* gantry = state_.rig.Find("gantry");
+  inputs.joints = CurrentArmJoints();
+  inputs.arm_feed_deg_min = state_.settings.jog_feed_deg_min;
+  return inputs;
+}
 
-  GotoPlanView plan;
-  plan.flower_id = flower_id;
-  for (const auto& axis : gantry ? gantry->axes : std::vector<AxisView>{}) plan.gantry_from[axis.letter] = axis.position;
-  const robot::JointAngles joints = CurrentArmJoints();
-
-  // Candidates: where the carriage stands, then the position that puts the flower in front of
-  // the arm's base along each gantry axis, and steps around it; all inside the soft limits.
-  std::vector<std::map<char, double>> candidates = {plan.gantry_from};
-  if (gantry_profile != nullptr) {
-    const Rigid3 gantry_from_base = GantryFromCarriage(plan.gantry_from) * mount.carriage_from_base;
-    const Eigen::Vector3d shift = target->pistil - gantry_from_base.translation;
-    for (double offset : kCandidateOffsetsMm) {
-      std::map<char, double> c = plan.gantry_from;
-      bool inside = true;
-      for (const robot::AxisProfile& axis : gantry_profile->axes) {
-        const int k = axis.letter == 'X' ? 0 : axis.letter == 'Y' ? 1 : axis.letter == 'Z' ? 2 : -1;
-        if (k < 0 || k == 2) continue;  // along X and Y only: Z keeps the arm's height over the bed
-        const double wanted = c[axis.letter] + shift(k) + offset;
-        inside = inside && wanted >= axis.min && wanted <= axis.max;
-        c[axis.letter] = std::clamp(wanted, axis.min, axis.max);
-      }
-      if (!inside && offset != 0.0) continue;
-      if (std::none_of(candidates.begin(), candidates.end(), [&](const auto& d) { return SamePosition(c, d); })) {
-        candidates.push_back(c);
-      }
-    }
+Status Controller::StartGotoPlanning(int flower_id, bool then_move) {
+  if (tasks_.AnyRunning(kPlanTask)) return MakeError(ErrorCode::kFailedPrecondition, "a move to a flower is being planned");
+  PlanningInputs inputs = CurrentPlanningInputs();
+  // The cheap refusals at once; the search over gantry positions and IK on a worker.
+  if (!inputs.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile is loaded");
+  if (auto arm = PlanningArm(*inputs.profile); !arm.ok()) return arm.error();
+  if (std::none_of(inputs.flowers.begin(), inputs.flowers.end(), [&](const auto& f) { return f.located && f.id == flower_id; })) {
+    return MakeError(ErrorCode::kNotFound, "no located flower #" + std::to_string(flower_id));
   }
-  // The arm at its current joints, carried along the gantry move: its joints and tool point
-  // must stay clear of every located flower (corolla + clearance).
-  const double clearance = profile.pollination->clearance_mm;
-  std::vector<Eigen::Vector3d> arm_points;
-  for (const auto& p : arm->JointOrigins(joints)) arm_points.push_back(mount.carriage_from_base * p);
-  const Eigen::Vector3d tool_in_carriage = mount.carriage_from_base * arm->Forward(joints).translation;
-  arm_points.push_back(tool_in_carriage);
-  auto sweep_clearance = [&](const std::map<char, double>& to, int* closest) {
-    const double length = Distance(plan.gantry_from, to);
-    const int steps = std::max(1, static_cast<int>(std::ceil(length / kSweepStepMm)));
-    double best = 1e9;
-    for (int s = 0; s <= steps; ++s) {
-      std::map<char, double> at = plan.gantry_from;
-      for (auto& [axis, value] : at) value += (to.at(axis) - value) * s / steps;
-      const Rigid3 gantry_from_carriage = GantryFromCarriage(at);
-      for (const auto& p : arm_points) {
-        for (const auto& f : state_.pair.flowers) {
-          if (!f.located) continue;
-          const double d = (gantry_from_carriage * p - f.pistil).norm() - f.radius_mm;
-          if (d < best) {
-            best = d;
-            *closest = f.id;
-          }
-        }
-      }
-    }
-    return best;
-  };
+  state_.goto_plan = GotoPlanView{};
+  state_.goto_plan.flower_id = flower_id;
+  state_.goto_plan.phase = "planning";
+  if (state_.selection.flower_id != flower_id) state_.selection.flower_id = flower_id;
+  tasks_.Start(kPlanTask, [this, inputs = std::move(inputs), flower_id, then_move](const Progress&) -> Expected<StateUpdate> {
+    auto plan = std::make_shared<Expected<GotoPlanView>>(PlanGotoMove(inputs, flower_id));
+    return StateUpdate([this, plan, inputs, flower_id, then_move](AppState&) {
+      AdoptGotoPlan(*plan, inputs, flower_id, then_move);
+    });
+  }, false);
+  return Status::Ok();
+}
 
-  std::string first_reason;
-  for (const auto& candidate : candidates) {
-    const bool moves = !SamePosition(candidate, plan.gantry_from);
-    int closest = -1;
-    const double sweep = moves ? sweep_clearance(candidate, &closest) : 1e9;
-    if (moves && sweep < clearance) {
-      if (first_reason.empty()) {
-        char why[200];
-        std::snprintf(why, sizeof(why), "the arm would pass %.0f mm from flower #%d while the gantry moves (clearance %.0f mm): home the arm first",
-                      sweep, closest, clearance);
-        first_reason = why;
-      }
-      continue;
-    }
-    auto approach = PlanFlowerApproachAt(flower_id, candidate, joints);
-    if (!approach.ok()) {
-      if (first_reason.empty()) first_reason = approach.error().message;
-      continue;
-    }
-    auto controller = ControllerProfile(mount.controller);
-    if (!controller.ok()) return controller.error();
-    auto line = robot::JointMoveLine(approach->approach.front(), mount, **controller, state_.settings.jog_feed_deg_min);
-    if (!line.ok()) {
-      if (first_reason.empty()) first_reason = line.error().message;
-      continue;
-    }
-    plan.ok = true;
-    plan.gantry_to = candidate;
-    plan.gantry_moves = moves;
-    plan.arm_line = *line;
-    for (size_t i = 0; i < 6; ++i) plan.arm_joints_deg[i] = approach->approach.front()[i] * 180.0 / M_PI;
-    plan.min_clearance_mm = std::min(approach->min_clearance_mm, 1e6);
-    plan.arm_sweep_clearance_mm = std::min(sweep, 1e6);
-    // The tool tip: now, after the gantry move, then along the approach to the standoff.
-    plan.path.push_back(GantryFromCarriage(plan.gantry_from) * tool_in_carriage);
-    const Rigid3 gantry_from_base = GantryFromCarriage(candidate) * mount.carriage_from_base;
-    if (moves) plan.path.push_back(GantryFromCarriage(candidate) * tool_in_carriage);
-    for (const auto& q : approach->approach) plan.path.push_back(gantry_from_base * arm->Forward(q).translation);
-    plan.phase = "planned";
-    plan.plan_ms = clock.ElapsedMs();
-    return plan;
+void Controller::AdoptGotoPlan(const Expected<GotoPlanView>& plan, const PlanningInputs& inputs, int flower_id,
+                               bool then_move) {
+  if (goto_.phase != GotoRun::Phase::kIdle) return;  // a move started meanwhile: keep its plan
+  if (!plan.ok()) {
+    state_.goto_plan = GotoPlanView{};
+    state_.goto_plan.flower_id = flower_id;
+    state_.goto_plan.reason = plan.error().message;
+    state_.goto_plan.phase = "failed";
+    RefreshSceneFlowers();
+    state_.Notify(Severity::kWarning, "go to flower #" + std::to_string(flower_id) + ": " + plan.error().message);
+    return;
   }
-  return MakeError(ErrorCode::kUnreachable, "flower #" + std::to_string(flower_id) + " is out of reach from every gantry position tried" +
-                                                (first_reason.empty() ? "" : ": " + first_reason));
+  state_.goto_plan = *plan;
+  goto_plan_inputs_ = inputs;
+  RefreshSceneFlowers();
+  if (!then_move) return;
+  if (!inputs.SameAs(CurrentPlanningInputs())) {
+    state_.Notify(Severity::kError, "go to flower #" + std::to_string(flower_id) + ": the rig or the flowers changed while planning: plan again");
+    return;
+  }
+  const Status started = StartGotoMove();
+  if (!started.ok()) state_.Notify(Severity::kError, "go to flower #" + std::to_string(flower_id) + ": " + started.error().message);
+}
+
+bool Controller::GotoPlanIsCurrent(int flower_id) const {
+  const GotoPlanView& plan = state_.goto_plan;
+  return plan.ok && plan.phase == "planned" && plan.flower_id == flower_id && goto_plan_inputs_ &&
+         goto_plan_inputs_->SameAs(CurrentPlanningInputs());
 }
 
 Status Controller::Handle(const actions::PlanGoto& a) {
   const int id = a.id >= 0 ? a.id : state_.selection.flower_id;
   if (id < 0) return MakeError(ErrorCode::kInvalidArgument, "select a flower first");
   if (goto_.phase != GotoRun::Phase::kIdle) return MakeError(ErrorCode::kFailedPrecondition, "a move to a flower is running");
-  auto plan = PlanGoto(id);
-  if (!plan.ok()) {
-    state_.goto_plan = GotoPlanView{};
-    state_.goto_plan.flower_id = id;
-    state_.goto_plan.reason = plan.error().message;
-    state_.goto_plan.phase = "failed";
-    RefreshSceneFlowers();
-    return plan.error();
-  }
-  state_.goto_plan = *plan;
-  if (state_.selection.flower_id != id) state_.selection.flower_id = id;
-  RefreshSceneFlowers();
-  return Status::Ok();
+  return StartGotoPlanning(id, false);
 }
 
-Status Controller::Handle(const actions::GoToFlower& a) {
-  const int id = a.id >= 0 ? a.id : state_.selection.flower_id;
-  if (id < 0) return MakeError(ErrorCode::kInvalidArgument, "select a flower first");
-  if (goto_.phase != GotoRun::Phase::kIdle) return MakeError(ErrorCode::kFailedPrecondition, "a move to a flower is running");
-  // The plan is shown first (the dialog shows it); only a confirmed request moves anything.
-  ANTHESIS_RETURN_IF_ERROR(Handle(actions::PlanGoto{id}));
-  if (!a.confirmed) return MakeError(ErrorCode::kFailedPrecondition, "the move to flower #" + std::to_string(id) + " was not confirmed");
+Status Controller::GotoPreconditions() {
   if (state_.rig.stopped) return MakeError(ErrorCode::kFailedPrecondition, "STOP is active: resume or reset first");
   if (!state_.rig.profile || !state_.rig.profile->arm) return MakeError(ErrorCode::kUnsupported, "this rig has no arm");
   ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
@@ -190,7 +106,33 @@ Status Controller::Handle(const actions::GoToFlower& a) {
   if (arm_view == nullptr || arm_view->state != "Idle") {
     return MakeError(ErrorCode::kFailedPrecondition, "the arm must be Idle (home or unlock it first)");
   }
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::GoToFlower& a) {
+  const int id = a.id >= 0 ? a.id : state_.selection.flower_id;
+  if (id < 0) return MakeError(ErrorCode::kInvalidArgument, "select a flower first");
+  if (goto_.phase != GotoRun::Phase::kIdle) return MakeError(ErrorCode::kFailedPrecondition, "a move to a flower is running");
+  // The plan is shown first (the dialog shows it); only a confirmed request moves anything.
+  const bool current = GotoPlanIsCurrent(id);
+  if (!a.confirmed) {
+    if (!current) ANTHESIS_RETURN_IF_ERROR(StartGotoPlanning(id, false));
+    return MakeError(ErrorCode::kFailedPrecondition, "the move to flower #" + std::to_string(id) + " was not confirmed");
+  }
+  ANTHESIS_RETURN_IF_ERROR(GotoPreconditions());
+  if (current) return StartGotoMove();
+  // Confirmed on a plan made from another pose: plan again and move once planned (a failed
+  // plan or a refused move becomes a notice).
+  return StartGotoPlanning(id, true);
+}
+
+Status Controller::StartGotoMove() {
+  ANTHESIS_RETURN_IF_ERROR(GotoPreconditions());
+  const robot::ArmMount& mount = *state_.rig.profile->arm;
+  auto arm_client = ConnectedClient(mount.controller);
+  if (!arm_client.ok()) return arm_client.error();
   const GotoPlanView& plan = state_.goto_plan;
+  const int id = plan.flower_id;
   if (plan.gantry_moves) {
     auto gantry_client = ConnectedClient("gantry");
     if (!gantry_client.ok()) return MakeError(ErrorCode::kFailedPrecondition, "the flower needs a gantry move: " + gantry_client.error().message);

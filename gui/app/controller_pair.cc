@@ -295,55 +295,9 @@ void Controller::StartPairCompute(PairInput input, const std::string& second_vie
   });
 }
 
-namespace {
-
-robot::FlowerTarget TargetInCarriage(const LocatedFlower& f, const Rigid3& carriage_from_gantry) {
-  robot::FlowerTarget t;
-  t.pistil_mm = carriage_from_gantry * f.pistil;
-  t.growth_axis = (carriage_from_gantry.RotationMatrix() * f.growth_axis).normalized();
-  t.radius_mm = f.radius_mm;
-  return t;
-}
-
-}  // namespace
-
 Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) const {
-  AxisPositions position;
-  if (const ControllerView* gantry = state_.rig.Find("gantry")) {
-    for (const auto& axis : gantry->axes) position[axis.letter] = axis.position;
-  }
-  return PlanFlowerApproachAt(flower_id, position, CurrentArmJoints());
-}
-
-Expected<robot::ArmKinematics> Controller::PlanningArm() const {
-  if (!state_.rig.profile || !state_.rig.profile->arm || !state_.rig.profile->pollination) {
-    return MakeError(ErrorCode::kUnsupported, "this rig has no arm to plan an approach with");
-  }
-  return robot::ArmKinematics::Create(state_.rig.profile->arm->arm);
-}
-
-Expected<robot::ApproachPlan> Controller::PlanFlowerApproachAt(int flower_id, const AxisPositions& position,
-                                                               const robot::JointAngles& current) const {
-  auto arm = PlanningArm();
-  if (!arm.ok()) return arm.error();
-  const robot::RigProfile& profile = *state_.rig.profile;
-  const robot::ArmMount& mount = *profile.arm;
-  const Rigid3 carriage_from_gantry = GantryFromCarriage(position).Inverse();
-  const LocatedFlower* target = nullptr;
-  std::vector<robot::FlowerTarget> others;
-  for (const auto& f : state_.pair.flowers) {
-    if (!f.located) continue;
-    if (f.id == flower_id) {
-      target = &f;
-    } else {
-      others.push_back(robot::FlowerInBase(TargetInCarriage(f, carriage_from_gantry), mount.carriage_from_base));
-    }
-  }
-  if (target == nullptr) return MakeError(ErrorCode::kNotFound, "no located flower #" + std::to_string(flower_id));
-  const robot::FlowerTarget in_base =
-      robot::FlowerInBase(TargetInCarriage(*target, carriage_from_gantry), mount.carriage_from_base);
-  return robot::PlanApproach(*arm, in_base, others, current,
-                             robot::ApproachOptions::FromProfile(*profile.pollination));
+  const PlanningInputs inputs = CurrentPlanningInputs();
+  return PlanFlowerApproachAt(inputs, flower_id, inputs.gantry);
 }
 
 void Controller::RefreshSceneFlowers() {
