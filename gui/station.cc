@@ -197,6 +197,7 @@ class Station {
       if (!was_focused && focused) sink_.Post(actions::WindowFocus{true});
       was_focused = focused;
 
+      FrameTiming timing;
       controller_->Update();
       if (runner_) runner_->BeforeFrame(state_, sink_);
       controller_->Process(queue_.DrainAll());
@@ -212,6 +213,7 @@ class Station {
           if (key == 342) io.KeyAlt = down;
         }
       }
+      timing.update_ms = frame_clock.ElapsedMs();
       Stopwatch ui_clock;
       double scene_ms = 0.0;
       ui_ = nlohmann::json::object();
@@ -224,14 +226,22 @@ class Station {
       layout.Draw(context, panels_, menu_height, status_height);
       DrawToasts(context, menu_height);
       DrawHelpWindow(context, &show_help);
-      window_->EndFrame();
+      window_->RenderUi();
+      timing.scene_ms = scene_ms;
+      timing.build_ms = ui_clock.ElapsedMs() - scene_ms;
+      Stopwatch draw_clock;
+      window_->DrawUi();
       if (options_.offscreen) window_->Finish();  // honest frame times under llvmpipe
-      const double ui_ms = ui_clock.ElapsedMs() - scene_ms;
+      timing.draw_ms = draw_clock.ElapsedMs();
+      timing.vertices = window_->last_vertices();
+      timing.draw_commands = window_->last_draw_commands();
 
       if (runner_) {
         runner_->AfterFrame(state_, [this] { return Dump(); }, [this] { return window_->ReadPixels(); });
       }
+      Stopwatch swap_clock;
       window_->Swap();
+      timing.swap_ms = swap_clock.ElapsedMs();
       if (state_.save_requested) {
         state_.save_requested = false;
         const Status saved = SaveStationIni(state_.config_dir, state_, window_->placement());
@@ -241,7 +251,8 @@ class Station {
           state_.Notify(Severity::kError, saved.error().message);
         }
       }
-      controller_->RecordFrame(frame_clock.ElapsedMs(), scene_ms, ui_ms);
+      timing.frame_ms = frame_clock.ElapsedMs();
+      controller_->RecordFrame(timing);
 
       if (runner_ && runner_->done()) return FinishScript();
       if (state_.quit_requested) {
@@ -272,7 +283,15 @@ class Station {
                             {"max_ms", b.max_ms},
                             {"mean_fps", b.mean_fps},
                             {"scene_p50_ms", b.scene_p50_ms},
-                            {"ui_p50_ms", b.ui_p50_ms}};
+                            {"ui_p50_ms", b.ui_p50_ms},
+                            {"camera_fps", b.camera_fps},
+                            {"vertices_p50", b.vertices_p50},
+                            {"draw_commands_p50", b.draw_commands_p50},
+                            {"load_at_start", b.load_at_start},
+                            {"load_at_end", b.load_at_end}};
+    for (const auto& [name, q] : b.stages) {
+      summary["benchmark"]["stages"][name] = {{"p50_ms", q.p50_ms}, {"p95_ms", q.p95_ms}, {"max_ms", q.max_ms}};
+    }
     summary["window"] = {{"width", window_->width()}, {"height", window_->height()}};
     summary["gl_renderer"] = window_->gl_renderer();
     summary["gl_version"] = window_->gl_version();
@@ -296,9 +315,14 @@ class Station {
     std::cout << "anthesis: script ok: " << runner_->steps_completed() << " step(s), output in "
               << options_.out_dir << std::endl;
     if (state_.benchmark.frames > 0) {
-      std::printf("anthesis: frame time over %d frames: p50 %.2f ms, p95 %.2f ms, %.1f fps (3D view p50 %.2f ms)\n",
-                  state_.benchmark.frames, state_.benchmark.p50_ms, state_.benchmark.p95_ms,
-                  state_.benchmark.mean_fps, state_.benchmark.scene_p50_ms);
+      const FrameBenchmark& b = state_.benchmark;
+      std::printf("anthesis: frame time over %d frames: p50 %.2f ms, p95 %.2f ms, %.1f fps (3D view p50 %.2f ms), "
+                  "camera %.1f fps, load %s -> %s, %d vertices / %d draw commands a frame\n",
+                  b.frames, b.p50_ms, b.p95_ms, b.mean_fps, b.scene_p50_ms, b.camera_fps, b.load_at_start.c_str(),
+                  b.load_at_end.c_str(), b.vertices_p50, b.draw_commands_p50);
+      for (const auto& [name, q] : b.stages) {
+        std::printf("anthesis:   %-6s p50 %6.2f  p95 %6.2f  max %6.2f ms\n", name.c_str(), q.p50_ms, q.p95_ms, q.max_ms);
+      }
     }
     return kExitOk;
   }

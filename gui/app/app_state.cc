@@ -209,7 +209,15 @@ nlohmann::json AppState::ToJson() const {
                     {"max_ms", benchmark.max_ms},
                     {"mean_fps", benchmark.mean_fps},
                     {"scene_p50_ms", benchmark.scene_p50_ms},
-                    {"ui_p50_ms", benchmark.ui_p50_ms}};
+                    {"ui_p50_ms", benchmark.ui_p50_ms},
+                    {"camera_fps", benchmark.camera_fps},
+                    {"vertices_p50", benchmark.vertices_p50},
+                    {"draw_commands_p50", benchmark.draw_commands_p50},
+                    {"load_at_start", benchmark.load_at_start},
+                    {"load_at_end", benchmark.load_at_end}};
+  for (const auto& [name, q] : benchmark.stages) {
+    j["benchmark"]["stages"][name] = {{"p50_ms", q.p50_ms}, {"p95_ms", q.p95_ms}, {"max_ms", q.max_ms}};
+  }
   j["scene_view"] = {{"revision", scene_view.revision},
                      {"preset", scene_view.preset},
                      {"azimuth_deg", scene_view.azimuth_deg},

@@ -77,13 +77,33 @@ struct FrameStats {
   double p95_ms = 0.0;
 };
 
+// Where one UI frame's time went (milliseconds).
+struct FrameTiming {
+  double frame_ms = 0.0;   // the whole loop iteration
+  double update_ms = 0.0;  // events, controller update, actions
+  double build_ms = 0.0;   // ImGui widgets (CPU), without the 3D view's render
+  double scene_ms = 0.0;   // VTK render of the 3D view (only when it changed)
+  double draw_ms = 0.0;    // ImGui's draw data through OpenGL, finished (llvmpipe: the rasteriser)
+  double swap_ms = 0.0;    // buffer swap (under Xvfb: the copy to the X server)
+  int vertices = 0;        // ImGui vertices drawn
+  int draw_commands = 0;   // ImGui draw commands (one per texture / clip change)
+};
+
+// p50 / p95 / max of one stage over a benchmark.
+struct StageQuantiles {
+  double p50_ms = 0.0;
+  double p95_ms = 0.0;
+  double max_ms = 0.0;
+};
+
 // A frame-time measurement over N frames (the bench_frames action, `--frames N`).
 struct FrameBenchmark {
   bool running = false;
   int frames_wanted = 0;
-  std::vector<double> frame_ms;     // whole frame, start to start
-  std::vector<double> scene_ms;     // VTK render of the 3D view
-  std::vector<double> ui_ms;        // building and drawing the ImGui frame (without VTK)
+  std::vector<FrameTiming> timings;
+  double start_clock_s = 0.0;
+  int64_t camera_frames_at_start = 0;
+  std::string load_at_start;  // /proc/loadavg's three load averages, as the run began and ended
   // Results once done.
   int frames = 0;
   double p50_ms = 0.0;
@@ -91,7 +111,12 @@ struct FrameBenchmark {
   double max_ms = 0.0;
   double mean_fps = 0.0;
   double scene_p50_ms = 0.0;
-  double ui_p50_ms = 0.0;
+  double ui_p50_ms = 0.0;  // build + draw
+  std::map<std::string, StageQuantiles> stages;  // update, build, scene, draw, swap
+  double camera_fps = 0.0;  // frames the camera delivered per second during the run
+  int vertices_p50 = 0;
+  int draw_commands_p50 = 0;
+  std::string load_at_end;
 };
 
 // Requests for the 3D view's camera; the scene panel applies each new revision once.

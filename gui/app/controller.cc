@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 
 #include "calibration/base/timing.h"
 #include "gui/app/frame_sources.h"
@@ -65,6 +66,34 @@ void Controller::Update() {
 }
 
 void Controller::RecordFrame(double frame_ms, double scene_ms, double ui_ms) {
+  FrameTiming timing;
+  timing.frame_ms = frame_ms;
+  timing.scene_ms = scene_ms;
+  timing.build_ms = ui_ms;
+  RecordFrame(timing);
+}
+
+namespace {
+
+// The machine's load averages ("1.20 0.95 0.80"), for the benchmark's record.
+std::string LoadAverages() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five, fifteen;
+  if (!(in >> one >> five >> fifteen)) return "unknown";
+  return one + " " + five + " " + fifteen;
+}
+
+StageQuantiles QuantilesOf(const std::vector<FrameTiming>& timings, double FrameTiming::*stage) {
+  std::vector<double> values;
+  values.reserve(timings.size());
+  for (const auto& t : timings) values.push_back(t.*stage);
+  return {Quantile(values, 0.5), Quantile(values, 0.95), *std::max_element(values.begin(), values.end())};
+}
+
+}  // namespace
+
+void Controller::RecordFrame(const FrameTiming& timing) {
+  const double frame_ms = timing.frame_ms;
   state_.frame.frame_count++;
   state_.frame.last_ms = frame_ms;
   recent_frame_ms_.push_back(frame_ms);
@@ -79,22 +108,42 @@ void Controller::RecordFrame(double frame_ms, double scene_ms, double ui_ms) {
 
   FrameBenchmark& bench = state_.benchmark;
   if (!bench.running) return;
-  bench.frame_ms.push_back(frame_ms);
-  bench.scene_ms.push_back(scene_ms);
-  bench.ui_ms.push_back(ui_ms);
-  if (static_cast<int>(bench.frame_ms.size()) < bench.frames_wanted) return;
+  bench.timings.push_back(timing);
+  if (static_cast<int>(bench.timings.size()) < bench.frames_wanted) return;
   bench.running = false;
-  bench.frames = static_cast<int>(bench.frame_ms.size());
-  bench.p50_ms = Quantile(bench.frame_ms, 0.5);
-  bench.p95_ms = Quantile(bench.frame_ms, 0.95);
-  bench.max_ms = *std::max_element(bench.frame_ms.begin(), bench.frame_ms.end());
-  const double bench_mean = Mean(bench.frame_ms);
-  bench.mean_fps = bench_mean > 0.0 ? 1000.0 / bench_mean : 0.0;
-  bench.scene_p50_ms = Quantile(bench.scene_ms, 0.5);
-  bench.ui_p50_ms = Quantile(bench.ui_ms, 0.5);
-  char text[160];
-  std::snprintf(text, sizeof(text), "frame time over %d frames: p50 %.2f ms, p95 %.2f ms (%.1f fps)",
-                bench.frames, bench.p50_ms, bench.p95_ms, bench.mean_fps);
+  bench.frames = static_cast<int>(bench.timings.size());
+  const StageQuantiles whole = QuantilesOf(bench.timings, &FrameTiming::frame_ms);
+  bench.p50_ms = whole.p50_ms;
+  bench.p95_ms = whole.p95_ms;
+  bench.max_ms = whole.max_ms;
+  double total_ms = 0.0;
+  std::vector<double> ui;
+  for (const auto& t : bench.timings) {
+    total_ms += t.frame_ms;
+    ui.push_back(t.build_ms + t.draw_ms);
+  }
+  bench.mean_fps = total_ms > 0.0 ? 1000.0 * bench.frames / total_ms : 0.0;
+  bench.ui_p50_ms = Quantile(ui, 0.5);
+  std::vector<double> vertices, commands;
+  for (const auto& t : bench.timings) {
+    vertices.push_back(t.vertices);
+    commands.push_back(t.draw_commands);
+  }
+  bench.vertices_p50 = static_cast<int>(Quantile(vertices, 0.5));
+  bench.draw_commands_p50 = static_cast<int>(Quantile(commands, 0.5));
+  bench.stages = {{"update", QuantilesOf(bench.timings, &FrameTiming::update_ms)},
+                  {"build", QuantilesOf(bench.timings, &FrameTiming::build_ms)},
+                  {"scene", QuantilesOf(bench.timings, &FrameTiming::scene_ms)},
+                  {"draw", QuantilesOf(bench.timings, &FrameTiming::draw_ms)},
+                  {"swap", QuantilesOf(bench.timings, &FrameTiming::swap_ms)}};
+  bench.scene_p50_ms = bench.stages["scene"].p50_ms;
+  const double elapsed_s = state_.clock_s - bench.start_clock_s;
+  const int64_t camera_frames = state_.camera.stats.frames_captured - bench.camera_frames_at_start;
+  bench.camera_fps = elapsed_s > 0.0 ? static_cast<double>(camera_frames) / elapsed_s : 0.0;
+  bench.load_at_end = LoadAverages();
+  char text[200];
+  std::snprintf(text, sizeof(text), "frame time over %d frames: p50 %.2f ms, p95 %.2f ms (%.1f fps), load %s",
+                bench.frames, bench.p50_ms, bench.p95_ms, bench.mean_fps, bench.load_at_end.c_str());
   state_.Notify(Severity::kInfo, text, false);
 }
 
@@ -273,6 +322,9 @@ Status Controller::Handle(const actions::RunFrameBenchmark& a) {
   bench = FrameBenchmark{};
   bench.running = true;
   bench.frames_wanted = a.frames;
+  bench.start_clock_s = state_.clock_s;
+  bench.camera_frames_at_start = state_.camera.stats.frames_captured;
+  bench.load_at_start = LoadAverages();
   return Status::Ok();
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 #include <opencv2/imgproc.hpp>
@@ -75,6 +76,12 @@ void ApplyStyle(float scale) {
 }  // namespace
 
 Expected<std::unique_ptr<Window>> Window::Create(const WindowOptions& options) {
+  // Mesa's software rasteriser (llvmpipe, where there is no GPU) by default splits every frame
+  // over rasteriser threads on every core; on a busy 2-core machine the UI thread then waits for
+  // threads that compete with the camera renderer and the detector. Rasterising on the UI thread
+  // itself measured p95 28 ms against 56 ms (scripts/bench/gui_full_scene.script, load 5-7).
+  // Only a default: LP_NUM_THREADS set by the user wins; GPUs ignore it.
+  setenv("LP_NUM_THREADS", "0", /*overwrite=*/0);
   glfwSetErrorCallback(OnGlfwError);
   if (glfwInit() != GLFW_TRUE) {
     return MakeError(ErrorCode::kFailedPrecondition,
@@ -168,14 +175,24 @@ void Window::BeginFrame() {
 }
 
 void Window::EndFrame() {
-  ImGui::Render();
+  RenderUi();
+  DrawUi();
+}
+
+void Window::RenderUi() { ImGui::Render(); }
+
+void Window::DrawUi() {
   int w = 0, h = 0;
   glfwGetFramebufferSize(window_, &w, &h);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   glViewport(0, 0, w, h);
   glClearColor(0.08f, 0.09f, 0.10f, 1.0f);
   glClear(GL_COLOR_BUFFER_BIT);
-  ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+  ImDrawData* data = ImGui::GetDrawData();
+  last_vertices_ = data->TotalVtxCount;
+  last_draw_commands_ = 0;
+  for (int i = 0; i < data->CmdListsCount; ++i) last_draw_commands_ += data->CmdLists[i]->CmdBuffer.Size;
+  ImGui_ImplOpenGL3_RenderDrawData(data);
 }
 
 void Window::Swap() { glfwSwapBuffers(window_); }

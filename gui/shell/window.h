@@ -49,7 +49,12 @@ class Window {
   const Fonts& fonts() const { return fonts_; }
 
   void BeginFrame();  // ImGui new frame
-  void EndFrame();    // ImGui draw data into the default framebuffer
+  void EndFrame();    // ImGui draw data into the default framebuffer (= RenderUi + DrawUi)
+  void RenderUi();    // ImGui::Render: the draw lists (CPU)
+  void DrawUi();      // the draw lists through OpenGL into the default framebuffer
+  // What the last DrawUi drew: vertices and draw commands (the rasteriser's load).
+  int last_vertices() const { return last_vertices_; }
+  int last_draw_commands() const { return last_draw_commands_; }
   void Swap();
   // Waits for the GL to finish (honest frame times under a software rasteriser).
   void Finish();
@@ -74,6 +79,8 @@ class Window {
   float applied_scale_ = 0.0f;
   std::string imgui_ini_path_;
   bool imgui_initialised_ = false;
+  int last_vertices_ = 0;
+  int last_draw_commands_ = 0;
 };
 
 }  // namespace anthesis::gui
