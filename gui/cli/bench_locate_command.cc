@@ -42,6 +42,7 @@ struct BenchArgs {
   int threads = 0;
   int coarse_window_px = vision::LocatorOptions{}.coarse_window_px;
   std::string axis_mode = "fused";
+  bool no_guided = false;
 };
 
 Expected<std::vector<double>> ParseList(const std::string& text) {
@@ -107,6 +108,8 @@ json SummaryJson(const LocateSummary& s, bool binocular) {
     j["correct_matches"] = s.correct_matches;
     j["matching_rate"] = s.matching_rate;
     j["matching_rate_detected"] = s.matching_rate_detected;
+    j["guided_matches"] = s.guided;
+    j["located_undetected"] = s.located_undetected;
   } else {
     j["successes"] = s.successes;
     j["success_rate"] = s.success_rate;
@@ -161,7 +164,10 @@ json FlowersJson(const LocateRun& run) {
                    {"visible_fraction", f.visible_fraction},
                    {"eligible", f.eligible},
                    {"detected", f.detected},
+                   {"detected_left", f.detected_left},
+                   {"detected_right", f.detected_right},
                    {"status", vision::LocateStatusName(f.status)},
+                   {"match_method", f.match_method},
                    {"correct_match", f.correct_match},
                    {"keypoint_error_px", Num(f.pistil_px_error)},
                    {"error_mm", {Num(f.error_mm.x()), Num(f.error_mm.y()), Num(f.error_mm.z())}},
@@ -192,6 +198,7 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
   o.sensor_effects = !a.no_noise;
   o.threads = a.threads;
   o.locator.coarse_window_px = a.coarse_window_px;
+  o.locator.guided_matching = !a.no_guided;
   o.locator.axis_mode = a.axis_mode == "stereo"      ? vision::AxisMode::kStereo
                         : a.axis_mode == "monocular" ? vision::AxisMode::kMonocular
                                                      : vision::AxisMode::kFused;
@@ -231,6 +238,7 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
     const LocateSummary all = Summarise(*run);
     json r = SummaryJson(all, binocular);
     r["false_matches"] = run->false_matches;
+    r["false_guided_matches"] = run->false_guided_matches;
     r["buckets"] = BucketsJson(*run, buckets, binocular);
     if (binocular) r["working_range_150_450"] = SummaryJson(Summarise(*run, 150.0, 450.0), true);
     r["flowers"] = FlowersJson(*run);
@@ -408,6 +416,7 @@ void Run(const BenchArgs& a) {
   bar.Finish();
   out["targets"] = targets;
   out["axis_mode"] = a.axis_mode;
+  out["guided_matching"] = !a.no_guided;
   out["load_average"] = [] {
     std::ifstream in("/proc/loadavg");
     double load = -1.0;
@@ -468,13 +477,18 @@ void Run(const BenchArgs& a) {
       if (!sp.contains(key)) continue;
       const json& r = sp[key];
       const int good = binocular ? r["correct_matches"].get<int>() : r["successes"].get<int>();
+      const double rate_detected = (binocular ? r["matching_rate_detected"] : r["success_rate_detected"]).get<double>();
+      const int good_detected = static_cast<int>(std::lround(rate_detected * r["detected"].get<int>()));
       std::printf("%s (%s): %s %d / %d = %.1f %% of the flowers %s, %d / %d = %.1f %% of those detected%s\n",
                   sp["species"].get<std::string>().c_str(), std::string(key) == "detector" ? "detector" : "true key points",
                   binocular ? "matched" : "success", good, r["eligible"].get<int>(),
                   100.0 * (binocular ? r["matching_rate"] : r["success_rate"]).get<double>(),
-                  binocular ? "both views see" : "with the pistil visible in both views", good, r["detected"].get<int>(),
-                  100.0 * (binocular ? r["matching_rate_detected"] : r["success_rate_detected"]).get<double>(),
-                  binocular ? " in both views" : "");
+                  binocular ? "both views see" : "with the pistil visible in both views", good_detected,
+                  r["detected"].get<int>(), 100.0 * rate_detected, binocular ? " in both views" : "");
+      if (binocular) {
+        std::printf("  located by guided matching: %d; located though not found by both detectors: %d\n",
+                    r["guided_matches"].get<int>(), r["located_undetected"].get<int>());
+      }
     }
   }
 }
@@ -509,6 +523,8 @@ void RegisterBenchLocateCommand(CLI::App& bench) {
                   "monocular axis by their errors) or monocular")
       ->check(CLI::IsMember({"stereo", "fused", "monocular"}))
       ->capture_default_str();
+  cmd->add_flag("--no-guided", args->no_guided,
+                "Binocular: no guided matching of flowers one view's detector missed (as stereo-v3)");
   cmd->add_option("--json", args->json_out, "Write the results as JSON here");
   cmd->add_option("--report", args->report, "Write report.md and the PNG plots into this folder");
   cmd->callback([args] { Run(*args); });
