@@ -34,10 +34,11 @@ TEST(LocateFloors, CantaloupeTwoViewsMeetPaperCsCriterion) {
   EXPECT_GE(truth.success_rate, 0.9);
   EXPECT_LE(truth.median_axis_error_deg, 5.0);
   EXPECT_LE(truth.mean_abs_depth_error_mm, 3.0);
-  // With the 2D detector (its key point errors dominate): floors below the measured figures.
+  // With the 2D detector (its key point errors dominate): floors below the measured figures
+  // (session 4 with vision-detect-v4: 13 / 15 = 86.7 %, median axis 5.48 deg).
   const LocateSummary detector = Summarise(*result->detector);
-  EXPECT_GE(detector.success_rate, 0.55);
-  EXPECT_LE(detector.median_axis_error_deg, 7.0);
+  EXPECT_GE(detector.success_rate, 0.7);
+  EXPECT_LE(detector.median_axis_error_deg, 6.5);
 }
 
 TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
