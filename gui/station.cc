@@ -3,6 +3,7 @@
 #include <imgui.h>
 
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -32,6 +33,14 @@ namespace {
 
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
+
+// CPU time this thread has used (ms): beside the wall-clock frame time, what the frame cost
+// and how long it waited for a core.
+double ThreadCpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
 constexpr int kExitBadInput = 2;
 
 int BadInput(const std::string& message) {
@@ -187,6 +196,7 @@ class Station {
     const std::vector<PanelInfo> infos = PanelInfos(panels_);
     while (true) {
       Stopwatch frame_clock;
+      const double cpu_at_start_ms = ThreadCpuMs();
       window_->PollEvents();
       state_.clock_s = session_clock.ElapsedMs() / 1000.0;
       if (window_->ShouldClose()) state_.quit_requested = true;
@@ -252,6 +262,7 @@ class Station {
         }
       }
       timing.frame_ms = frame_clock.ElapsedMs();
+      timing.cpu_ms = ThreadCpuMs() - cpu_at_start_ms;
       controller_->RecordFrame(timing);
 
       if (runner_ && runner_->done()) return FinishScript();

@@ -85,6 +85,7 @@ struct FrameTiming {
   double scene_ms = 0.0;   // VTK render of the 3D view (only when it changed)
   double draw_ms = 0.0;    // ImGui's draw data through OpenGL, finished (llvmpipe: the rasteriser)
   double swap_ms = 0.0;    // buffer swap (under Xvfb: the copy to the X server)
+  double cpu_ms = 0.0;     // CPU time the UI thread used in the frame (wall - cpu = waiting for a core)
   int vertices = 0;        // ImGui vertices drawn
   int draw_commands = 0;   // ImGui draw commands (one per texture / clip change)
 };

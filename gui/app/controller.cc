@@ -135,7 +135,8 @@ void Controller::RecordFrame(const FrameTiming& timing) {
                   {"build", QuantilesOf(bench.timings, &FrameTiming::build_ms)},
                   {"scene", QuantilesOf(bench.timings, &FrameTiming::scene_ms)},
                   {"draw", QuantilesOf(bench.timings, &FrameTiming::draw_ms)},
-                  {"swap", QuantilesOf(bench.timings, &FrameTiming::swap_ms)}};
+                  {"swap", QuantilesOf(bench.timings, &FrameTiming::swap_ms)},
+                  {"cpu", QuantilesOf(bench.timings, &FrameTiming::cpu_ms)}};
   bench.scene_p50_ms = bench.stages["scene"].p50_ms;
   const double elapsed_s = state_.clock_s - bench.start_clock_s;
   const int64_t camera_frames = state_.camera.stats.frames_captured - bench.camera_frames_at_start;

@@ -52,6 +52,9 @@ ImFont* LoadFont(const char* path, float size_px) {
 void ApplyStyle(float scale) {
   ImGuiStyle style;
   ImGui::StyleColorsDark(&style);
+  // Anti-aliased lines as geometry, not sampled from the font atlas: the atlas is sampled
+  // nearest (see BeginFrame), which would alias the baked line texture.
+  style.AntiAliasedLinesUseTex = false;
   style.WindowRounding = 3.0f;
   style.FrameRounding = 3.0f;
   style.GrabRounding = 3.0f;
@@ -166,10 +169,25 @@ void Window::BuildFonts(float scale) {
   io.Fonts->Build();
   // The backend uploads the atlas lazily; drop the old texture so the new one is made.
   ImGui_ImplOpenGL3_DestroyFontsTexture();
+  font_texture_filtered_ = 0;  // the new texture may reuse the old one's name
 }
 
 void Window::BeginFrame() {
   ImGui_ImplOpenGL3_NewFrame();
+  // The font atlas sampled nearest: glyphs sit on whole pixels at 1:1, so text looks the same,
+  // and every ImGui pixel (window fills sample the atlas's white texel too) costs llvmpipe
+  // one texel fetch instead of four: the UI thread's CPU per frame fell from 18-23 ms to
+  // 15-19 ms on the full-scene benchmark (load 11-12).
+  {
+    const auto font_texture = static_cast<GLuint>(reinterpret_cast<intptr_t>(ImGui::GetIO().Fonts->TexID));
+    if (font_texture != 0 && font_texture != font_texture_filtered_) {
+      glBindTexture(GL_TEXTURE_2D, font_texture);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+      glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      glBindTexture(GL_TEXTURE_2D, 0);
+      font_texture_filtered_ = font_texture;
+    }
+  }
   ImGui_ImplGlfw_NewFrame();
   ImGui::NewFrame();
 }

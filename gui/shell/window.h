@@ -80,6 +80,7 @@ class Window {
   std::string imgui_ini_path_;
   bool imgui_initialised_ = false;
   int last_vertices_ = 0;
+  unsigned int font_texture_filtered_ = 0;
   int last_draw_commands_ = 0;
 };
 
