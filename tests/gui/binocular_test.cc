@@ -64,11 +64,8 @@ TEST(GuiBinocular, ChrysanthemumsLocatedWithinBoundsOfTheTruthAndTheDepthView) {
   const cv::Mat png = ReadPng(run.out_dir / "pair.png");
   const cv::Mat depth = Crop(png, dump["ui"]["camera"]["depth_rect"]);
   ASSERT_GT(depth.cols * depth.rows, 80 * 60);
-  cv::Mat grey, mean, stddev;
-  cv::cvtColor(depth, grey, cv::COLOR_BGR2GRAY);
-  cv::meanStdDev(depth, mean, stddev);
-  EXPECT_GT(stddev.at<double>(0) + stddev.at<double>(1) + stddev.at<double>(2), 40.0);
-  EXPECT_GT(cv::countNonZero(grey > 30), depth.cols * depth.rows / 4) << "the depth view is mostly black";
+  EXPECT_GT(3.0 * Contrast(depth), 40.0);  // summed per-channel std dev
+  EXPECT_GT(LitPixels(depth, 30), depth.cols * depth.rows / 4) << "the depth view is mostly black";
   EXPECT_GT(pair["density"].get<double>(), 0.3);
 }
 

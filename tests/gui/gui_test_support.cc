@@ -156,6 +156,13 @@ double Contrast(const cv::Mat& region) {
   return (stddev[0] + stddev[1] + stddev[2]) / 3.0;
 }
 
+int LitPixels(const cv::Mat& bgr, int grey_threshold) {
+  if (bgr.empty()) return 0;
+  cv::Mat grey;
+  cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  return cv::countNonZero(grey > grey_threshold);
+}
+
 double MeanAbsDiff(const cv::Mat& a, const cv::Mat& b) {
   if (a.empty() || a.size() != b.size() || a.type() != b.type()) return -1.0;
   cv::Mat diff;

@@ -62,6 +62,8 @@ cv::Mat ReadPng(const std::filesystem::path& path);
 cv::Mat Crop(const cv::Mat& image, const nlohmann::json& rect);
 // Mean per-channel standard deviation of a region: 0 for a flat fill.
 double Contrast(const cv::Mat& region);
+// Pixels of a BGR region whose grey level exceeds `grey_threshold` (not black).
+int LitPixels(const cv::Mat& bgr, int grey_threshold);
 // Share of strongly coloured pixels (drawChessboardCorners' rainbow) in a BGR region.
 double ColouredShare(const cv::Mat& bgr);
 // Mean absolute difference between two regions of the same size.

@@ -59,11 +59,8 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   // The depth view beside the camera image is a colour disparity map, not a blank square.
   const cv::Mat depth = Crop(png_on, on["ui"]["camera"]["depth_rect"]);
   ASSERT_GT(depth.cols * depth.rows, 80 * 60);
-  cv::Mat grey, mean, stddev;
-  cv::cvtColor(depth, grey, cv::COLOR_BGR2GRAY);
-  cv::meanStdDev(depth, mean, stddev);
-  EXPECT_GT(stddev.at<double>(0) + stddev.at<double>(1) + stddev.at<double>(2), 60.0);
-  EXPECT_GT(cv::countNonZero(grey > 30), depth.cols * depth.rows / 3) << "the depth view is mostly black";
+  EXPECT_GT(3.0 * Contrast(depth), 60.0);  // summed per-channel std dev
+  EXPECT_GT(LitPixels(depth, 30), depth.cols * depth.rows / 3) << "the depth view is mostly black";
 
   // The markers are drawn where the dump says the flowers project, in the reachable colour.
   const auto& scene_ui = on["ui"]["scene"];
