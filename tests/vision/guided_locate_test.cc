@@ -70,7 +70,7 @@ DetectionResult Detections(cv::Size size, const std::vector<FlowerDetection>& fl
   return d;
 }
 
-FlowerLocator MakeLocator() {
+FlowerLocator MakeLocator(bool guided_matching = true) {
   const calibration::CameraModel camera = calibration::CameraModel::Ideal(640, 480, kFocalPx, 319.5, 239.5);
   auto stereo = RectifiedStereo::Create(camera, camera, Rigid3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-kBaselineMm, 0, 0)));
   EXPECT_TRUE(stereo.ok());
@@ -78,6 +78,7 @@ FlowerLocator MakeLocator() {
   options.detector.species = Species::kChrysanthemum;
   options.min_depth_mm = 120.0;
   options.max_depth_mm = 700.0;
+  options.guided_matching = guided_matching;
   auto locator = FlowerLocator::Create(*stereo, options);
   EXPECT_TRUE(locator.ok());
   return std::move(*locator);
@@ -169,16 +170,9 @@ TEST(GuidedLocate, OffWhenDisabled) {
   const cv::Point2d c(400.0, 240.0);
   DrawFlower(left, c, 5);
   DrawFlower(right, c - cv::Point2d(kDisparity, 0.0), 5);
-  const calibration::CameraModel camera = calibration::CameraModel::Ideal(640, 480, kFocalPx, 319.5, 239.5);
-  auto stereo = RectifiedStereo::Create(camera, camera, Rigid3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-kBaselineMm, 0, 0)));
-  ASSERT_TRUE(stereo.ok());
-  LocatorOptions options;
-  options.detector.species = Species::kChrysanthemum;
-  options.guided_matching = false;
-  auto locator = FlowerLocator::Create(*stereo, options);
-  ASSERT_TRUE(locator.ok());
-  const auto result = locator->LocateBinocular(left, right, Detections(left.size(), {Detection(1, c)}),
-                                               Detections(right.size(), {}));
+  FlowerLocator locator = MakeLocator(/*guided_matching=*/false);
+  const auto result = locator.LocateBinocular(left, right, Detections(left.size(), {Detection(1, c)}),
+                                              Detections(right.size(), {}));
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->flowers[0].status, LocateStatus::kUnmatched);
 }
