@@ -4,6 +4,7 @@
 
 #include "vision/internal/sgm.h"
 
+#include <bit>
 #include <limits>
 #include <random>
 
@@ -47,6 +48,35 @@ TEST(StereoKernels, VectorisedWinnersMatchThePortableOnes) {
         best = std::min(best, static_cast<uint32_t>(agg[(xr + d) * stride + d]) << kDisparityBits | d);
       }
       ASSERT_EQ(right_fast[width - 1 - xr], best) << "n " << n << " xr " << xr;
+    }
+  }
+}
+
+TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) {
+  std::mt19937_64 rng(11);
+  for (int n : {1, 7, 8, 9, 16, 31, 32, 33, 64, 65, 100}) {
+    for (int width : {1, 5, 64, 101}) {
+      const int stride = CostStride(n);
+      std::vector<uint64_t> left(width);
+      std::vector<uint64_t> right(width);
+      for (int x = 0; x < width; ++x) {
+        left[x] = rng() >> 2;  // 62-bit descriptors, as the 9x7 census makes
+        right[x] = rng() >> 2;
+      }
+      std::vector<uint64_t> right_reversed(right.rbegin(), right.rend());
+      // Padding entries beyond n must be left alone by both.
+      std::vector<uint8_t> fast(static_cast<size_t>(width) * stride, 0xAB);
+      std::vector<uint8_t> portable = fast;
+      HammingCostRow(left.data(), right_reversed.data(), width, n, stride, 63, fast.data(), true);
+      HammingCostRow(left.data(), right_reversed.data(), width, n, stride, 63, portable.data(), false);
+      ASSERT_EQ(fast, portable) << "n " << n << " width " << width;
+      for (int x = 0; x < width; ++x) {
+        for (int d = 0; d < n; ++d) {
+          const int expected = d <= x ? std::popcount(left[x] ^ right[x - d]) : 63;
+          ASSERT_EQ(fast[x * stride + d], expected) << "n " << n << " x " << x << " d " << d;
+        }
+        for (int d = n; d < stride; ++d) ASSERT_EQ(fast[x * stride + d], 0xAB);
+      }
     }
   }
 }

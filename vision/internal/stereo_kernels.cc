@@ -12,9 +12,12 @@
 
 namespace anthesis::vision::internal {
 
-void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
-                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs) {
-  for (int x = 0; x < width; ++x) {
+namespace {
+
+// Pixels x_begin .. x_end - 1 of a row of `width`.
+void HammingCostRowPortable(const uint64_t* left, const uint64_t* right_reversed, int width, int x_begin, int x_end,
+                            int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs) {
+  for (int x = x_begin; x < x_end; ++x) {
     uint8_t* __restrict c = costs + static_cast<size_t>(x) * stride;
     const uint64_t l = left[x];
     const uint64_t* __restrict r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
@@ -22,6 +25,62 @@ void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int wi
     for (int d = 0; d < valid; ++d) c[d] = static_cast<uint8_t>(std::popcount(l ^ r[d]));
     for (int d = valid; d < num_disparities; ++d) c[d] = invalid_cost;
   }
+}
+
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+// Eight Hamming distances per 512-bit register, narrowed to bytes: vpopcntq where the CPU has
+// it (AVX512_VPOPCNTDQ), else the popcount of the XOR by a nibble look-up (vpshufb) with the
+// bytes of each 64-bit lane summed by vpsadbw.
+inline __m512i Popcount64(__m512i v) {
+#if defined(__AVX512VPOPCNTDQ__)
+  return _mm512_popcnt_epi64(v);
+#else
+  // Bits set in each nibble, repeated in every 128-bit lane (vpshufb looks up within lanes).
+  alignas(64) static constexpr uint8_t kNibbleBits[64] = {
+      0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4,
+      0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+  const __m512i lut = _mm512_load_si512(kNibbleBits);
+  const __m512i nibbles = _mm512_set1_epi8(0x0F);
+  const __m512i lo = _mm512_shuffle_epi8(lut, _mm512_and_si512(v, nibbles));
+  const __m512i hi = _mm512_shuffle_epi8(lut, _mm512_and_si512(_mm512_srli_epi16(v, 4), nibbles));
+  return _mm512_sad_epu8(_mm512_add_epi8(lo, hi), _mm512_setzero_si512());
+#endif
+}
+
+void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, int width, int x_begin,
+                          int num_disparities, int stride, uint8_t* costs) {
+  const int full = num_disparities / 8 * 8;
+  const int tail = num_disparities - full;
+  const __mmask8 tail_mask = static_cast<__mmask8>((1u << tail) - 1u);
+  for (int x = x_begin; x < width; ++x) {
+    uint8_t* c = costs + static_cast<size_t>(x) * stride;
+    const __m512i l = _mm512_set1_epi64(static_cast<long long>(left[x]));
+    const uint64_t* r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
+    int d = 0;
+    for (; d < full; d += 8) {
+      _mm512_mask_cvtepi64_storeu_epi8(c + d, 0xFF, Popcount64(_mm512_xor_si512(_mm512_loadu_si512(r + d), l)));
+    }
+    if (tail > 0) {
+      _mm512_mask_cvtepi64_storeu_epi8(c + d, tail_mask,
+                                       Popcount64(_mm512_xor_si512(_mm512_maskz_loadu_epi64(tail_mask, r + d), l)));
+    }
+  }
+}
+#endif
+
+}  // namespace
+
+void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
+                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised) {
+  // Left border (x < n - 1): some disparities have no right pixel.
+  const int border = std::min(std::max(num_disparities - 1, 0), width);
+  HammingCostRowPortable(left, right_reversed, width, 0, border, num_disparities, stride, invalid_cost, costs);
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  if (vectorised) return HammingCostRowAvx512(left, right_reversed, width, border, num_disparities, stride, costs);
+#else
+  (void)vectorised;
+#endif
+  HammingCostRowPortable(left, right_reversed, width, border, width, num_disparities, stride, invalid_cost, costs);
 }
 
 namespace {

@@ -42,9 +42,10 @@ void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padd
 
 // costs[x * stride + d] = Hamming(left[x], right[x - d]) for d <= x, `invalid_cost` for d > x
 // (no right pixel), d in [0, num_disparities). `right_reversed[i]` = right[width - 1 - i], so
-// the right descriptors for increasing d are contiguous.
+// the right descriptors for increasing d are contiguous. `vectorised`: the AVX-512 kernel when
+// the build has it (the same values; false forces the portable loop, for tests).
 void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
-                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs);
+                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised = true);
 
 // The Hamming cost rows y - r .. y + r (rows clamped to the image) and their sum, sliding up or
 // down the image one row at a time. Memory is kept between uses.
