@@ -25,6 +25,7 @@ set(VISION_2D_SOURCES
 
 # Depth and 3D (issue 3): census/SGM disparity, feature matching, triangulation, flower pose.
 set(VISION_STEREO_SOURCES
+  binocular_locator.cc
   census.cc
   disparity.cc
   disparity_metrics.cc
@@ -35,12 +36,15 @@ set(VISION_STEREO_SOURCES
   stereo_matching.cc
   stereo_rectification.cc
   triangulation.cc
+  two_view_locator.cc
+  internal/locator_common.cc
   internal/sgm.cc
   internal/stereo_kernels.cc
 )
 # GCC 12's AVX-512 intrinsics (ours, and Eigen's in -O2 sanitizer builds) trip a false
 # -Wmaybe-uninitialized (GCC bug 105593, fixed in 13).
-set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc stereo_rectification.cc flower_locator.cc PROPERTIES
+set_source_files_properties(internal/sgm.cc internal/stereo_kernels.cc stereo_rectification.cc flower_locator.cc
+  two_view_locator.cc binocular_locator.cc internal/locator_common.cc PROPERTIES
   COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 
 anthesis_add_library(NAME vision

@@ -1,0 +1,687 @@
+// Paper H: flowers located from the two views of a binocular head, by stamen centroids, dense
+// refinement and guided matching (see flower_locator.h).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "calibration/base/timing.h"
+#include "vision/flower_locator.h"
+#include "vision/internal/locator_common.h"
+#include "vision/internal/parallel.h"
+
+namespace anthesis::vision {
+
+using internal::CovarianceInLeft;
+using internal::FromDetection;
+using internal::kPi;
+using internal::LabelImage;
+using internal::MonocularAxis;
+using internal::MonocularAxisOf;
+using internal::NearestOnAxis;
+using internal::RectifiedRay;
+using internal::TiltDeg;
+
+namespace {
+
+// Stamen pixels labelled by flower (CV_16UC1): the detector's stamen mask inside each flower's
+// outline, or a small disc around the feature point when there is no mask.
+cv::Mat StamenLabels(const DetectionResult& d, cv::Size size) {
+  cv::Mat labels = LabelImage(d, size);
+  if (d.stamen_mask.empty() || d.stamen_mask.size() != size) {
+    cv::Mat discs(size, CV_16UC1, cv::Scalar(0));
+    for (const FlowerDetection& f : d.flowers) {
+      const cv::Point2d c = f.stamen_centroid ? *f.stamen_centroid : f.pistil;
+      const int r = std::max(3, static_cast<int>(std::sqrt(std::max(f.stamen_area_px, 1) / kPi)));
+      cv::circle(discs, cv::Point(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y))), r,
+                 cv::Scalar(f.id), cv::FILLED);
+    }
+    return discs;
+  }
+  labels.setTo(0, d.stamen_mask == 0);
+  return labels;
+}
+
+// The label most common in a (2r+1)^2 neighbourhood of p (0 = none).
+int LabelNear(const cv::Mat& labels, const Eigen::Vector2d& p, int r) {
+  const int cx = static_cast<int>(std::lround(p.x()));
+  const int cy = static_cast<int>(std::lround(p.y()));
+  std::map<int, int> votes;
+  for (int y = cy - r; y <= cy + r; ++y) {
+    for (int x = cx - r; x <= cx + r; ++x) {
+      if (x < 0 || y < 0 || x >= labels.cols || y >= labels.rows) continue;
+      const int v = labels.at<uint16_t>(y, x);
+      if (v != 0) ++votes[v];
+    }
+  }
+  int best = 0;
+  int best_votes = 0;
+  for (const auto& [v, n] : votes) {
+    if (n > best_votes) {
+      best = v;
+      best_votes = n;
+    }
+  }
+  return best;
+}
+
+// The detection whose own stamen lies at p: the stamen label there, when p is near that
+// detection's feature point (a detection's outline may take in a neighbour's stamen, which
+// is then another flower). 0: none.
+int OwnStamenAt(const cv::Mat& stamen_labels, const Eigen::Vector2d& p, const std::vector<StereoFeature>& features,
+                const std::vector<int>& feature_detection, const DetectionResult& detections) {
+  const int id = LabelNear(stamen_labels, p, 2);
+  if (id == 0) return 0;
+  for (size_t k = 0; k < features.size(); ++k) {
+    if (detections.flowers[feature_detection[k]].id != id) continue;
+    const double radius = features[k].area_px > 0.0 ? std::sqrt(features[k].area_px / kPi) : 4.0;
+    return (features[k].centroid_px - p).norm() <= std::max(6.0, 1.5 * radius) ? id : 0;
+  }
+  return id;  // a detection without a feature point: its stamen all the same
+}
+
+// Guided matching searches only for stamens of at least this many pixels: a few stamen pixels
+// peeking past a leaf give a patch of mostly leaf, which matches the leaf.
+constexpr int kMinGuidedStamenPx = 20;
+
+// Share of the pixels labelled `id` in the reference view whose colour in the other view at
+// x + shift_px (same row, +-1 px) looks alike: 3x3 means (against sensor noise), grey level
+// and chromaticity within the second-view tolerances. Most of a stamen half hidden in one
+// view still agrees; a stamen landing on petals or leaves does not. 0 when nothing is compared.
+double ColourAgreement(const cv::Mat& reference, const cv::Mat& other, const cv::Mat& labels, int id, double shift_px,
+                       const LocatorOptions& o) {
+  if (reference.type() != CV_8UC3 || other.type() != CV_8UC3) return 0.0;
+  auto mean3x3 = [](const cv::Mat& image, int x, int y, double out[3]) {
+    out[0] = out[1] = out[2] = 0.0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const cv::Vec3b* row = image.ptr<cv::Vec3b>(y + dy);
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int c = 0; c < 3; ++c) out[c] += row[x + dx][c] / 9.0;
+      }
+    }
+  };
+  auto alike = [&](const double a[3], const double b[3]) {
+    const double sa = a[0] + a[1] + a[2];
+    const double sb = b[0] + b[1] + b[2];
+    if (std::abs(sa - sb) / 3.0 > o.second_view_tolerance + o.second_view_gain * std::max(sa, sb) / 3.0) return false;
+    double chroma = 0.0;
+    if (sa > 0.0 && sb > 0.0) {
+      for (int c = 0; c < 3; ++c) chroma += std::abs(a[c] / sa - b[c] / sb);
+    }
+    return chroma <= o.second_view_max_chromaticity_diff;
+  };
+  const int shift = static_cast<int>(std::lround(shift_px));
+  int compared = 0;
+  int agreeing = 0;
+  for (int y = 1; y + 1 < labels.rows; ++y) {
+    const uint16_t* l = labels.ptr<uint16_t>(y);
+    for (int x = 1; x + 1 < labels.cols; ++x) {
+      if (l[x] != id) continue;
+      const int xo = x + shift;
+      if (xo < 2 || xo + 2 >= other.cols) continue;
+      ++compared;
+      double a[3];
+      mean3x3(reference, x, y, a);
+      for (int dx = -1; dx <= 1; ++dx) {
+        double b[3];
+        mean3x3(other, xo + dx, y, b);
+        if (alike(a, b)) {
+          ++agreeing;
+          break;
+        }
+      }
+    }
+  }
+  return compared >= kMinGuidedStamenPx / 2 ? static_cast<double>(agreeing) / compared : 0.0;
+}
+constexpr double kMinColourAgreement = 0.5;  // most of the stamen must agree
+
+}  // namespace
+
+Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right,
+                                             const DetectorOptions& left_options, const DetectorOptions& right_options) {
+  std::optional<Expected<DetectionResult>> found[2];
+  internal::RunWorkers(2, [&](int view) {
+    found[view] = view == 0 ? DetectFlowers(left, left_options) : DetectFlowers(right, right_options);
+  });
+  for (const auto& f : found) {
+    if (!f->ok()) return f->error();
+  }
+  return PairDetections{std::move(**found[0]), std::move(**found[1])};
+}
+
+
+Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right) {
+  Stopwatch watch;
+  auto detections = DetectFlowersInPair(left, right, options_.detector, right_detector_);
+  if (!detections.ok()) return detections.error();
+  const double detect_ms = watch.ElapsedMs();
+  auto result = LocateBinocular(left, right, detections->left, detections->right);
+  if (!result.ok()) return result;
+  result->timings.detect_ms = detect_ms;
+  result->timings.total_ms += detect_ms;
+  return result;
+}
+
+Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right,
+                                                      const DetectionResult& left_detections,
+                                                      const DetectionResult& right_detections) {
+  Stopwatch total;
+  LocateResult result;
+  result.right_detections = static_cast<int>(right_detections.flowers.size());
+  const cv::Size size(stereo_.image_size());
+  if (left.empty() || right.empty() || left.size() != right.size()) {
+    return MakeError(ErrorCode::kInvalidArgument, "left and right images must be non-empty and of one size");
+  }
+  // Feature points: the stamen centroid (chrysanthemum) or the pistil, in rectified pixels.
+  auto feature = [](const FlowerDetection& f, Eigen::Vector2d& px, double& area) {
+    if (f.stamen_centroid) {
+      px = Eigen::Vector2d(f.stamen_centroid->x, f.stamen_centroid->y);
+      area = f.stamen_area_px;
+      return true;
+    }
+    if (f.pistil_found) {
+      px = Eigen::Vector2d(f.pistil.x, f.pistil.y);
+      area = 0.0;
+      return true;
+    }
+    return false;
+  };
+  Stopwatch stage;
+  std::vector<StereoFeature> lf;
+  std::vector<int> lf_of;  // feature -> left detection index
+  std::vector<Eigen::Vector2d> left_feature_px(left_detections.flowers.size(), Eigen::Vector2d::Constant(std::nan("")));
+  for (size_t i = 0; i < left_detections.flowers.size(); ++i) {
+    Eigen::Vector2d px;
+    double area = 0.0;
+    if (!feature(left_detections.flowers[i], px, area)) continue;
+    left_feature_px[i] = px;
+    lf.push_back({stereo_.LeftToRectified(px), area});
+    lf_of.push_back(static_cast<int>(i));
+  }
+  std::vector<StereoFeature> rf;
+  std::vector<int> rf_of;
+  std::vector<Eigen::Vector2d> right_feature_px(right_detections.flowers.size(), Eigen::Vector2d::Constant(std::nan("")));
+  for (size_t j = 0; j < right_detections.flowers.size(); ++j) {
+    Eigen::Vector2d px;
+    double area = 0.0;
+    if (!feature(right_detections.flowers[j], px, area)) continue;
+    right_feature_px[j] = px;
+    rf.push_back({stereo_.RightToRectified(px), area});
+    rf_of.push_back(static_cast<int>(j));
+  }
+  result.timings.rectify_ms = stage.ElapsedMs();
+  stage.Restart();
+  auto matches = MatchStereoFeatures(lf, rf, options_.matching);
+  if (!matches.ok()) return matches.error();
+
+  // Per left feature: the right feature and the disparity to triangulate with.
+  std::vector<int> final_right(lf.size(), -1);
+  std::vector<double> final_disparity(lf.size(), std::nan(""));
+  std::vector<bool> dense(lf.size(), false);
+  std::vector<double> dense_sigma(lf.size(), std::nan(""));
+  for (size_t k = 0; k < lf.size(); ++k) {
+    if (matches->left[k].status == MatchStatus::kMatched) {
+      final_right[k] = matches->left[k].right;
+      final_disparity[k] = matches->left[k].disparity_px;
+    }
+  }
+  std::vector<MatchMethod> method(lf.size(), MatchMethod::kNone);
+  for (size_t k = 0; k < lf.size(); ++k) {
+    if (final_right[k] >= 0) method[k] = MatchMethod::kCentroid;
+  }
+  cv::Mat left_rect;
+  cv::Mat right_rect;
+  struct DenseGuess {
+    double disparity_px = std::nan("");
+    double sigma_px = std::nan("");
+  };
+  std::vector<std::optional<DenseGuess>> left_dense(lf.size());  // unmatched stamens' dense disparity
+  // The rectified pair and stamen labels (by detection id), made once for the dense
+  // refinement and guided matching.
+  cv::Mat left_stamens;
+  cv::Mat right_stamens;
+  auto rectify_once = [&]() -> Status {
+    if (!left_rect.empty()) return Status::Ok();
+    ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
+    left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size()));
+    right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size()));
+    return Status::Ok();
+  };
+  if (options_.refine_with_disparity && !lf.empty()) {
+    ANTHESIS_RETURN_IF_ERROR(rectify_once());
+    const cv::Mat& left_labels = left_stamens;
+    const cv::Mat& right_labels = right_stamens;
+    const cv::Rect frame(0, 0, left_rect.cols, left_rect.rows);
+    std::vector<DisparityRoi> rois;
+    std::vector<int> roi_feature;
+    for (size_t k = 0; k < lf.size(); ++k) {
+      const int id = left_detections.flowers[lf_of[k]].id;
+      // The stamen's rectified pixels near its centroid.
+      const cv::Point c(static_cast<int>(std::lround(lf[k].centroid_px.x())), static_cast<int>(std::lround(lf[k].centroid_px.y())));
+      const cv::Rect search = cv::Rect(c.x - 60, c.y - 60, 121, 121) & frame;
+      if (search.empty()) continue;
+      const cv::Mat own = left_labels(search) == id;
+      if (cv::countNonZero(own) < 3) continue;
+      const cv::Rect box = cv::boundingRect(own) + search.tl();
+      DisparityRoi roi{box, -1, -1};
+      if (final_right[k] >= 0) {
+        roi.min_disparity = std::max(0, static_cast<int>(std::floor(final_disparity[k] - options_.refine_window_px)));
+        roi.max_disparity = static_cast<int>(std::ceil(final_disparity[k] + options_.refine_window_px));
+      }
+      if (roi.max_disparity >= 0 && roi.max_disparity <= std::max(roi.min_disparity, options_.disparity.min_disparity)) continue;
+      rois.push_back(roi);
+      roi_feature.push_back(static_cast<int>(k));
+    }
+    if (!rois.empty()) {
+      std::vector<int> roi_ids;
+      for (int k : roi_feature) roi_ids.push_back(left_detections.flowers[lf_of[k]].id);
+      auto d = RoiDisparity(left_rect, right_rect, left_labels, rois, roi_ids);
+      if (!d.ok()) return d.error();
+      std::vector<bool> right_taken(rf.size(), false);
+      for (int j : final_right) {
+        if (j >= 0) right_taken[j] = true;
+      }
+      std::map<int, int> right_feature_of_id;
+      for (size_t j = 0; j < rf_of.size(); ++j) right_feature_of_id[right_detections.flowers[rf_of[j]].id] = static_cast<int>(j);
+      for (size_t r = 0; r < rois.size(); ++r) {
+        const int k = roi_feature[r];
+        const int id = left_detections.flowers[lf_of[k]].id;
+        const cv::Rect& box = rois[r].rect;
+        auto region = RobustRegionDisparity((*d)(box), left_labels(box) == id, options_.region_depth);
+        if (!region.ok()) continue;
+        if (final_right[k] >= 0) {
+          final_disparity[k] = region->disparity_px;  // the window was around the centroid match
+          dense[k] = true;
+          dense_sigma[k] = region->sigma_px;
+          continue;
+        }
+        // Where does the stamen land in the right view? A right stamen there is its partner.
+        const Eigen::Vector2d landing = lf[k].centroid_px - Eigen::Vector2d(region->disparity_px, 0.0);
+        const int right_id = LabelNear(right_labels, landing, 2);
+        const auto it = right_feature_of_id.find(right_id);
+        if (right_id == 0 && region->disparity_px > options_.disparity.min_disparity + 1.0 &&
+            region->disparity_px < options_.disparity.max_disparity - 1.0) {
+          left_dense[k] = DenseGuess{region->disparity_px, region->sigma_px};  // for guided matching
+        }
+        if (right_id == 0 || it == right_feature_of_id.end() || right_taken[it->second]) continue;
+        final_right[k] = it->second;
+        right_taken[it->second] = true;
+        final_disparity[k] = region->disparity_px;
+        dense[k] = true;
+        dense_sigma[k] = region->sigma_px;
+        method[k] = MatchMethod::kDense;
+      }
+    }
+  }
+
+  // Guided matching: the flowers only one view's detector found, searched for along their
+  // epipolar lines in the other view: by their patch (NCC), or where that fails (the other
+  // view sees part of the stamen only) by the dense disparity of their stamen, when most of
+  // its pixels look alike in the other view there.
+  std::vector<GuidedMatch> left_guided(lf.size());   // reason empty: not tried
+  std::vector<bool> left_guided_ok(lf.size(), false);
+  std::vector<int> left_guided_right_id(lf.size(), -1);  // the right detection it landed on
+  struct RightGuided {
+    int feature = -1;  // right feature searched for
+    GuidedMatch match;
+  };
+  std::vector<RightGuided> right_guided;
+  if (options_.guided_matching && !(lf.empty() && rf.empty())) {
+    ANTHESIS_RETURN_IF_ERROR(rectify_once());
+    // A landing on a right stamen is a landing on that detection (outlines overlap where
+    // flowers do: the stamen says whose it is).
+    const double lo = options_.matching.min_disparity_px;
+    const double hi = options_.matching.max_disparity_px;
+    auto radius_of = [](const FlowerDetection& f, double area) {
+      if (area > 0.0) return std::sqrt(area / kPi);
+      return std::clamp(0.25 * f.ellipse.semi_minor_px, 3.0, 15.0);
+    };
+    // Decides a guided match from the patch search and the dense disparity (if any) of the
+    // stamen with label `id` in `stamens` (the searched-for view), shift sign: the other
+    // view's x = x + sign * d.
+    auto decide = [&](GuidedMatch g, const std::optional<DenseGuess>& dense_guess, const cv::Mat& reference,
+                      const cv::Mat& other, const cv::Mat& stamens, int id, const Eigen::Vector2d& point, double sign) {
+      if (g.status == MatchStatus::kMatched && dense_guess && std::abs(dense_guess->disparity_px - g.disparity_px) > 3.0) {
+        g.status = MatchStatus::kAmbiguous;
+        char text[128];
+        std::snprintf(text, sizeof text, "its patch (d %.1f px) and its dense disparity (%.1f px) disagree", g.disparity_px,
+                      dense_guess->disparity_px);
+        g.reason = text;
+        return g;
+      }
+      if (g.status == MatchStatus::kAmbiguous) return g;
+      const bool by_patch = g.status == MatchStatus::kMatched;
+      if (!by_patch && !dense_guess) return g;
+      const double disparity = by_patch ? g.disparity_px : dense_guess->disparity_px;
+      const Eigen::Vector2d landing = by_patch ? g.other_px : Eigen::Vector2d(point + Eigen::Vector2d(sign * disparity, 0.0));
+      // The partner must lie in the other view, and most of the stamen must look alike there
+      // (a patch of petals or leaves may match, the stamen's colour tells).
+      const double margin = options_.guided.min_half_patch_px;
+      const bool inside = landing.x() >= margin && landing.x() <= other.cols - 1 - margin;
+      const double agreement = inside ? ColourAgreement(reference, other, stamens, id, sign * disparity, options_) : 0.0;
+      if (!inside || agreement < kMinColourAgreement) {
+        char text[128];
+        std::snprintf(text, sizeof text, "%s at d %.1f px: %s", by_patch ? "its patch match" : "its dense disparity",
+                      disparity, inside ? "its stamen does not look alike there" : "outside the other view");
+        g.status = MatchStatus::kUnmatched;
+        g.reason += (g.reason.empty() ? "" : "; ") + std::string(text);
+        return g;
+      }
+      g.status = MatchStatus::kMatched;
+      g.reason.clear();
+      g.disparity_px = disparity;
+      g.other_px = landing;
+      return g;
+    };
+    std::vector<bool> right_taken(rf.size(), false);
+    for (int j : final_right) {
+      if (j >= 0) right_taken[j] = true;
+    }
+    std::map<int, int> right_feature_of_id;
+    for (size_t j = 0; j < rf_of.size(); ++j) right_feature_of_id[right_detections.flowers[rf_of[j]].id] = static_cast<int>(j);
+    std::vector<int> landed_feature(lf.size(), -1);
+    for (size_t k = 0; k < lf.size(); ++k) {
+      if (final_right[k] >= 0 || matches->left[k].status != MatchStatus::kUnmatched) continue;
+      if (lf[k].area_px > 0.0 && lf[k].area_px < kMinGuidedStamenPx) {
+        left_guided[k].reason = "too small a stamen to search for";
+        continue;
+      }
+      const FlowerDetection& f = left_detections.flowers[lf_of[k]];
+      auto g = GuidedEpipolarMatch(left_rect, right_rect, lf[k].centroid_px, radius_of(f, lf[k].area_px), lo, hi,
+                                   EpipolarDirection::kLeftToRight, options_.guided);
+      if (!g.ok()) return g.error();
+      left_guided[k] = decide(*g, left_dense[k], left_rect, right_rect, left_stamens, f.id, lf[k].centroid_px, -1.0);
+      if (left_guided[k].status != MatchStatus::kMatched) continue;
+      const int id_there = OwnStamenAt(right_stamens, left_guided[k].other_px, rf, rf_of, right_detections);
+      if (id_there != 0) {
+        const auto it = right_feature_of_id.find(id_there);
+        if (it != right_feature_of_id.end() && right_taken[it->second]) {
+          left_guided[k].status = MatchStatus::kUnmatched;
+          left_guided[k].reason = "it lands on right flower #" + std::to_string(id_there) + ", matched to another flower";
+          continue;
+        }
+        if (it != right_feature_of_id.end()) landed_feature[k] = it->second;
+        left_guided_right_id[k] = id_there;
+      }
+      left_guided_ok[k] = true;
+    }
+    // The right-only stamens' dense disparity: the matcher on the mirrored, swapped pair
+    // (x_left = x_right + d there becomes x_right' = x_left' - d).
+    std::vector<int> right_open;
+    for (size_t j = 0; j < rf.size(); ++j) {
+      if (!right_taken[j] && std::find(landed_feature.begin(), landed_feature.end(), static_cast<int>(j)) == landed_feature.end()) {
+        right_open.push_back(static_cast<int>(j));
+      }
+    }
+    // Their patches first; the dense disparity only for those the patch did not find.
+    std::vector<std::optional<GuidedMatch>> right_patch(rf.size());
+    for (int j : right_open) {
+      if (rf[j].area_px > 0.0 && rf[j].area_px < kMinGuidedStamenPx) continue;
+      const FlowerDetection& f = right_detections.flowers[rf_of[j]];
+      auto g = GuidedEpipolarMatch(right_rect, left_rect, rf[j].centroid_px, radius_of(f, rf[j].area_px), lo, hi,
+                                   EpipolarDirection::kRightToLeft, options_.guided);
+      if (!g.ok()) return g.error();
+      right_patch[j] = *g;
+    }
+    std::vector<int> right_dense_wanted;
+    for (int j : right_open) {
+      if (right_patch[j] && right_patch[j]->status == MatchStatus::kUnmatched) right_dense_wanted.push_back(j);
+    }
+    std::vector<std::optional<DenseGuess>> right_dense(rf.size());
+    if (options_.refine_with_disparity && !right_dense_wanted.empty()) {
+      cv::Mat mirrored_left;
+      cv::Mat mirrored_right;
+      cv::Mat mirrored_labels;
+      try {
+        cv::Mat grey_left = left_rect;
+        cv::Mat grey_right = right_rect;
+        if (left_rect.type() == CV_8UC3) cv::cvtColor(left_rect, grey_left, cv::COLOR_BGR2GRAY);
+        if (right_rect.type() == CV_8UC3) cv::cvtColor(right_rect, grey_right, cv::COLOR_BGR2GRAY);
+        cv::flip(grey_right, mirrored_left, 1);
+        cv::flip(grey_left, mirrored_right, 1);
+      } catch (const cv::Exception& e) {
+        return MakeError(ErrorCode::kInternal, std::string("mirroring the pair failed: ") + e.what());
+      }
+      cv::flip(right_stamens, mirrored_labels, 1);
+      const int w = right_rect.cols;
+      const cv::Rect frame(0, 0, w, right_rect.rows);
+      std::vector<DisparityRoi> rois;
+      std::vector<int> ids;
+      std::vector<int> roi_feature;
+      for (int j : right_dense_wanted) {
+        const int id = right_detections.flowers[rf_of[j]].id;
+        const Eigen::Vector2d c(w - 1 - rf[j].centroid_px.x(), rf[j].centroid_px.y());
+        const cv::Point p(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));
+        const cv::Rect search = cv::Rect(p.x - 60, p.y - 60, 121, 121) & frame;
+        if (search.empty()) continue;
+        const cv::Mat own = mirrored_labels(search) == id;
+        if (cv::countNonZero(own) < 3) continue;
+        rois.push_back({cv::boundingRect(own) + search.tl(), -1, -1});
+        ids.push_back(id);
+        roi_feature.push_back(j);
+      }
+      if (!rois.empty()) {
+        auto d = RoiDisparity(mirrored_left, mirrored_right, mirrored_labels, rois, ids);
+        if (!d.ok()) return d.error();
+        for (size_t r = 0; r < rois.size(); ++r) {
+          const cv::Rect& box = rois[r].rect;
+          auto region = RobustRegionDisparity((*d)(box), mirrored_labels(box) == ids[r], options_.region_depth);
+          if (!region.ok() || region->disparity_px < options_.disparity.min_disparity + 1.0 ||
+              region->disparity_px > options_.disparity.max_disparity - 1.0) {
+            continue;
+          }
+          right_dense[roi_feature[r]] = DenseGuess{region->disparity_px, region->sigma_px};
+        }
+      }
+    }
+    for (int j : right_open) {
+      if (!right_patch[j]) continue;
+      const FlowerDetection& f = right_detections.flowers[rf_of[j]];
+      const GuidedMatch m = decide(*right_patch[j], right_dense[j], right_rect, left_rect, right_stamens, f.id,
+                                   rf[j].centroid_px, 1.0);
+      // Where a left stamen lies, that flower had its own chance: no second guess.
+      if (m.status == MatchStatus::kMatched && OwnStamenAt(left_stamens, m.other_px, lf, lf_of, left_detections) == 0) {
+        right_guided.push_back({j, m});
+      }
+    }
+    // Uniqueness among the guided matches: two that land on one place (or one right flower)
+    // are both left out.
+    constexpr double kSamePlacePx = 6.0;
+    std::vector<Eigen::Vector2d> guided_left;
+    std::vector<Eigen::Vector2d> guided_right;
+    std::vector<int> guided_landed;
+    std::vector<std::pair<int, int>> guided_of;  // (0 = left-only k / 1 = right-only index)
+    for (size_t k = 0; k < lf.size(); ++k) {
+      if (!left_guided_ok[k]) continue;
+      guided_left.push_back(lf[k].centroid_px);
+      guided_right.push_back(left_guided[k].other_px);
+      guided_landed.push_back(landed_feature[k]);
+      guided_of.emplace_back(0, static_cast<int>(k));
+    }
+    for (size_t r = 0; r < right_guided.size(); ++r) {
+      guided_left.push_back(right_guided[r].match.other_px);
+      guided_right.push_back(rf[right_guided[r].feature].centroid_px);
+      guided_landed.push_back(right_guided[r].feature);
+      guided_of.emplace_back(1, static_cast<int>(r));
+    }
+    std::vector<std::string> rejected(guided_of.size());
+    std::vector<MatchStatus> rejected_as(guided_of.size(), MatchStatus::kUnmatched);
+    for (size_t a = 0; a < guided_of.size(); ++a) {
+      for (size_t b = a + 1; b < guided_of.size(); ++b) {
+        const bool same_right = (guided_right[a] - guided_right[b]).norm() < kSamePlacePx ||
+                                (guided_landed[a] >= 0 && guided_landed[a] == guided_landed[b]);
+        const bool same_left = (guided_left[a] - guided_left[b]).norm() < kSamePlacePx;
+        if (!same_right && !same_left) continue;
+        for (size_t c : {a, b}) {
+          rejected[c] = "another flower's guided match lands on the same place";
+          rejected_as[c] = MatchStatus::kAmbiguous;
+        }
+      }
+    }
+    // The disparity-gradient limit against every centroid or dense match.
+    for (size_t a = 0; a < guided_of.size(); ++a) {
+      if (!rejected[a].empty()) continue;
+      for (size_t k = 0; k < lf.size(); ++k) {
+        if (final_right[k] < 0) continue;
+        const Eigen::Vector2d matched_right = lf[k].centroid_px - Eigen::Vector2d(final_disparity[k], 0.0);
+        const double tau = DisparityGradient(guided_left[a], guided_right[a], lf[k].centroid_px, matched_right);
+        if (tau > options_.matching.max_disparity_gradient) {
+          rejected[a] = "its guided match breaks the disparity-gradient limit with flower #" +
+                        std::to_string(left_detections.flowers[lf_of[k]].id);
+          break;
+        }
+      }
+    }
+    for (size_t a = 0; a < guided_of.size(); ++a) {
+      const auto [side, index] = guided_of[a];
+      if (side == 0) {
+        if (!rejected[a].empty()) {
+          left_guided_ok[index] = false;
+          left_guided[index].status = rejected_as[a];
+          left_guided[index].reason = rejected[a];
+        } else if (landed_feature[index] >= 0) {
+          final_right[index] = landed_feature[index];
+          final_disparity[index] = left_guided[index].disparity_px;
+        }
+      } else if (!rejected[a].empty()) {
+        right_guided[index].match.status = rejected_as[a];
+      }
+    }
+    for (const RightGuided& r : right_guided) {
+      if (r.match.status != MatchStatus::kMatched) ++result.right_only_unlocated;
+    }
+    for (size_t j = 0; j < rf.size(); ++j) {
+      const bool partnered = std::find(final_right.begin(), final_right.end(), static_cast<int>(j)) != final_right.end();
+      const bool located_alone = std::any_of(right_guided.begin(), right_guided.end(), [&](const RightGuided& r) {
+        return r.feature == static_cast<int>(j);
+      });
+      if (!partnered && !located_alone) ++result.right_only_unlocated;
+    }
+    for (size_t k = 0; k < lf.size(); ++k) {
+      if (left_guided_ok[k]) method[k] = MatchMethod::kGuided;
+    }
+  }
+  result.timings.disparity_ms = stage.ElapsedMs();
+
+  stage.Restart();
+  // Triangulates a matched flower into `out`: the pistil, its covariance and the growth axis
+  // (the detector's monocular axis, turned into the left camera frame by axis_to_left, else
+  // the ellipse). False (with the reason) when the disparity gives no point.
+  auto locate_matched = [&](LocatedFlower& out, const Eigen::Vector2d& left_rectified,
+                            const Eigen::Vector2d& right_rectified, double disparity, double sigma,
+                            const FlowerDetection& f, const Eigen::Matrix3d& axis_to_left) {
+    auto point = stereo_.RectifiedToLeft(left_rectified, disparity);
+    if (!point.ok()) {
+      out.reason = point.error().message;
+      return false;
+    }
+    out.status = LocateStatus::kLocated;
+    out.pistil_mm = *point;
+    out.disparity_px = disparity;
+    out.epipolar_error_px = left_rectified.y() - right_rectified.y();
+    out.disparity_sigma_px = sigma;
+    out.pistil_covariance_mm2 = CovarianceInLeft(stereo_, left_rectified, disparity, options_.pixel_sigma_px,
+                                                 out.disparity_sigma_px, options_.baseline_sigma_mm);
+    out.depth_sigma_mm = std::sqrt(out.pistil_covariance_mm2(2, 2));
+    // No petal plane from two centroids: the detector's monocular axis, else the ellipse.
+    const MonocularAxis mono = MonocularAxisOf(f, options_.detector.growth);
+    const bool use_mono = options_.axis_mode != AxisMode::kStereo && mono.axis.allFinite();
+    const Eigen::Vector3d axis = use_mono ? Eigen::Vector3d((axis_to_left * mono.axis).normalized())
+                                          : EllipseGrowthAxis(stereo_, out.pistil_px, out.centre_px, f.tilt_deg);
+    if (axis.allFinite()) {
+      out.growth_axis = axis;
+      out.axis_source = use_mono ? AxisSource::kMonocular : AxisSource::kEllipse;
+      if (use_mono) out.axis_sigma_deg = mono.sigma_rad * 180.0 / kPi;
+      out.tilt_deg = TiltDeg(out.pistil_mm, axis);
+      const Eigen::Vector3d ray_b = stereo_.rect_from_left().transpose() *
+                                    RectifiedRay(stereo_, stereo_.LeftToRectified(out.centre_px));
+      out.centre_mm = NearestOnAxis(out.pistil_mm, axis, ray_b);
+    }
+    return true;
+  };
+  std::vector<int> feature_of(left_detections.flowers.size(), -1);
+  for (size_t k = 0; k < lf_of.size(); ++k) feature_of[lf_of[k]] = static_cast<int>(k);
+  for (size_t i = 0; i < left_detections.flowers.size(); ++i) {
+    const FlowerDetection& f = left_detections.flowers[i];
+    LocatedFlower out = FromDetection(f);
+    out.status = LocateStatus::kUnmatched;
+    const int k = feature_of[i];
+    if (k < 0) {
+      out.reason = "no stamen or pistil found to match";
+      result.flowers.push_back(out);
+      continue;
+    }
+    out.pistil_px = left_feature_px[i];
+    const FeatureMatch& m = matches->left[k];
+    const bool guided = left_guided_ok[k];
+    if (final_right[k] < 0 && !guided) {
+      out.status = m.status == MatchStatus::kAmbiguous || left_guided[k].status == MatchStatus::kAmbiguous
+                       ? LocateStatus::kAmbiguous
+                       : LocateStatus::kUnmatched;
+      out.reason = m.reason;
+      if (!left_guided[k].reason.empty()) out.reason += "; guided search: " + left_guided[k].reason;
+      result.flowers.push_back(out);
+      continue;
+    }
+    const int j = final_right[k];
+    const double disparity = guided ? left_guided[k].disparity_px : final_disparity[k];
+    const Eigen::Vector2d right_rectified =
+        guided ? left_guided[k].other_px : Eigen::Vector2d(rf[j].centroid_px);
+    // Centroid and guided disparities carry both points' 2D error (sqrt(2) times one
+    // point's); dense ones their region's.
+    const double sigma = dense[k] ? dense_sigma[k] : std::sqrt(2.0) * options_.pixel_sigma_px;
+    if (!locate_matched(out, lf[k].centroid_px, right_rectified, disparity, sigma, f, Eigen::Matrix3d::Identity())) {
+      result.flowers.push_back(out);
+      continue;
+    }
+    out.right_id = j >= 0 ? right_detections.flowers[rf_of[j]].id : left_guided_right_id[k];
+    out.right_px = j >= 0 && !guided ? right_feature_px[rf_of[j]] : stereo_.RectifiedToRightPixel(right_rectified);
+    out.dense_match = dense[k];
+    out.match_method = method[k];
+    out.detected_in = out.right_id >= 0 ? DetectedIn::kBoth : DetectedIn::kLeft;
+    if (guided) out.match_score = left_guided[k].score;
+    result.flowers.push_back(out);
+    ++result.matched;
+  }
+  // The flowers only the right view's detector found, located by guided matching.
+  int next_id = 0;
+  for (const FlowerDetection& f : left_detections.flowers) next_id = std::max(next_id, f.id);
+  for (const RightGuided& r : right_guided) {
+    if (r.match.status != MatchStatus::kMatched) continue;
+    const FlowerDetection& f = right_detections.flowers[rf_of[r.feature]];
+    LocatedFlower out = FromDetection(f);
+    out.id = ++next_id;
+    const Eigen::Vector2d right_px = right_feature_px[rf_of[r.feature]];
+    const Eigen::Matrix3d left_from_right = stereo_.rect_from_left().transpose() * stereo_.rect_from_right();
+    const Eigen::Vector2d left_px = stereo_.RectifiedToLeftPixel(r.match.other_px);
+    if (!left_px.allFinite()) continue;
+    // The right view's outline and ellipse, carried over by the feature's shift.
+    const Eigen::Vector2d shift = left_px - right_px;
+    out.bbox += cv::Point(static_cast<int>(std::lround(shift.x())), static_cast<int>(std::lround(shift.y())));
+    out.centre_px += shift;
+    out.pistil_px = left_px;
+    if (!locate_matched(out, r.match.other_px, rf[r.feature].centroid_px, r.match.disparity_px,
+                       std::sqrt(2.0) * options_.pixel_sigma_px, f, left_from_right)) {
+      continue;
+    }
+    out.right_id = f.id;
+    out.right_px = right_px;
+    out.match_method = MatchMethod::kGuided;
+    out.detected_in = DetectedIn::kRight;
+    out.match_score = r.match.score;
+    result.flowers.push_back(out);
+    ++result.matched;
+  }
+  result.timings.locate_ms = stage.ElapsedMs();
+  result.timings.total_ms = total.ElapsedMs();
+  (void)size;
+  return result;
+}
+}  // namespace anthesis::vision

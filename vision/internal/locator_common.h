@@ -1,0 +1,50 @@
+// Helpers shared by the two-view (paper C) and binocular (paper H) flower locators: rays,
+// covariances and axes in the reference camera frame, detection labels, the detector's
+// monocular growth axis.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "vision/detector.h"
+#include "vision/flower_locator.h"
+#include "vision/stereo_rectification.h"
+
+namespace anthesis::vision::internal {
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline const Eigen::Vector3d kNaN3 = Eigen::Vector3d::Constant(std::nan(""));
+
+// Unit ray of a rectified pixel in the rectified frame (unmirrored).
+Eigen::Vector3d RectifiedRay(const RectifiedStereo& s, Eigen::Vector2d p);
+
+// Angle (deg) between the axis and the direction from the point to the camera centre.
+double TiltDeg(const Eigen::Vector3d& point, const Eigen::Vector3d& axis);
+
+// The point of the line a + s n nearest to the ray t r (t > 0), or NaN when they are parallel.
+Eigen::Vector3d NearestOnAxis(const Eigen::Vector3d& a, const Eigen::Vector3d& n, const Eigen::Vector3d& r);
+
+// 3x3 covariance of the point triangulated at rectified pixel p with disparity d, in the
+// reference camera frame.
+Eigen::Matrix3d CovarianceInLeft(const RectifiedStereo& s, Eigen::Vector2d p, double d, double pixel_sigma,
+                                 double disparity_sigma, double baseline_sigma);
+
+// Labels of the detections drawn from their contours (CV_16UC1), so every flower's own pixels
+// are known even where flowers touch.
+cv::Mat LabelImage(const DetectionResult& d, cv::Size size);
+
+// The detector's monocular growth axis (camera frame) and its expected error (rad): the
+// image direction's error scaled by sin(tilt), and the tilt's from the outline's axis ratio
+// (its noise grows with the outline's asymmetry; d tilt = d(b/a) / sin(tilt)).
+struct MonocularAxis {
+  Eigen::Vector3d axis = Eigen::Vector3d::Constant(std::nan(""));
+  double sigma_rad = std::nan("");
+};
+MonocularAxis MonocularAxisOf(const FlowerDetection& f, const GrowthAxisOptions& o);
+
+// A located flower's fields copied from its detection (id, box, A, B, score).
+LocatedFlower FromDetection(const FlowerDetection& f);
+
+}  // namespace anthesis::vision::internal
