@@ -5,6 +5,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -13,13 +15,20 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "robot/sim/renderer.h"
+#include "robot/sim/scene_generator.h"
+#include "robot/sim/stereo_views.h"
 #include "vision/census.h"
+#include "vision/detector.h"
 #include "vision/disparity.h"
+#include "vision/flower_locator.h"
 #include "vision/stereo_matching.h"
 #include "vision/stereo_rectification.h"
 
 namespace anthesis::vision {
 namespace {
+
+namespace sim = robot::sim;
 
 // A leaf-like textured scene: background at disparity 12, a "flower" disc at 40.
 struct Pair {
@@ -234,6 +243,76 @@ void BM_StereoFeatureMatching(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(MatchStereoFeatures(left, right, options));
 }
 BENCHMARK(BM_StereoFeatureMatching)->Arg(10)->Arg(40)->Unit(benchmark::kMicrosecond);
+
+// Locating the flowers of rendered 640x480 pairs as `anthesis bench locate` sets them up
+// (seeds 1.., noise and blur on, the working range 0.7..1.3 x the scenes' depths): cantaloupe
+// from two views of the camera moved 30 mm (paper C), chrysanthemum from the 48.49 mm
+// binocular head (paper H). Arg 0: the stereo stage on the detections made beforehand; 1: with
+// the 2D detection. One iteration locates one pair; the pairs are cycled.
+struct LocateSet {
+  std::vector<sim::ViewPair> pairs;
+  std::vector<DetectionResult> first;
+  std::vector<DetectionResult> second;
+  std::optional<Expected<FlowerLocator>> locator;  // Create() once per species
+};
+
+LocateSet& RenderedLocateSet(Species species) {
+  static std::map<Species, LocateSet> sets;
+  LocateSet& set = sets[species];
+  if (set.locator) return set;
+  const bool binocular = species == Species::kChrysanthemum;
+  const calibration::CameraModel camera = binocular ? calibration::CameraModel::Ideal(640, 480, 640.0, 319.5, 239.5)
+                                                    : calibration::CameraModel::PaperC();
+  sim::SceneOptions scene = sim::SceneOptions::ForSpecies(species);
+  scene.camera = camera;
+  const auto renderer = *sim::SceneRenderer::Create(camera, sim::RenderOptions{});
+  const Eigen::Vector3d motion(30.0, 0.0, 0.0);
+  const double baseline = 48.49;
+  const auto stereo = binocular ? *RectifiedStereo::Create(camera, camera,
+                                                           Rigid3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-baseline, 0, 0)))
+                                : *RectifiedStereo::FromMotion(camera, motion);
+  LocatorOptions lo;
+  lo.detector.species = species;
+  lo.min_depth_mm = 0.7 * scene.depth_min_mm;
+  lo.max_depth_mm = 1.3 * scene.depth_max_mm;
+  set.locator.emplace(FlowerLocator::Create(stereo, lo));
+  for (uint64_t seed = 1; seed <= 12; ++seed) {
+    const auto world = *sim::GenerateWorld(scene, seed);
+    const Rigid3 pose = world.framing_camera_from_world;
+    set.pairs.push_back(binocular ? *sim::RenderBinocularPair(renderer, world, pose, baseline)
+                                  : *sim::RenderGantryPair(renderer, world, pose, pose.rotation.inverse() * motion));
+    const sim::ViewPair& p = set.pairs.back();
+    set.first.push_back(*DetectFlowers(p.first.image, (**set.locator).left_detector()));
+    set.second.push_back(binocular ? *DetectFlowers(p.second.image, (**set.locator).right_detector()) : DetectionResult{});
+  }
+  return set;
+}
+
+void RunLocate(benchmark::State& state, Species species) {
+  LocateSet& set = RenderedLocateSet(species);
+  FlowerLocator& locator = **set.locator;
+  const bool binocular = species == Species::kChrysanthemum;
+  const bool with_detection = state.range(0) == 1;
+  size_t k = 0;
+  for (auto _ : state) {
+    const sim::ViewPair& p = set.pairs[k];
+    if (binocular) {
+      benchmark::DoNotOptimize(with_detection ? locator.LocateBinocular(p.first.image, p.second.image)
+                                              : locator.LocateBinocular(p.first.image, p.second.image, set.first[k],
+                                                                        set.second[k]));
+    } else {
+      benchmark::DoNotOptimize(with_detection ? locator.LocateTwoView(p.first.image, p.second.image)
+                                              : locator.LocateTwoView(p.first.image, p.second.image, set.first[k]));
+    }
+    k = (k + 1) % set.pairs.size();
+  }
+}
+
+void BM_StereoLocateCantaloupeTwoView(benchmark::State& state) { RunLocate(state, Species::kCantaloupe); }
+BENCHMARK(BM_StereoLocateCantaloupeTwoView)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_StereoLocateChrysanthemumBinocular(benchmark::State& state) { RunLocate(state, Species::kChrysanthemum); }
+BENCHMARK(BM_StereoLocateChrysanthemumBinocular)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 }  // namespace anthesis::vision
