@@ -272,8 +272,10 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
       const cv::Rect box = cv::boundingRect(own) + search.tl();
       DisparityRoi roi{box, -1, -1};
       if (final_right[k] >= 0) {
-        roi.min_disparity = std::max(0, static_cast<int>(std::floor(final_disparity[k] - options_.refine_window_px)));
-        roi.max_disparity = static_cast<int>(std::ceil(final_disparity[k] + options_.refine_window_px));
+        // 2 * window disparities around it (16 for the default 8: one 256-bit vector).
+        const int window = static_cast<int>(std::lround(options_.refine_window_px));
+        roi.min_disparity = std::max(0, static_cast<int>(std::floor(final_disparity[k])) - window + 1);
+        roi.max_disparity = roi.min_disparity + 2 * window - 1;
       }
       if (roi.max_disparity >= 0 && roi.max_disparity <= std::max(roi.min_disparity, options_.disparity.min_disparity)) continue;
       rois.push_back(roi);

@@ -81,6 +81,7 @@ Status LocatorOptions::Validate() const {
   }
   if (boundary_px < 0 || min_plane_points < 3 || !(max_plane_rms_mm > 0.0)) return bad("petal plane options out of range");
   if (!(pixel_sigma_px >= 0.0 && baseline_sigma_mm >= 0.0)) return bad("error sigmas must be >= 0");
+  if (!(refine_window_px >= 1.0 && refine_window_px <= 256.0)) return bad("refine window must be in 1..256 px");
   if (coarse_window_px < 0 || (coarse_window_px > 0 && coarse_window_px < 2)) {
     return bad("coarse disparity window must be 0 (off) or >= 2 px");
   }
@@ -246,8 +247,10 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
         auto region = RobustRegionDisparity(coarse->disparity(h), half_labels(h) == roi_ids[i], options_.region_depth);
         if (!region.ok()) continue;  // searched over the whole range
         const double d = 2.0 * region->disparity_px;
-        rois[i].min_disparity = std::clamp(static_cast<int>(std::floor(d)) - window, lo, hi - 2 * window);
-        rois[i].max_disparity = rois[i].min_disparity + 2 * window;
+        // 2 * window disparities (d - window + 1 .. d + window): a multiple of the cost rows'
+        // vector width, where one more would double the work.
+        rois[i].min_disparity = std::clamp(static_cast<int>(std::floor(d)) - window + 1, lo, hi - 2 * window + 1);
+        rois[i].max_disparity = rois[i].min_disparity + 2 * window - 1;
         windowed[i] = true;
       }
     }

@@ -76,10 +76,11 @@ struct LocatorOptions {
   double min_depth_mm = 120.0;  // working range: it sets the disparity search range
   double max_depth_mm = 700.0;
   // Two-view, coarse to fine: census WTA on the half-size pair over the whole working range
-  // gives each flower its disparity, then the full-size matcher searches only +- this window
-  // around it (a flower spans a few mm of depth, the working range a hundred px of disparity);
-  // a flower whose disparity lands on the window's edge is searched again over the whole
-  // range. 0: one full-range pass.
+  // gives each flower its disparity d, then the full-size matcher searches only d - window + 1
+  // .. d + window around it (2 x window disparities, a multiple of the cost vectors' width; a
+  // flower spans a few mm of depth, the working range a hundred px of disparity); a flower
+  // whose disparity lands on the window's edge is searched again over the whole range.
+  // 0: one full-range pass.
   int coarse_window_px = 16;
   RegionDepthOptions region_depth;   // the robust pistil depth
   double pistil_radius_fraction = 0.25;  // pistil region: a disc of this share of the ellipse's
@@ -106,7 +107,8 @@ struct LocatorOptions {
   // centroids found no partner, a stamen region whose disparity lands on a right-view stamen
   // is matched to it.
   bool refine_with_disparity = true;
-  double refine_window_px = 8.0;      // search +- this around a centroid match's disparity
+  double refine_window_px = 8.0;      // search 2 x this disparities (d - window + 1 .. d + window)
+                                      // around a centroid match's disparity d
   // Binocular, beyond paper H: a flower that only one view's detector found (the other missed
   // it) is searched for along its epipolar line in the other view (vision/guided_matching.h),
   // within the disparity range; the match must not land on another matched flower, must be
