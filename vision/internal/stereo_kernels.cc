@@ -174,24 +174,6 @@ void CostWindow::Advance() {
   y_ += step_;
 }
 
-namespace {
-
-// Offset of the cost minimum from d, in (-0.5, 0.5), from the costs at d-1, d, d+1.
-inline float SubpixelOffset(SubpixelFit fit, float c_minus, float c0, float c_plus) {
-  if (fit == SubpixelFit::kParabola) {
-    const float curvature = c_minus - 2.0f * c0 + c_plus;
-    if (curvature <= 0.0f) return 0.0f;
-    return std::clamp(0.5f * (c_minus - c_plus) / curvature, -0.5f, 0.5f);
-  }
-  if (fit == SubpixelFit::kEquiangular) {
-    const float slope = std::max(c_minus, c_plus) - c0;
-    if (slope <= 0.0f) return 0.0f;
-    return std::clamp(0.5f * (c_minus - c_plus) / slope, -0.5f, 0.5f);
-  }
-  return 0.0f;
-}
-
-}  // namespace
 
 void LeftWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint16_t* left_best) {
   int x = 0;
@@ -315,6 +297,7 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
   const float kInvalid = std::numeric_limits<float>::infinity();
   const bool lr = options.left_right_check;
   scratch.left_best.resize(static_cast<size_t>(width));
+  const uint16_t* left_best = scratch.left_best.data();
   LeftWinners(agg, width, stride, n, true, scratch.left_best.data());
   if (lr) {
     // One entry per right pixel in reversed order (index width - 1 - x_right), plus `stride`
@@ -323,23 +306,28 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
     RightWinners(agg, width, stride, n, true, scratch.right_best.data());
   }
 
-  for (int x = 0; x < width; ++x) {
-    const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
-    const int d0 = scratch.left_best[x];
-    const int valid = std::min(x + 1, n);
-    float disparity = static_cast<float>(d0);
-    if (options.uniqueness_ratio > 0.0) {
-      uint32_t second = kNever;
-      for (int d = 0; d < valid; ++d) {
-        if (d < d0 - 1 || d > d0 + 1) second = std::min<uint32_t>(second, a[d]);
-      }
-      if (second != kNever && a[d0] > (1.0 - options.uniqueness_ratio) * static_cast<double>(second)) {
-        disparity = kInvalid;
-      }
-    }
-    if (options.subpixel != SubpixelFit::kNone && d0 > 0 && d0 + 1 < valid && std::isfinite(disparity)) {
-      if (local_vertical == nullptr) {
-        disparity += SubpixelOffset(options.subpixel, a[d0 - 1], a[d0], a[d0 + 1]);
+  if (options.subpixel == SubpixelFit::kNone) {
+    for (int x = 0; x < width; ++x) disparity_row[x] = static_cast<float>(left_best[x]);
+  } else {
+    // The three costs around each winner first (indexed loads), then the fit over the whole
+    // row at once (branch-free, so it vectorises: the divisions were the row's slowest part).
+    for (auto& f : scratch.fit) f.resize(static_cast<size_t>(width));
+    scratch.fit_ok.resize(static_cast<size_t>(width));
+    float* __restrict c_minus = scratch.fit[0].data();
+    float* __restrict c_zero = scratch.fit[1].data();
+    float* __restrict c_plus = scratch.fit[2].data();
+    uint8_t* __restrict ok = scratch.fit_ok.data();
+    for (int x = 0; x < width; ++x) {
+      const int d0 = left_best[x];
+      const bool fit = d0 > 0 && d0 + 1 < std::min(x + 1, n);
+      ok[x] = fit ? 1 : 0;
+      if (!fit) {
+        c_minus[x] = c_zero[x] = c_plus[x] = 0.0f;
+      } else if (local_vertical == nullptr) {
+        const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+        c_minus[x] = a[d0 - 1];
+        c_zero[x] = a[d0];
+        c_plus[x] = a[d0 + 1];
       } else {
         float c[3] = {0.0f, 0.0f, 0.0f};
         for (int i = -local_radius; i <= local_radius; ++i) {
@@ -348,16 +336,43 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
           c[1] += v[d0];
           c[2] += v[d0 + 1];
         }
-        disparity += SubpixelOffset(options.subpixel, c[0], c[1], c[2]);
+        c_minus[x] = c[0];
+        c_zero[x] = c[1];
+        c_plus[x] = c[2];
       }
     }
-    disparity_row[x] = disparity;
+    const bool parabola = options.subpixel == SubpixelFit::kParabola;
+    for (int x = 0; x < width; ++x) {
+      // Parabola: offset 0.5 (c- - c+) / (c- - 2 c0 + c+); equiangular (symmetric V, suits
+      // L1-like costs such as Hamming): 0.5 (c- - c+) / (max(c-, c+) - c0). Either clamped to
+      // (-0.5, 0.5), and 0 where the denominator is not positive.
+      const float denominator = parabola ? c_minus[x] - 2.0f * c_zero[x] + c_plus[x]
+                                         : std::max(c_minus[x], c_plus[x]) - c_zero[x];
+      const bool usable = ok[x] != 0 && denominator > 0.0f;
+      const float offset = std::clamp(0.5f * (c_minus[x] - c_plus[x]) / (usable ? denominator : 1.0f), -0.5f, 0.5f);
+      disparity_row[x] = static_cast<float>(left_best[x]) + (usable ? offset : 0.0f);
+    }
+  }
+
+  if (options.uniqueness_ratio > 0.0) {
+    for (int x = 0; x < width; ++x) {
+      const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
+      const int d0 = left_best[x];
+      const int valid = std::min(x + 1, n);
+      uint32_t second = kNever;
+      for (int d = 0; d < valid; ++d) {
+        if (d < d0 - 1 || d > d0 + 1) second = std::min<uint32_t>(second, a[d]);
+      }
+      if (second != kNever && a[d0] > (1.0 - options.uniqueness_ratio) * static_cast<double>(second)) {
+        disparity_row[x] = kInvalid;
+      }
+    }
   }
 
   if (lr) {
     const uint32_t* right_best = scratch.right_best.data();
     for (int x = 0; x < width; ++x) {
-      const int d0 = scratch.left_best[x];
+      const int d0 = left_best[x];
       const int dr = static_cast<int>(right_best[width - 1 - (x - d0)] & (kMaxDisparities - 1));
       if (std::abs(dr - d0) > options.left_right_tolerance) disparity_row[x] = kInvalid;
     }

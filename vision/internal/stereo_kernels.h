@@ -92,6 +92,8 @@ struct WinnerOptions {
 struct WinnerScratch {
   std::vector<uint32_t> right_best;    // packed (cost << kDisparityBits | d) per right pixel, reversed
   std::vector<uint16_t> left_best;     // integer disparity per left pixel
+  std::vector<float> fit[3];           // costs at d - 1, d, d + 1 of each left pixel's winner
+  std::vector<uint8_t> fit_ok;         // 1 where d - 1 and d + 1 exist
 };
 
 // Disparities of one row from aggregated costs agg[x * stride + d] (entries num_disparities ..
