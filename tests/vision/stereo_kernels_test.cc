@@ -105,7 +105,7 @@ TEST(StereoKernels, VectorisedSgmMatchesThePortableLoops) {
   for (int y = 0; y < cr.height; ++y) {
     for (int x = 0; x < cr.width; ++x) reversed[y * cr.width + x] = cr.At(cr.width - 1 - x, y);
   }
-  for (int n : {5, 9, 16, 17, 32, 45, 64, 150, 256}) {
+  for (int n : {5, 9, 16, 17, 32, 45, 64, 150, 256, 257, 300}) {
     for (int paths : {4, 8}) {
       for (int threads : {1, 2}) {
         std::vector<std::vector<uint16_t>> sums[2];

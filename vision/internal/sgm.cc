@@ -13,6 +13,7 @@ namespace anthesis::vision::internal {
 namespace {
 
 constexpr int16_t kInfinity = 0x3FFF;  // above any path cost, and safe to add P1/P2 to
+constexpr int kMaxSimdBlocks = 10;     // vector kernels for up to 10 x 32 disparities
 
 // One path step: cur[d] = c[d] + min(prev[d], prev[d -+ 1] + P1, min(prev) + P2) - min(prev).
 // prev/cur point at the first disparity of a padded vector (prev[-1], prev[n] = kInfinity).
@@ -183,7 +184,8 @@ class SgmPass {
     stride_ = CostStride(n);
     lanes_ = n <= 16 ? 16 : 32;  // the vector kernels' register width, in 16-bit lanes
     blocks_ = (n + lanes_ - 1) / lanes_;
-    const bool vector_layout = kHaveAvx512 && blocks_ <= 8 && !params.portable;
+    // Up to 10 blocks (320 disparities: a binocular head's whole working range) in vectors.
+    const bool vector_layout = kHaveAvx512 && blocks_ <= kMaxSimdBlocks && !params.portable;
     const int lstride = vector_layout ? lanes_ * (blocks_ + 1) : RoundUp(n + 2, 16);
     const int offset = vector_layout ? lanes_ / 2 : 1;
     b_.costs.resize(static_cast<size_t>(width) * stride_);
@@ -223,6 +225,8 @@ class SgmPass {
       case 6: return ProcessRowSimd<Zmm, 6>(costs, sums, add);
       case 7: return ProcessRowSimd<Zmm, 7>(costs, sums, add);
       case 8: return ProcessRowSimd<Zmm, 8>(costs, sums, add);
+      case 9: return ProcessRowSimd<Zmm, 9>(costs, sums, add);
+      case 10: return ProcessRowSimd<Zmm, 10>(costs, sums, add);
       default: break;
     }
 #endif
