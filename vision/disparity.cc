@@ -429,7 +429,10 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
 
   DisparityResult result;
   result.disparity = cv::Mat(left.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
-  cv::Mat roi_mask(left.size(), CV_8UC1, cv::Scalar(0));
+  // The ROIs' pixels, marked only within their bounding box (the density is counted there).
+  cv::Rect bounds;
+  for (const cv::Rect& c : clipped) bounds = bounds.empty() ? c : (bounds | c);
+  cv::Mat roi_mask(bounds.size(), CV_8UC1, cv::Scalar(0));
   std::vector<DisparityResult> parts(clipped.size());
   std::vector<cv::Rect> crops(clipped.size());
   for (size_t i = 0; i < clipped.size(); ++i) {
@@ -439,7 +442,7 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     const int y0 = std::max(0, c.y - context_y);
     const int y1 = std::min(left.rows, c.y + c.height + context_y);
     crops[i] = cv::Rect(x0, y0, x1 - x0, y1 - y0);
-    roi_mask(c).setTo(255);
+    roi_mask(c - bounds.tl()).setTo(255);
   }
   try {
     // Several ROIs: one ROI at a time per worker; a single ROI: split it between the workers.
@@ -465,7 +468,7 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     result.timings.matching_ms += parts[i].timings.matching_ms;
     result.timings.postprocess_ms += parts[i].timings.postprocess_ms;
   }
-  result.density = DisparityDensity(result.disparity, roi_mask);
+  result.density = clipped.empty() ? 0.0 : DisparityDensity(result.disparity(bounds), roi_mask);
   result.timings.total_ms = total.ElapsedMs();
   return result;
 }
