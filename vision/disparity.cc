@@ -1,6 +1,7 @@
 #include "vision/disparity.h"
 
 #include <algorithm>
+#include <atomic>
 #include <limits>
 #include <string>
 
@@ -451,9 +452,19 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     Workspace(static_cast<size_t>(workers - 1));  // one workspace per worker
     const cv::Mat& gl = Gray(left, workspaces_[0]->gray_left);
     const cv::Mat& gr = Gray(right, workspaces_[0]->gray_right);
-    internal::ParallelRanges(static_cast<int>(clipped.size()), workers, [&](int begin, int end, int worker) {
+    // Largest crop first, each worker taking the next one when it is free: flowers differ
+    // several-fold in size, and fixed halves of the list left one core idle.
+    std::vector<int> order(clipped.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return static_cast<long>(crops[a].area()) * (ranges[a].max_disparity - ranges[a].min_disparity) >
+             static_cast<long>(crops[b].area()) * (ranges[b].max_disparity - ranges[b].min_disparity);
+    });
+    std::atomic<size_t> next{0};
+    internal::RunWorkers(workers, [&](int worker) {
       internal::DisparityWorkspace& ws = *workspaces_[static_cast<size_t>(worker)];
-      for (int i = begin; i < end; ++i) {
+      for (size_t k = next++; k < order.size(); k = next++) {
+        const int i = order[k];
         parts[i] = ComputeRange(ws, gl, gr, crops[i], ranges[i], several ? 1 : options_.threads);
       }
     });
