@@ -1,6 +1,7 @@
 #include "vision/internal/stereo_kernels.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <limits>
 
@@ -14,10 +15,9 @@ namespace anthesis::vision::internal {
 
 namespace {
 
-// Pixels x_begin .. x_end - 1 of a row of `width`.
-void HammingCostRowPortable(const uint64_t* left, const uint64_t* right_reversed, int width, int x_begin, int x_end,
-                            int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs) {
-  for (int x = x_begin; x < x_end; ++x) {
+void HammingCostRowPortable(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                            int stride, uint8_t invalid_cost, uint8_t* costs) {
+  for (int x = 0; x < width; ++x) {
     uint8_t* __restrict c = costs + static_cast<size_t>(x) * stride;
     const uint64_t l = left[x];
     const uint64_t* __restrict r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
@@ -27,7 +27,8 @@ void HammingCostRowPortable(const uint64_t* left, const uint64_t* right_reversed
   }
 }
 
-#if defined(__AVX512F__) && defined(__AVX512BW__)
+// The byte permutation needs AVX512_VBMI (Ice Lake, Zen 4 and later).
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
 // Eight Hamming distances per 512-bit register, narrowed to bytes: vpopcntq where the CPU has
 // it (AVX512_VPOPCNTDQ), else the popcount of the XOR by a nibble look-up (vpshufb) with the
 // bytes of each 64-bit lane summed by vpsadbw.
@@ -47,23 +48,50 @@ inline __m512i Popcount64(__m512i v) {
 #endif
 }
 
-void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, int width, int x_begin,
-                          int num_disparities, int stride, uint8_t* costs) {
-  const int full = num_disparities / 8 * 8;
-  const int tail = num_disparities - full;
-  const __mmask8 tail_mask = static_cast<__mmask8>((1u << tail) - 1u);
-  for (int x = x_begin; x < width; ++x) {
+// The distances are narrowed to bytes eight vectors (64 disparities) at a time: vector k's
+// eight counts (d = 8k + j in 64-bit lane j) are shifted into byte k of each lane, and one byte
+// permutation puts the 8x8 block in disparity order for a single 64-byte store (a narrowing
+// store per vector was the kernel's bottleneck).
+void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, int width,
+                          int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs) {
+  alignas(64) static constexpr auto kTranspose = [] {
+    std::array<uint8_t, 64> t{};
+    for (int p = 0; p < 64; ++p) t[p] = static_cast<uint8_t>(8 * (p % 8) + p / 8);
+    return t;
+  }();
+  const __m512i transpose = _mm512_load_si512(kTranspose.data());
+  for (int x = 0; x < width; ++x) {
     uint8_t* c = costs + static_cast<size_t>(x) * stride;
     const __m512i l = _mm512_set1_epi64(static_cast<long long>(left[x]));
     const uint64_t* r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
-    int d = 0;
-    for (; d < full; d += 8) {
-      _mm512_mask_cvtepi64_storeu_epi8(c + d, 0xFF, Popcount64(_mm512_xor_si512(_mm512_loadu_si512(r + d), l)));
+    const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
+    int d0 = 0;
+    for (; d0 + 64 <= valid; d0 += 64) {
+      // Unrolled: the counts of d0 + 8k .. d0 + 8k + 7 into byte k of the lanes.
+      const uint64_t* q = r + d0;
+      __m512i packed = Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q), l));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 8), l)), 8));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 16), l)), 16));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 24), l)), 24));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 32), l)), 32));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 40), l)), 40));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 48), l)), 48));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 56), l)), 56));
+      _mm512_storeu_si512(c + d0, _mm512_permutexvar_epi8(transpose, packed));
     }
-    if (tail > 0) {
-      _mm512_mask_cvtepi64_storeu_epi8(c + d, tail_mask,
-                                       Popcount64(_mm512_xor_si512(_mm512_maskz_loadu_epi64(tail_mask, r + d), l)));
+    if (d0 < valid) {
+      // The last 1..63 disparities, lanes beyond them masked off.
+      const int count = valid - d0;
+      __m512i packed = _mm512_setzero_si512();
+      for (int k = 0; 8 * k < count; ++k) {
+        const int lanes = std::min(8, count - 8 * k);
+        const __mmask8 m = static_cast<__mmask8>(lanes == 8 ? 0xFF : (1u << lanes) - 1u);
+        const __m512i v = _mm512_maskz_mov_epi64(m, Popcount64(_mm512_xor_si512(_mm512_maskz_loadu_epi64(m, r + d0 + 8 * k), l)));
+        packed = _mm512_or_si512(packed, _mm512_sllv_epi64(v, _mm512_set1_epi64(8 * k)));
+      }
+      _mm512_mask_storeu_epi8(c + d0, (uint64_t{1} << count) - 1u, _mm512_permutexvar_epi8(transpose, packed));
     }
+    for (int d = valid; d < num_disparities; ++d) c[d] = invalid_cost;
   }
 }
 #endif
@@ -72,15 +100,12 @@ void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, 
 
 void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
                     int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised) {
-  // Left border (x < n - 1): some disparities have no right pixel.
-  const int border = std::min(std::max(num_disparities - 1, 0), width);
-  HammingCostRowPortable(left, right_reversed, width, 0, border, num_disparities, stride, invalid_cost, costs);
-#if defined(__AVX512F__) && defined(__AVX512BW__)
-  if (vectorised) return HammingCostRowAvx512(left, right_reversed, width, border, num_disparities, stride, costs);
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
+  if (vectorised) return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
 #else
   (void)vectorised;
 #endif
-  HammingCostRowPortable(left, right_reversed, width, border, width, num_disparities, stride, invalid_cost, costs);
+  HammingCostRowPortable(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
 }
 
 namespace {
