@@ -77,6 +77,25 @@ TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) 
         }
         for (int d = n; d < stride; ++d) ASSERT_EQ(fast[x * stride + d], 0xAB);
       }
+      // The sliding-window update: the next row replaces this one and the sums follow.
+      std::vector<uint64_t> next_left(width);
+      for (auto& v : next_left) v = rng() >> 2;
+      std::vector<uint16_t> vertical(fast.size());
+      for (size_t i = 0; i < vertical.size(); ++i) vertical[i] = static_cast<uint16_t>(500 + fast[i]);
+      std::vector<uint16_t> vertical_portable = vertical;
+      HammingCostRowUpdate(next_left.data(), right_reversed.data(), width, n, stride, 63, fast.data(), vertical.data(), true);
+      HammingCostRowUpdate(next_left.data(), right_reversed.data(), width, n, stride, 63, portable.data(),
+                           vertical_portable.data(), false);
+      std::vector<uint8_t> fresh(fast.size(), 0xAB);
+      HammingCostRow(next_left.data(), right_reversed.data(), width, n, stride, 63, fresh.data(), false);
+      ASSERT_EQ(fast, fresh) << "n " << n << " width " << width;
+      for (int x = 0; x < width; ++x) {
+        for (int d = 0; d < n; ++d) {
+          const size_t i = static_cast<size_t>(x) * stride + d;
+          ASSERT_EQ(vertical[i], 500 + fresh[i]) << "n " << n << " x " << x << " d " << d;
+          ASSERT_EQ(vertical_portable[i], 500 + fresh[i]);
+        }
+      }
     }
   }
 }

@@ -52,8 +52,23 @@ inline __m512i Popcount64(__m512i v) {
 // eight counts (d = 8k + j in 64-bit lane j) are shifted into byte k of each lane, and one byte
 // permutation puts the 8x8 block in disparity order for a single 64-byte store (a narrowing
 // store per vector was the kernel's bottleneck).
+// With `vertical`, the row replaces the previous costs in `costs` and vertical += new - old
+// (a sliding window's leaving row is the one the entering row overwrites).
 void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, int width,
-                          int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs) {
+                          int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs,
+                          uint16_t* vertical = nullptr) {
+  // vertical[0 .. 63] += new - old for one 64-byte block (masked to `mask`).
+  auto update = [](uint16_t* v, const uint8_t* old_costs, __m512i fresh, uint64_t mask) {
+    const __m512i old = _mm512_maskz_loadu_epi8(mask, old_costs);
+    const __mmask32 lo_mask = static_cast<__mmask32>(mask);
+    const __mmask32 hi_mask = static_cast<__mmask32>(mask >> 32);
+    const __m512i lo = _mm512_sub_epi16(_mm512_cvtepu8_epi16(_mm512_castsi512_si256(fresh)),
+                                        _mm512_cvtepu8_epi16(_mm512_castsi512_si256(old)));
+    const __m512i hi = _mm512_sub_epi16(_mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(fresh, 1)),
+                                        _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(old, 1)));
+    _mm512_mask_storeu_epi16(v, lo_mask, _mm512_add_epi16(_mm512_maskz_loadu_epi16(lo_mask, v), lo));
+    _mm512_mask_storeu_epi16(v + 32, hi_mask, _mm512_add_epi16(_mm512_maskz_loadu_epi16(hi_mask, v + 32), hi));
+  };
   alignas(64) static constexpr auto kTranspose = [] {
     std::array<uint8_t, 64> t{};
     for (int p = 0; p < 64; ++p) t[p] = static_cast<uint8_t>(8 * (p % 8) + p / 8);
@@ -62,6 +77,7 @@ void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, 
   const __m512i transpose = _mm512_load_si512(kTranspose.data());
   for (int x = 0; x < width; ++x) {
     uint8_t* c = costs + static_cast<size_t>(x) * stride;
+    uint16_t* v = vertical == nullptr ? nullptr : vertical + static_cast<size_t>(x) * stride;
     const __m512i l = _mm512_set1_epi64(static_cast<long long>(left[x]));
     const uint64_t* r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
     const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
@@ -77,7 +93,9 @@ void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, 
       packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 40), l)), 40));
       packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 48), l)), 48));
       packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 56), l)), 56));
-      _mm512_storeu_si512(c + d0, _mm512_permutexvar_epi8(transpose, packed));
+      const __m512i ordered = _mm512_permutexvar_epi8(transpose, packed);
+      if (v != nullptr) update(v + d0, c + d0, ordered, ~uint64_t{0});
+      _mm512_storeu_si512(c + d0, ordered);
     }
     if (d0 < valid) {
       // The last 1..63 disparities, lanes beyond them masked off.
@@ -89,8 +107,12 @@ void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, 
         const __m512i v = _mm512_maskz_mov_epi64(m, Popcount64(_mm512_xor_si512(_mm512_maskz_loadu_epi64(m, r + d0 + 8 * k), l)));
         packed = _mm512_or_si512(packed, _mm512_sllv_epi64(v, _mm512_set1_epi64(8 * k)));
       }
-      _mm512_mask_storeu_epi8(c + d0, (uint64_t{1} << count) - 1u, _mm512_permutexvar_epi8(transpose, packed));
+      const __m512i ordered = _mm512_permutexvar_epi8(transpose, packed);
+      const uint64_t mask = (uint64_t{1} << count) - 1u;
+      if (v != nullptr) update(v + d0, c + d0, ordered, mask);
+      _mm512_mask_storeu_epi8(c + d0, mask, ordered);
     }
+    // No right pixel: the same cost in every row, so the window's sum does not change.
     for (int d = valid; d < num_disparities; ++d) c[d] = invalid_cost;
   }
 }
@@ -106,6 +128,21 @@ void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int wi
   (void)vectorised;
 #endif
   HammingCostRowPortable(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
+}
+
+void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                          int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical, bool vectorised) {
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
+  if (vectorised) {
+    return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  }
+#else
+  (void)vectorised;
+#endif
+  const size_t row_size = static_cast<size_t>(width) * stride;
+  for (size_t i = 0; i < row_size; ++i) vertical[i] = static_cast<uint16_t>(vertical[i] - costs[i]);
+  HammingCostRowPortable(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
+  for (size_t i = 0; i < row_size; ++i) vertical[i] = static_cast<uint16_t>(vertical[i] + costs[i]);
 }
 
 namespace {
@@ -186,14 +223,13 @@ void CostWindow::Advance() {
   const size_t row_size = static_cast<size_t>(left_->width) * stride_;
   uint16_t* __restrict v = vertical_.data();
   if (radius_ > 0) {
-    const uint8_t* __restrict out = Slot(leaving);
-    for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] - out[i]);
-  }
-  Compute(entering);
-  const uint8_t* __restrict in = Slot(entering);
-  if (radius_ > 0) {
-    for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] + in[i]);
+    // The entering row takes the leaving row's slot: one pass replaces it and updates the sum.
+    const int y = std::clamp(entering, 0, left_->height - 1);
+    HammingCostRowUpdate(left_->Row(y), right_reversed_->data() + static_cast<size_t>(y) * left_->width, left_->width,
+                         n_, stride_, invalid_cost_, Slot(leaving), v);
   } else {
+    Compute(entering);
+    const uint8_t* __restrict in = Slot(entering);
     for (size_t i = 0; i < row_size; ++i) v[i] = in[i];
   }
   y_ += step_;

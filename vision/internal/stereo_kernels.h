@@ -46,6 +46,10 @@ void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padd
 // the build has it (the same values; false forces the portable loop, for tests).
 void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
                     int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised = true);
+// The same replacing the previous row in `costs` (a sliding window's leaving row) and adding
+// new - old to `vertical` (the window's sums, same layout, entries < num_disparities).
+void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                          int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical, bool vectorised = true);
 
 // The Hamming cost rows y - r .. y + r (rows clamped to the image) and their sum, sliding up or
 // down the image one row at a time. Memory is kept between uses.
