@@ -262,12 +262,21 @@ Expected<GantryCalibration> CalibrateCameraToGantry(const CameraModel& camera, c
       covariance_blocks.push_back(&scale_block[j]);
     }
   }
+  const int scale_blocks = static_cast<int>(covariance_blocks.size()) - 1;
+  covariance_blocks.push_back(offset);  // last: the camera position needs it with the rotation
   const ceres::Solver::Options solver = internal::SolverOptions(options.max_iterations, 1, ceres::DENSE_QR);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
   if (!summary.IsSolutionUsable()) return MakeError(ErrorCode::kInternal, "camera-to-gantry refinement failed: " + summary.message);
   const double sigma = std::sqrt(2.0 * summary.final_cost / std::max(1, 2 * corners - 12));
-  const Eigen::MatrixXd cov = Covariance(&problem, covariance_blocks, static_cast<int>(covariance_blocks.size()) + 2);
+  const Eigen::MatrixXd cov = Covariance(&problem, covariance_blocks, 3 + scale_blocks + 3);
+  if (cov.size()) {
+    const int o = 3 + scale_blocks;
+    result.rotation_offset_covariance.topLeftCorner<3, 3>() = cov.topLeftCorner(3, 3) * sigma * sigma;
+    result.rotation_offset_covariance.topRightCorner<3, 3>() = cov.block(0, o, 3, 3) * sigma * sigma;
+    result.rotation_offset_covariance.bottomLeftCorner<3, 3>() = cov.block(o, 0, 3, 3) * sigma * sigma;
+    result.rotation_offset_covariance.bottomRightCorner<3, 3>() = cov.block(o, o, 3, 3) * sigma * sigma;
+  }
 
   Eigen::Matrix3d r;
   ceres::AngleAxisToRotationMatrix(camera_from_gantry, ceres::ColumnMajorAdapter3x3(r.data()));
@@ -305,8 +314,9 @@ Expected<GantryCalibration> CalibrateCameraToGantry(const CameraModel& camera, c
   std::string moved_text;
   for (int j : moved) moved_text += axis_names[j];
   if (options.board_origin_in_gantry_mm) {
-    // a = R (b - c0)  =>  c0 = b - R^T a.
-    result.camera_in_gantry_at_zero_mm = *options.board_origin_in_gantry_mm - r.transpose() * result.camera_from_board_at_zero.translation;
+    const CameraPlacement placed = PlaceCamera(result, *options.board_origin_in_gantry_mm);
+    result.camera_in_gantry_at_zero_mm = placed.camera_in_gantry_at_zero_mm;
+    if (placed.std_mm.allFinite()) result.camera_in_gantry_std_mm = placed.std_mm;
     result.translation_observable = true;
     result.observability = "rotation from the " + moved_text + " moves; camera position from the given board origin";
   } else {
@@ -319,6 +329,39 @@ Expected<GantryCalibration> CalibrateCameraToGantry(const CameraModel& camera, c
                             " is taken square to the other two and its scale is unknown";
   }
   return result;
+}
+
+CameraPlacement PlaceCamera(const GantryCalibration& solved, const Eigen::Vector3d& board_origin_in_gantry_mm,
+                            double board_origin_std_mm) {
+  // a = R (b - c)  =>  c = b - R^T a, with R = camera_from_gantry and a the board's origin seen
+  // from machine position 0.
+  const Eigen::AngleAxisd angle_axis(solved.camera_from_gantry);
+  const Eigen::Vector3d w = angle_axis.angle() * angle_axis.axis();
+  const Eigen::Vector3d a = solved.camera_from_board_at_zero.translation;
+  auto centre = [&](const Eigen::Vector3d& rotation_vector, const Eigen::Vector3d& offset) {
+    const double angle = rotation_vector.norm();
+    const Eigen::Matrix3d r = angle > 0.0 ? Eigen::AngleAxisd(angle, rotation_vector / angle).toRotationMatrix()
+                                          : Eigen::Matrix3d::Identity();
+    return Eigen::Vector3d(board_origin_in_gantry_mm - r.transpose() * offset);
+  };
+  CameraPlacement out;
+  out.camera_in_gantry_at_zero_mm = centre(w, a);
+  if (!solved.rotation_offset_covariance.allFinite()) return out;
+  // First-order propagation; the rotation's Jacobian by central differences.
+  Eigen::Matrix<double, 3, 6> jacobian;
+  constexpr double kStep = 1e-6;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d step = Eigen::Vector3d::Zero();
+    step(k) = kStep;
+    jacobian.col(k) = (centre(w + step, a) - centre(w - step, a)) / (2.0 * kStep);
+  }
+  jacobian.rightCols<3>() = -Eigen::AngleAxisd(w.norm(), w.norm() > 0 ? Eigen::Vector3d(w.normalized()) : Eigen::Vector3d::UnitX())
+                                 .toRotationMatrix()
+                                 .transpose();
+  const Eigen::Matrix3d covariance = jacobian * solved.rotation_offset_covariance * jacobian.transpose() +
+                                     Eigen::Matrix3d::Identity() * board_origin_std_mm * board_origin_std_mm;
+  out.std_mm = covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+  return out;
 }
 
 const char* HandEyeSetupName(HandEyeSetup setup) {

@@ -54,14 +54,28 @@ struct GantryCalibration {
   // an axis did not move).
   Eigen::Vector3d axis_angles_deg = Eigen::Vector3d::Constant(std::nan(""));
   Rigid3 camera_from_board_at_zero;  // the board seen from gantry position 0 (mm)
+  // Covariance of (camera_from_gantry as angle-axis in rad, camera_from_board_at_zero's
+  // translation in mm), scaled by the residuals; NaN when Ceres could not compute it.
+  Eigen::Matrix<double, 6, 6> rotation_offset_covariance = Eigen::Matrix<double, 6, 6>::Constant(std::nan(""));
   // Camera centre in gantry coordinates at position 0: only with board_origin_in_gantry_mm.
   std::optional<Eigen::Vector3d> camera_in_gantry_at_zero_mm;
+  std::optional<Eigen::Vector3d> camera_in_gantry_std_mm;  // from the solve alone (the origin taken as exact)
   bool translation_observable = false;
   std::string observability;  // one line: what the motion did and did not determine
   double rms_px = 0.0;
   double linear_fit_rms_mm = 0.0;  // the per-view board positions against the straight-line motion model
   std::vector<double> view_rms_px;
 };
+
+// Where the camera sits, from a solve and the board origin in gantry coordinates (touched off
+// or measured; its own std dev per axis in mm): the camera centre at machine position 0,
+// c = origin - R^T a, with its std dev per axis from the solve's covariance and the origin's.
+struct CameraPlacement {
+  Eigen::Vector3d camera_in_gantry_at_zero_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d std_mm = Eigen::Vector3d::Constant(std::nan(""));
+};
+CameraPlacement PlaceCamera(const GantryCalibration& solved, const Eigen::Vector3d& board_origin_in_gantry_mm,
+                            double board_origin_std_mm = 0.0);
 
 // Needs >= 3 views whose positions span at least two gantry axes.
 Expected<GantryCalibration> CalibrateCameraToGantry(const CameraModel& camera, const std::vector<GantryObservation>& views,

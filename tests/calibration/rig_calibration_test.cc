@@ -77,6 +77,17 @@ TEST(CameraToGantry, PlacesTheCameraWhenTheBoardOriginIsKnown) {
   ASSERT_TRUE(result.ok()) << result.error().message;
   ASSERT_TRUE(result->camera_in_gantry_at_zero_mm.has_value());
   EXPECT_LT((*result->camera_in_gantry_at_zero_mm - scene.camera_at_zero).norm(), 2.0);
+  // Its uncertainty comes with it: the error is within a few std devs, and a touch-off's own
+  // uncertainty adds to the solve's.
+  ASSERT_TRUE(result->camera_in_gantry_std_mm.has_value());
+  for (int j = 0; j < 3; ++j) {
+    const double sd = (*result->camera_in_gantry_std_mm)(j);
+    EXPECT_GT(sd, 0.0) << j;
+    EXPECT_LT(std::abs((*result->camera_in_gantry_at_zero_mm)(j) - scene.camera_at_zero(j)), std::max(5.0 * sd, 0.05)) << j;
+  }
+  const CameraPlacement touched = PlaceCamera(*result, scene.board_origin, 0.5);
+  EXPECT_LT((touched.camera_in_gantry_at_zero_mm - *result->camera_in_gantry_at_zero_mm).norm(), 1e-9);
+  for (int j = 0; j < 3; ++j) EXPECT_GT(touched.std_mm(j), std::max(0.5, (*result->camera_in_gantry_std_mm)(j)) - 1e-9);
   EXPECT_FALSE(result->axis_moved[2]);
   EXPECT_TRUE(std::isnan(result->axis_scale.z()));  // Z never moved
   EXPECT_NE(result->observability.find("unmoved axis Z"), std::string::npos) << result->observability;
