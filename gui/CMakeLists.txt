@@ -88,20 +88,25 @@ if(ANTHESIS_BUILD_GUI)
   set(GUI_APP_SOURCES
     app/action.cc
     app/app_state.cc
+    app/arm_board.cc
     app/calibration_service.cc
     app/calibration_view.cc
     app/camera_service.cc
     app/controller.cc
     app/controller_calibration.cc
     app/controller_goto.cc
+    app/controller_hand_eye.cc
     app/controller_machine.cc
     app/controller_pair.cc
     app/controller_rig_calibration.cc
     app/frame_sources.cc
     app/goto_planner.cc
+    app/hand_eye_poses.cc
+    app/hand_eye_view.cc
     app/machine_service.cc
     app/pair_locator.cc
     app/persistence.cc
+    app/reach_checker.cc
     app/rig_board.cc
     app/rig_calibration_view.cc
     app/rig_geometry.cc

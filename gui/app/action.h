@@ -447,7 +447,57 @@ struct CalibRigCancel {
 
 struct CalibRigSave {
   static constexpr const char* kName = "calib_rig_save";
-  static constexpr const char* kHelp = "save the camera-to-rig result as JSON (the fields of `anthesis calib gantry --json`)";
+  static constexpr const char* kHelp = "save the camera-to-rig result: JSON (the fields of `anthesis calib gantry --json`), or .yaml: the camera's entry for the rig profile with its solved mounting";
+  std::string path;
+  template <class F> void Fields(F&& f) { f("path", path, Need::kRequired, "file to write (.json, or .yaml for the rig profile's camera entry)"); }
+};
+
+struct CalibRigTouchOff {
+  static constexpr const char* kName = "calib_rig_touch_off";
+  static constexpr const char* kHelp = "camera to rig: record the board origin where the tool tip touches the board's origin corner (machine position + the profile's tool offset)";
+  double std_mm = 0.5;
+  template <class F> void Fields(F&& f) {
+    f("std_mm", std_mm, Need::kOptional, "how well the tip was put on the corner (mm, one std dev per axis)");
+  }
+};
+
+struct CalibRigOrigin {
+  static constexpr const char* kName = "calib_rig_origin";
+  static constexpr const char* kHelp = "camera to rig: type the board origin (its first inner corner) in gantry coordinates; a board on the carriage: in carriage coordinates";
+  double x = 0.0;
+  double y = 0.0;
+  double z = 0.0;
+  double std_mm = 0.5;
+  template <class F> void Fields(F&& f) {
+    f("x", x, Need::kRequired, "mm");
+    f("y", y, Need::kRequired, "mm");
+    f("z", z, Need::kRequired, "mm");
+    f("std_mm", std_mm, Need::kOptional, "its uncertainty (mm, one std dev per axis)");
+  }
+};
+
+struct CalibHandEyeRun {
+  static constexpr const char* kName = "calib_handeye_run";
+  static constexpr const char* kHelp = "hand-eye: from the start pose (board on the flange in view) plan capture poses that keep it in view inside the limits, drive the arm through them, take the board at each, solve on a worker";
+  int views = 8;
+  double angle_deg = 15.0;
+  double feed = 1800.0;
+  template <class F> void Fields(F&& f) {
+    f("views", views, Need::kOptional, "poses, the start included (4..20)");
+    f("angle_deg", angle_deg, Need::kOptional, "turn of the flange about the board's centre between poses (3..40)");
+    f("feed", feed, Need::kOptional, "joint feed of the capture moves, deg/min");
+  }
+};
+
+struct CalibHandEyeCancel {
+  static constexpr const char* kName = "calib_handeye_cancel";
+  static constexpr const char* kHelp = "stop the hand-eye step (no further moves)";
+  template <class F> void Fields(F&&) {}
+};
+
+struct CalibHandEyeSave {
+  static constexpr const char* kName = "calib_handeye_save";
+  static constexpr const char* kHelp = "save the hand-eye result as JSON (the fields of `anthesis calib handeye --json`)";
   std::string path;
   template <class F> void Fields(F&& f) { f("path", path, Need::kRequired, "file to write (.json)"); }
 };
@@ -504,7 +554,12 @@ using Action = std::variant<actions::Quit,
                             actions::CalibSave,
                             actions::CalibRigRun,
                             actions::CalibRigCancel,
-                            actions::CalibRigSave>;
+                            actions::CalibRigSave,
+                            actions::CalibRigTouchOff,
+                            actions::CalibRigOrigin,
+                            actions::CalibHandEyeRun,
+                            actions::CalibHandEyeCancel,
+                            actions::CalibHandEyeSave>;
 
 // An action's script name ("jog_step").
 std::string ActionName(const Action& action);

@@ -196,6 +196,7 @@ nlohmann::json AppState::ToJson() const {
   j["pair"] = pair.ToJson();
   j["calibration"] = calibration.ToJson();
   j["calibration_rig"] = calibration_rig.ToJson();
+  j["calibration_handeye"] = calibration_handeye.ToJson();
   j["goto"] = goto_plan.ToJson();
   j["frame"] = {{"count", frame.frame_count},
                 {"fps", frame.fps},

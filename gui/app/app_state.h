@@ -15,6 +15,7 @@
 #include "calibration/base/expected.h"
 #include "gui/app/calibration_view.h"
 #include "gui/app/camera_service.h"
+#include "gui/app/hand_eye_view.h"
 #include "gui/app/pair_locator.h"
 #include "gui/app/rig_calibration_view.h"
 #include "gui/app/rig_state.h"
@@ -204,6 +205,7 @@ struct AppState {
   GotoPlanView goto_plan;  // the move to the selected flower
   CalibrationView calibration;  // the calibration wizard
   RigCalibrationView calibration_rig;  // its camera-to-rig step
+  HandEyeView calibration_handeye;     // its hand-eye step
 
   FrameStats frame;
   FrameBenchmark benchmark;

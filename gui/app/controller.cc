@@ -56,8 +56,10 @@ void Controller::Update() {
   UpdateCamera();
   UpdateMachine();
   UpdatePair();
+  UpdateReach();
   UpdateCalibration();
   UpdateRigCalibration();
+  UpdateHandEye();
   UpdateGoto();
   std::erase_if(state_.toasts, [&](const Notice& n) {
     const double life = n.severity == Severity::kError ? kErrorToastSeconds : kToastSeconds;
@@ -402,7 +404,8 @@ CameraOptions CameraOptionsFrom(const Settings& s) {
 void Controller::UpdateCamera() {
   CameraOptions wanted = CameraOptionsFrom(state_.settings);
   // A printed board in front of the camera has no flowers: spare the detector's time.
-  if (IsBoardSpec(state_.camera.source) || IsRigBoardSpec(state_.camera.source) || IsStereoBoardSpec(state_.camera.source)) {
+  if (IsBoardSpec(state_.camera.source) || IsRigBoardSpec(state_.camera.source) || IsStereoBoardSpec(state_.camera.source) ||
+      IsArmBoardSpec(state_.camera.source)) {
     wanted.detection = false;
   }
   if (!camera_options_sent_ || !wanted.SameDetection(sent_camera_options_) ||
@@ -429,6 +432,7 @@ Status Controller::Handle(const actions::OpenCamera& a) {
   request.seed = static_cast<uint64_t>(state_.settings.sim_seed);
   request.fps = state_.settings.sim_camera_fps;
   request.position = services_.gantry_position;
+  request.arm_joints = services_.arm_joints;
   if (auto board = calibration::ParseChessboardSpec(state_.settings.calib_board, state_.settings.calib_square_mm);
       board.ok()) {
     request.board_cols = board->cols;
@@ -441,11 +445,14 @@ Status Controller::Handle(const actions::OpenCamera& a) {
     progress.Report(0.2, spec);
     std::unique_ptr<robot::CameraSource> source;
     auto placed = std::make_shared<std::optional<RigBoardTarget>>();
+    auto arm_placed = std::make_shared<std::optional<ArmBoardTarget>>();
     {
       std::lock_guard lock(services_.sim_world_mutex);
       RigBoardTarget target;
-      auto opened = OpenFrameSource(spec, request, &services_.sim_world, &target);
+      ArmBoardTarget arm_target;
+      auto opened = OpenFrameSource(spec, request, &services_.sim_world, &target, &arm_target);
       if (IsRigBoardSpec(spec)) *placed = target;
+      if (IsArmBoardSpec(spec) && opened.ok()) *arm_placed = arm_target;
       if (!opened.ok()) return opened.error();
       source = std::move(opened).value();
       if (IsSimulatedSpec(spec)) {
@@ -454,9 +461,10 @@ Status Controller::Handle(const actions::OpenCamera& a) {
       }
     }
     auto holder = std::make_shared<std::unique_ptr<robot::CameraSource>>(std::move(source));
-    return StateUpdate([this, holder, spec, placed](AppState& state) {
+    return StateUpdate([this, holder, spec, placed, arm_placed](AppState& state) {
       services_.camera.Open(std::move(*holder));
       rig_board_ = *placed;
+      arm_board_ = *arm_placed;
       state.camera.source = spec;
       state.settings.camera_source = spec;  // remembered for the next session
       reported_camera_error_.clear();

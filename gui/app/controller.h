@@ -12,8 +12,10 @@
 
 #include "gui/app/action.h"
 #include "gui/app/action_queue.h"
+#include "gui/app/arm_board.h"
 #include "gui/app/goto_planner.h"
 #include "gui/app/app_state.h"
+#include "gui/app/reach_checker.h"
 #include "gui/app/rig_board.h"
 #include "gui/app/services.h"
 #include "robot/approach_planner.h"
@@ -111,11 +113,29 @@ class Controller {
   Status Handle(const actions::CalibRigRun&);
   Status Handle(const actions::CalibRigCancel&);
   Status Handle(const actions::CalibRigSave&);
+  Status Handle(const actions::CalibRigTouchOff&);
+  Status Handle(const actions::CalibRigOrigin&);
   void UpdateRigCalibration();
+  // The profile camera the camera-to-rig step works with (the Camera panel's), or why none.
+  Expected<const robot::CameraProfile*> RigStepCamera() const;
+  // The tool tip in the carriage frame: the arm's tool point at its current joints, else the
+  // end-effector's carriage_from_tool; or why the profile gives none.
+  Expected<Eigen::Vector3d> ToolTipInCarriage() const;
+  // The step's camera, mounting key and (simulated sources) truth into state_.calibration_rig.
+  void DescribeRigStepCamera(const robot::CameraProfile& camera);
   void FailRigCalibration(const std::string& why);
   void StartRigSolve();
   // Refuses gantry motion while the camera-to-rig step drives the gantry.
   Status RequireGantryFree() const;
+
+  Status Handle(const actions::CalibHandEyeRun&);
+  Status Handle(const actions::CalibHandEyeCancel&);
+  Status Handle(const actions::CalibHandEyeSave&);
+  void UpdateHandEye();
+  void FailHandEye(const std::string& why);
+  void StartHandEyeSolve();
+  // Refuses arm motion while the hand-eye step drives the arm.
+  Status RequireArmFree() const;
 
   Status Handle(const actions::GoToFlower&);
   Status Handle(const actions::CapturePair&);
@@ -125,7 +145,13 @@ class Controller {
   bool FrameAt(const robot::Frame& frame, const robot::CameraProfile& camera, const std::map<char, double>& position);
   void StartPairCompute(PairInput input, const std::string& second_view_spec);
   // The 3D markers, reachability and the selected flower's approach path from the pair's flowers.
+  // Reachability comes from the reach checker's worker: markers show "checking" until the
+  // verdict for the rig's current pose arrives.
   void RefreshSceneFlowers();
+  // Once a frame: applies the reach checker's result when it is for the current pose and flowers.
+  void UpdateReach();
+  // Sets a marker's reachability from `reach`, or "checking" when it has no verdict for it.
+  static void ApplyReach(SceneFlower& marker, const ReachResult* reach);
   // The controller's profile entry, or an error naming the known ones.
   Expected<const robot::ControllerProfile*> ControllerProfile(const std::string& name) const;
   // A connected client, or why not.
@@ -137,9 +163,6 @@ class Controller {
   // current joints, from the kinematics; nullopt without an arm or kinematics.
   std::optional<std::vector<Eigen::Vector3d>> ArmPointsInCarriage() const;
   robot::JointAngles CurrentArmJoints() const;  // DH angles from the arm controller's axes
-  // The approach plan to a located flower at the carriage's current position (pollination
-  // rigs with an arm), or why there is none.
-  Expected<robot::ApproachPlan> PlanFlowerApproach(int flower_id) const;
   // What go-to planning needs, copied for a worker.
   PlanningInputs CurrentPlanningInputs() const;
   // Go to a flower: plans on a worker (gui/app/goto_planner.h); the plan comes back to
@@ -207,6 +230,27 @@ class Controller {
   };
   RigCapture rig_capture_;
 
+  // The hand-eye step's capture sequence, stepped once a frame like the camera-to-rig step.
+  struct HandEyeCapture {
+    enum class Phase { kIdle, kPlanning, kMoving, kSettling, kSolving };
+    Phase phase = Phase::kIdle;
+    double phase_started_s = 0.0;
+    int64_t wait_after_us = 0;
+    std::string camera;
+    calibration::CameraModel model;
+    calibration::ChessboardSpec board;
+    AxisPositions gantry;
+    std::vector<robot::JointAngles> poses;
+    std::vector<std::string> lines;
+    std::string back_line;  // to the start pose at the end
+    size_t next = 0;
+    std::optional<robot::CommandFuture> move;
+    std::vector<cv::Mat> images;
+    std::vector<robot::JointAngles> reached;  // the joints reported at each capture
+    int task_id = -1;
+  };
+  HandEyeCapture hand_eye_;
+
   // The go-to-flower sequence: the gantry move, then the arm's joint move.
   struct GotoRun {
     enum class Phase { kIdle, kGantry, kArm };
@@ -217,10 +261,15 @@ class Controller {
   GotoRun goto_;
   std::optional<PlanningInputs> goto_plan_inputs_;  // what the shown plan was made from
   std::optional<RigBoardTarget> rig_board_;  // where the open "rigboard" source placed its board
+  std::optional<ArmBoardTarget> arm_board_;  // the open "armboard" source's board on the flange
   int64_t calib_submitted_sequence_ = -1;  // camera snapshot last handed to the calibration worker
   int calib_reported_capture_ = -1;
   int selected_for_path_ = -2;
   std::vector<double> reach_pose_key_;  // carriage and arm pose the markers' reachability is for
+  ReachChecker reach_checker_;
+  std::optional<PlanningInputs> reach_submitted_;  // what the newest submitted check is for
+  uint64_t reach_request_ = 0;                     // its number
+  std::optional<ReachResult> reach_;               // the result the markers show
   std::vector<double> recent_frame_ms_;  // rolling window for the status bar's fps
 };
 

@@ -97,6 +97,7 @@ Status Controller::GotoPreconditions() {
   if (state_.rig.stopped) return MakeError(ErrorCode::kFailedPrecondition, "STOP is active: resume or reset first");
   if (!state_.rig.profile || !state_.rig.profile->arm) return MakeError(ErrorCode::kUnsupported, "this rig has no arm");
   ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
+  ANTHESIS_RETURN_IF_ERROR(RequireArmFree());
   if (pair_.phase != PairCapture::Phase::kIdle) return MakeError(ErrorCode::kFailedPrecondition, "a view pair is being taken");
   if (!jogs_held_.empty()) return MakeError(ErrorCode::kFailedPrecondition, "release the jog first");
   const robot::ArmMount& mount = *state_.rig.profile->arm;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "gui/app/arm_board.h"
 #include "gui/app/controller.h"
 #include "robot/arm_kinematics.h"
 #include "gui/app/rig_geometry.h"
@@ -144,6 +145,7 @@ Status Controller::Handle(const actions::DisconnectMachine& a) {
 
 Status Controller::Handle(const actions::HomeMachine& a) {
   if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
+  if (a.controller != "gantry") ANTHESIS_RETURN_IF_ERROR(RequireArmFree());
   auto client = ConnectedClient(a.controller);
   if (!client.ok()) return client.error();
   services_.machine.Track(a.controller, "home", (*client)->Home());
@@ -185,6 +187,7 @@ Status Controller::Handle(const actions::SoftReset& a) {
 
 Status Controller::Handle(const actions::JogStep& a) {
   if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
+  if (a.controller != "gantry") ANTHESIS_RETURN_IF_ERROR(RequireArmFree());
   if (a.axis.size() != 1) return MakeError(ErrorCode::kInvalidArgument, "axis must be one letter, got '" + a.axis + "'");
   auto profile = ControllerProfile(a.controller);
   if (!profile.ok()) return profile.error();
@@ -204,6 +207,7 @@ Status Controller::Handle(const actions::JogStep& a) {
 
 Status Controller::Handle(const actions::JogStart& a) {
   if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
+  if (a.controller != "gantry") ANTHESIS_RETURN_IF_ERROR(RequireArmFree());
   if (a.axis.size() != 1) return MakeError(ErrorCode::kInvalidArgument, "axis must be one letter, got '" + a.axis + "'");
   if (a.direction == 0.0) return MakeError(ErrorCode::kInvalidArgument, "direction must be +1 or -1");
   auto profile = ControllerProfile(a.controller);
@@ -246,6 +250,7 @@ Status Controller::Handle(const actions::StopAll&) {
 
 Status Controller::Handle(const actions::SendLine& a) {
   if (a.controller == "gantry") ANTHESIS_RETURN_IF_ERROR(RequireGantryFree());
+  if (a.controller != "gantry") ANTHESIS_RETURN_IF_ERROR(RequireArmFree());
   auto client = ConnectedClient(a.controller);
   if (!client.ok()) return client.error();
   services_.machine.Track(a.controller, "'" + a.line + "'", (*client)->Send(a.line));
@@ -407,6 +412,7 @@ void Controller::UpdateMachine() {
     posed_status_total_ = status_total;
     if (!have_gantry) gantry_position = HomePositions(*state_.rig.profile);
     services_.gantry_position->Set(gantry_position);
+    services_.arm_joints->Set(JointsToBoard(state_.rig.arm_joints_deg));
     // The 3D view's actors are rebuilt only when something moved (reports come at 10 Hz).
     if (!posed_once_ || gantry_position != posed_gantry_ || state_.rig.arm_joints_deg != posed_arm_joints_) {
       posed_once_ = true;

@@ -295,9 +295,46 @@ void Controller::StartPairCompute(PairInput input, const std::string& second_vie
   });
 }
 
-Expected<robot::ApproachPlan> Controller::PlanFlowerApproach(int flower_id) const {
-  const PlanningInputs inputs = CurrentPlanningInputs();
-  return PlanFlowerApproachAt(inputs, flower_id, inputs.gantry);
+void Controller::ApplyReach(SceneFlower& marker, const ReachResult* reach) {
+  if (reach != nullptr) {
+    for (const MarkerReach& m : reach->markers) {
+      if (m.flower_id != marker.id) continue;
+      marker.reachable = m.reachable;
+      marker.checking = false;
+      marker.reach_note = m.note;
+      return;
+    }
+  }
+  marker.reachable = false;
+  marker.checking = true;
+  marker.reach_note = "checking";
+}
+
+void Controller::UpdateReach() {
+  std::optional<ReachResult> result = reach_checker_.TakeResult();
+  if (!result) return;
+  ReachStatus& status = state_.scene.reach;
+  // Only the newest request's answer, and only while the rig and flowers are as it was made
+  // from (a move or a new pair since then has submitted, or will submit, a newer one).
+  if (result->request != reach_request_ || !result->inputs.SameAs(CurrentPlanningInputs())) {
+    status.stale_dropped++;
+    if (result->request == reach_request_) {
+      // The newest check is stale: check again once the rig is at rest (even at the same pose).
+      reach_submitted_.reset();
+      reach_pose_key_.clear();
+    }
+    return;
+  }
+  reach_ = std::move(result);
+  status.applied++;
+  status.last_check_ms = reach_->check_ms;
+  status.applied_frame = state_.frame.frame_count;
+  status.checking = 0;
+  for (SceneFlower& marker : state_.scene.flowers) {
+    ApplyReach(marker, &*reach_);
+    status.checking += marker.checking ? 1 : 0;
+  }
+  state_.scene.flowers_revision++;
 }
 
 void Controller::RefreshSceneFlowers() {
@@ -305,6 +342,22 @@ void Controller::RefreshSceneFlowers() {
   SceneContent& scene = state_.scene;
   scene.flowers.clear();
   scene.approach_path.clear();
+  scene.reach.checking = 0;
+  // With an arm, reachable = the approach planner finds a straight, clear approach from the
+  // carriage's current position (checked on the reach worker); else inside the tool's workspace box.
+  const bool plans = state_.rig.profile && state_.rig.profile->arm && state_.rig.profile->pollination;
+  const ReachResult* reach = nullptr;
+  if (plans) {
+    PlanningInputs inputs = CurrentPlanningInputs();
+    if (reach_ && reach_->inputs.SameAs(inputs)) {
+      reach = &*reach_;
+    } else if (!reach_submitted_ || !reach_submitted_->SameAs(inputs)) {
+      reach_submitted_ = inputs;
+      reach_request_ = reach_checker_.Submit(std::move(inputs));
+      scene.reach.requests++;
+      scene.reach.submitted_frame = state_.frame.frame_count;
+    }
+  }
   for (const auto& f : state_.pair.flowers) {
     if (!f.located) continue;
     SceneFlower marker;
@@ -313,15 +366,13 @@ void Controller::RefreshSceneFlowers() {
     marker.growth_axis = f.growth_axis;
     marker.covariance = f.covariance;
     marker.radius_mm = f.radius_mm;
-    // With an arm, reachable = the approach planner finds a straight, clear approach from the
-    // carriage's current position; else inside the tool's workspace box.
-    if (state_.rig.profile && state_.rig.profile->arm && state_.rig.profile->pollination) {
-      auto plan = PlanFlowerApproach(f.id);
-      marker.reachable = plan.ok();
-      marker.reach_note = plan.ok() ? "reachable" : plan.error().message;
+    if (plans) {
+      ApplyReach(marker, reach);
+      scene.reach.checking += marker.checking ? 1 : 0;
     } else {
       marker.reachable = !scene.has_workspace || ((f.pistil.array() >= scene.workspace.min.array()).all() &&
                                                   (f.pistil.array() <= scene.workspace.max.array()).all());
+      marker.reach_note = marker.reachable ? "inside the workspace" : "outside the workspace";
     }
     marker.selected = f.id == state_.selection.flower_id;
     scene.flowers.push_back(marker);

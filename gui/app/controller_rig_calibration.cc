@@ -5,6 +5,7 @@
 // camera-to-gantry solve run on a worker while the gantry returns to where it started. Each
 // phase is stepped once a frame with a timeout; nothing waits on the UI thread.
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 
 #include <opencv2/calib3d.hpp>
@@ -74,17 +75,14 @@ Status Controller::Handle(const actions::CalibRigRun& a) {
     return MakeError(ErrorCode::kFailedPrecondition, "home the gantry first (the step measures commanded moves)");
   }
   if (gantry->state != "Idle") return MakeError(ErrorCode::kFailedPrecondition, "the gantry must be Idle");
-  const robot::RigProfile& profile = *state_.rig.profile;
   auto controller = ControllerProfile("gantry");
   if (!controller.ok()) return controller.error();
 
   RigCapture capture;
-  const std::string spec = state_.camera.source;
-  const bool simulated = IsSimulatedSpec(spec) || IsBoardSpec(spec) || IsRigBoardSpec(spec);
-  const std::string named = simulated ? SimulatedCameraName(spec) : "";
-  capture.camera = !named.empty() ? named : (profile.cameras.empty() ? "" : profile.cameras.front().name);
-  const robot::CameraProfile* camera = profile.FindCamera(capture.camera);
-  if (camera == nullptr) return MakeError(ErrorCode::kNotFound, "the rig has no camera '" + capture.camera + "'");
+  auto step_camera = RigStepCamera();
+  if (!step_camera.ok()) return step_camera.error();
+  const robot::CameraProfile* camera = *step_camera;
+  capture.camera = camera->name;
   capture.board_on_carriage = camera->mount == robot::CameraMount::kGantry;
 
   // The board: the wizard's session's, else the settings'.
@@ -148,6 +146,10 @@ Status Controller::Handle(const actions::CalibRigRun& a) {
   capture.phase_started_s = state_.clock_s;
 
   RigCalibrationView view;
+  // A board origin given before the run still holds (the board has not moved).
+  view.board_origin_mm = state_.calibration_rig.board_origin_mm;
+  view.board_origin_std_mm = state_.calibration_rig.board_origin_std_mm;
+  view.board_origin_from = state_.calibration_rig.board_origin_from;
   view.phase = "moving";
   view.camera = capture.camera;
   view.board_on_carriage = capture.board_on_carriage;
@@ -156,10 +158,99 @@ Status Controller::Handle(const actions::CalibRigRun& a) {
   view.stage = "pose 1 of " + std::to_string(capture.poses.size());
   view.revision = state_.calibration_rig.revision + 1;
   state_.calibration_rig = std::move(view);
+  DescribeRigStepCamera(*camera);
   rig_capture_ = std::move(capture);
   state_.Notify(Severity::kInfo,
                 "camera to rig: " + std::to_string(rig_capture_.poses.size()) + " capture poses around " + PoseText(rig_capture_.start),
                 false);
+  return Status::Ok();
+}
+
+Expected<const robot::CameraProfile*> Controller::RigStepCamera() const {
+  if (!state_.rig.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile is loaded");
+  const robot::RigProfile& profile = *state_.rig.profile;
+  const std::string spec = state_.camera.source;
+  const bool simulated = IsSimulatedSpec(spec) || IsBoardSpec(spec) || IsRigBoardSpec(spec);
+  const std::string named = simulated ? SimulatedCameraName(spec) : "";
+  const std::string name = !named.empty() ? named : (profile.cameras.empty() ? "" : profile.cameras.front().name);
+  const robot::CameraProfile* camera = profile.FindCamera(name);
+  if (camera == nullptr) return MakeError(ErrorCode::kNotFound, "the rig has no camera '" + name + "'");
+  return camera;
+}
+
+void Controller::DescribeRigStepCamera(const robot::CameraProfile& camera) {
+  RigCalibrationView& view = state_.calibration_rig;
+  view.camera = camera.name;
+  view.board_on_carriage = camera.mount == robot::CameraMount::kGantry;
+  view.mount_key = view.board_on_carriage ? "gantry_from_camera" : "carriage_from_camera";
+  view.sim_board_origin_mm.reset();
+  view.sim_mount_from_camera.reset();
+  if (rig_board_ && IsRigBoardSpec(state_.camera.source) && rig_board_->camera.name == camera.name) {
+    view.sim_board_origin_mm = rig_board_->OriginInMount();
+    view.sim_mount_from_camera = camera.camera_from_mount.Inverse();
+  }
+  view.UpdatePlacement();
+}
+
+Expected<Eigen::Vector3d> Controller::ToolTipInCarriage() const {
+  if (!state_.rig.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile is loaded");
+  if (state_.rig.profile->arm) {
+    auto points = ArmPointsInCarriage();
+    if (!points || points->empty()) return MakeError(ErrorCode::kFailedPrecondition, "the arm's kinematics give no tool point");
+    return points->back();
+  }
+  if (state_.rig.profile->end_effector) return state_.rig.profile->end_effector->carriage_from_tool.translation;
+  return MakeError(ErrorCode::kUnsupported, "the rig profile gives no tool offset (end_effector carriage_from_tool): type the board origin instead");
+}
+
+Status Controller::Handle(const actions::CalibRigTouchOff& a) {
+  if (!std::isfinite(a.std_mm) || a.std_mm < 0.0 || a.std_mm > 50.0) return MakeError(ErrorCode::kInvalidArgument, "std_mm must be within 0..50 mm");
+  if (rig_capture_.phase == RigCapture::Phase::kMoving || rig_capture_.phase == RigCapture::Phase::kSettling) {
+    return MakeError(ErrorCode::kFailedPrecondition, "the camera-to-rig step is driving the gantry: wait for it");
+  }
+  auto camera = RigStepCamera();
+  if (!camera.ok()) return camera.error();
+  if ((*camera)->mount == robot::CameraMount::kGantry) {
+    return MakeError(ErrorCode::kUnsupported, "camera '" + (*camera)->name +
+                                                  "' is fixed, so its board rides on the carriage with the tool: measure the board origin on the carriage and type it (calib_rig_origin)");
+  }
+  auto tool = ToolTipInCarriage();
+  if (!tool.ok()) return tool.error();
+  auto client = ConnectedClient("gantry");
+  if (!client.ok()) return MakeError(ErrorCode::kFailedPrecondition, "the touch-off reads the gantry's position: " + client.error().message);
+  const ControllerView* gantry = state_.rig.Find("gantry");
+  if (gantry == nullptr || gantry->state != "Idle") return MakeError(ErrorCode::kFailedPrecondition, "the gantry must be Idle at the touch-off position");
+  if (!gantry->homed && !gantry->position_trusted) return MakeError(ErrorCode::kFailedPrecondition, "home the gantry first (the origin is a machine position)");
+  AxisPositions position;
+  for (const auto& axis : gantry->axes) position[axis.letter] = axis.position;
+  RigCalibrationView& view = state_.calibration_rig;
+  view.board_origin_mm = GantryFromCarriage(position) * *tool;
+  view.board_origin_std_mm = a.std_mm;
+  char from[200];
+  std::snprintf(from, sizeof(from), "touch-off at %s, tool tip %.1f %.1f %.1f mm on the carriage", PoseText(position).c_str(), tool->x(),
+                tool->y(), tool->z());
+  view.board_origin_from = from;
+  DescribeRigStepCamera(**camera);
+  view.revision++;
+  char text[96];
+  std::snprintf(text, sizeof(text), "camera to rig: board origin %.2f %.2f %.2f mm (", view.board_origin_mm->x(),
+                view.board_origin_mm->y(), view.board_origin_mm->z());
+  state_.Notify(Severity::kInfo, text + view.board_origin_from + ")", false);
+  return Status::Ok();
+}
+
+Status Controller::Handle(const actions::CalibRigOrigin& a) {
+  const Eigen::Vector3d origin(a.x, a.y, a.z);
+  if (!origin.allFinite()) return MakeError(ErrorCode::kInvalidArgument, "the board origin must be finite");
+  if (!std::isfinite(a.std_mm) || a.std_mm < 0.0 || a.std_mm > 50.0) return MakeError(ErrorCode::kInvalidArgument, "std_mm must be within 0..50 mm");
+  auto camera = RigStepCamera();
+  if (!camera.ok()) return camera.error();
+  RigCalibrationView& view = state_.calibration_rig;
+  view.board_origin_mm = origin;
+  view.board_origin_std_mm = a.std_mm;
+  view.board_origin_from = (*camera)->mount == robot::CameraMount::kGantry ? "typed (carriage coordinates)" : "typed (gantry coordinates)";
+  DescribeRigStepCamera(**camera);
+  view.revision++;
   return Status::Ok();
 }
 
@@ -180,9 +271,21 @@ Status Controller::Handle(const actions::CalibRigCancel&) {
 Status Controller::Handle(const actions::CalibRigSave& a) {
   if (!state_.calibration_rig.result) return MakeError(ErrorCode::kFailedPrecondition, "nothing to save: run the camera-to-rig step first");
   if (a.path.empty()) return MakeError(ErrorCode::kInvalidArgument, "give a file to write");
+  const std::string extension = std::filesystem::path(a.path).extension().string();
+  const bool profile_entry = extension == ".yaml" || extension == ".yml";
+  std::string text;
+  if (profile_entry) {
+    auto camera = state_.rig.profile ? state_.rig.profile->FindCamera(state_.calibration_rig.camera) : nullptr;
+    if (camera == nullptr) return MakeError(ErrorCode::kNotFound, "the rig has no camera '" + state_.calibration_rig.camera + "'");
+    auto yaml = state_.calibration_rig.ProfileCameraYaml(*camera);
+    if (!yaml.ok()) return yaml.error();
+    text = *yaml;
+  } else {
+    text = state_.calibration_rig.ResultJson().dump(2) + "\n";
+  }
   std::ofstream out(a.path);
   if (!out) return MakeError(ErrorCode::kIoError, "cannot write '" + a.path + "'");
-  out << state_.calibration_rig.ResultJson().dump(2) << "\n";
+  out << text;
   out.close();
   if (!out) return MakeError(ErrorCode::kIoError, "writing '" + a.path + "' failed");
   state_.calibration_rig.saved.push_back(a.path);
@@ -339,6 +442,7 @@ void Controller::StartRigSolve() {
       v.views = views;
       if (!last.empty()) v.last_view_bgr = last;
       v.result = *result;
+      v.UpdatePlacement();
       v.revision++;
       const Eigen::Vector3d r = RotationVectorDeg(result->camera_from_gantry);
       char text[240];

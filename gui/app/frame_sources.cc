@@ -16,11 +16,13 @@ bool IsBoardSpec(const std::string& spec) { return spec == "board" || spec.rfind
 
 bool IsRigBoardSpec(const std::string& spec) { return spec == "rigboard" || spec.rfind("rigboard:", 0) == 0; }
 
+bool IsArmBoardSpec(const std::string& spec) { return spec == "armboard" || spec.rfind("armboard:", 0) == 0; }
+
 bool IsStereoBoardSpec(const std::string& spec) { return spec == "stereoboard" || spec.rfind("stereoboard:", 0) == 0; }
 
 std::string SimulatedCameraName(const std::string& spec) {
   if (IsStereoBoardSpec(spec)) return spec.size() > 12 ? spec.substr(12) : "";
-  if (IsRigBoardSpec(spec)) return spec.size() > 9 ? spec.substr(9) : "";
+  if (IsRigBoardSpec(spec) || IsArmBoardSpec(spec)) return spec.size() > 9 ? spec.substr(9) : "";
   if (IsBoardSpec(spec)) return spec.size() > 6 ? spec.substr(6) : "";
   return spec.size() > 4 ? spec.substr(4) : "";
 }
@@ -100,6 +102,7 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenRigBoardSource(const SimCamer
   const AxisPositions start = sim.position ? sim.position->Get() : AxisPositions{};
   auto target = PlaceRigBoard(camera, start, board, scene.margin_mm);
   if (!target.ok()) return target.error();
+  if (world->chessboard) target->origin_in_world = world->chessboard->CornersInWorld().front();
   robot::SimulatedCameraOptions options;
   options.fps = sim.fps;
   options.render.threads = 1;
@@ -112,10 +115,35 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenRigBoardSource(const SimCamer
   return std::unique_ptr<robot::CameraSource>(std::move(source).value());
 }
 
+// The rig camera watching a board clamped on the arm's flange, from wherever the gantry and the
+// arm are.
+Expected<std::unique_ptr<robot::CameraSource>> OpenArmBoardSource(const SimCameraRequest& sim,
+                                                                  const robot::CameraProfile& camera,
+                                                                  ArmBoardTarget* placed) {
+  const robot::sim::ChessboardSceneOptions scene = BoardScene(sim);
+  auto world = robot::sim::MakeChessboardWorld(scene, sim.seed);
+  if (!world.ok()) return world.error();
+  if (!world->chessboard) return MakeError(ErrorCode::kInternal, "the chessboard scene has no board");
+  auto target = ClampArmBoard(*sim.profile, camera, *world->chessboard);
+  if (!target.ok()) return target.error();
+  auto pose = [target = *target, position = sim.position, joints = sim.arm_joints]() {
+    return target.CameraFromWorld(position ? position->Get() : AxisPositions{},
+                                  JointsFromBoard(joints ? joints->Get() : AxisPositions{}));
+  };
+  robot::SimulatedCameraOptions options;
+  options.fps = sim.fps;
+  options.render.threads = 1;
+  auto source = robot::SimulatedCameraSource::Create(*world, ProfileCameraModel(camera), pose(), options);
+  if (!source.ok()) return source.error();
+  (*source)->SetPoseProvider(pose);
+  if (placed != nullptr) *placed = *target;
+  return std::unique_ptr<robot::CameraSource>(std::move(source).value());
+}
+
 }  // namespace
 
 Status CheckSourceSpec(const std::string& spec) {
-  if (IsSimulatedSpec(spec) || IsBoardSpec(spec) || IsRigBoardSpec(spec)) return Status::Ok();
+  if (IsSimulatedSpec(spec) || IsBoardSpec(spec) || IsRigBoardSpec(spec) || IsArmBoardSpec(spec)) return Status::Ok();
   if (IsStereoBoardSpec(spec)) {
     auto names = ParseStereoCameraNames(SimulatedCameraName(spec));
     if (!names.ok()) return names.error();
@@ -129,7 +157,8 @@ Status CheckSourceSpec(const std::string& spec) {
 Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string& spec,
                                                                const SimCameraRequest& sim,
                                                                SimWorld* world,
-                                                               RigBoardTarget* placed) {
+                                                               RigBoardTarget* placed,
+                                                               ArmBoardTarget* arm_placed) {
   if (IsStereoBoardSpec(spec)) {
     if (!sim.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile for the simulated cameras");
     auto names = ParseStereoCameraNames(SimulatedCameraName(spec));
@@ -147,11 +176,12 @@ Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string
     if (!source.ok()) return source.error();
     return std::unique_ptr<robot::CameraSource>(std::move(source).value());
   }
-  if (IsBoardSpec(spec) || IsRigBoardSpec(spec)) {
+  if (IsBoardSpec(spec) || IsRigBoardSpec(spec) || IsArmBoardSpec(spec)) {
     if (!sim.profile) return MakeError(ErrorCode::kFailedPrecondition, "no rig profile for the simulated camera");
     const robot::CameraProfile* camera = FindProfileCamera(*sim.profile, SimulatedCameraName(spec));
     if (camera == nullptr) return UnknownCamera(*sim.profile, SimulatedCameraName(spec));
     if (IsRigBoardSpec(spec)) return OpenRigBoardSource(sim, *camera, placed);
+    if (IsArmBoardSpec(spec)) return OpenArmBoardSource(sim, *camera, arm_placed);
     return OpenBoardSource(sim, *camera);
   }
   if (!IsSimulatedSpec(spec)) {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "calibration/base/expected.h"
+#include "gui/app/arm_board.h"
 #include "gui/app/rig_board.h"
 #include "gui/app/sim_world.h"
 #include "robot/camera_source.h"
@@ -25,6 +26,7 @@ struct SimCameraRequest {
   uint64_t seed = 1;
   double fps = 15.0;
   std::shared_ptr<PositionBoard> position;  // where the gantry is, read at every frame
+  std::shared_ptr<PositionBoard> arm_joints;  // the arm's DH joints (degrees, keys 1..6)
   // The simulated chessboard of "board" sources.
   int board_cols = 9;
   int board_rows = 6;
@@ -37,6 +39,9 @@ Status CheckSourceSpec(const std::string& spec);
 bool IsSimulatedSpec(const std::string& spec);
 bool IsBoardSpec(const std::string& spec);
 bool IsRigBoardSpec(const std::string& spec);
+// "armboard" or "armboard:CAMERA": the rig camera watching a board clamped on the arm's flange
+// (gui/app/arm_board.h), rendered from the gantry's and the arm's current pose (hand-eye step).
+bool IsArmBoardSpec(const std::string& spec);
 // "stereoboard" or "stereoboard:LEFT,RIGHT": both cameras of the rig's stereo pair in front of
 // one held board, side by side in one frame (gui/app/stereo_board_source.h).
 bool IsStereoBoardSpec(const std::string& spec);
@@ -50,6 +55,7 @@ bool FrameHasPose(const robot::Frame& frame);
 Expected<std::unique_ptr<robot::CameraSource>> OpenFrameSource(const std::string& spec,
                                                                const SimCameraRequest& sim,
                                                                SimWorld* world,
-                                                               RigBoardTarget* placed = nullptr);
+                                                               RigBoardTarget* placed = nullptr,
+                                                               ArmBoardTarget* arm_placed = nullptr);
 
 }  // namespace anthesis::gui

@@ -18,6 +18,11 @@ struct RigBoardTarget {
   robot::CameraProfile camera;
   bool board_on_carriage = false;  // the camera is fixed: the board rides on the carriage
   Rigid3 mount_from_world;         // gantry_from_world, or carriage_from_world when on the carriage
+  Eigen::Vector3d origin_in_world = Eigen::Vector3d::Zero();  // the board's first inner corner
+
+  // The board origin as the camera-to-rig step wants it (the sim's truth): in gantry
+  // coordinates for a fixed board, in carriage coordinates for a board on the carriage.
+  Eigen::Vector3d OriginInMount() const { return mount_from_world * origin_in_world; }
 
   // The chessboard world (robot/sim/chessboard_scene.h) seen from the camera at `position`.
   Rigid3 CameraFromWorld(const AxisPositions& position) const;

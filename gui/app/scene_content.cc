@@ -39,10 +39,18 @@ nlohmann::json SceneContent::ToJson() const {
                             {"growth_axis", Vec(f.growth_axis)},
                             {"sigma_mm", std::sqrt(std::max(0.0, f.covariance.trace()))},
                             {"reachable", f.reachable},
+                            {"checking", f.checking},
                             {"reach_note", f.reach_note},
                             {"selected", f.selected}});
   }
   j["flowers"] = flowers_json;
+  j["reach"] = {{"requests", reach.requests},
+                {"applied", reach.applied},
+                {"stale_dropped", reach.stale_dropped},
+                {"checking", reach.checking},
+                {"last_check_ms", reach.last_check_ms},
+                {"submitted_frame", reach.submitted_frame},
+                {"applied_frame", reach.applied_frame}};
   j["approach_path_points"] = approach_path.size();
   j["cloud_points"] = cloud ? cloud->points.size() : 0;
   j["bounds"] = {{"min", Vec(bounds_min)}, {"max", Vec(bounds_max)}};

@@ -39,8 +39,20 @@ struct SceneFlower {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity();  // position uncertainty, mm^2
   double radius_mm = 25.0;
   bool reachable = true;
-  std::string reach_note;  // "reachable", or why not (the approach planner's reason)
+  bool checking = false;   // the approach planner has not answered for this pose yet
+  std::string reach_note;  // "reachable", "checking", or why not (the approach planner's reason)
   bool selected = false;
+};
+
+// The markers' reachability checks (gui/app/reach_checker.h): planned on a worker.
+struct ReachStatus {
+  uint64_t requests = 0;       // checks submitted
+  uint64_t applied = 0;        // results shown on the markers
+  uint64_t stale_dropped = 0;  // results made from a pose or flowers that had changed
+  int checking = 0;            // markers waiting for their verdict
+  double last_check_ms = 0.0;  // worker time of the last applied check
+  uint64_t submitted_frame = 0;  // UI frame of the last submit, and of the last applied result
+  uint64_t applied_frame = 0;
 };
 
 struct ScenePointCloud {
@@ -72,6 +84,7 @@ struct SceneContent {
   uint64_t flowers_revision = 0;
   std::vector<SceneFlower> flowers;
   std::vector<Eigen::Vector3d> approach_path;  // planned tool path to the selected flower
+  ReachStatus reach;
 
   uint64_t cloud_revision = 0;
   std::shared_ptr<const ScenePointCloud> cloud;

@@ -22,6 +22,7 @@ struct Services {
   CalibrationService calibration;
   double sim_time_scale = 1.0;  // the simulated rig's motion speed-up (tests run faster)
   std::shared_ptr<PositionBoard> gantry_position = std::make_shared<PositionBoard>();
+  std::shared_ptr<PositionBoard> arm_joints = std::make_shared<PositionBoard>();  // DH degrees, keys 1..6
   std::mutex sim_world_mutex;   // the world is (re)generated on a worker
   SimWorld sim_world;
   // A copy of sim_world.gantry_from_world for the UI thread (which must not wait on the

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include <Eigen/Geometry>
 #include <imgui.h>
 
 namespace anthesis::gui {
@@ -35,6 +36,7 @@ void CalibrationPanel::Draw(PanelContext& context) {
         "Stereo: a side-by-side camera (\"stereoboard\": the rig's stereo pair), both cameras must see the whole board.");
     ImGui::Separator();
     DrawRigStep(context);
+    DrawHandEyeStep(context);
     return;
   }
   ImGui::Separator();
@@ -54,6 +56,107 @@ void CalibrationPanel::Draw(PanelContext& context) {
   }
   ImGui::Separator();
   DrawRigStep(context);
+  DrawHandEyeStep(context);
+}
+
+void CalibrationPanel::DrawHandEyeStep(PanelContext& context) {
+  const HandEyeView& he = context.state.calibration_handeye;
+  nlohmann::json& ui = context.ui["calibration"];
+  const float scale = context.fonts.scale;
+  if (!context.state.rig.profile || !context.state.rig.profile->arm) return;
+  if (!ImGui::CollapsingHeader("Hand-eye (camera to arm)", ImGuiTreeNodeFlags_DefaultOpen)) return;
+  const ImVec2 top = ImGui::GetCursorScreenPos();
+  ImGui::TextWrapped(
+      "Clamp the board on the flange (\"armboard\" on the simulated rig), home the arm and move it so the camera sees the "
+      "whole board; Run plans poses that keep it in view inside the joint and soft limits, drives the arm through them and "
+      "solves where the camera is relative to the arm's base.");
+  ImGui::BeginDisabled(he.running());
+  ImGui::SetNextItemWidth(70.0f * scale);
+  ImGui::InputInt("views", &hand_eye_views_);
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(70.0f * scale);
+  ImGui::InputFloat("deg", &hand_eye_angle_deg_, 0.0f, 0.0f, "%.0f");
+  ImGui::SameLine();
+  if (ImGui::Button("Run##handeye")) {
+    context.actions.Post(actions::CalibHandEyeRun{hand_eye_views_, static_cast<double>(hand_eye_angle_deg_), 1800.0});
+  }
+  ImGui::EndDisabled();
+  if (he.running()) {
+    ImGui::SameLine();
+    if (ImGui::Button("Cancel##handeye")) context.actions.Post(actions::CalibHandEyeCancel{});
+    ImGui::SameLine();
+    ImGui::ProgressBar(static_cast<float>(he.fraction), ImVec2(220.0f * scale, 0), he.stage.c_str());
+  }
+  if (he.phase == "failed" || he.phase == "cancelled") {
+    ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s: %s", he.phase.c_str(), he.error.c_str());
+  }
+  if (he.poses_deg.empty()) return;
+  ImGui::Text("camera %s (%s), %d of %zu poses visited, %zu candidates left out", he.camera.c_str(), he.setup.c_str(), he.visited,
+              he.poses_deg.size(), he.rejected.size());
+  if (!he.rejected.empty() && ImGui::IsItemHovered()) {
+    std::string all;
+    for (const auto& r : he.rejected) all += r + "\n";
+    ImGui::SetTooltip("%s", all.c_str());
+  }
+  if (!he.last_view_bgr.empty()) {
+    if (hand_eye_revision_ != he.revision) {
+      hand_eye_texture_.Upload(he.last_view_bgr);
+      hand_eye_revision_ = he.revision;
+    }
+    ui["handeye_view_rect"] = FittedImage(hand_eye_texture_, std::min(240.0f * scale, ImGui::GetContentRegionAvail().x * 0.45f), 180.0f * scale);
+    ImGui::SameLine();
+  }
+  ImGui::BeginGroup();
+  if (he.result) {
+    const calibration::HandEyeCalibration& h = *he.result;
+    ImGui::Text("RMS %.3f px after refinement; cv::calibrateHandEye (%s) %.3f px", h.rms_px, h.opencv_method.c_str(), h.opencv_rms_px);
+    ImGui::TextColored(ImVec4(0.5f, 0.9f, 0.6f, 1.0f), "base_from_camera:");
+    for (const calibration::ParameterEstimate& p : h.camera_mount_parameters) {
+      ImGui::Text("  %-6s %10.3f +- %.3f", p.name.c_str(), p.value, p.std_dev);
+    }
+    const Eigen::Vector3d b = h.board_mount.translation;
+    ImGui::Text("board on the flange at %.1f %.1f %.1f mm", b.x(), b.y(), b.z());
+    if (he.mount_from_camera) {
+      const Eigen::Vector3d t = he.mount_from_camera->translation;
+      ImGui::Text("%s: %.2f %.2f %.2f mm", he.mount_key.c_str(), t.x(), t.y(), t.z());
+    }
+    if (he.sim_base_from_camera) {
+      const Rigid3 error = he.sim_base_from_camera->Inverse() * h.camera_mount;
+      ImGui::TextDisabled("simulated rig's truth: %.2f mm, %.3f deg off", error.translation.norm(),
+                          Eigen::AngleAxisd(error.rotation).angle() * 180.0 / M_PI);
+    }
+  }
+  if (!he.views.empty() && ImGui::BeginTable("##handeye_views", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV)) {
+    ImGui::TableSetupColumn("pose");
+    ImGui::TableSetupColumn("board");
+    ImGui::TableSetupColumn("RMS px");
+    ImGui::TableHeadersRow();
+    for (size_t i = 0; i < he.views.size(); ++i) {
+      const HandEyeCaptureView& v = he.views[i];
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::Text("%zu", i + 1);
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(v.board_found ? "found" : v.note.c_str());
+      ImGui::TableNextColumn();
+      if (std::isfinite(v.rms_px)) {
+        ImGui::Text("%.3f", v.rms_px);
+      } else {
+        ImGui::TextDisabled("-");
+      }
+    }
+    ImGui::EndTable();
+  }
+  if (he.result) {
+    ImGui::SetNextItemWidth(220.0f * scale);
+    ImGui::InputText("##handeye_save_path", hand_eye_save_path_, sizeof(hand_eye_save_path_));
+    ImGui::SameLine();
+    if (ImGui::Button("Save JSON##handeye")) context.actions.Post(actions::CalibHandEyeSave{hand_eye_save_path_});
+    for (const auto& f : he.saved) ImGui::TextDisabled("saved %s", f.c_str());
+  }
+  ImGui::EndGroup();
+  const ImVec2 bottom = ImGui::GetCursorScreenPos();
+  ui["handeye_rect"] = {top.x, top.y, ImGui::GetContentRegionAvail().x, bottom.y - top.y};
 }
 
 void CalibrationPanel::DrawRigStep(PanelContext& context) {
@@ -81,6 +184,7 @@ void CalibrationPanel::DrawRigStep(PanelContext& context) {
   if (rig.phase == "failed" || rig.phase == "cancelled") {
     ImGui::TextColored(ImVec4(1.0f, 0.5f, 0.4f, 1.0f), "%s: %s", rig.phase.c_str(), rig.error.c_str());
   }
+  DrawBoardOrigin(context);
   if (rig.poses.empty()) return;
   ImGui::Text("camera %s (%s), intrinsics from the %s; %d of %zu poses visited", rig.camera.c_str(),
               rig.board_on_carriage ? "fixed, board on the carriage" : "on the carriage, board fixed",
@@ -108,7 +212,22 @@ void CalibrationPanel::DrawRigStep(PanelContext& context) {
                   g.steps_per_mm_factor(a));
     }
     if (std::isfinite(g.axis_angles_deg(0))) ImGui::Text("X-Y angle %.3f deg", g.axis_angles_deg(0));
-    ImGui::TextWrapped("%s", g.observability.c_str());
+    if (rig.mount_from_camera && rig.placement) {
+      // The camera's full mounting, as the rig profile writes it.
+      const Eigen::Vector3d& t = rig.mount_from_camera->translation;
+      const Eigen::Vector3d& sd = rig.placement->std_mm;
+      const Eigen::Vector3d m = RotationVectorDeg(rig.mount_from_camera->rotation);
+      ImGui::TextColored(ImVec4(0.5f, 0.9f, 0.6f, 1.0f), "%s:", rig.mount_key.c_str());
+      ImGui::Text("  position %.2f %.2f %.2f mm  +- %.2f %.2f %.2f", t.x(), t.y(), t.z(), sd.x(), sd.y(), sd.z());
+      ImGui::Text("  rotation vector %.3f %.3f %.3f deg", m.x(), m.y(), m.z());
+      if (rig.sim_mount_from_camera) {
+        const Eigen::Vector3d truth = rig.sim_mount_from_camera->translation;
+        ImGui::TextDisabled("  simulated rig's true position %.2f %.2f %.2f (error %.2f mm)", truth.x(), truth.y(), truth.z(),
+                            (truth - t).norm());
+      }
+    } else {
+      ImGui::TextWrapped("%s", g.observability.c_str());
+    }
   }
   // Per-view errors.
   if (!rig.views.empty() && ImGui::BeginTable("##rig_views", 3, ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV)) {
@@ -136,11 +255,46 @@ void CalibrationPanel::DrawRigStep(PanelContext& context) {
     ImGui::InputText("##rig_save_path", rig_save_path_, sizeof(rig_save_path_));
     ImGui::SameLine();
     if (ImGui::Button("Save JSON")) context.actions.Post(actions::CalibRigSave{rig_save_path_});
+    if (rig.mount_from_camera) {
+      ImGui::SetNextItemWidth(220.0f * scale);
+      ImGui::InputText("##rig_profile_path", rig_profile_path_, sizeof(rig_profile_path_));
+      ImGui::SameLine();
+      if (ImGui::Button("Save profile entry")) context.actions.Post(actions::CalibRigSave{rig_profile_path_});
+    }
     for (const auto& f : rig.saved) ImGui::TextDisabled("saved %s", f.c_str());
   }
   ImGui::EndGroup();
   const ImVec2 bottom = ImGui::GetCursorScreenPos();
   ui["rig_rect"] = {top.x, top.y, ImGui::GetContentRegionAvail().x, bottom.y - top.y};
+}
+
+void CalibrationPanel::DrawBoardOrigin(PanelContext& context) {
+  const RigCalibrationView& rig = context.state.calibration_rig;
+  const float scale = context.fonts.scale;
+  // The camera's position needs where the board is: touched off with the tool tip on the
+  // board's first inner corner (a camera on the carriage), or typed (a board on the carriage).
+  ImGui::TextDisabled("Board origin (first inner corner) for the camera's position:");
+  ImGui::BeginDisabled(rig.phase == "moving" || rig.phase == "settling");
+  if (ImGui::Button("Record board origin")) context.actions.Post(actions::CalibRigTouchOff{static_cast<double>(rig_origin_std_mm_)});
+  if (ImGui::IsItemHovered()) {
+    ImGui::SetTooltip("Jog the tool tip onto the board's first inner corner, then press: the machine position plus the "
+                      "profile's tool offset gives the origin.");
+  }
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(170.0f * scale);
+  ImGui::InputFloat3("##origin", rig_origin_, "%.2f");
+  ImGui::SameLine();
+  ImGui::SetNextItemWidth(50.0f * scale);
+  ImGui::InputFloat("+-##origin_std", &rig_origin_std_mm_, 0.0f, 0.0f, "%.2f");
+  ImGui::SameLine();
+  if (ImGui::Button("Set typed origin")) {
+    context.actions.Post(actions::CalibRigOrigin{rig_origin_[0], rig_origin_[1], rig_origin_[2], static_cast<double>(rig_origin_std_mm_)});
+  }
+  ImGui::EndDisabled();
+  if (rig.board_origin_mm) {
+    const Eigen::Vector3d& o = *rig.board_origin_mm;
+    ImGui::Text("origin %.2f %.2f %.2f mm +- %.2f (%s)", o.x(), o.y(), o.z(), rig.board_origin_std_mm, rig.board_origin_from.c_str());
+  }
 }
 
 void CalibrationPanel::DrawSetup(PanelContext& context) {

@@ -43,6 +43,16 @@ class CalibrationPanel : public Panel {
   uint64_t rig_view_revision_ = 0;
   float rig_step_mm_ = 40.0f;
   char rig_save_path_[512] = "camera_to_gantry.json";
+  char rig_profile_path_[512] = "camera_mounting.yaml";
+  float rig_origin_[3] = {0.0f, 0.0f, 0.0f};
+  float rig_origin_std_mm_ = 0.5f;
+  void DrawBoardOrigin(PanelContext& context);
+  void DrawHandEyeStep(PanelContext& context);
+  Texture hand_eye_texture_;
+  uint64_t hand_eye_revision_ = 0;
+  int hand_eye_views_ = 8;
+  float hand_eye_angle_deg_ = 15.0f;
+  char hand_eye_save_path_[512] = "hand_eye.json";
 };
 
 }  // namespace anthesis::gui

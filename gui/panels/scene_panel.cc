@@ -160,6 +160,11 @@ void ScenePanel::Draw(PanelContext& context) {
   SettingCheckbox(context, "Limits", "scene.show_workspace", s.scene_show_workspace);
   ImGui::SameLine();
   SettingCheckbox(context, "Grid", "scene.show_grid", s.scene_show_grid);
+  if (state.scene.reach.checking > 0) {
+    // Grey markers: their approach is being planned on the reach worker.
+    ImGui::SameLine();
+    ImGui::TextDisabled("checking reach of %d", state.scene.reach.checking);
+  }
 
   actors_->Sync(state);
   ApplyViewRequest(state);
@@ -203,7 +208,7 @@ void ScenePanel::Draw(PanelContext& context) {
   ui["visible_actors"] = actors_->VisibleActorCount();
   nlohmann::json markers = nlohmann::json::array();
   for (const auto& marker : actors_->markers()) {
-    nlohmann::json m = {{"flower_id", marker.flower_id}, {"reachable", marker.reachable}};
+    nlohmann::json m = {{"flower_id", marker.flower_id}, {"reachable", marker.reachable}, {"checking", marker.checking}};
     if (auto p = viewport_->WorldToViewport(marker.position_world)) {
       m["screen"] = {origin.x + p->x(), origin.y + p->y()};
     }

@@ -22,6 +22,7 @@ const Rgb kTool = {0.95, 0.45, 0.85};
 const Rgb kFrustum = {1.00, 0.90, 0.30};
 const Rgb kReachable = {0.25, 0.90, 0.35};
 const Rgb kUnreachable = {0.95, 0.25, 0.25};
+const Rgb kChecking = {0.62, 0.64, 0.68};
 const Rgb kSelected = {1.00, 0.85, 0.15};
 const Rgb kPath = {0.95, 0.35, 0.95};
 const Rgb kGrid = {0.45, 0.50, 0.55};
@@ -100,12 +101,12 @@ void SceneActors::Sync(const AppState& state) {
     markers_.clear();
     for (const auto& flower : scene.flowers) {
       const bool selected = flower.id == state.selection.flower_id;
-      const Rgb colour = selected ? kSelected : flower.reachable ? kReachable : kUnreachable;
+      const Rgb colour = selected ? kSelected : flower.checking ? kChecking : flower.reachable ? kReachable : kUnreachable;
       flowers.push_back(MakeDisc(flower.pistil, flower.growth_axis, flower.radius_mm, colour, 0.9));
       flowers.push_back(MakeArrow(flower.pistil, flower.pistil + 70.0 * flower.growth_axis, colour, 0.05));
       // A 3-sigma ellipsoid so millimetre uncertainties stay visible at rig scale.
       flowers.push_back(MakeEllipsoid(flower.pistil, 9.0 * flower.covariance, colour, 0.25));
-      markers_.push_back({flower.id, flower.pistil, flower.reachable});
+      markers_.push_back({flower.id, flower.pistil, flower.reachable, flower.checking});
     }
     Replace("flowers", std::move(flowers));
     Layer path;

@@ -23,6 +23,7 @@ struct SceneMarker {
   int flower_id = -1;
   Eigen::Vector3d position_world = Eigen::Vector3d::Zero();
   bool reachable = true;
+  bool checking = false;  // drawn grey until the reach checker answers
 };
 
 class SceneActors {

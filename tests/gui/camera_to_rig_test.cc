@@ -26,7 +26,17 @@ TEST(GuiCameraToRig, DrivesTheEmulatedGantryThroughThePosesAndSolvesCameraToGant
   ANTHESIS_REQUIRE_XVFB();
   const std::filesystem::path rig = SourceDir() / "resources" / "rigs" / "harvester.yaml";
   const std::filesystem::path save_dir = MakeTempDir("gui-rig-save");
-  const StationRun run = RunOffscreenText(GuiScriptWithSaveDir("camera_to_rig.script", save_dir), "camera_to_rig", "--sim-speed 20 --rig " + rig.string());
+  auto profile = robot::LoadRigProfile(rig);
+  ASSERT_TRUE(profile.ok()) << profile.error().message;
+  const robot::CameraProfile* left = profile->FindCamera("left");
+  ASSERT_NE(left, nullptr);
+  // The fixed camera's board rides on the carriage: its origin in carriage coordinates is typed
+  // (as measured on the carriage); the touch-off is refused for it with the reason.
+  const Eigen::Vector3d origin = SimRigBoardOrigin(*left, {{'X', -2.0}, {'Y', -2.0}, {'Z', -2.0}});
+  const std::string typed = GuiScriptWithSaveDir("camera_to_rig.script", save_dir) +
+                            "try calib_rig_touch_off\ncalib_rig_origin " + Mm(origin.x()) + " " + Mm(origin.y()) + " " +
+                            Mm(origin.z()) + " std_mm=0.2\nexpect calibration_rig.placed == true\nwait_frames 3\nscreenshot placed\n";
+  const StationRun run = RunOffscreenText(typed, "camera_to_rig", "--sim-speed 20 --rig " + rig.string());
   ASSERT_EQ(run.exit_code, 0) << run.output;
 
   // Refused before homing, for a box beyond the travel, and jogs while the step drives the gantry.
@@ -64,10 +74,6 @@ TEST(GuiCameraToRig, DrivesTheEmulatedGantryThroughThePosesAndSolvesCameraToGant
   }
   EXPECT_NEAR(step["axis_angles_deg"]["xy"].get<double>(), 90.0, 0.5);
   // camera_from_gantry against the profile's mounting (the simulated board's truth).
-  auto profile = robot::LoadRigProfile(rig);
-  ASSERT_TRUE(profile.ok()) << profile.error().message;
-  const robot::CameraProfile* left = profile->FindCamera("left");
-  ASSERT_NE(left, nullptr);
   const Eigen::Quaterniond truth = left->camera_from_mount.rotation;
   const auto& q = step["camera_from_gantry"]["quaternion_wxyz"];
   const Eigen::Quaterniond solved_q(q[0].get<double>(), q[1].get<double>(), q[2].get<double>(), q[3].get<double>());
@@ -88,6 +94,20 @@ TEST(GuiCameraToRig, DrivesTheEmulatedGantryThroughThePosesAndSolvesCameraToGant
   const nlohmann::json file = nlohmann::json::parse(saved);
   EXPECT_DOUBLE_EQ(file["rms_px"].get<double>(), step["rms_px"].get<double>());
   EXPECT_EQ(file["per_view"].size(), 8u);
+
+  // With the typed origin: the fixed camera's place on the frame against the profile's.
+  const auto placed = ReadJson(run.out_dir / "placed.json");
+  EXPECT_TRUE(Refused(placed, "calib_rig_touch_off", "type it")) << placed["actions"].dump();
+  const auto& mount = placed["calibration_rig"]["gantry_from_camera"];
+  ASSERT_TRUE(mount.is_object()) << placed["calibration_rig"].dump();
+  const Eigen::Vector3d truth_position = left->camera_from_mount.Inverse().translation;
+  for (int a = 0; a < 3; ++a) {
+    const double error = mount["translation_mm"][a].get<double>() - truth_position(a);
+    const double sd = mount["translation_std_mm"][a].get<double>();
+    std::printf("fixed camera axis %d: error %.3f mm, std %.3f mm\n", a, error, sd);
+    EXPECT_LT(std::abs(error), 1.0) << a;
+    EXPECT_LT(std::abs(error), 3.0 * sd) << a;
+  }
 }
 
 }  // namespace

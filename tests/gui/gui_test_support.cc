@@ -13,8 +13,12 @@
 #include <memory>
 #include <sstream>
 
+#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "gui/app/rig_board.h"
+#include "robot/sim/chessboard_scene.h"
 
 namespace anthesis::testing {
 
@@ -180,6 +184,28 @@ int ChangedPixels(const cv::Mat& a, const cv::Mat& b, int threshold) {
   cv::Mat largest = channels[0];
   for (size_t i = 1; i < channels.size(); ++i) largest = cv::max(largest, channels[i]);
   return cv::countNonZero(largest > threshold);
+}
+
+Eigen::Vector3d SimRigBoardOrigin(const robot::CameraProfile& camera, const gui::AxisPositions& at) {
+  robot::sim::ChessboardSceneOptions scene;  // the station's board: 9x6, 25 mm, 20 mm margin
+  auto world = robot::sim::MakeChessboardWorld(scene, 1);
+  EXPECT_TRUE(world.ok() && world->chessboard);
+  if (!world.ok() || !world->chessboard) return Eigen::Vector3d::Constant(std::nan(""));
+  calibration::ChessboardSpec board;
+  board.cols = scene.inner_cols;
+  board.rows = scene.inner_rows;
+  board.square_mm = scene.square_mm;
+  auto target = gui::PlaceRigBoard(camera, at, board, scene.margin_mm);
+  EXPECT_TRUE(target.ok());
+  if (!target.ok()) return Eigen::Vector3d::Constant(std::nan(""));
+  target->origin_in_world = world->chessboard->CornersInWorld().front();
+  return target->OriginInMount();
+}
+
+std::string Mm(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.3f", value);
+  return text;
 }
 
 }  // namespace anthesis::testing

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "gui/app/rig_geometry.h"
+#include "robot/rig_profile.h"
 #include "tests/support/test_data.h"
 
 namespace anthesis::testing {
@@ -70,5 +72,14 @@ double ColouredShare(const cv::Mat& bgr);
 double MeanAbsDiff(const cv::Mat& a, const cv::Mat& b);
 // Pixels whose largest channel difference exceeds `threshold` (-1 for different sizes).
 int ChangedPixels(const cv::Mat& a, const cv::Mat& b, int threshold);
+
+// Where the station's simulated "rigboard" source puts the 9x6, 25 mm board's first inner
+// corner when `camera`'s source opens with the gantry at `at`: the sim's truth, computed here
+// with the same placement (gantry coordinates for a fixed board, carriage coordinates for a
+// board on the carriage).
+Eigen::Vector3d SimRigBoardOrigin(const robot::CameraProfile& camera, const gui::AxisPositions& at);
+
+// A script number with 3 decimals ("-123.456").
+std::string Mm(double value);
 
 }  // namespace anthesis::testing

@@ -53,6 +53,20 @@ TEST(GuiScene, PairDepthAndFlowerMarkersInThe3DView) {
   // Every marker says why it is (not) reachable.
   for (const auto& f : on["scene"]["flowers"]) EXPECT_FALSE(f["reach_note"].get<std::string>().empty()) << f.dump();
 
+  // Reachability was planned on the reach worker, not on the UI thread: the verdict was applied
+  // on a later UI frame than the one that asked for it (the frame loop went on meanwhile), and
+  // no marker is still "checking" once it has answered.
+  const auto checked = ReadJson(run.out_dir / "reach_checked.json");
+  const auto& reach = checked["scene"]["reach"];
+  EXPECT_GE(reach["applied"].get<int>(), 1) << reach.dump();
+  EXPECT_EQ(reach["checking"].get<int>(), 0) << reach.dump();
+  EXPECT_GT(reach["applied_frame"].get<int>(), reach["submitted_frame"].get<int>()) << reach.dump();
+  EXPECT_GT(reach["last_check_ms"].get<double>(), 0.0) << reach.dump();
+  for (const auto& f : on["scene"]["flowers"]) {
+    EXPECT_FALSE(f["checking"].get<bool>()) << f.dump();
+    EXPECT_NE(f["reach_note"], "checking") << f.dump();
+  }
+
   const cv::Mat png_on = ReadPng(run.out_dir / "markers_on.png");
   const cv::Mat png_off = ReadPng(run.out_dir / "markers_off.png");
 
