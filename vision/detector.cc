@@ -99,7 +99,16 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
     flower.pistil_found = true;
     keypoint_confidence = 1.0;
   } else {
-    auto pistil = FindPistil(image_bgr, region_mask, region.bbox, options.pistil);
+    std::optional<PistilPrior> prior;
+    if (flower.centre_from_tips && options.pistil_reach + options.pistil_reach_tilt > 0.0) {
+      // The arrow grows with the tilt (|AB| = ring offset x sin(tilt)); the stigma's own
+      // radius is the constant part.
+      const double sin_tilt = std::sin(flower.tilt_deg * kPi / 180.0);
+      prior = PistilPrior{flower.centre,
+                          (options.pistil_reach + options.pistil_reach_tilt * sin_tilt) * flower.ellipse.semi_major_px};
+    }
+    auto pistil = FindPistil(image_bgr, region_mask, region.bbox, options.pistil, prior);
+    if (pistil.ok() && prior && !pistil->found) pistil = FindPistil(image_bgr, region_mask, region.bbox, options.pistil);
     if (!pistil.ok()) return pistil.error();
     if (pistil->found) {
       flower.pistil = pistil->point;
@@ -162,6 +171,10 @@ Status DetectorOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(split.Validate());
   ANTHESIS_RETURN_IF_ERROR(growth.Validate());
   if (camera) ANTHESIS_RETURN_IF_ERROR(camera->Validate());
+  if (!(std::isfinite(pistil_reach) && pistil_reach >= 0.0 && pistil_reach <= 2.0 &&
+        std::isfinite(pistil_reach_tilt) && pistil_reach_tilt >= 0.0 && pistil_reach_tilt <= 2.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "pistil_reach and pistil_reach_tilt must be in [0, 2]");
+  }
   if (petal_tips != 0 && (petal_tips < 3 || petal_tips > 12)) {
     return MakeError(ErrorCode::kInvalidArgument, "petal_tips must be 0 or in [3, 12]");
   }

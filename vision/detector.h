@@ -51,6 +51,14 @@ struct DetectorOptions {
   // Point B for the orientation: the petal-tip centre (FindPetalTips) when this many petals
   // are found (cantaloupe: 5), else the ellipse centre (paper C). 0 = always the ellipse.
   int petal_tips = 5;
+  // Cantaloupe, when the petal tips were found: the pistil is searched only within
+  // (pistil_reach + pistil_reach_tilt x sin(tilt)) x the ellipse's semi-major axis around
+  // their centre B (PistilPrior: the arrow A -> B is the ring offset x sin(tilt), the ring
+  // offset at most ~0.4 petal radii), then in the whole flower if nothing is found there.
+  // Both 0 = the whole flower (paper C). Chosen on dev seeds 1-30, 2001-2030 (0.35 flat, 0.25 +
+  // 0.35, 0.2 + 0.3: the last has the fewest pistils > 3 px off).
+  double pistil_reach = 0.2;
+  double pistil_reach_tilt = 0.3;
   SplitOptions split;                // touching flowers
   // Growth orientation from the silhouette's second moments (GrowthAxis), fused with the
   // arrow A -> centre; false = the arrow alone (paper C's method with the centre above).

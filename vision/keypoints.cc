@@ -167,16 +167,21 @@ Status PistilOptions::Validate() const {
 }
 
 Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& region_mask,
-                                  const cv::Rect& roi, const PistilOptions& options) {
-  auto candidates = FindPistilCandidates(image_bgr, region_mask, roi, options);
+                                  const cv::Rect& roi, const PistilOptions& options,
+                                  const std::optional<PistilPrior>& prior) {
+  auto candidates = FindPistilCandidates(image_bgr, region_mask, roi, options, prior);
   if (!candidates.ok()) return candidates.error();
   if (candidates->empty()) return PistilResult{};
   return std::move(candidates->front());
 }
 
 Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bgr, const cv::Mat& region_mask,
-                                                         const cv::Rect& roi, const PistilOptions& options) {
+                                                         const cv::Rect& roi, const PistilOptions& options,
+                                                         const std::optional<PistilPrior>& prior) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  if (prior && !(std::isfinite(prior->centre.x) && std::isfinite(prior->centre.y) && prior->radius_px > 0.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "pistil prior needs a finite centre and a positive reach");
+  }
   ANTHESIS_RETURN_IF_ERROR(CheckImage(image_bgr, CV_8UC3, "colour image"));
   ANTHESIS_RETURN_IF_ERROR(CheckImage(region_mask, CV_8UC1, "flower mask"));
   if ((roi & cv::Rect(0, 0, image_bgr.cols, image_bgr.rows)) != roi || roi.size() != region_mask.size()) {
@@ -215,6 +220,13 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
                 cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
     }
     cv::Mat pistil = darker & interior;
+    if (prior) {
+      cv::Mat reach = cv::Mat::zeros(pistil.size(), CV_8UC1);
+      const cv::Point2d c = prior->centre - cv::Point2d(roi.tl());
+      cv::circle(reach, cv::Point(static_cast<int>(std::lround(c.x)), static_cast<int>(std::lround(c.y))),
+                 static_cast<int>(std::lround(prior->radius_px)), cv::Scalar(255), cv::FILLED);
+      pistil &= reach;
+    }
     // Erode/dilate (paper C) to drop thin dark lines between petals and single noisy pixels.
     if (options.open_radius_px > 0) {
       const int r = options.open_radius_px;
@@ -224,8 +236,9 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
     std::vector<std::vector<cv::Point>> contours;
     cv::findContours(pistil, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
     const cv::Moments region_moments = cv::moments(region_mask, true);
-    const cv::Point2d region_centre(region_moments.m10 / region_moments.m00,
-                                    region_moments.m01 / region_moments.m00);
+    const cv::Point2d region_centre = prior ? prior->centre - cv::Point2d(roi.tl())
+                                            : cv::Point2d(region_moments.m10 / region_moments.m00,
+                                                          region_moments.m01 / region_moments.m00);
     for (auto& contour : contours) {
       const cv::Moments m = cv::moments(contour);
       // Small contours: contourArea underestimates; count their pixels' bounding area instead.

@@ -58,15 +58,27 @@ struct PistilResult {
   std::vector<cv::Point> contour;  // its outline, image coordinates
 };
 
+// Where the pistil can be, when the petal ring is known: A lies on the growth axis below the
+// ring centre B, so in the image it is within the arrow's reach of B (|AB| = ring offset x
+// sin(tilt), at most about a third of the petal radius). Dark pixels farther away are shaded
+// petals or cast shadows; a dark blob that joins the stigma to them is cut at that reach.
+struct PistilPrior {
+  cv::Point2d centre;      // B (u, v), image px
+  double radius_px = 0.0;  // the reach: dark pixels beyond it are not searched
+};
+
 // image_bgr: the whole CV_8UC3 image. region_mask: CV_8UC1 0/255 mask of one flower, cropped
 // to roi (roi inside the image, region_mask.size() == roi.size()). Every dark blob that passes
-// the size and offset limits, most circular first (paper C takes the first).
+// the size and offset limits, most circular first (paper C takes the first). With a prior,
+// only dark pixels within its reach count and the offset is measured from its centre.
 Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bgr, const cv::Mat& region_mask,
-                                                         const cv::Rect& roi, const PistilOptions& options);
+                                                         const cv::Rect& roi, const PistilOptions& options,
+                                                         const std::optional<PistilPrior>& prior = std::nullopt);
 
 // The most circular candidate (found = false when there is none).
 Expected<PistilResult> FindPistil(const cv::Mat& image_bgr, const cv::Mat& region_mask,
-                                  const cv::Rect& roi, const PistilOptions& options);
+                                  const cv::Rect& roi, const PistilOptions& options,
+                                  const std::optional<PistilPrior>& prior = std::nullopt);
 
 struct EllipseFit {
   cv::Point2d centre;         // B (u, v), px

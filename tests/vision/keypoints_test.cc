@@ -133,6 +133,29 @@ TEST(FindPistil, AStigmaMergedWithAShadowIsLocatedAtItsThickestPart) {
   EXPECT_GT(plain->point.x, 49.0);
 }
 
+TEST(FindPistil, APriorAtTheRingCentreCutsTheStigmaFromAShadedPetal) {
+  // A small dark stigma (r = 5 px at (50, 56)) joined by a dark streak to a larger shaded
+  // petal patch (13 x 9 px at (50, 26)): the blob's thickest part is the patch. The petal ring's
+  // centre B = (50, 54) and the arrow's reach (12 px) keep only the stigma end.
+  cv::Mat img(100, 100, CV_8UC3, testing::kLeafGreen());
+  FillEllipse(img, {50, 50}, 38, 38, 0, testing::kPetalYellow());
+  FillEllipse(img, {50, 26}, 13, 9, 0, testing::kPistilDark());
+  cv::rectangle(img, cv::Point(48, 26), cv::Point(52, 56), testing::kPistilDark(), cv::FILLED);
+  FillEllipse(img, {50, 56}, 5, 5, 0, testing::kPistilDark());
+  cv::Mat mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  FillEllipse(mask, {50, 50}, 38, 38, 0, cv::Scalar(255));
+  const cv::Rect roi(11, 11, 79, 79);
+  const auto whole = FindPistil(img, mask(roi).clone(), roi, PistilOptions{});
+  ASSERT_TRUE(whole.ok() && whole->found);
+  EXPECT_LT(whole->point.y, 40.0);  // without the prior: in the shaded patch
+  const auto near = FindPistil(img, mask(roi).clone(), roi, PistilOptions{}, PistilPrior{{50.0, 54.0}, 12.0});
+  ASSERT_TRUE(near.ok() && near->found);
+  EXPECT_NEAR(near->point.x, 50.0, 1.5);
+  EXPECT_NEAR(near->point.y, 56.0, 1.5);
+  // A prior without a reach is bad input.
+  EXPECT_FALSE(FindPistil(img, mask(roi).clone(), roi, PistilOptions{}, PistilPrior{{50.0, 54.0}, 0.0}).ok());
+}
+
 TEST(FindPistil, RejectsBadInput) {
   cv::Mat img(50, 50, CV_8UC3, cv::Scalar(1, 2, 3));
   cv::Mat mask(10, 10, CV_8UC1, cv::Scalar(255));
