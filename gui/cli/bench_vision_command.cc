@@ -98,6 +98,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
   int detections = 0;
   int matched_detections = 0;
   json per_scene = json::array();
+  json missed = json::array();
   std::vector<cv::Mat> examples;
 
   ProgressBar bar("bench vision");
@@ -124,6 +125,19 @@ void RunBenchVision(const BenchVisionArgs& args) {
       f.seed = seed;
       flowers.push_back(f);
       errors.push_back(std::isfinite(f.orientation_error_deg) ? json(f.orientation_error_deg) : json(nullptr));
+    }
+    for (const auto& m : eval.missed) {
+      missed.push_back({{"seed", seed},
+                        {"truth_id", m.truth_id},
+                        {"light", robot::sim::LightPresetName(world.lighting.preset)},
+                        {"exposure", world.imaging.exposure},
+                        {"visible_fraction", m.visible_fraction},
+                        {"visible_px", m.visible_px},
+                        {"segmented_fraction", m.segmented_fraction},
+                        {"cover_fraction", m.cover_fraction},
+                        {"cover_iou", m.cover_iou},
+                        {"cover_matched_other", m.cover_matched_other},
+                        {"detections_touching", m.detections_touching}});
     }
     scene["segmentation_f1"] = f1;
     scene["orientation_errors_deg"] = errors;
@@ -283,6 +297,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
       {"plots", {orientation_png, pistil_png, seg_png, examples_png}},
       {"per_scene", per_scene},
       {"flowers", flower_list},
+      {"missed", missed},
   };
   OrFail(cmd, WriteJsonFile(json_path, j));
 

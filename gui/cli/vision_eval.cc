@@ -36,6 +36,49 @@ Status ValidateEvalOptions(const VisionEvalOptions& options) {
   return options.detector.Validate();
 }
 
+// Fills eval->missed: for every unmatched target, how much of it the mask and each detection
+// region hold.
+static void DescribeMissed(const robot::sim::RenderedView& view, const VisionEvalOptions& options,
+                    const vision::MatchResult& matches, SceneEval* eval) {
+  std::map<int, int> matched_label_of;  // detection index -> truth label
+  for (const auto& m : matches.matches) matched_label_of[m.detection_index] = m.truth_label;
+  cv::Mat labels;
+  view.instance_mask.convertTo(labels, CV_32S);
+  for (const auto& t : view.truth.flowers) {
+    if (!IsTarget(t, options)) continue;
+    bool matched = false;
+    for (const auto& m : matches.matches) matched = matched || m.truth_label == t.id;
+    if (matched) continue;
+    MissedTarget miss;
+    miss.truth_id = t.id;
+    miss.visible_fraction = t.visible_fraction;
+    const cv::Mat target = labels == t.id;
+    const double visible = cv::countNonZero(target);
+    miss.visible_px = static_cast<int>(visible);
+    if (visible > 0 && !eval->detection.mask.empty()) {
+      miss.segmented_fraction = cv::countNonZero(target & eval->detection.mask) / visible;
+      for (size_t d = 0; d < eval->detection.flowers.size(); ++d) {
+        const auto& f = eval->detection.flowers[d];
+        if (f.contour.empty()) continue;
+        cv::Mat region = cv::Mat::zeros(target.size(), CV_8UC1);
+        cv::drawContours(region, std::vector<std::vector<cv::Point>>{f.contour}, 0, cv::Scalar(255), cv::FILLED);
+        region &= eval->detection.mask;
+        const double inter = cv::countNonZero(region & target);
+        if (inter < 0.1 * visible) continue;
+        ++miss.detections_touching;
+        if (inter / visible > miss.cover_fraction) {
+          miss.cover_detection = static_cast<int>(d);
+          miss.cover_fraction = inter / visible;
+          miss.cover_iou = inter / (cv::countNonZero(region) + visible - inter);
+          const auto it = matched_label_of.find(static_cast<int>(d));
+          miss.cover_matched_other = it != matched_label_of.end() && it->second != t.id;
+        }
+      }
+    }
+    eval->missed.push_back(miss);
+  }
+}
+
 Expected<SceneEval> EvaluateView(const robot::sim::RenderedView& view, const VisionEvalOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(ValidateEvalOptions(options));
   SceneEval eval;
@@ -123,6 +166,7 @@ Expected<SceneEval> EvaluateView(const robot::sim::RenderedView& view, const Vis
     }
     eval.flowers.push_back(fe);
   }
+  DescribeMissed(view, options, *matches, &eval);
   return eval;
 }
 

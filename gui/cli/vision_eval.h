@@ -69,6 +69,23 @@ struct FlowerEval {
   double axis_in_camera_error_deg = 0.0;  // angle between the 3D axis estimate and the truth; NaN if none
 };
 
+// One target flower no detection matched, and what became of it (for finding where flowers
+// are lost: not segmented, fused into a neighbour's detection, or cut into pieces).
+struct MissedTarget {
+  uint64_t seed = 0;  // scene seed (set by the caller that knows it)
+  int truth_id = 0;
+  double visible_fraction = 0.0;  // truth
+  int visible_px = 0;             // truth
+  double segmented_fraction = 0.0;  // share of its visible pixels in the detector's flower mask
+  // The detection that covers most of its visible pixels: that share, their IoU, and whether
+  // that detection was matched to another true flower (the two are fused); -1 / 0 when none.
+  int cover_detection = -1;         // index into SceneEval::detection.flowers
+  double cover_fraction = 0.0;
+  double cover_iou = 0.0;
+  bool cover_matched_other = false;
+  int detections_touching = 0;      // detections holding >= 10 % of its visible pixels
+};
+
 struct SceneEval {
   std::map<std::string, vision::PixelScores> segmentation;  // by method name
   std::map<std::string, double> segmentation_ms;            // wall-clock per method
@@ -77,6 +94,7 @@ struct SceneEval {
   int detections = 0;
   int matched_detections = 0;   // detections matched to any true flower
   std::vector<FlowerEval> flowers;  // matched targets
+  std::vector<MissedTarget> missed;  // unmatched targets
   vision::StageTimings detect_timings;
   double detect_ms = 0.0;
   vision::DetectionResult detection;  // what the detector returned (for overlays)
