@@ -1,6 +1,7 @@
 #include "gui/app/hand_eye_poses.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include <Eigen/Geometry>
 
@@ -30,6 +31,21 @@ std::string Unseen(const HandEyePlanInput& input, const Rigid3& camera_from_boar
   const Eigen::Vector3d ray = camera_from_board.translation.normalized();
   const double tilt = std::acos(std::min(1.0, std::abs(normal.dot(ray)))) * 180.0 / M_PI;
   if (tilt > kMaxTiltDeg) return "the board would be seen too obliquely";
+  return "";
+}
+
+// Why the arm controller would refuse joints `q` (an axis outside its soft limits), or "".
+std::string OutsideSoftLimits(const robot::JointAngles& q, const robot::ArmMount& mount, const robot::ControllerProfile& controller) {
+  const std::vector<double> axes = robot::AxesFromJoints(q, mount);
+  for (size_t i = 0; i < axes.size() && i < controller.axes.size(); ++i) {
+    const robot::AxisProfile& axis = controller.axes[i];
+    if (axes[i] < axis.min || axes[i] > axis.max) {
+      char text[160];
+      std::snprintf(text, sizeof(text), "axis %c would be at %.1f deg, outside the soft limits %.1f..%.1f", axis.letter, axes[i], axis.min,
+                    axis.max);
+      return text;
+    }
+  }
   return "";
 }
 
@@ -68,6 +84,9 @@ Expected<HandEyePlan> PlanHandEyePoses(const HandEyePlanInput& input) {
                                         (input.board.rows - 1) * input.board.square_mm / 2.0, 0.0);
   const Eigen::Vector3d pivot = base_from_flange * (plan.nominal_flange_from_board * centre_in_board);
 
+  if (const std::string outside = OutsideSoftLimits(input.start, mount, *controller); !outside.empty()) {
+    return MakeError(ErrorCode::kFailedPrecondition, "the start pose: " + outside);
+  }
   auto start_line = robot::JointMoveLine(input.start, mount, *controller, input.feed_deg_min);
   if (!start_line.ok()) return MakeError(ErrorCode::kFailedPrecondition, "the start pose: " + start_line.error().message);
   plan.poses.push_back(input.start);
@@ -104,6 +123,10 @@ Expected<HandEyePlan> PlanHandEyePoses(const HandEyePlanInput& input) {
     }
     if (!arm->WithinLimits(solved->q)) {
       plan.rejected.push_back(name + ": outside the joint limits");
+      continue;
+    }
+    if (const std::string outside = OutsideSoftLimits(solved->q, mount, *controller); !outside.empty()) {
+      plan.rejected.push_back(name + ": " + outside);
       continue;
     }
     auto line = robot::JointMoveLine(solved->q, mount, *controller, input.feed_deg_min);

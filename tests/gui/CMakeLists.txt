@@ -2,7 +2,7 @@
 # The app layer (settings, actions, scripts, tasks, controller) is tested in-process (unit);
 # the station itself is run off-screen on an Xvfb each test process starts (gui).
 anthesis_add_test(NAME gui_unit_tests
-  SOURCES action_test.cc reach_checker_test.cc script_test.cc settings_test.cc task_runner_test.cc
+  SOURCES action_test.cc hand_eye_poses_test.cc reach_checker_test.cc script_test.cc settings_test.cc task_runner_test.cc
   DEPS anthesis::gui
   LABELS unit)
 
