@@ -1,6 +1,7 @@
 #include "vision/internal/stereo_kernels.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <limits>
 
@@ -12,8 +13,10 @@
 
 namespace anthesis::vision::internal {
 
-void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
-                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs) {
+namespace {
+
+void HammingCostRowPortable(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                            int stride, uint8_t invalid_cost, uint8_t* costs) {
   for (int x = 0; x < width; ++x) {
     uint8_t* __restrict c = costs + static_cast<size_t>(x) * stride;
     const uint64_t l = left[x];
@@ -22,6 +25,124 @@ void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int wi
     for (int d = 0; d < valid; ++d) c[d] = static_cast<uint8_t>(std::popcount(l ^ r[d]));
     for (int d = valid; d < num_disparities; ++d) c[d] = invalid_cost;
   }
+}
+
+// The byte permutation needs AVX512_VBMI (Ice Lake, Zen 4 and later).
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
+// Eight Hamming distances per 512-bit register, narrowed to bytes: vpopcntq where the CPU has
+// it (AVX512_VPOPCNTDQ), else the popcount of the XOR by a nibble look-up (vpshufb) with the
+// bytes of each 64-bit lane summed by vpsadbw.
+inline __m512i Popcount64(__m512i v) {
+#if defined(__AVX512VPOPCNTDQ__)
+  return _mm512_popcnt_epi64(v);
+#else
+  // Bits set in each nibble, repeated in every 128-bit lane (vpshufb looks up within lanes).
+  alignas(64) static constexpr uint8_t kNibbleBits[64] = {
+      0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4,
+      0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+  const __m512i lut = _mm512_load_si512(kNibbleBits);
+  const __m512i nibbles = _mm512_set1_epi8(0x0F);
+  const __m512i lo = _mm512_shuffle_epi8(lut, _mm512_and_si512(v, nibbles));
+  const __m512i hi = _mm512_shuffle_epi8(lut, _mm512_and_si512(_mm512_srli_epi16(v, 4), nibbles));
+  return _mm512_sad_epu8(_mm512_add_epi8(lo, hi), _mm512_setzero_si512());
+#endif
+}
+
+// The distances are narrowed to bytes eight vectors (64 disparities) at a time: vector k's
+// eight counts (d = 8k + j in 64-bit lane j) are shifted into byte k of each lane, and one byte
+// permutation puts the 8x8 block in disparity order for a single 64-byte store (a narrowing
+// store per vector was the kernel's bottleneck).
+// With `vertical`, the row replaces the previous costs in `costs` and vertical += new - old
+// (a sliding window's leaving row is the one the entering row overwrites).
+void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, int width,
+                          int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs,
+                          uint16_t* vertical = nullptr) {
+  // vertical[0 .. 63] += new - old for one 64-byte block (masked to `mask`).
+  auto update = [](uint16_t* v, const uint8_t* old_costs, __m512i fresh, uint64_t mask) {
+    const __m512i old = _mm512_maskz_loadu_epi8(mask, old_costs);
+    const __mmask32 lo_mask = static_cast<__mmask32>(mask);
+    const __mmask32 hi_mask = static_cast<__mmask32>(mask >> 32);
+    const __m512i lo = _mm512_sub_epi16(_mm512_cvtepu8_epi16(_mm512_castsi512_si256(fresh)),
+                                        _mm512_cvtepu8_epi16(_mm512_castsi512_si256(old)));
+    const __m512i hi = _mm512_sub_epi16(_mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(fresh, 1)),
+                                        _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(old, 1)));
+    _mm512_mask_storeu_epi16(v, lo_mask, _mm512_add_epi16(_mm512_maskz_loadu_epi16(lo_mask, v), lo));
+    _mm512_mask_storeu_epi16(v + 32, hi_mask, _mm512_add_epi16(_mm512_maskz_loadu_epi16(hi_mask, v + 32), hi));
+  };
+  alignas(64) static constexpr auto kTranspose = [] {
+    std::array<uint8_t, 64> t{};
+    for (int p = 0; p < 64; ++p) t[p] = static_cast<uint8_t>(8 * (p % 8) + p / 8);
+    return t;
+  }();
+  const __m512i transpose = _mm512_load_si512(kTranspose.data());
+  for (int x = 0; x < width; ++x) {
+    uint8_t* c = costs + static_cast<size_t>(x) * stride;
+    uint16_t* v = vertical == nullptr ? nullptr : vertical + static_cast<size_t>(x) * stride;
+    const __m512i l = _mm512_set1_epi64(static_cast<long long>(left[x]));
+    const uint64_t* r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
+    const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
+    int d0 = 0;
+    for (; d0 + 64 <= valid; d0 += 64) {
+      // Unrolled: the counts of d0 + 8k .. d0 + 8k + 7 into byte k of the lanes.
+      const uint64_t* q = r + d0;
+      __m512i packed = Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q), l));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 8), l)), 8));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 16), l)), 16));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 24), l)), 24));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 32), l)), 32));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 40), l)), 40));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 48), l)), 48));
+      packed = _mm512_or_si512(packed, _mm512_slli_epi64(Popcount64(_mm512_xor_si512(_mm512_loadu_si512(q + 56), l)), 56));
+      const __m512i ordered = _mm512_permutexvar_epi8(transpose, packed);
+      if (v != nullptr) update(v + d0, c + d0, ordered, ~uint64_t{0});
+      _mm512_storeu_si512(c + d0, ordered);
+    }
+    if (d0 < valid) {
+      // The last 1..63 disparities, lanes beyond them masked off.
+      const int count = valid - d0;
+      __m512i packed = _mm512_setzero_si512();
+      for (int k = 0; 8 * k < count; ++k) {
+        const int lanes = std::min(8, count - 8 * k);
+        const __mmask8 m = static_cast<__mmask8>(lanes == 8 ? 0xFF : (1u << lanes) - 1u);
+        const __m512i v = _mm512_maskz_mov_epi64(m, Popcount64(_mm512_xor_si512(_mm512_maskz_loadu_epi64(m, r + d0 + 8 * k), l)));
+        packed = _mm512_or_si512(packed, _mm512_sllv_epi64(v, _mm512_set1_epi64(8 * k)));
+      }
+      const __m512i ordered = _mm512_permutexvar_epi8(transpose, packed);
+      const uint64_t mask = (uint64_t{1} << count) - 1u;
+      if (v != nullptr) update(v + d0, c + d0, ordered, mask);
+      _mm512_mask_storeu_epi8(c + d0, mask, ordered);
+    }
+    // No right pixel: the same cost in every row, so the window's sum does not change.
+    for (int d = valid; d < num_disparities; ++d) c[d] = invalid_cost;
+  }
+}
+#endif
+
+}  // namespace
+
+void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
+                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised) {
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
+  if (vectorised) return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
+#else
+  (void)vectorised;
+#endif
+  HammingCostRowPortable(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
+}
+
+void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                          int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical, bool vectorised) {
+#if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
+  if (vectorised) {
+    return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  }
+#else
+  (void)vectorised;
+#endif
+  const size_t row_size = static_cast<size_t>(width) * stride;
+  for (size_t i = 0; i < row_size; ++i) vertical[i] = static_cast<uint16_t>(vertical[i] - costs[i]);
+  HammingCostRowPortable(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
+  for (size_t i = 0; i < row_size; ++i) vertical[i] = static_cast<uint16_t>(vertical[i] + costs[i]);
 }
 
 namespace {
@@ -102,37 +223,18 @@ void CostWindow::Advance() {
   const size_t row_size = static_cast<size_t>(left_->width) * stride_;
   uint16_t* __restrict v = vertical_.data();
   if (radius_ > 0) {
-    const uint8_t* __restrict out = Slot(leaving);
-    for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] - out[i]);
-  }
-  Compute(entering);
-  const uint8_t* __restrict in = Slot(entering);
-  if (radius_ > 0) {
-    for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] + in[i]);
+    // The entering row takes the leaving row's slot: one pass replaces it and updates the sum.
+    const int y = std::clamp(entering, 0, left_->height - 1);
+    HammingCostRowUpdate(left_->Row(y), right_reversed_->data() + static_cast<size_t>(y) * left_->width, left_->width,
+                         n_, stride_, invalid_cost_, Slot(leaving), v);
   } else {
+    Compute(entering);
+    const uint8_t* __restrict in = Slot(entering);
     for (size_t i = 0; i < row_size; ++i) v[i] = in[i];
   }
   y_ += step_;
 }
 
-namespace {
-
-// Offset of the cost minimum from d, in (-0.5, 0.5), from the costs at d-1, d, d+1.
-inline float SubpixelOffset(SubpixelFit fit, float c_minus, float c0, float c_plus) {
-  if (fit == SubpixelFit::kParabola) {
-    const float curvature = c_minus - 2.0f * c0 + c_plus;
-    if (curvature <= 0.0f) return 0.0f;
-    return std::clamp(0.5f * (c_minus - c_plus) / curvature, -0.5f, 0.5f);
-  }
-  if (fit == SubpixelFit::kEquiangular) {
-    const float slope = std::max(c_minus, c_plus) - c0;
-    if (slope <= 0.0f) return 0.0f;
-    return std::clamp(0.5f * (c_minus - c_plus) / slope, -0.5f, 0.5f);
-  }
-  return 0.0f;
-}
-
-}  // namespace
 
 void LeftWinners(const uint16_t* agg, int width, int stride, int n, bool vectorised, uint16_t* left_best) {
   int x = 0;
@@ -256,6 +358,7 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
   const float kInvalid = std::numeric_limits<float>::infinity();
   const bool lr = options.left_right_check;
   scratch.left_best.resize(static_cast<size_t>(width));
+  const uint16_t* left_best = scratch.left_best.data();
   LeftWinners(agg, width, stride, n, true, scratch.left_best.data());
   if (lr) {
     // One entry per right pixel in reversed order (index width - 1 - x_right), plus `stride`
@@ -264,23 +367,28 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
     RightWinners(agg, width, stride, n, true, scratch.right_best.data());
   }
 
-  for (int x = 0; x < width; ++x) {
-    const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
-    const int d0 = scratch.left_best[x];
-    const int valid = std::min(x + 1, n);
-    float disparity = static_cast<float>(d0);
-    if (options.uniqueness_ratio > 0.0) {
-      uint32_t second = kNever;
-      for (int d = 0; d < valid; ++d) {
-        if (d < d0 - 1 || d > d0 + 1) second = std::min<uint32_t>(second, a[d]);
-      }
-      if (second != kNever && a[d0] > (1.0 - options.uniqueness_ratio) * static_cast<double>(second)) {
-        disparity = kInvalid;
-      }
-    }
-    if (options.subpixel != SubpixelFit::kNone && d0 > 0 && d0 + 1 < valid && std::isfinite(disparity)) {
-      if (local_vertical == nullptr) {
-        disparity += SubpixelOffset(options.subpixel, a[d0 - 1], a[d0], a[d0 + 1]);
+  if (options.subpixel == SubpixelFit::kNone) {
+    for (int x = 0; x < width; ++x) disparity_row[x] = static_cast<float>(left_best[x]);
+  } else {
+    // The three costs around each winner first (indexed loads), then the fit over the whole
+    // row at once (branch-free, so it vectorises: the divisions were the row's slowest part).
+    for (auto& f : scratch.fit) f.resize(static_cast<size_t>(width));
+    scratch.fit_ok.resize(static_cast<size_t>(width));
+    float* __restrict c_minus = scratch.fit[0].data();
+    float* __restrict c_zero = scratch.fit[1].data();
+    float* __restrict c_plus = scratch.fit[2].data();
+    uint8_t* __restrict ok = scratch.fit_ok.data();
+    for (int x = 0; x < width; ++x) {
+      const int d0 = left_best[x];
+      const bool fit = d0 > 0 && d0 + 1 < std::min(x + 1, n);
+      ok[x] = fit ? 1 : 0;
+      if (!fit) {
+        c_minus[x] = c_zero[x] = c_plus[x] = 0.0f;
+      } else if (local_vertical == nullptr) {
+        const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+        c_minus[x] = a[d0 - 1];
+        c_zero[x] = a[d0];
+        c_plus[x] = a[d0 + 1];
       } else {
         float c[3] = {0.0f, 0.0f, 0.0f};
         for (int i = -local_radius; i <= local_radius; ++i) {
@@ -289,16 +397,43 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
           c[1] += v[d0];
           c[2] += v[d0 + 1];
         }
-        disparity += SubpixelOffset(options.subpixel, c[0], c[1], c[2]);
+        c_minus[x] = c[0];
+        c_zero[x] = c[1];
+        c_plus[x] = c[2];
       }
     }
-    disparity_row[x] = disparity;
+    const bool parabola = options.subpixel == SubpixelFit::kParabola;
+    for (int x = 0; x < width; ++x) {
+      // Parabola: offset 0.5 (c- - c+) / (c- - 2 c0 + c+); equiangular (symmetric V, suits
+      // L1-like costs such as Hamming): 0.5 (c- - c+) / (max(c-, c+) - c0). Either clamped to
+      // (-0.5, 0.5), and 0 where the denominator is not positive.
+      const float denominator = parabola ? c_minus[x] - 2.0f * c_zero[x] + c_plus[x]
+                                         : std::max(c_minus[x], c_plus[x]) - c_zero[x];
+      const bool usable = ok[x] != 0 && denominator > 0.0f;
+      const float offset = std::clamp(0.5f * (c_minus[x] - c_plus[x]) / (usable ? denominator : 1.0f), -0.5f, 0.5f);
+      disparity_row[x] = static_cast<float>(left_best[x]) + (usable ? offset : 0.0f);
+    }
+  }
+
+  if (options.uniqueness_ratio > 0.0) {
+    for (int x = 0; x < width; ++x) {
+      const uint16_t* __restrict a = agg + static_cast<size_t>(x) * stride;
+      const int d0 = left_best[x];
+      const int valid = std::min(x + 1, n);
+      uint32_t second = kNever;
+      for (int d = 0; d < valid; ++d) {
+        if (d < d0 - 1 || d > d0 + 1) second = std::min<uint32_t>(second, a[d]);
+      }
+      if (second != kNever && a[d0] > (1.0 - options.uniqueness_ratio) * static_cast<double>(second)) {
+        disparity_row[x] = kInvalid;
+      }
+    }
   }
 
   if (lr) {
     const uint32_t* right_best = scratch.right_best.data();
     for (int x = 0; x < width; ++x) {
-      const int d0 = scratch.left_best[x];
+      const int d0 = left_best[x];
       const int dr = static_cast<int>(right_best[width - 1 - (x - d0)] & (kMaxDisparities - 1));
       if (std::abs(dr - d0) > options.left_right_tolerance) disparity_row[x] = kInvalid;
     }

@@ -42,9 +42,14 @@ void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padd
 
 // costs[x * stride + d] = Hamming(left[x], right[x - d]) for d <= x, `invalid_cost` for d > x
 // (no right pixel), d in [0, num_disparities). `right_reversed[i]` = right[width - 1 - i], so
-// the right descriptors for increasing d are contiguous.
+// the right descriptors for increasing d are contiguous. `vectorised`: the AVX-512 kernel when
+// the build has it (the same values; false forces the portable loop, for tests).
 void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
-                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs);
+                    int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised = true);
+// The same replacing the previous row in `costs` (a sliding window's leaving row) and adding
+// new - old to `vertical` (the window's sums, same layout, entries < num_disparities).
+void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                          int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical, bool vectorised = true);
 
 // The Hamming cost rows y - r .. y + r (rows clamped to the image) and their sum, sliding up or
 // down the image one row at a time. Memory is kept between uses.
@@ -91,6 +96,8 @@ struct WinnerOptions {
 struct WinnerScratch {
   std::vector<uint32_t> right_best;    // packed (cost << kDisparityBits | d) per right pixel, reversed
   std::vector<uint16_t> left_best;     // integer disparity per left pixel
+  std::vector<float> fit[3];           // costs at d - 1, d, d + 1 of each left pixel's winner
+  std::vector<uint8_t> fit_ok;         // 1 where d - 1 and d + 1 exist
 };
 
 // Disparities of one row from aggregated costs agg[x * stride + d] (entries num_disparities ..
