@@ -552,6 +552,7 @@ Status GrblClient::JogStart(const std::map<char, double>& direction, double feed
   jog_feed_ = (feed <= 0.0 || feed > options_.jog.max_rate) ? options_.jog.max_rate : feed;
   jog_active_ = true;
   jog_cancelling_ = false;
+  jog_in_flight_ = 0;  // the stream is idle: nothing of an earlier jog is left
   jog_heartbeat_us_ = NowUs();
   jog_planned_ = CurrentPosition();
   resync_pending_ = true;  // where the jog stops is only known from the machine afterwards
@@ -1315,7 +1316,9 @@ void GrblClient::FinishLine(const CompletedLine& done) {
                Trim(line.text) + "'");
   }
   if (line.owner == kJogOwner) {
-    if (done.outcome != LineOutcome::kNotSent) jog_in_flight_ = std::max(0, jog_in_flight_ - 1);
+    // Counted when queued, so a line dropped unsent counts down too (else the re-cancel below
+    // never comes and the next jog has fewer slots).
+    jog_in_flight_ = std::max(0, jog_in_flight_ - 1);
     if (jog_cancelling_ && !jog_active_ && done.outcome == LineOutcome::kOk && jog_in_flight_ == 0) {
       // GRBL parses jog lines that were still in its RX buffer after the cancel completes, and
       // runs them: cancel again once the last one is answered.
@@ -1453,6 +1456,10 @@ void GrblClient::SyncPlanned() {
     return;
   }
   if (NowUs() - last_answer_us_ < 60 * kUs) return;
+  // GRBL answers in order, so only a report read after the last answer and the last jog cancel
+  // shows the machine after them: a jog line parsed after a cancel is then seen running, not the
+  // idle gap before it.
+  if (snapshot_.last_status_us <= std::max(last_answer_us_, last_jog_cancel_sent_us_.load())) return;
   gcode::AxisValues p = planned_.position();
   for (size_t i = 0; i < snapshot_.mpos.size() && i < static_cast<size_t>(gcode::kMaxAxes); ++i) p[i] = snapshot_.mpos[i];
   planned_.SetPosition(p);
