@@ -14,6 +14,7 @@
 #include "gui/app/action_queue.h"
 #include "gui/app/arm_board.h"
 #include "gui/app/goto_planner.h"
+#include "gui/app/hand_eye_poses.h"
 #include "gui/app/app_state.h"
 #include "gui/app/reach_checker.h"
 #include "gui/app/rig_board.h"
@@ -133,6 +134,8 @@ class Controller {
   Status Handle(const actions::CalibHandEyeSave&);
   void UpdateHandEye();
   void FailHandEye(const std::string& why);
+  bool HandEyeFrameAtPose(int64_t after_us) const;
+  void StartHandEyePlanning();
   void StartHandEyeSolve();
   // Refuses arm motion while the hand-eye step drives the arm.
   Status RequireArmFree() const;
@@ -232,8 +235,9 @@ class Controller {
 
   // The hand-eye step's capture sequence, stepped once a frame like the camera-to-rig step.
   struct HandEyeCapture {
-    enum class Phase { kIdle, kPlanning, kMoving, kSettling, kSolving };
+    enum class Phase { kIdle, kStartView, kPlanning, kMoving, kSettling, kSolving };
     Phase phase = Phase::kIdle;
+    HandEyePlanInput plan_input;  // the planning's input, waiting for a view taken at the start pose
     double phase_started_s = 0.0;
     int64_t wait_after_us = 0;
     std::string camera;

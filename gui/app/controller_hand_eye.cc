@@ -36,7 +36,7 @@ std::array<double, 6> Degrees(const robot::JointAngles& q) {
 
 Status Controller::RequireArmFree() const {
   if (hand_eye_.phase == HandEyeCapture::Phase::kMoving || hand_eye_.phase == HandEyeCapture::Phase::kSettling ||
-      hand_eye_.phase == HandEyeCapture::Phase::kPlanning) {
+      hand_eye_.phase == HandEyeCapture::Phase::kPlanning || hand_eye_.phase == HandEyeCapture::Phase::kStartView) {
     return MakeError(ErrorCode::kFailedPrecondition, "the hand-eye step is driving the arm: cancel it first");
   }
   return Status::Ok();
@@ -92,7 +92,6 @@ Status Controller::Handle(const actions::CalibHandEyeRun& a) {
   input.camera = **camera;
   input.model = capture.model;
   input.board = capture.board;
-  input.first_image = state_.camera.latest->frame.image;
   input.gantry = capture.gantry;
   input.start = CurrentArmJoints();
   input.views = a.views;
@@ -102,7 +101,7 @@ Status Controller::Handle(const actions::CalibHandEyeRun& a) {
   HandEyeView view;
   view.phase = "planning";
   view.camera = capture.camera;
-  view.stage = "planning the capture poses";
+  view.stage = "taking the view at the start pose";
   view.revision = state_.calibration_handeye.revision + 1;
   view.mount_key = (*camera)->mount == robot::CameraMount::kGantry ? "gantry_from_camera" : "carriage_from_camera";
   if (arm_board_ && IsArmBoardSpec(state_.camera.source) && arm_board_->camera.name == capture.camera) {
@@ -110,9 +109,34 @@ Status Controller::Handle(const actions::CalibHandEyeRun& a) {
     view.sim_flange_from_board = arm_board_->flange_from_board;
   }
   state_.calibration_handeye = std::move(view);
+  // The start view is the first frame taken after the request (a simulated one rendered at
+  // the arm's pose): the latest frame may predate the arm's last move.
+  capture.plan_input = std::move(input);
+  capture.phase = HandEyeCapture::Phase::kStartView;
+  capture.phase_started_s = state_.clock_s;
+  capture.wait_after_us = robot::NowUs();
+  hand_eye_ = std::move(capture);
+  state_.Notify(Severity::kInfo, "hand-eye: intrinsics from the " + intrinsics_from, false);
+  return Status::Ok();
+}
+
+bool Controller::HandEyeFrameAtPose(int64_t after_us) const {
+  const auto& latest = state_.camera.latest;
+  if (!latest || latest->frame.timestamp_us <= after_us) return false;
+  if (arm_board_ && FrameHasPose(latest->frame)) {
+    const Eigen::Vector3d expected = arm_board_->CameraFromWorld(hand_eye_.gantry, CurrentArmJoints()).translation;
+    return (latest->frame.camera_from_world.translation - expected).norm() < kPoseMatchMm;
+  }
+  return true;
+}
+
+void Controller::StartHandEyePlanning() {
+  HandEyeCapture& capture = hand_eye_;
+  capture.plan_input.first_image = state_.camera.latest->frame.image;
   capture.phase = HandEyeCapture::Phase::kPlanning;
   capture.phase_started_s = state_.clock_s;
-  capture.task_id = tasks_.Start(kPlanTask, [this, input](const Progress&) -> Expected<StateUpdate> {
+  state_.calibration_handeye.stage = "planning the capture poses";
+  capture.task_id = tasks_.Start(kPlanTask, [this, input = capture.plan_input](const Progress&) -> Expected<StateUpdate> {
     auto plan = std::make_shared<Expected<HandEyePlan>>(PlanHandEyePoses(input));
     return StateUpdate([this, plan](AppState& state) {
       HandEyeView& v = state.calibration_handeye;
@@ -134,9 +158,6 @@ Status Controller::Handle(const actions::CalibHandEyeRun& a) {
                                         " candidates left out)", false);
     });
   }, false);
-  hand_eye_ = std::move(capture);
-  state_.Notify(Severity::kInfo, "hand-eye: intrinsics from the " + intrinsics_from, false);
-  return Status::Ok();
 }
 
 Status Controller::Handle(const actions::CalibHandEyeCancel&) {
@@ -186,6 +207,11 @@ void Controller::UpdateHandEye() {
     return;
   }
   if (state_.rig.stopped) return FailHandEye("stopped by STOP");
+  if (capture.phase == HandEyeCapture::Phase::kStartView) {
+    if (HandEyeFrameAtPose(capture.wait_after_us)) return StartHandEyePlanning();
+    if (state_.clock_s - capture.phase_started_s > kFrameTimeoutS) return FailHandEye("no camera frame at the start pose in time");
+    return;
+  }
   const robot::ArmMount& mount = *state_.rig.profile->arm;
   const double waited = state_.clock_s - capture.phase_started_s;
   const size_t total = capture.poses.size();
@@ -222,12 +248,7 @@ void Controller::UpdateHandEye() {
 
   // Settling: the first frame newer than the settle time (simulated: rendered at the pose).
   const auto& latest = state_.camera.latest;
-  bool at_pose = latest && latest->frame.timestamp_us > capture.wait_after_us;
-  if (at_pose && arm_board_ && FrameHasPose(latest->frame)) {
-    const Eigen::Vector3d expected = arm_board_->CameraFromWorld(capture.gantry, CurrentArmJoints()).translation;
-    at_pose = (latest->frame.camera_from_world.translation - expected).norm() < kPoseMatchMm;
-  }
-  if (!at_pose) {
+  if (!HandEyeFrameAtPose(capture.wait_after_us)) {
     if (waited > kFrameTimeoutS) return FailHandEye("no camera frame at " + pose_text + " in time");
     return;
   }
