@@ -313,6 +313,11 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
           left_dense[k] = DenseGuess{region->disparity_px, region->sigma_px};  // for guided matching
         }
         if (right_id == 0 || it == right_feature_of_id.end() || right_taken[it->second]) continue;
+        // As for guided matches: the landing must be that detection's own stamen (its outline
+        // may take in a neighbour's), and most of the stamen must look alike there (a stamen
+        // the right view does not see gets its surroundings' disparity, which may land on
+        // another flower's stamen).
+        if (OwnStamenAt(right_labels, landing, rf, rf_of, right_detections) != right_id) continue;
         final_right[k] = it->second;
         right_taken[it->second] = true;
         final_disparity[k] = region->disparity_px;
