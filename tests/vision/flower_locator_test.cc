@@ -35,10 +35,10 @@ TEST(LocateFloors, CantaloupeTwoViewsMeetPaperCsCriterion) {
   EXPECT_LE(truth.median_axis_error_deg, 5.0);
   EXPECT_LE(truth.mean_abs_depth_error_mm, 3.0);
   // With the 2D detector (its key point errors dominate): floors below the measured figures
-  // (session 4 with vision-detect-v4: 13 / 15 = 86.7 %, median axis 5.48 deg).
+  // (sessions 4 and 5 with vision-detect-v4: 13 / 15 = 86.7 %, median axis 5.48 deg).
   const LocateSummary detector = Summarise(*result->detector);
-  EXPECT_GE(detector.success_rate, 0.7);
-  EXPECT_LE(detector.median_axis_error_deg, 6.5);
+  EXPECT_GE(detector.success_rate, 0.8);
+  EXPECT_LE(detector.median_axis_error_deg, 6.0);
 }
 
 TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
@@ -47,16 +47,16 @@ TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
   ASSERT_TRUE(result->truth && result->detector);
   const LocateSummary truth = Summarise(*result->truth, 150.0, 450.0);
   ASSERT_GE(truth.eligible, 15);
-  EXPECT_GE(Summarise(*result->truth).matching_rate, 0.9);
+  EXPECT_GE(Summarise(*result->truth).matching_rate, 0.95);  // session 5: 38 / 38
   EXPECT_LE(truth.mean_abs_depth_error_mm, 5.0);
   EXPECT_LE(result->truth->false_matches, 1);
   const LocateSummary detector = Summarise(*result->detector, 150.0, 450.0);
   EXPECT_LE(detector.mean_abs_depth_error_mm, 5.0);
-  EXPECT_GE(Summarise(*result->detector).matching_rate_detected, 0.8);
-  // Over every flower both views see, guided matching included (session 4: 32 / 38 = 84 %
-  // on these scenes, 27 / 38 = 71 % with --no-guided), with no false guided match.
-  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.75);
-  EXPECT_GE(Summarise(*result->detector).guided, 3);
+  EXPECT_GE(Summarise(*result->detector).matching_rate_detected, 0.9);  // session 5: 93.3 %
+  // Over every flower both views see, guided matching included (sessions 4 and 5: 32 / 38 =
+  // 84 % on these scenes, 27 / 38 = 71 % with --no-guided), with no false guided match.
+  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.8);
+  EXPECT_GE(Summarise(*result->detector).guided, 4);  // session 5: 5
   EXPECT_LE(result->detector->false_guided_matches, 1);
 }
 
