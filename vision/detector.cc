@@ -58,9 +58,10 @@ Expected<std::vector<cv::Point2d>> SplitSeeds(const cv::Mat& image_bgr, const Fl
   for (const auto& s : seeds) largest = std::max(largest, s.area);
   std::sort(seeds.begin(), seeds.end(), [](const Seed& a, const Seed& b) { return a.area > b.area; });
   const double separation = options.split.min_seed_separation * std::sqrt(region.area_px / kPi);
+  const double min_ratio = stamens ? options.split.min_stamen_seed_area_ratio : options.split.min_seed_area_ratio;
   std::vector<cv::Point2d> kept;
   for (const auto& s : seeds) {
-    if (s.area < options.split.min_seed_area_ratio * largest) continue;
+    if (s.area < min_ratio * largest) continue;
     bool near = false;
     for (const auto& k : kept) near = near || cv::norm(k - s.point) < separation;
     if (!near) kept.push_back(s.point);
@@ -148,6 +149,8 @@ Status SplitOptions::Validate() const {
   const bool ok = std::isfinite(max_ellipse_iou) && max_ellipse_iou >= 0.0 && max_ellipse_iou <= 1.0 &&
                   std::isfinite(min_seed_circularity) && min_seed_circularity >= 0.0 && min_seed_circularity <= 1.0 &&
                   std::isfinite(min_seed_area_ratio) && min_seed_area_ratio >= 0.0 && min_seed_area_ratio <= 1.0 &&
+                  std::isfinite(min_stamen_seed_area_ratio) && min_stamen_seed_area_ratio >= 0.0 &&
+                  min_stamen_seed_area_ratio <= 1.0 &&
                   std::isfinite(min_seed_separation) && min_seed_separation >= 0.0 &&
                   std::isfinite(peaks.min_peak_px) && peaks.min_peak_px >= 0.0 &&
                   std::isfinite(peaks.min_peak_ratio) && peaks.min_peak_ratio >= 0.0 && peaks.min_peak_ratio <= 1.0 &&

@@ -29,6 +29,10 @@ struct SplitOptions {
   double max_ellipse_iou = 0.85;      // regions fitted better than this are one flower
   double min_seed_circularity = 0.7;  // cantaloupe: pistil candidates that count as seeds
   double min_seed_area_ratio = 0.25;  // seeds have at least this share of the largest seed's area
+  // Chrysanthemum stamen discs: their area follows the flower's (depth 200-370 mm and size
+  // spread: ratios of 1:10 and more in one bed), so a small flower fused to a large one keeps
+  // its seed. Dev seeds 1-30: 0.25 -> 0.05 raised recall 0.798 -> 0.832, precision 0.837 -> 0.845.
+  double min_stamen_seed_area_ratio = 0.05;
   double min_seed_separation = 0.5;   // seeds closer than this share of the region's equivalent
                                       // radius sqrt(area / pi) are one seed
   // Seeds from the region's shape as well (FindDistancePeaks): two or more significant maxima
