@@ -1,6 +1,7 @@
 #include "vision/disparity.h"
 
 #include <algorithm>
+#include <atomic>
 #include <limits>
 #include <string>
 
@@ -429,7 +430,10 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
 
   DisparityResult result;
   result.disparity = cv::Mat(left.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
-  cv::Mat roi_mask(left.size(), CV_8UC1, cv::Scalar(0));
+  // The ROIs' pixels, marked only within their bounding box (the density is counted there).
+  cv::Rect bounds;
+  for (const cv::Rect& c : clipped) bounds = bounds.empty() ? c : (bounds | c);
+  cv::Mat roi_mask(bounds.size(), CV_8UC1, cv::Scalar(0));
   std::vector<DisparityResult> parts(clipped.size());
   std::vector<cv::Rect> crops(clipped.size());
   for (size_t i = 0; i < clipped.size(); ++i) {
@@ -439,7 +443,7 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     const int y0 = std::max(0, c.y - context_y);
     const int y1 = std::min(left.rows, c.y + c.height + context_y);
     crops[i] = cv::Rect(x0, y0, x1 - x0, y1 - y0);
-    roi_mask(c).setTo(255);
+    roi_mask(c - bounds.tl()).setTo(255);
   }
   try {
     // Several ROIs: one ROI at a time per worker; a single ROI: split it between the workers.
@@ -448,9 +452,19 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     Workspace(static_cast<size_t>(workers - 1));  // one workspace per worker
     const cv::Mat& gl = Gray(left, workspaces_[0]->gray_left);
     const cv::Mat& gr = Gray(right, workspaces_[0]->gray_right);
-    internal::ParallelRanges(static_cast<int>(clipped.size()), workers, [&](int begin, int end, int worker) {
+    // Largest crop first, each worker taking the next one when it is free: flowers differ
+    // several-fold in size, and fixed halves of the list left one core idle.
+    std::vector<int> order(clipped.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return static_cast<long>(crops[a].area()) * (ranges[a].max_disparity - ranges[a].min_disparity) >
+             static_cast<long>(crops[b].area()) * (ranges[b].max_disparity - ranges[b].min_disparity);
+    });
+    std::atomic<size_t> next{0};
+    internal::RunWorkers(workers, [&](int worker) {
       internal::DisparityWorkspace& ws = *workspaces_[static_cast<size_t>(worker)];
-      for (int i = begin; i < end; ++i) {
+      for (size_t k = next++; k < order.size(); k = next++) {
+        const int i = order[k];
         parts[i] = ComputeRange(ws, gl, gr, crops[i], ranges[i], several ? 1 : options_.threads);
       }
     });
@@ -465,7 +479,7 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     result.timings.matching_ms += parts[i].timings.matching_ms;
     result.timings.postprocess_ms += parts[i].timings.postprocess_ms;
   }
-  result.density = DisparityDensity(result.disparity, roi_mask);
+  result.density = clipped.empty() ? 0.0 : DisparityDensity(result.disparity(bounds), roi_mask);
   result.timings.total_ms = total.ElapsedMs();
   return result;
 }

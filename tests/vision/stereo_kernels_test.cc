@@ -4,6 +4,7 @@
 
 #include "vision/internal/sgm.h"
 
+#include <bit>
 #include <limits>
 #include <random>
 
@@ -51,6 +52,54 @@ TEST(StereoKernels, VectorisedWinnersMatchThePortableOnes) {
   }
 }
 
+TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) {
+  std::mt19937_64 rng(11);
+  for (int n : {1, 7, 8, 9, 16, 31, 32, 33, 64, 65, 100}) {
+    for (int width : {1, 5, 64, 101}) {
+      const int stride = CostStride(n);
+      std::vector<uint64_t> left(width);
+      std::vector<uint64_t> right(width);
+      for (int x = 0; x < width; ++x) {
+        left[x] = rng() >> 2;  // 62-bit descriptors, as the 9x7 census makes
+        right[x] = rng() >> 2;
+      }
+      std::vector<uint64_t> right_reversed(right.rbegin(), right.rend());
+      // Padding entries beyond n must be left alone by both.
+      std::vector<uint8_t> fast(static_cast<size_t>(width) * stride, 0xAB);
+      std::vector<uint8_t> portable = fast;
+      HammingCostRow(left.data(), right_reversed.data(), width, n, stride, 63, fast.data(), true);
+      HammingCostRow(left.data(), right_reversed.data(), width, n, stride, 63, portable.data(), false);
+      ASSERT_EQ(fast, portable) << "n " << n << " width " << width;
+      for (int x = 0; x < width; ++x) {
+        for (int d = 0; d < n; ++d) {
+          const int expected = d <= x ? std::popcount(left[x] ^ right[x - d]) : 63;
+          ASSERT_EQ(fast[x * stride + d], expected) << "n " << n << " x " << x << " d " << d;
+        }
+        for (int d = n; d < stride; ++d) ASSERT_EQ(fast[x * stride + d], 0xAB);
+      }
+      // The sliding-window update: the next row replaces this one and the sums follow.
+      std::vector<uint64_t> next_left(width);
+      for (auto& v : next_left) v = rng() >> 2;
+      std::vector<uint16_t> vertical(fast.size());
+      for (size_t i = 0; i < vertical.size(); ++i) vertical[i] = static_cast<uint16_t>(500 + fast[i]);
+      std::vector<uint16_t> vertical_portable = vertical;
+      HammingCostRowUpdate(next_left.data(), right_reversed.data(), width, n, stride, 63, fast.data(), vertical.data(), true);
+      HammingCostRowUpdate(next_left.data(), right_reversed.data(), width, n, stride, 63, portable.data(),
+                           vertical_portable.data(), false);
+      std::vector<uint8_t> fresh(fast.size(), 0xAB);
+      HammingCostRow(next_left.data(), right_reversed.data(), width, n, stride, 63, fresh.data(), false);
+      ASSERT_EQ(fast, fresh) << "n " << n << " width " << width;
+      for (int x = 0; x < width; ++x) {
+        for (int d = 0; d < n; ++d) {
+          const size_t i = static_cast<size_t>(x) * stride + d;
+          ASSERT_EQ(vertical[i], 500 + fresh[i]) << "n " << n << " x " << x << " d " << d;
+          ASSERT_EQ(vertical_portable[i], 500 + fresh[i]);
+        }
+      }
+    }
+  }
+}
+
 TEST(StereoKernels, MedianMatchesOpenCvIncludingInvalidPixels) {
   cv::Mat d(53, 71, CV_32FC1);
   cv::RNG rng(13);
@@ -75,7 +124,7 @@ TEST(StereoKernels, VectorisedSgmMatchesThePortableLoops) {
   for (int y = 0; y < cr.height; ++y) {
     for (int x = 0; x < cr.width; ++x) reversed[y * cr.width + x] = cr.At(cr.width - 1 - x, y);
   }
-  for (int n : {5, 9, 16, 17, 32, 45, 64, 150, 256}) {
+  for (int n : {5, 9, 16, 17, 32, 45, 64, 150, 256, 257, 300}) {
     for (int paths : {4, 8}) {
       for (int threads : {1, 2}) {
         std::vector<std::vector<uint16_t>> sums[2];
