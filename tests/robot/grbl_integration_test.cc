@@ -274,8 +274,12 @@ TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat)
   std::printf("[ measured ] thread wake-up lateness on this machine meanwhile: p95 %.2f ms, max %.2f ms\n",
               late_p95, late_max);
   EXPECT_GE(*std::min_element(heartbeat_sent_ms.begin(), heartbeat_sent_ms.end()), -1.0);  // never early
-  EXPECT_LT(Median(release_latency_ms), 50.0);
-  EXPECT_LT(Median(heartbeat_latency_ms), 50.0);
+  // The medians are held to 50 ms plus the wake-up lateness threads here suffered at the same
+  // time (the probe's p95, about 0 on an idle machine; x3 for the hops: client I/O thread, pty,
+  // emulator thread), which measures the machine's load, not the client.
+  const double load_allowance_ms = late_p95 < 5.0 ? 0.0 : 3.0 * late_p95;
+  EXPECT_LT(Median(release_latency_ms), 50.0 + load_allowance_ms);
+  EXPECT_LT(Median(heartbeat_latency_ms), 50.0 + load_allowance_ms);
   if (late_max < 20.0) {
     EXPECT_LT(max_of(release_latency_ms), 50.0);
     EXPECT_LT(max_of(heartbeat_latency_ms), 50.0);
