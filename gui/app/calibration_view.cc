@@ -6,12 +6,11 @@
 #include <Eigen/Geometry>
 
 #include "calibration/report_image.h"
+#include "gui/app/view_json.h"
 
 namespace anthesis::gui {
 
 namespace {
-
-nlohmann::json Number(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr); }
 
 nlohmann::json ReportJson(const calibration::CalibrationReport& report) {
   const calibration::CameraReport& left = report.left;

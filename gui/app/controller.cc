@@ -493,3 +493,17 @@ Status Controller::Handle(const actions::StepCamera&) {
 }
 
 }  // namespace anthesis::gui
+
+namespace anthesis::gui {
+
+Status Controller::SaveResultFile(const std::string& path, const std::string& text) {
+  if (path.empty()) return MakeError(ErrorCode::kInvalidArgument, "give a file to write");
+  std::ofstream out(path);
+  if (!out) return MakeError(ErrorCode::kIoError, "cannot write '" + path + "'");
+  out << text;
+  out.close();
+  if (!out) return MakeError(ErrorCode::kIoError, "writing '" + path + "' failed");
+  return Status::Ok();
+}
+
+}  // namespace anthesis::gui

@@ -135,6 +135,8 @@ class Controller {
   void UpdateHandEye();
   void FailHandEye(const std::string& why);
   bool HandEyeFrameAtPose(int64_t after_us) const;
+  // Writes a result file the wizard saves, with a one-line error when it cannot.
+  static Status SaveResultFile(const std::string& path, const std::string& text);
   void StartHandEyePlanning();
   void StartHandEyeSolve();
   // Refuses arm motion while the hand-eye step drives the arm.

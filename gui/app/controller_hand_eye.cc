@@ -6,7 +6,6 @@
 // calibration::CalibrateHandEye solves on a worker while the arm returns to the start. Each
 // phase is stepped once a frame with a timeout; nothing waits on the UI thread.
 #include <cmath>
-#include <fstream>
 
 #include <opencv2/calib3d.hpp>
 
@@ -175,12 +174,7 @@ Status Controller::Handle(const actions::CalibHandEyeCancel&) {
 
 Status Controller::Handle(const actions::CalibHandEyeSave& a) {
   if (!state_.calibration_handeye.result) return MakeError(ErrorCode::kFailedPrecondition, "nothing to save: run the hand-eye step first");
-  if (a.path.empty()) return MakeError(ErrorCode::kInvalidArgument, "give a file to write");
-  std::ofstream out(a.path);
-  if (!out) return MakeError(ErrorCode::kIoError, "cannot write '" + a.path + "'");
-  out << state_.calibration_handeye.ResultJson().dump(2) << "\n";
-  out.close();
-  if (!out) return MakeError(ErrorCode::kIoError, "writing '" + a.path + "' failed");
+  ANTHESIS_RETURN_IF_ERROR(SaveResultFile(a.path, state_.calibration_handeye.ResultJson().dump(2) + "\n"));
   state_.calibration_handeye.saved.push_back(a.path);
   state_.Notify(Severity::kInfo, "hand-eye saved to " + a.path, true);
   return Status::Ok();

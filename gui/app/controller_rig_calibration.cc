@@ -6,7 +6,6 @@
 // phase is stepped once a frame with a timeout; nothing waits on the UI thread.
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 
 #include <opencv2/calib3d.hpp>
 
@@ -283,11 +282,7 @@ Status Controller::Handle(const actions::CalibRigSave& a) {
   } else {
     text = state_.calibration_rig.ResultJson().dump(2) + "\n";
   }
-  std::ofstream out(a.path);
-  if (!out) return MakeError(ErrorCode::kIoError, "cannot write '" + a.path + "'");
-  out << text;
-  out.close();
-  if (!out) return MakeError(ErrorCode::kIoError, "writing '" + a.path + "' failed");
+  ANTHESIS_RETURN_IF_ERROR(SaveResultFile(a.path, text));
   state_.calibration_rig.saved.push_back(a.path);
   state_.Notify(Severity::kInfo, "camera to rig saved to " + a.path, true);
   return Status::Ok();

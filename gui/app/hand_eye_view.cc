@@ -5,13 +5,11 @@
 #include <Eigen/Geometry>
 
 #include "gui/app/rig_calibration_view.h"
+#include "gui/app/view_json.h"
 
 namespace anthesis::gui {
 
 namespace {
-
-nlohmann::json Number(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr); }
-nlohmann::json Vector(const Eigen::Vector3d& v) { return {Number(v.x()), Number(v.y()), Number(v.z())}; }
 
 nlohmann::json PoseJson(const Rigid3& pose) {
   const Eigen::Quaterniond& q = pose.rotation;

@@ -5,15 +5,9 @@
 #include <Eigen/Geometry>
 #include <yaml-cpp/yaml.h>
 
+#include "gui/app/view_json.h"
+
 namespace anthesis::gui {
-
-namespace {
-
-nlohmann::json Number(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(nullptr); }
-
-nlohmann::json Vector(const Eigen::Vector3d& v) { return {Number(v.x()), Number(v.y()), Number(v.z())}; }
-
-}  // namespace
 
 Eigen::Vector3d RotationVectorDeg(const Eigen::Quaterniond& rotation) {
   const Eigen::AngleAxisd aa(rotation.normalized());
