@@ -30,27 +30,36 @@ const StamenRegion* StamenInside(const StamenResult& stamens, const cv::Mat& par
   return nullptr;
 }
 
-// Seeds for splitting a fused region: its pistils or stamen discs (in ROI coordinates).
-Expected<std::vector<cv::Point2d>> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& region,
-                                              const cv::Mat& region_mask, const std::optional<StamenResult>& stamens,
-                                              const DetectorOptions& options) {
+// Seeds for splitting a fused region: its pistils or stamen discs (in ROI coordinates), and
+// for stamen discs the disc's radius (px), which scales its flower's share of the region.
+struct SplitSeedSet {
+  std::vector<cv::Point2d> points;
+  std::vector<double> radii;  // chrysanthemum stamen discs only, else empty
+};
+
+Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& region, const cv::Mat& region_mask,
+                                  const std::optional<StamenResult>& stamens, const DetectorOptions& options) {
   struct Seed {
     cv::Point2d point;  // ROI coordinates
     double area;
+    double radius;
   };
   std::vector<Seed> seeds;
   if (stamens) {
     for (const auto& s : stamens->regions) {
       const cv::Point p = Rounded(s.centroid) - region.bbox.tl();
       if (p.x < 0 || p.y < 0 || p.x >= region_mask.cols || p.y >= region_mask.rows) continue;
-      if (region_mask.at<uint8_t>(p) != 0) seeds.push_back({s.centroid - cv::Point2d(region.bbox.tl()), double(s.area_px)});
+      if (region_mask.at<uint8_t>(p) != 0) {
+        seeds.push_back({s.centroid - cv::Point2d(region.bbox.tl()), double(s.area_px),
+                         std::sqrt(s.area_px / kPi)});
+      }
     }
   } else {
     auto candidates = FindPistilCandidates(image_bgr, region_mask, region.bbox, options.pistil);
     if (!candidates.ok()) return candidates.error();
     for (const auto& c : *candidates) {
       if (c.circularity >= options.split.min_seed_circularity) {
-        seeds.push_back({c.point - cv::Point2d(region.bbox.tl()), c.area_px});
+        seeds.push_back({c.point - cv::Point2d(region.bbox.tl()), c.area_px, 0.0});
       }
     }
   }
@@ -59,12 +68,14 @@ Expected<std::vector<cv::Point2d>> SplitSeeds(const cv::Mat& image_bgr, const Fl
   std::sort(seeds.begin(), seeds.end(), [](const Seed& a, const Seed& b) { return a.area > b.area; });
   const double separation = options.split.min_seed_separation * std::sqrt(region.area_px / kPi);
   const double min_ratio = stamens ? options.split.min_stamen_seed_area_ratio : options.split.min_seed_area_ratio;
-  std::vector<cv::Point2d> kept;
+  SplitSeedSet kept;
   for (const auto& s : seeds) {
     if (s.area < min_ratio * largest) continue;
     bool near = false;
-    for (const auto& k : kept) near = near || cv::norm(k - s.point) < separation;
-    if (!near) kept.push_back(s.point);
+    for (const auto& k : kept.points) near = near || cv::norm(k - s.point) < separation;
+    if (near) continue;
+    kept.points.push_back(s.point);
+    if (stamens && options.split.sized_stamen_flood) kept.radii.push_back(s.radius);
   }
   return kept;
 }
@@ -230,12 +241,15 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
         if (whole_fit->second < options.split.max_ellipse_iou) {
           auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
           if (!seeds.ok()) return seeds.error();
-          if (options.split.distance_peaks && seeds->size() < 2) {
+          if (options.split.distance_peaks && seeds->points.size() < 2) {
             auto peaks = FindDistancePeaks(region_mask, options.split.peaks);
-            if (peaks.size() >= 2) *seeds = std::move(peaks);
+            if (peaks.size() >= 2) *seeds = SplitSeedSet{std::move(peaks), {}};
           }
-          if (seeds->size() >= 2) {
-            for (auto& part : SplitBySeeds(region_mask, *seeds)) {
+          if (seeds->points.size() >= 2) {
+            const std::vector<cv::Mat> parts = seeds->radii.empty()
+                                                   ? SplitBySeeds(region_mask, seeds->points)
+                                                   : SplitBySizedSeeds(region_mask, seeds->points, seeds->radii);
+            for (const auto& part : parts) {
               FlowerRegion sub;
               if (cv::countNonZero(part) < options.regions.min_area_px) continue;
               if (!DescribeRegion(part, region.bbox.tl(), region.label, &sub)) continue;

@@ -33,6 +33,10 @@ struct SplitOptions {
   // spread: ratios of 1:10 and more in one bed), so a small flower fused to a large one keeps
   // its seed. Dev seeds 1-30: 0.25 -> 0.05 raised recall 0.798 -> 0.832, precision 0.837 -> 0.845.
   double min_stamen_seed_area_ratio = 0.05;
+  // Chrysanthemum: stamen seeds share the region by geodesic distance over their disc radius
+  // (SplitBySizedSeeds) instead of the distance-transform watershed, which lets a large
+  // flower flood the small ones it overlaps (white petals on white petals, no neck).
+  bool sized_stamen_flood = true;
   double min_seed_separation = 0.5;   // seeds closer than this share of the region's equivalent
                                       // radius sqrt(area / pi) are one seed
   // Seeds from the region's shape as well (FindDistancePeaks): two or more significant maxima

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -75,6 +76,67 @@ std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<
       buckets[b].push_back(ny * cols + nx);
       current = std::max(current, b);
     }
+  }
+  std::vector<cv::Mat> parts;
+  for (size_t s = 0; s < seeds.size(); ++s) parts.push_back(labels == static_cast<int>(s) + 1);
+  return parts;
+}
+
+std::vector<cv::Mat> SplitBySizedSeeds(const cv::Mat& region_mask, const std::vector<cv::Point2d>& seeds,
+                                       const std::vector<double>& radii) {
+  const int rows = region_mask.rows;
+  const int cols = region_mask.cols;
+  cv::Mat labels(region_mask.size(), CV_32S, cv::Scalar(0));
+  // Multi-source Dijkstra on the 8-neighbour grid; each seed's steps cost 1 / radius (x sqrt 2
+  // diagonally), so a seed twice as large reaches twice as far for the same cost. A bucket
+  // queue on the cost quantised to 1/32 of a radius keeps it linear in the region's size.
+  constexpr double kBucketsPerRadius = 32.0;
+  std::vector<float> cost(static_cast<size_t>(rows) * cols, std::numeric_limits<float>::infinity());
+  std::vector<std::vector<int>> buckets(1);
+  auto push = [&](int index, double c) {
+    const size_t b = static_cast<size_t>(c * kBucketsPerRadius);
+    if (b >= buckets.size()) buckets.resize(b + 1);
+    buckets[b].push_back(index);
+  };
+  for (size_t s = 0; s < seeds.size() && s < radii.size(); ++s) {
+    const int x = static_cast<int>(std::lround(seeds[s].x));
+    const int y = static_cast<int>(std::lround(seeds[s].y));
+    if (!(radii[s] > 0.0)) continue;
+    if (x < 0 || y < 0 || x >= cols || y >= rows || region_mask.at<uint8_t>(y, x) == 0) continue;
+    if (labels.at<int>(y, x) != 0) continue;
+    labels.at<int>(y, x) = static_cast<int>(s) + 1;
+    cost[static_cast<size_t>(y) * cols + x] = 0.f;
+    push(y * cols + x, 0.0);
+  }
+  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  constexpr double kStep[8] = {1, 1, 1, 1, 1.41421356, 1.41421356, 1.41421356, 1.41421356};
+  std::vector<uint8_t> done(cost.size(), 0);
+  for (size_t b = 0; b < buckets.size(); ++b) {
+    // Entries may be added to this very bucket while it is processed: index, not iterate.
+    for (size_t i = 0; i < buckets[b].size(); ++i) {
+      const int index = buckets[b][i];
+      if (done[index] != 0) continue;
+      done[index] = 1;
+      const int x = index % cols;
+      const int y = index / cols;
+      const int label = labels.at<int>(y, x);
+      const double step = 1.0 / radii[label - 1];
+      for (int k = 0; k < 8; ++k) {
+        const int nx = x + kDx[k];
+        const int ny = y + kDy[k];
+        if (nx < 0 || ny < 0 || nx >= cols || ny >= rows) continue;
+        const int n = ny * cols + nx;
+        if (done[n] != 0 || region_mask.at<uint8_t>(ny, nx) == 0) continue;
+        const double c = cost[index] + kStep[k] * step;
+        if (c < cost[n]) {
+          cost[n] = static_cast<float>(c);
+          labels.at<int>(ny, nx) = label;
+          push(n, c);
+        }
+      }
+    }
+    std::vector<int>().swap(buckets[b]);
   }
   std::vector<cv::Mat> parts;
   for (size_t s = 0; s < seeds.size(); ++s) parts.push_back(labels == static_cast<int>(s) + 1);

@@ -44,6 +44,15 @@ cv::Mat RegionMask(const RegionSet& set, int label, const cv::Rect& roi);
 // mask's size); a seed outside the region gets an empty part.
 std::vector<cv::Mat> SplitBySeeds(const cv::Mat& region_mask, const std::vector<cv::Point2d>& seeds);
 
+// Splits a region into one part per seed when each seed knows its flower's size (a
+// chrysanthemum's stamen disc is a fixed share of its flower): every pixel goes to the seed
+// with the smallest geodesic distance inside the region divided by that seed's radius
+// (radii > 0, px). Touching white flowers overlap without a neck, so the distance-transform
+// watershed lets the largest flower flood its smaller neighbours; this flood does not.
+// Returns one 0/255 mask per seed (the mask's size); a seed outside the region gets an empty part.
+std::vector<cv::Mat> SplitBySizedSeeds(const cv::Mat& region_mask, const std::vector<cv::Point2d>& seeds,
+                                       const std::vector<double>& radii);
+
 // Centres of the flowers fused into one region, found without looking at the image: the
 // significant maxima of the distance to the outline. Two touching flowers give two maxima
 // joined by a neck (a saddle of the distance); a maximum counts when it rises above the

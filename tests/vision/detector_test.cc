@@ -215,6 +215,43 @@ TEST(TouchingFlowers, AreSplitByTheirShapeWhenOnlyOnePistilIsSeen) {
   EXPECT_FALSE(DetectFlowers(img, options).ok());
 }
 
+// A small chrysanthemum overlapping a large one: both white, no neck between them. Each
+// stamen disc seeds its flower and its size sets the flower's share of the fused region.
+TEST(TouchingFlowers, ASmallChrysanthemumOnALargeOneKeepsItsOwnPetals) {
+  SyntheticFlower large;
+  large.centre = {110, 110};
+  large.semi_major = 56;
+  large.semi_minor = 52;
+  large.pistil_offset = {0, 0};
+  large.pistil_radius = 14;
+  SyntheticFlower small = large;
+  small.centre = {186, 120};  // overlaps the large flower by ~8 px
+  small.semi_major = 24;
+  small.semi_minor = 22;
+  small.pistil_radius = 6;
+  const cv::Mat img = DrawScene({260, 230}, {large, small}, true);
+  DetectorOptions options;
+  options.species = Species::kChrysanthemum;
+  const auto split = DetectFlowers(img, options);
+  ASSERT_TRUE(split.ok()) << split.error().message;
+  ASSERT_EQ(split->flowers.size(), 2u);
+  const FlowerDetection& l = split->flowers[0];  // by decreasing area
+  const FlowerDetection& s = split->flowers[1];
+  ASSERT_TRUE(l.stamen_centroid && s.stamen_centroid);
+  EXPECT_LT(cv::norm(*l.stamen_centroid - large.centre), 1.0);
+  EXPECT_LT(cv::norm(*s.stamen_centroid - small.centre), 1.0);
+  const double small_area = 3.14159265358979 * small.semi_major * small.semi_minor;
+  EXPECT_GT(s.area_px, 0.8 * small_area);
+  EXPECT_LT(s.area_px, 1.1 * small_area);
+  EXPECT_LT(cv::norm(s.ellipse.centre - small.centre), 4.0);
+  // The distance-transform watershed lets the large flower flood into the small one.
+  options.split.sized_stamen_flood = false;
+  const auto watershed = DetectFlowers(img, options);
+  ASSERT_TRUE(watershed.ok());
+  ASSERT_EQ(watershed->flowers.size(), 2u);
+  EXPECT_LT(watershed->flowers[1].area_px, s.area_px);
+}
+
 INSTANTIATE_TEST_SUITE_P(Species, TouchingFlowers, ::testing::Values(Species::kCantaloupe, Species::kChrysanthemum));
 
 }  // namespace

@@ -106,6 +106,43 @@ TEST(FindDistancePeaks, GivesOnePeakPerDiscJoinedByANeck) {
   EXPECT_EQ(FindDistancePeaks(fused).size(), 1u);
 }
 
+// A small flower overlapping a large one (white on white, no neck), each seed sized by its
+// stamen disc: the sized flood gives the small flower its own disc; the distance watershed,
+// flooding from the large disc's deep interior, takes most of it into the large flower.
+TEST(SplitBySizedSeeds, GivesASmallOverlappingFlowerItsOwnDisc) {
+  cv::Mat mask = cv::Mat::zeros(120, 180, CV_8UC1);
+  cv::circle(mask, {60, 60}, 45, cv::Scalar(255), cv::FILLED);
+  cv::circle(mask, {118, 66}, 20, cv::Scalar(255), cv::FILLED);  // overlaps the large one by 7 px
+  cv::Mat small_disc = cv::Mat::zeros(mask.size(), CV_8UC1);
+  cv::circle(small_disc, {118, 66}, 20, cv::Scalar(255), cv::FILLED);
+  cv::Mat large_disc = cv::Mat::zeros(mask.size(), CV_8UC1);
+  cv::circle(large_disc, {60, 60}, 45, cv::Scalar(255), cv::FILLED);
+  const std::vector<cv::Point2d> seeds = {{60, 60}, {118, 66}};
+  const auto sized = SplitBySizedSeeds(mask, seeds, {11.0, 5.0});
+  ASSERT_EQ(sized.size(), 2u);
+  // Every region pixel goes to exactly one part.
+  EXPECT_EQ(cv::countNonZero(sized[0]) + cv::countNonZero(sized[1]), cv::countNonZero(mask));
+  EXPECT_EQ(cv::countNonZero(sized[0] & sized[1]), 0);
+  const auto share = [](const cv::Mat& part, const cv::Mat& disc) {
+    return static_cast<double>(cv::countNonZero(part & disc)) / cv::countNonZero(disc);
+  };
+  EXPECT_GT(share(sized[1], small_disc), 0.85);
+  EXPECT_GT(share(sized[0], large_disc), 0.97);
+  const auto watershed = SplitBySeeds(mask, seeds);
+  EXPECT_LT(share(watershed[1], small_disc), share(sized[1], small_disc));
+  // Equal radii: the geodesic Voronoi, the cut halfway between the seeds along their line.
+  const auto equal = SplitBySizedSeeds(mask, seeds, {1.0, 1.0});
+  EXPECT_EQ(equal[1].at<uint8_t>(66, 95), 255);
+  EXPECT_EQ(equal[0].at<uint8_t>(62, 85), 255);
+  // A seed outside the region or without a radius gets an empty part; the other takes all.
+  const auto outside = SplitBySizedSeeds(mask, {{60, 60}, {2, 2}, {118, 66}}, {11.0, 4.0, 0.0});
+  ASSERT_EQ(outside.size(), 3u);
+  EXPECT_EQ(cv::countNonZero(outside[1]), 0);
+  EXPECT_EQ(cv::countNonZero(outside[2]), 0);
+  EXPECT_EQ(cv::countNonZero(outside[0]), cv::countNonZero(mask));
+  EXPECT_TRUE(SplitBySizedSeeds(mask, {}, {}).empty());
+}
+
 TEST(FindDistancePeaks, IgnoresPetalLobesSmallBlobsAndEmptyMasks) {
   // A five-petal flower: the lobes bulge but rise no saddle above the centre.
   cv::Mat flower = cv::Mat::zeros(120, 120, CV_8UC1);
