@@ -49,10 +49,13 @@ Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& 
     for (const auto& s : stamens->regions) {
       const cv::Point p = Rounded(s.centroid) - region.bbox.tl();
       if (p.x < 0 || p.y < 0 || p.x >= region_mask.cols || p.y >= region_mask.rows) continue;
-      if (region_mask.at<uint8_t>(p) != 0) {
-        seeds.push_back({s.centroid - cv::Point2d(region.bbox.tl()), double(s.area_px),
-                         std::sqrt(s.area_px / kPi)});
-      }
+      if (region_mask.at<uint8_t>(p) == 0) continue;
+      // The disc's radius from its area, or half its bounding box's longer side (at most twice
+      // that) when petals of a flower in front hide part of it.
+      const double from_area = std::sqrt(s.area_px / kPi);
+      const double from_box = 0.5 * std::max(s.bbox.width, s.bbox.height);
+      seeds.push_back({s.centroid - cv::Point2d(region.bbox.tl()), double(s.area_px),
+                       std::max(from_area, std::min(from_box, 2.0 * from_area))});
     }
   } else {
     auto candidates = FindPistilCandidates(image_bgr, region_mask, region.bbox, options.pistil);
@@ -67,17 +70,24 @@ Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& 
   for (const auto& s : seeds) largest = std::max(largest, s.area);
   std::sort(seeds.begin(), seeds.end(), [](const Seed& a, const Seed& b) { return a.area > b.area; });
   const double separation = options.split.min_seed_separation * std::sqrt(region.area_px / kPi);
+  const bool by_disc = stamens && options.split.min_stamen_seed_separation > 0.0;
   const double min_ratio = stamens ? options.split.min_stamen_seed_area_ratio : options.split.min_seed_area_ratio;
-  SplitSeedSet kept;
+  std::vector<Seed> kept;
   for (const auto& s : seeds) {
     if (s.area < min_ratio * largest) continue;
     bool near = false;
-    for (const auto& k : kept.points) near = near || cv::norm(k - s.point) < separation;
-    if (near) continue;
-    kept.points.push_back(s.point);
-    if (stamens && options.split.sized_stamen_flood) kept.radii.push_back(s.radius);
+    for (const auto& k : kept) {
+      const double limit = by_disc ? options.split.min_stamen_seed_separation * std::max(s.radius, k.radius) : separation;
+      near = near || cv::norm(k.point - s.point) < limit;
+    }
+    if (!near) kept.push_back(s);
   }
-  return kept;
+  SplitSeedSet set;
+  for (const auto& k : kept) {
+    set.points.push_back(k.point);
+    if (stamens && options.split.sized_stamen_flood) set.radii.push_back(k.radius);
+  }
+  return set;
 }
 
 // Key points of one flower (a region, or a part of a split region).
@@ -158,6 +168,9 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
 
 Status SplitOptions::Validate() const {
   const bool ok = std::isfinite(max_ellipse_iou) && max_ellipse_iou >= 0.0 && max_ellipse_iou <= 1.0 &&
+                  std::isfinite(max_stamen_ellipse_iou) && max_stamen_ellipse_iou >= 0.0 &&
+                  max_stamen_ellipse_iou <= 1.0 &&
+                  std::isfinite(min_stamen_seed_separation) && min_stamen_seed_separation >= 0.0 &&
                   std::isfinite(min_seed_circularity) && min_seed_circularity >= 0.0 && min_seed_circularity <= 1.0 &&
                   std::isfinite(min_seed_area_ratio) && min_seed_area_ratio >= 0.0 && min_seed_area_ratio <= 1.0 &&
                   std::isfinite(min_stamen_seed_area_ratio) && min_stamen_seed_area_ratio >= 0.0 &&
@@ -215,19 +228,28 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
 
   try {
     Stopwatch watch;
-    auto regions = ExtractFlowerRegions(result.mask, options.regions);
-    if (!regions.ok()) return regions.error();
-    result.timings.push_back({"regions", watch.ElapsedMs()});
-
     std::optional<StamenResult> stamens;
     if (options.species == Species::kChrysanthemum) {
-      watch.Restart();
       auto found = FindStamens(image_bgr, result.mask, options.stamen);
       if (!found.ok()) return found.error();
       stamens = std::move(*found);
       result.stamen_mask = stamens->mask;
+      // A yellow centre found outside the petal mask (FindStamens' outside reach) is part of
+      // its flower: it and the ring of reach around it (the dark gap between a shaded centre
+      // and its petals) join the petal pieces around it into one region, with the stamen inside.
+      if (const int r = options.stamen.outside_reach_px; r > 0) {
+        cv::Mat outside = stamens->mask & ~result.mask;
+        if (cv::countNonZero(outside) > 0) {
+          cv::dilate(outside, outside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+          result.mask = result.mask | outside;
+        }
+      }
       result.timings.push_back({"stamens", watch.ElapsedMs()});
+      watch.Restart();
     }
+    auto regions = ExtractFlowerRegions(result.mask, options.regions);
+    if (!regions.ok()) return regions.error();
+    result.timings.push_back({"regions", watch.ElapsedMs()});
 
     watch.Restart();
     for (auto& region : regions->regions) {
@@ -238,7 +260,8 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
         whole_fit = std::make_pair(*ellipse, EllipseRegionIoU(*ellipse, region_mask, region.bbox));
       }
       if (options.split.enabled && whole_fit) {
-        if (whole_fit->second < options.split.max_ellipse_iou) {
+        const double max_iou = stamens ? options.split.max_stamen_ellipse_iou : options.split.max_ellipse_iou;
+        if (whole_fit->second < max_iou || max_iou >= 1.0) {
           auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
           if (!seeds.ok()) return seeds.error();
           if (options.split.distance_peaks && seeds->points.size() < 2) {

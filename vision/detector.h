@@ -27,6 +27,10 @@ namespace anthesis::vision {
 struct SplitOptions {
   bool enabled = true;
   double max_ellipse_iou = 0.85;      // regions fitted better than this are one flower
+  // Chrysanthemum: the same for stamen-seeded regions; 1 = every region is searched for seeds
+  // (a small flower on a large one's rim barely changes the ellipse fit). Dev seeds 2001-2060 /
+  // 3001-3060: 0.85 -> 1 recall +2 / +6 flowers, precision unchanged.
+  double max_stamen_ellipse_iou = 1.0;
   double min_seed_circularity = 0.7;  // cantaloupe: pistil candidates that count as seeds
   double min_seed_area_ratio = 0.25;  // seeds have at least this share of the largest seed's area
   // Chrysanthemum stamen discs: their area follows the flower's (depth 200-370 mm and size
@@ -39,6 +43,10 @@ struct SplitOptions {
   bool sized_stamen_flood = true;
   double min_seed_separation = 0.5;   // seeds closer than this share of the region's equivalent
                                       // radius sqrt(area / pi) are one seed
+  // Chrysanthemum: stamen seeds closer than this many radii of the larger disc are one seed
+  // (instead of the rule above, which in a bed of many flowers merges neighbours' seeds);
+  // 0 = the rule above.
+  double min_stamen_seed_separation = 1.5;
   // Seeds from the region's shape as well (FindDistancePeaks): two or more significant maxima
   // of the distance to the outline (flowers joined by a neck) split the region even when
   // fewer than two pistils are seen (a pistil hidden in shade or lost to a fold).

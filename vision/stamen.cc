@@ -18,9 +18,9 @@ namespace anthesis::vision {
 Status StamenOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(fcm.Validate());
   if (min_yellowness < 0 || min_yellowness > 254 || open_radius_px < 0 || open_radius_px > 20 ||
-      min_area_px < 1) {
+      min_area_px < 1 || outside_reach_px < 0 || outside_reach_px > 20) {
     return MakeError(ErrorCode::kInvalidArgument,
-                     "stamen options out of range (min_yellowness 0..254, open radius 0..20 px, "
+                     "stamen options out of range (min_yellowness 0..254, open radius and outside reach 0..20 px, "
                      "min area >= 1 px)");
   }
   return Status::Ok();
@@ -62,7 +62,20 @@ Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& with
       watch.Restart();
       result.mask = *yellow > options.min_yellowness;
     }
-    if (!within.empty()) result.mask &= within;
+    if (!within.empty()) {
+      if (options.outside_reach_px > 0) {
+        // Near the mask, outside it, only yellow pixels (leaves and soil are not).
+        const int r = options.outside_reach_px;
+        cv::Mat allowed;
+        cv::dilate(within, allowed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+        auto yellow = ComputeGrey(image_bgr, GreyTransform::kYellowness);
+        if (!yellow.ok()) return yellow.error();
+        allowed &= (*yellow > options.min_yellowness) | within;
+        result.mask &= allowed;
+      } else {
+        result.mask &= within;
+      }
+    }
     if (options.open_radius_px > 0) {
       const int r = options.open_radius_px;
       cv::morphologyEx(result.mask, result.mask, cv::MORPH_OPEN,

@@ -24,6 +24,10 @@ struct StamenOptions {
   int min_yellowness = 60;        // kYellowness: level above which a pixel is stamen
   int open_radius_px = 1;         // opening of the stamen mask (morphological clean-up)
   int min_area_px = 6;            // smaller stamen regions are noise
+  // With a flower mask: stamen pixels are also taken up to this far outside it where they are
+  // yellow (yellowness > min_yellowness). A shaded or half-hidden yellow centre is often left
+  // out of the white petal mask, its petals falling apart around it. 0 = only inside the mask.
+  int outside_reach_px = 6;
 
   Status Validate() const;
 };

@@ -75,5 +75,44 @@ TEST(FindStamens, RestrictsToTheFlowerMask) {
   EXPECT_FALSE(FindStamens(cv::Mat(50, 50, CV_8UC3, cv::Scalar(0, 0, 0)), cv::Mat(), StamenOptions{}).ok());
 }
 
+// A shaded chrysanthemum whose yellow centre the petal mask left out, its ring of petals open
+// on one side: the centre is still found next to the mask; a saturated leaf beside the flower
+// is not yellow and stays out.
+TEST(FindStamens, TakesAYellowCentreLeftOutOfThePetalMask) {
+  SyntheticFlower a;
+  a.centre = {60, 50};
+  a.semi_major = 30;
+  a.semi_minor = 28;
+  a.pistil_radius = 6;
+  SyntheticFlower b = a;  // a sunlit flower, centre inside its mask
+  b.centre = {160, 50};
+  b.semi_major = 26;
+  b.semi_minor = 26;
+  b.pistil_radius = 5;  // smaller: listed after a's
+  cv::Mat truth;
+  cv::Mat img = DrawScene({200, 100}, {a, b}, true, &truth);
+  cv::rectangle(img, cv::Rect(91, 30, 14, 40), cv::Scalar(30, 160, 40), cv::FILLED);  // a leaf
+  cv::Mat petals = truth.clone();
+  cv::circle(petals, {60, 50}, 7, cv::Scalar(0), cv::FILLED);               // the centre left out
+  cv::rectangle(petals, cv::Rect(58, 50, 5, 30), cv::Scalar(0), cv::FILLED);  // the ring open below
+  StamenOptions inside_only;
+  inside_only.outside_reach_px = 0;
+  const auto strict = FindStamens(img, petals, inside_only);
+  ASSERT_TRUE(strict.ok()) << strict.error().message;
+  ASSERT_EQ(strict->regions.size(), 1u);  // only b's
+  EXPECT_NEAR(strict->regions[0].centroid.x, 160.0, 0.5);
+  const auto near = FindStamens(img, petals, StamenOptions{});
+  ASSERT_TRUE(near.ok()) << near.error().message;
+  ASSERT_EQ(near->regions.size(), 2u);
+  EXPECT_NEAR(near->regions[1].centroid.x, 160.0, 0.5);
+  EXPECT_NEAR(near->regions[0].centroid.x, 60.0, 0.5);
+  EXPECT_NEAR(near->regions[0].centroid.y, 50.0, 0.5);
+  EXPECT_NEAR(near->regions[0].area_px, M_PI * 36, 25);
+  EXPECT_EQ(cv::countNonZero(near->mask(cv::Rect(88, 0, 20, 100))), 0) << "the leaf is not a stamen";
+  StamenOptions bad;
+  bad.outside_reach_px = 21;
+  EXPECT_FALSE(FindStamens(img, petals, bad).ok());
+}
+
 }  // namespace
 }  // namespace anthesis::vision
