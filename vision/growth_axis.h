@@ -43,7 +43,12 @@ struct GrowthAxisOptions {
   double axis_noise = 0.038;
   double asymmetry_gain = 8.0;
   // Expected error of the arrow A -> B across its direction, px (its angle error is this / |AB|).
-  double keypoint_sigma_px = 1.4;
+  // Measured on clean, whole, tilted rendered flowers (dev seeds 2001-2060, 3001-3060): A is
+  // within 0.2 px, B (petal-tip centre) scatters across the arrow by 1.0 px mean |.|, 1.7 px on
+  // the flowers outside 5 deg (petal-length jitter moves every outline-based centre), so the
+  // arrow is worth less than a 1.4 px sigma said: 2.0 was best of 0.8-10 (within 5 deg 44 ->
+  // 48 %, mean 29.8 -> 29.9 deg).
+  double keypoint_sigma_px = 2.0;
   // Expected error of the centroid's offset from A along the axis, px (the side's evidence).
   double sign_sigma_px = 0.8;
 

@@ -341,8 +341,11 @@ double OrientationDeg(const cv::Point2d& a, const cv::Point2d& b) {
   return deg < 0.0 ? deg + 360.0 : deg;
 }
 
-std::optional<PetalTips> FindPetalTips(const std::vector<cv::Point>& contour, const EllipseFit& ellipse,
-                                       int petals, double window_deg, double min_tip_ratio) {
+namespace {
+
+// FindPetalTips about a given centre (the ellipse's).
+std::optional<PetalTips> TipsAbout(const std::vector<cv::Point>& contour, const EllipseFit& ellipse, int petals,
+                                   double window_deg, double min_tip_ratio) {
   if (petals < 3 || contour.size() < static_cast<size_t>(4 * petals) || !(ellipse.semi_minor_px > 0.0)) {
     return std::nullopt;
   }
@@ -404,6 +407,21 @@ std::optional<PetalTips> FindPetalTips(const std::vector<cv::Point>& contour, co
   for (const auto& t : out.tips) out.centre += t;
   out.centre /= static_cast<double>(petals);
   return out;
+}
+
+}  // namespace
+
+std::optional<PetalTips> FindPetalTips(const std::vector<cv::Point>& contour, const EllipseFit& ellipse,
+                                       int petals, double window_deg, double min_tip_ratio, int recentre_passes) {
+  auto tips = TipsAbout(contour, ellipse, petals, window_deg, min_tip_ratio);
+  for (int pass = 0; tips && pass < recentre_passes; ++pass) {
+    EllipseFit recentred = ellipse;
+    recentred.centre = tips->centre;
+    auto again = TipsAbout(contour, recentred, petals, window_deg, min_tip_ratio);
+    if (!again) break;
+    tips = std::move(again);
+  }
+  return tips;
 }
 
 Status OrientationOptions::Validate() const {

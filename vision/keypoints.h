@@ -118,9 +118,15 @@ struct PetalTips {
 // and each tip is the outermost contour point within window_deg of one. Fails (nullopt) when
 // a tip is missing or much shorter than the others (an occluded or folded petal), or when
 // the petals are not roughly evenly spaced.
+// recentre_passes: the tips are searched again about their own centre this many times. The
+// silhouette's ellipse centre lies 3-4 px short of the ring centre along the growth axis (the
+// cup: the petal tips sit below the ring, the outer cup wall widens the near side), and a blunt
+// tip's outermost point slides along its arc with the centre it is measured from; the tips'
+// centre is ~1.5 px closer (dev seeds 2001-2060, 3001-3060: pistils > 3 px off 22 -> 21,
+// orientation within 5 deg +1 point).
 std::optional<PetalTips> FindPetalTips(const std::vector<cv::Point>& contour, const EllipseFit& ellipse,
                                        int petals = 5, double window_deg = 20.0,
-                                       double min_tip_ratio = 0.8);
+                                       double min_tip_ratio = 0.8, int recentre_passes = 1);
 
 enum class OrientationMethod {
   kArrow,  // paper C: the image angle of A -> B

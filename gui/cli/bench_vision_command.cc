@@ -215,6 +215,7 @@ void RunBenchVision(const BenchVisionArgs& args) {
     growth_tilt_errors.push_back(std::abs(f.growth_tilt_est_deg - f.tilt_true_deg));
     axis_3d_errors.push_back(f.axis_in_camera_error_deg);
     const auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+    const auto point = [](const cv::Point2d& p) { return json::array({p.x, p.y}); };
     flower_list.push_back({{"seed", f.seed}, {"truth_id", f.truth_id}, {"iou", f.iou},
                            {"visible_fraction", f.visible_fraction}, {"tilt_true_deg", f.tilt_true_deg},
                            {"arrow_length_px", f.arrow_length_px}, {"orientation_true_deg", f.orientation_true_deg},
@@ -225,7 +226,11 @@ void RunBenchVision(const BenchVisionArgs& args) {
                            {"axis_ratio", f.axis_ratio}, {"asymmetry", f.asymmetry},
                            {"sign_confidence", f.sign_confidence}, {"growth_source", f.growth_source},
                            {"axis_in_camera_error_deg", num(f.axis_in_camera_error_deg)},
-                           {"pistil_error_px", num(f.pistil_error_px)}, {"centre_error_px", f.centre_error_px}});
+                           {"pistil_error_px", num(f.pistil_error_px)}, {"centre_error_px", f.centre_error_px},
+                           {"orientation_est_deg", num(f.orientation_est_deg)}, {"growth_axis_deg", num(f.growth_axis_deg)},
+                           {"pistil_px", point(f.pistil_est_px)}, {"pistil_true_px", point(f.pistil_true_px)},
+                           {"centre_px", point(f.centre_est_px)}, {"centre_true_px", point(f.centre_true_px)},
+                           {"ellipse_centre_px", point(f.ellipse_centre_px)}, {"semi_major_px", f.semi_major_px}});
   }
   json segmentation = json::object();
   for (const auto& [method, scores] : seg_scores) {

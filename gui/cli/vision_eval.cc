@@ -145,6 +145,13 @@ Expected<SceneEval> EvaluateView(const robot::sim::RenderedView& view, const Vis
                              ? vision::AngleDifferenceDeg(arrow_deg, t.orientation_deg)
                              : kNaN;
     fe.visible_fraction = t.visible_fraction;
+    fe.pistil_est_px = f.pistil;
+    fe.pistil_true_px = ToCv(t.pistil_px);
+    fe.centre_est_px = f.centre;
+    fe.centre_true_px = ToCv(t.centre_px);
+    fe.ellipse_centre_px = f.ellipse.centre;
+    fe.semi_major_px = f.ellipse.semi_major_px;
+    fe.growth_axis_deg = f.growth.valid ? f.growth.axis_deg : kNaN;
     fe.axis_error_deg = kNaN;
     fe.axis_side_error_deg = kNaN;
     fe.growth_tilt_est_deg = kNaN;

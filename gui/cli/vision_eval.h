@@ -67,6 +67,12 @@ struct FlowerEval {
   std::string growth_source;         // "axis", "fused", "arrow" or "" (not run)
   double visible_fraction = 0.0;     // truth
   double axis_in_camera_error_deg = 0.0;  // angle between the 3D axis estimate and the truth; NaN if none
+  // The key points themselves (px), for finding which one carries an orientation error.
+  cv::Point2d pistil_est_px, pistil_true_px;  // A (estimate = B when no pistil was found)
+  cv::Point2d centre_est_px, centre_true_px;  // B used for the arrow; true = ring centre's projection
+  cv::Point2d ellipse_centre_px;              // the fitted ellipse's centre
+  double semi_major_px = 0.0;                 // the fitted ellipse's semi-major axis
+  double growth_axis_deg = 0.0;               // the minor axis' image angle [0, 180); NaN if none
 };
 
 // One target flower no detection matched, and what became of it (for finding where flowers
