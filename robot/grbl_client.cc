@@ -199,6 +199,7 @@ Expected<std::unique_ptr<GrblClient>> GrblClient::OpenWith(GrblClientOptions opt
     client->StartConnecting();
   }
   client->thread_ = std::thread([c = client.get()] { c->Run(); });
+  client->jog_watchdog_ = std::thread([c = client.get()] { c->WatchJog(); });
   return client;
 }
 
@@ -223,7 +224,9 @@ void GrblClient::Close() {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   stop_ = true;
+  jog_watch_.notify_all();
   if (thread_.joinable()) thread_.join();
+  if (jog_watchdog_.joinable()) jog_watchdog_.join();
   std::lock_guard lock(mutex_);
   for (const auto& done : stream_.DropAll()) FinishLine(done);
   {
@@ -249,8 +252,11 @@ MachineSnapshot GrblClient::Snapshot() const {
   s.max_bytes_in_flight = stream_.max_in_flight_bytes();
   s.rx_buffer_bytes = static_cast<int>(stream_.rx_buffer_bytes());
   s.jogging = jog_active_;
+  s.jog_stopping = jog_cancelling_ || jog_cancel_writing_.load() ||
+                   std::find(realtime_.begin(), realtime_.end(), grbl::realtime::kJogCancel) != realtime_.end();
   s.position_settling = resync_pending_;
   s.last_jog_cancel_sent_us = last_jog_cancel_sent_us_.load();
+  s.jog_cancels_sent = jog_cancels_sent_.load();
   return s;
 }
 
@@ -556,6 +562,7 @@ Status GrblClient::JogStart(const std::map<char, double>& direction, double feed
   jog_heartbeat_us_ = NowUs();
   jog_planned_ = CurrentPosition();
   resync_pending_ = true;  // where the jog stops is only known from the machine afterwards
+  jog_watch_.notify_all();
   return Status::Ok();
 }
 
@@ -574,6 +581,7 @@ void GrblClient::JogStop() {
   jog_active_ = false;
   jog_cancelling_ = true;
   for (const auto& done : stream_.DropQueued(kJogOwner)) FinishLine(done);  // never send them now
+  if (jog_in_flight_ == 0) jog_cancelling_ = false;  // none was sent: no late line to cancel
 }
 
 bool GrblClient::WriteUrgent(uint8_t byte) {
@@ -583,7 +591,10 @@ bool GrblClient::WriteUrgent(uint8_t byte) {
   if (!transport_) return false;
   const char c = static_cast<char>(byte);
   if (!transport_->Write(std::string_view(&c, 1), 0).ok()) return false;
-  if (byte == grbl::realtime::kJogCancel) last_jog_cancel_sent_us_ = NowUs();
+  if (byte == grbl::realtime::kJogCancel) {
+    last_jog_cancel_sent_us_ = NowUs();
+    ++jog_cancels_sent_;
+  }
   return true;
 }
 
@@ -871,6 +882,7 @@ void GrblClient::Run() {
           realtime.push_back(static_cast<char>(realtime_.front()));
           realtime_.pop_front();
         }
+        if (realtime.find(static_cast<char>(grbl::realtime::kJogCancel)) != std::string::npos) jog_cancel_writing_ = true;
         PumpStream();
         lines.swap(outgoing_);
       }
@@ -904,7 +916,10 @@ void GrblClient::Run() {
       written = transport->Write(realtime, 200);
       if (written.ok() && realtime.find(static_cast<char>(grbl::realtime::kJogCancel)) != std::string::npos) {
         last_jog_cancel_sent_us_ = NowUs();
+        jog_cancels_sent_ += static_cast<uint64_t>(std::count(realtime.begin(), realtime.end(),
+                                                               static_cast<char>(grbl::realtime::kJogCancel)));
       }
+      jog_cancel_writing_ = false;  // after the time above: a snapshot never sees neither
     }
     if (written.ok() && !lines.empty()) written = transport->Write(lines, 1000);
     if (!written.ok()) {
@@ -946,6 +961,34 @@ void GrblClient::PumpStream() {
   }
 }
 
+bool GrblClient::StopJogOnMissedHeartbeat(int64_t now) {
+  if (!jog_active_ || now - jog_heartbeat_us_ <= static_cast<int64_t>(options_.jog.heartbeat_timeout_ms) * kUs) {
+    return false;
+  }
+  // Dead-man: the GUI stopped confirming (key released unseen, window lost focus, UI hung).
+  jog_active_ = false;
+  jog_cancelling_ = true;
+  for (const auto& done : stream_.DropQueued(kJogOwner)) FinishLine(done);
+  if (jog_in_flight_ == 0) jog_cancelling_ = false;  // none was sent: no late line to cancel
+  UrgentRealtime(grbl::realtime::kJogCancel);
+  AddMessage("jog stopped: heartbeat missed");
+  return true;
+}
+
+void GrblClient::WatchJog() {
+  std::unique_lock lock(mutex_);
+  while (!stop_) {
+    if (!jog_active_) {
+      jog_watch_.wait_for(lock, std::chrono::milliseconds(50));  // woken by JogStart and Close
+      continue;
+    }
+    const int64_t now = NowUs();
+    if (StopJogOnMissedHeartbeat(now)) continue;
+    const int64_t deadline = jog_heartbeat_us_ + static_cast<int64_t>(options_.jog.heartbeat_timeout_ms) * kUs;
+    jog_watch_.wait_for(lock, std::chrono::microseconds(std::max<int64_t>(deadline - now, 0) + 200));
+  }
+}
+
 void GrblClient::PumpJog(int64_t now) {
   if (!jog_active_) return;
   if (snapshot_.link != LinkState::kReady || snapshot_.state == MachineState::kAlarm) {
@@ -954,15 +997,7 @@ void GrblClient::PumpJog(int64_t now) {
     AddMessage("jog stopped: controller not ready");
     return;
   }
-  if (now - jog_heartbeat_us_ > static_cast<int64_t>(options_.jog.heartbeat_timeout_ms) * kUs) {
-    // Dead-man: the GUI stopped confirming (key released unseen, window lost focus, UI hung).
-    jog_active_ = false;
-    jog_cancelling_ = true;
-    for (const auto& done : stream_.DropQueued(kJogOwner)) FinishLine(done);
-    realtime_.push_front(grbl::realtime::kJogCancel);
-    AddMessage("jog stopped: heartbeat missed");
-    return;
-  }
+  if (StopJogOnMissedHeartbeat(now)) return;  // the watchdog thread usually comes first
   while (jog_in_flight_ < options_.jog_queue_depth) {
     // Increment length so that the queued jog distance lets the planner reach the feed rate
     // (GRBL wiki, "Jogging": dt > v^2 / (2 a (N - 1))), but no longer, to keep latency low.
@@ -1104,7 +1139,7 @@ void GrblClient::LinkLost(const std::string& why) {
   AddMessage(snapshot_.link_message);
   snapshot_.homed = false;
   snapshot_.position_trusted = false;
-  jog_active_ = false;
+  jog_active_ = jog_cancelling_ = false;
   jog_in_flight_ = 0;
   for (const auto& done : stream_.DropAll()) FinishLine(done);
   for (auto& [id, p] : programs_) {
@@ -1319,10 +1354,11 @@ void GrblClient::FinishLine(const CompletedLine& done) {
     // Counted when queued, so a line dropped unsent counts down too (else the re-cancel below
     // never comes and the next jog has fewer slots).
     jog_in_flight_ = std::max(0, jog_in_flight_ - 1);
-    if (jog_cancelling_ && !jog_active_ && done.outcome == LineOutcome::kOk && jog_in_flight_ == 0) {
+    if (jog_cancelling_ && !jog_active_ && jog_in_flight_ == 0) {
       // GRBL parses jog lines that were still in its RX buffer after the cancel completes, and
-      // runs them: cancel again once the last one is answered.
-      realtime_.push_front(grbl::realtime::kJogCancel);
+      // runs them: cancel again once the last one is answered (a refused last line ran nothing;
+      // either way the stop is over).
+      if (done.outcome == LineOutcome::kOk) realtime_.push_front(grbl::realtime::kJogCancel);
       jog_cancelling_ = false;
     }
     if (done.outcome == LineOutcome::kError && jog_active_) {
@@ -1401,7 +1437,7 @@ void GrblClient::FinishLine(const CompletedLine& done) {
 void GrblClient::HandleReset(const std::string& why) {
   dropped_reason_ = why;
   for (const auto& done : stream_.DropAll()) FinishLine(done);
-  jog_active_ = false;
+  jog_active_ = jog_cancelling_ = false;
   jog_in_flight_ = 0;
   for (auto& [id, p] : programs_) {
     if (p->status.state == ProgramState::kRunning) {

@@ -101,6 +101,7 @@ struct MachineSnapshot {
   bool position_settling = false;  // after a stop, reset or homing: motion waits for the next status report
   bool check_mode = false;
   bool jogging = false;            // a continuous jog is active
+  bool jog_stopping = false;       // a jog's 0x85 waits to go out, or its re-cancel after late lines does
   int rx_buffer_bytes = 128;
   size_t lines_in_flight = 0;
   size_t bytes_in_flight = 0;
@@ -112,6 +113,7 @@ struct MachineSnapshot {
   uint64_t unexpected_answers = 0; // `ok`/`error` with nothing in flight
   uint64_t lost_replies = 0;       // lines presumed done because their `ok` never came
   int64_t last_jog_cancel_sent_us = 0;  // robot::NowUs() when the last 0x85 went out
+  uint64_t jog_cancels_sent = 0;        // 0x85 bytes written since the client opened
   std::vector<std::string> messages;  // recent [MSG:], alarms, errors, warnings (newest last)
 };
 
@@ -246,6 +248,8 @@ class GrblClient {
   void LinkLost(const std::string& why);
   void PumpStream();
   void PumpJog(int64_t now_us);
+  void WatchJog();
+  bool StopJogOnMissedHeartbeat(int64_t now_us);  // with mutex_ held; true when it stopped the jog
   void CheckLiveness(int64_t now_us);
   void SyncPlanned();
   void AddMessage(const std::string& text);
@@ -264,7 +268,13 @@ class GrblClient {
   std::unique_ptr<Transport> transport_;  // replaced only by the I/O thread, under both locks
   std::mutex transport_mutex_;            // for stop bytes written from other threads
   std::atomic<int64_t> last_jog_cancel_sent_us_{0};
+  std::atomic<bool> jog_cancel_writing_{false};  // the I/O thread holds a 0x85 taken from realtime_
+  std::atomic<uint64_t> jog_cancels_sent_{0};
   std::thread thread_;
+  // The jog dead-man runs on its own thread: the I/O thread can sit in the kernel's tty read
+  // path (poll waits for the tty buffer work) for hundreds of ms when the machine is overloaded.
+  std::thread jog_watchdog_;
+  std::condition_variable jog_watch_;  // a jog started, or the client closes
   std::atomic<bool> stop_{false};
   MachineSnapshot snapshot_;
   MessageCallback callback_;

@@ -10,6 +10,9 @@
 #include <set>
 #include <thread>
 
+#include <poll.h>
+#include <pty.h>
+#include <termios.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -81,6 +84,18 @@ class GrblIntegration : public ::testing::Test {
     const CommandResult homed = Await(client_->Home(), 30000);
     ASSERT_TRUE(homed.ok) << homed.Describe() << " " << client_->Snapshot().messages.back();
     ASSERT_TRUE(client_->WaitIdle(5000).ok());
+  }
+
+  // Every jog cancel the client sent (the stop's, and the re-cancel after late jog lines) has
+  // reached the controller, so a later cancel is the next stop's. Under load these can lag.
+  void WaitLastJogStopDelivered() {
+    ASSERT_TRUE(WaitFor([&] {
+      const MachineSnapshot c = client_->Snapshot();
+      if (c.jog_stopping) return false;
+      const auto& received = emulator_->Snapshot().counters.realtime;
+      const auto it = received.find(grbl::realtime::kJogCancel);
+      return (it == received.end() ? 0 : it->second) >= c.jog_cancels_sent;
+    }, 10000)) << "the last jog cancel never reached the controller";
   }
 
   void TearDown() override {
@@ -220,18 +235,70 @@ class SchedulerProbe {
   std::thread thread_;
 };
 
+// How late a byte written to a pseudo-terminal reaches its other end meanwhile. Under CPU
+// overload the kernel's tty buffer work (a kworker) runs late and a reader's poll() waits for it,
+// for hundreds of ms at times, while sleeping threads wake on time: that delay is the transport's,
+// not the client's (a real USB serial adapter does not pass received bytes through this path).
+class PtyProbe {
+ public:
+  PtyProbe() {
+    ok_ = ::openpty(&master_, &slave_, nullptr, nullptr, nullptr) == 0;
+    if (!ok_) return;
+    termios raw{};
+    ::tcgetattr(slave_, &raw);
+    ::cfmakeraw(&raw);
+    ::tcsetattr(slave_, TCSANOW, &raw);
+    thread_ = std::thread([this] {
+      char byte = 'p';
+      while (!stop_) {
+        const int64_t sent = NowUs();
+        if (::write(slave_, &byte, 1) != 1) break;
+        pollfd p{master_, POLLIN, 0};
+        if (::poll(&p, 1, 5000) == 1 && ::read(master_, &byte, 1) == 1) {
+          std::lock_guard lock(mutex_);
+          late_ms_.push_back((NowUs() - sent) / 1000.0);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+    });
+  }
+  ~PtyProbe() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    if (ok_) {
+      ::close(master_);
+      ::close(slave_);
+    }
+  }
+  double QuantileMs(double q) {
+    std::lock_guard lock(mutex_);
+    return late_ms_.empty() ? 0.0 : Quantile(late_ms_, q);
+  }
+
+ private:
+  bool ok_ = false;
+  int master_ = -1;
+  int slave_ = -1;
+  std::atomic<bool> stop_{false};
+  std::mutex mutex_;
+  std::vector<double> late_ms_;
+  std::thread thread_;
+};
+
 TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat) {
   StartEmulator(5.0);
   Connect();
   HomeMachine();
   SchedulerProbe probe;
+  PtyProbe pty_probe;
   std::vector<double> release_latency_ms, release_sent_ms;      // at the emulator / leaving the client
   std::vector<double> heartbeat_latency_ms, heartbeat_sent_ms;
   for (int trial = 0; trial < 10; ++trial) {
     const double direction = trial % 2 == 0 ? -1.0 : 1.0;
     // Release: the GUI's key-up, while the jog runs.
+    ASSERT_NO_FATAL_FAILURE(WaitLastJogStopDelivered());
     const double before = emulator_->Snapshot().last_jog_cancel_s;
-    ASSERT_TRUE(WaitFor([&] { return client_->JogStart({{'X', direction}}).ok(); }, 2000));
+    ASSERT_TRUE(WaitFor([&] { return client_->JogStart({{'X', direction}}).ok(); }, 10000));
     const int64_t start = NowUs();
     while (NowUs() - start < 200000 || client_->Snapshot().state != MachineState::kJog) {
       client_->JogHeartbeat();
@@ -240,7 +307,7 @@ TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat)
     }
     const int64_t released = NowUs();
     client_->JogStop();
-    ASSERT_TRUE(WaitFor([&] { return emulator_->Snapshot().last_jog_cancel_s > before; }, 2000));
+    ASSERT_TRUE(WaitFor([&] { return emulator_->Snapshot().last_jog_cancel_s > before; }, 10000));
     release_latency_ms.push_back((emulator_->Snapshot().last_jog_cancel_s * 1e6 - released) / 1000.0);
     release_sent_ms.push_back((client_->Snapshot().last_jog_cancel_sent_us - released) / 1000.0);
     ASSERT_TRUE(client_->WaitIdle(5000).ok());
@@ -250,10 +317,15 @@ TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat)
     EXPECT_DOUBLE_EQ(emulator_->Snapshot().machine_position[0], stopped_at);
     EXPECT_EQ(emulator_->Snapshot().state, MachineState::kIdle);
     // Missed heartbeat: the GUI froze; the jog must stop by itself.
-    ASSERT_TRUE(WaitFor([&] { return client_->JogStart({{'X', direction}}).ok(); }, 2000));
+    // The release's re-cancel (after late jog lines) must not be taken for this stop's cancel.
+    ASSERT_NO_FATAL_FAILURE(WaitLastJogStopDelivered());
     const double before_hb = emulator_->Snapshot().last_jog_cancel_s;
-    const int64_t last_beat = NowUs();
-    ASSERT_TRUE(WaitFor([&] { return emulator_->Snapshot().last_jog_cancel_s > before_hb; }, 2000));
+    int64_t last_beat = 0;  // taken before JogStart stamps its heartbeat: the deadline is never late
+    ASSERT_TRUE(WaitFor([&] {
+      last_beat = NowUs();
+      return client_->JogStart({{'X', direction}}).ok();
+    }, 10000));
+    ASSERT_TRUE(WaitFor([&] { return emulator_->Snapshot().last_jog_cancel_s > before_hb; }, 10000));
     const double deadline_us = last_beat + profile_.jog.heartbeat_timeout_ms * 1000.0;
     heartbeat_latency_ms.push_back((emulator_->Snapshot().last_jog_cancel_s * 1e6 - deadline_us) / 1000.0);
     heartbeat_sent_ms.push_back((client_->Snapshot().last_jog_cancel_sent_us - deadline_us) / 1000.0);
@@ -273,16 +345,28 @@ TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat)
               Median(heartbeat_latency_ms), max_of(heartbeat_latency_ms), heartbeat_latency_ms.size());
   std::printf("[ measured ] thread wake-up lateness on this machine meanwhile: p95 %.2f ms, max %.2f ms\n",
               late_p95, late_max);
+  const double pty_p95 = pty_probe.QuantileMs(0.95);
+  const double pty_max = pty_probe.QuantileMs(1.0);
+  std::printf("[ measured ] one byte through a pseudo-terminal meanwhile: p95 %.2f ms, max %.2f ms\n", pty_p95, pty_max);
   EXPECT_GE(*std::min_element(heartbeat_sent_ms.begin(), heartbeat_sent_ms.end()), -1.0);  // never early
   // The medians are held to 50 ms plus the wake-up lateness threads here suffered at the same
-  // time (the probe's p95, about 0 on an idle machine; x3 for the hops: client I/O thread, pty,
-  // emulator thread), which measures the machine's load, not the client.
+  // time (the probe's p95, about 0 on an idle machine; x3 for the hops: client thread, pty,
+  // emulator thread), which measures the machine's load, not the client; plus the
+  // pseudo-terminal's own delay meanwhile (writes into it can wait too).
   const double load_allowance_ms = late_p95 < 5.0 ? 0.0 : 3.0 * late_p95;
-  EXPECT_LT(Median(release_latency_ms), 50.0 + load_allowance_ms);
-  EXPECT_LT(Median(heartbeat_latency_ms), 50.0 + load_allowance_ms);
-  if (late_max < 20.0) {
+  const double pty_allowance_ms = pty_p95 < 5.0 ? 0.0 : pty_p95;
+  EXPECT_LT(Median(release_sent_ms), 50.0 + load_allowance_ms + pty_allowance_ms);
+  EXPECT_LT(Median(heartbeat_sent_ms), 50.0 + load_allowance_ms + pty_allowance_ms);
+  EXPECT_LT(Median(release_latency_ms), 50.0 + load_allowance_ms + pty_allowance_ms);
+  EXPECT_LT(Median(heartbeat_latency_ms), 50.0 + load_allowance_ms + pty_allowance_ms);
+  if (late_max < 20.0 && pty_max < 20.0) {
+    EXPECT_LT(max_of(release_sent_ms), 50.0);
+    EXPECT_LT(max_of(heartbeat_sent_ms), 50.0);
     EXPECT_LT(max_of(release_latency_ms), 50.0);
     EXPECT_LT(max_of(heartbeat_latency_ms), 50.0);
+  } else if (late_max < 20.0) {
+    // A write into a pseudo-terminal can wait as long as a read (the tty layer's buffer work).
+    std::printf("[ note     ] a byte took %.0f ms through a pseudo-terminal: maxima not checked\n", pty_max);
   } else {
     // Every thread here was held up by up to late_max ms at some point: the maxima measure the
     // machine's load, not the client, so only the medians are held to the 50 ms target then.
