@@ -506,4 +506,10 @@ Status Controller::SaveResultFile(const std::string& path, const std::string& te
   return Status::Ok();
 }
 
+std::string Controller::FrameSizeMismatch(const cv::Mat& image, const calibration::CameraModel& model) {
+  if (image.cols == model.width && image.rows == model.height) return "";
+  return "the camera's frames are " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+         ", its calibration is for " + std::to_string(model.width) + "x" + std::to_string(model.height);
+}
+
 }  // namespace anthesis::gui

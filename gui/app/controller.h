@@ -137,6 +137,8 @@ class Controller {
   bool HandEyeFrameAtPose(int64_t after_us) const;
   // Writes a result file the wizard saves, with a one-line error when it cannot.
   static Status SaveResultFile(const std::string& path, const std::string& text);
+  // "" when a captured frame has the calibrated camera's size, else why not (one line).
+  static std::string FrameSizeMismatch(const cv::Mat& image, const calibration::CameraModel& model);
   void StartHandEyePlanning();
   void StartHandEyeSolve();
   // Refuses arm motion while the hand-eye step drives the arm.

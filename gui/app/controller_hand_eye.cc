@@ -246,9 +246,8 @@ void Controller::UpdateHandEye() {
     if (waited > kFrameTimeoutS) return FailHandEye("no camera frame at " + pose_text + " in time");
     return;
   }
-  if (latest->frame.image.cols != capture.model.width || latest->frame.image.rows != capture.model.height) {
-    return FailHandEye("the camera's frames are " + std::to_string(latest->frame.image.cols) + "x" + std::to_string(latest->frame.image.rows) +
-                       ", its calibration is for " + std::to_string(capture.model.width) + "x" + std::to_string(capture.model.height));
+  if (const std::string size = FrameSizeMismatch(latest->frame.image, capture.model); !size.empty()) {
+    return FailHandEye(size);
   }
   capture.images.push_back(latest->frame.image);
   capture.reached.push_back(CurrentArmJoints());  // the controller's reported joints, as on a real arm

@@ -357,10 +357,8 @@ void Controller::UpdateRigCalibration() {
     if (waited > kFrameTimeoutS) return FailRigCalibration("no camera frame at " + PoseText(pose) + " in time");
     return;
   }
-  if (latest->frame.image.cols != capture.model.width || latest->frame.image.rows != capture.model.height) {
-    return FailRigCalibration("the camera's frames are " + std::to_string(latest->frame.image.cols) + "x" +
-                              std::to_string(latest->frame.image.rows) + ", its calibration is for " +
-                              std::to_string(capture.model.width) + "x" + std::to_string(capture.model.height));
+  if (const std::string size = FrameSizeMismatch(latest->frame.image, capture.model); !size.empty()) {
+    return FailRigCalibration(size);
   }
   capture.images.push_back(latest->frame.image);
   view.visited = static_cast<int>(capture.images.size());

@@ -14,6 +14,18 @@ namespace {
 
 const char* kModels[] = {"pinhole5", "pinhole8", "fisheye"};
 
+// The "board" and "RMS px" cells of a capture table row.
+void BoardCells(bool board_found, const std::string& note, double rms_px) {
+  ImGui::TableNextColumn();
+  ImGui::TextUnformatted(board_found ? "found" : note.c_str());
+  ImGui::TableNextColumn();
+  if (std::isfinite(rms_px)) {
+    ImGui::Text("%.3f", rms_px);
+  } else {
+    ImGui::TextDisabled("-");
+  }
+}
+
 // An image fitted into (w, h) keeping its aspect ratio; returns its screen rect.
 nlohmann::json FittedImage(const Texture& texture, float max_w, float max_h) {
   const float scale = std::max(0.05f, std::min(max_w / texture.width(), max_h / texture.height()));
@@ -136,14 +148,7 @@ void CalibrationPanel::DrawHandEyeStep(PanelContext& context) {
       ImGui::TableNextRow();
       ImGui::TableNextColumn();
       ImGui::Text("%zu", i + 1);
-      ImGui::TableNextColumn();
-      ImGui::TextUnformatted(v.board_found ? "found" : v.note.c_str());
-      ImGui::TableNextColumn();
-      if (std::isfinite(v.rms_px)) {
-        ImGui::Text("%.3f", v.rms_px);
-      } else {
-        ImGui::TextDisabled("-");
-      }
+      BoardCells(v.board_found, v.note, v.rms_px);
     }
     ImGui::EndTable();
   }
@@ -239,14 +244,7 @@ void CalibrationPanel::DrawRigStep(PanelContext& context) {
       ImGui::TableNextRow();
       ImGui::TableNextColumn();
       ImGui::Text("%.1f %.1f %.1f", v.position_mm.x(), v.position_mm.y(), v.position_mm.z());
-      ImGui::TableNextColumn();
-      ImGui::TextUnformatted(v.board_found ? "found" : v.note.c_str());
-      ImGui::TableNextColumn();
-      if (std::isfinite(v.rms_px)) {
-        ImGui::Text("%.3f", v.rms_px);
-      } else {
-        ImGui::TextDisabled("-");
-      }
+      BoardCells(v.board_found, v.note, v.rms_px);
     }
     ImGui::EndTable();
   }
