@@ -11,22 +11,23 @@ namespace {
 TEST(VisionOnRenderedScenes, CantaloupeFloors) {
   const Sweep s = RunSweep(vision::Species::kCantaloupe, 1, 12);
   // Paper C's two-level threshold on our yellowness image; Otsu on grey comes out far worse.
-  // (Measured on these 12 scenes: twolevel 0.947, best 0.958, otsu 0.292; the 0.95
-  // target is over 100+ scenes, checked by the slow sweep.)
-  EXPECT_GE(s.f1.at("twolevel"), 0.92);
+  // (Measured on these 12 scenes, session 6: twolevel 0.967, best 0.958, otsu 0.378; the
+  // issue's 0.95 target is over 100+ scenes, checked by the slow sweep.)
+  EXPECT_GE(s.f1.at("twolevel"), 0.95);
   EXPECT_LT(s.f1.at("otsu"), s.f1.at("twolevel") - 0.2);
-  EXPECT_GE(s.f1.at("best"), 0.93);
+  EXPECT_GE(s.f1.at("best"), 0.945);
   ASSERT_GT(s.targets, 15);
-  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.85);
-  EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.85);
-  EXPECT_LE(Median(s.pistil_errors), 1.0);
+  // Recall 38/40, precision 48/54 (session 6).
+  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.92);
+  EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.86);
+  EXPECT_LE(Median(s.pistil_errors), 0.3);  // 0.18 px
   // Regression floors for the orientation (below the 95 % target; see docs/vision-2d.md).
-  // Measured on these 12 scenes: growth axis 40.5 % within 5 deg, median 7.2 deg; paper C's
-  // arrow 21.6 %, median 20.6 deg; monocular 3D axis median 6.9 deg.
-  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.32);
-  EXPECT_LE(Median(s.orientation_errors), 11.0);
+  // Measured on these 12 scenes (session 6): growth axis 42.1 % within 5 deg, median 6.3 deg;
+  // paper C's arrow 28.9 %, median 17.6 deg; monocular 3D axis median 6.0 deg.
+  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.40);
+  EXPECT_LE(Median(s.orientation_errors), 7.0);
   EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), ShareWithin(s.paper_orientation_errors, 5.0) + 0.1);
-  EXPECT_LE(Median(s.axis_3d_errors), 11.0);
+  EXPECT_LE(Median(s.axis_3d_errors), 7.0);
 }
 
 TEST(VisionOnRenderedScenes, ChrysanthemumFloors) {
