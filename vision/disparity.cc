@@ -114,6 +114,20 @@ void ReverseRows(const CensusImage& census, std::vector<uint64_t>& reversed) {
   }
 }
 
+// Back from the shifted search to disparities of the full image: + min_disparity, and pixels
+// whose match falls left of the right image (x_offset: the left crop's column) are invalid.
+void ShiftRow(float* d, int width, int min_disparity, int x_offset) {
+  if (min_disparity == 0 && x_offset == 0) {
+    // The winners keep d <= x (their offsets are within 0.5 px): nothing falls off.
+    return;
+  }
+  for (int x = 0; x < width; ++x) {
+    if (!std::isfinite(d[x])) continue;
+    d[x] += static_cast<float>(min_disparity);
+    if (x_offset + x - d[x] < -0.5f) d[x] = std::numeric_limits<float>::infinity();
+  }
+}
+
 internal::WinnerOptions WinnerFrom(const DisparityOptions& o, int num_disparities) {
   internal::WinnerOptions w;
   w.num_disparities = num_disparities;
@@ -156,7 +170,7 @@ namespace {
 // Local method: box-aggregated Hamming costs, winner-takes-all. Rows are split into bands,
 // one per worker; each band slides a vertical window of cost rows and a horizontal box.
 void CensusLocal(internal::DisparityWorkspace& ws, const DisparityOptions& options, int num_disparities,
-                 int threads, cv::Mat& disparity) {
+                 int threads, int x_offset, cv::Mat& disparity) {
   const CensusImage& left = ws.census_left;
   const int w = left.width;
   const int h = left.height;
@@ -170,33 +184,17 @@ void CensusLocal(internal::DisparityWorkspace& ws, const DisparityOptions& optio
     b.window.Start(left, ws.right_reversed, num_disparities, r, y_begin, 1);
     b.box.resize(row_size);
     for (int y = y_begin; y < y_end; ++y) {
-      const uint16_t* vertical = b.window.Vertical();
-      // Horizontal box over the vertical sums, borders replicated.
-      if (r == 0) {
-        std::copy(vertical, vertical + row_size, b.box.begin());
-      } else {
-        uint16_t* __restrict acc = b.box.data();
-        std::fill(acc, acc + stride, uint16_t{0});
-        for (int k = -r; k <= r; ++k) {
-          const uint16_t* v = vertical + static_cast<size_t>(std::clamp(k, 0, w - 1)) * stride;
-          for (int d = 0; d < stride; ++d) acc[d] = static_cast<uint16_t>(acc[d] + v[d]);
-        }
-        for (int x = 1; x < w; ++x) {
-          const uint16_t* __restrict before = b.box.data() + static_cast<size_t>(x - 1) * stride;
-          uint16_t* __restrict out = b.box.data() + static_cast<size_t>(x) * stride;
-          const uint16_t* __restrict add = vertical + static_cast<size_t>(std::min(x + r, w - 1)) * stride;
-          const uint16_t* __restrict sub = vertical + static_cast<size_t>(std::max(x - r - 1, 0)) * stride;
-          for (int d = 0; d < stride; ++d) out[d] = static_cast<uint16_t>(before[d] + add[d] - sub[d]);
-        }
-      }
-      internal::SelectDisparityRow(b.box.data(), w, stride, winner, b.winner, disparity.ptr<float>(y));
+      // Horizontal box over the vertical sums (borders replicated) and the winners, fused.
+      internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(),
+                                      disparity.ptr<float>(y));
+      ShiftRow(disparity.ptr<float>(y), w, options.min_disparity, x_offset);
       if (y + 1 < y_end) b.window.Advance();
     }
   });
 }
 
 void Sgm(internal::DisparityWorkspace& ws, const cv::Mat& gray, const DisparityOptions& options, int num_disparities,
-         int threads, cv::Mat& disparity) {
+         int threads, int x_offset, cv::Mat& disparity) {
   internal::SgmParams params;
   params.num_disparities = num_disparities;
   params.paths = options.sgm_paths;
@@ -214,6 +212,7 @@ void Sgm(internal::DisparityWorkspace& ws, const cv::Mat& gray, const DisparityO
                          [&](int y, const uint16_t* sums, const uint16_t* local_vertical, int worker) {
                            internal::SelectDisparityRow(sums, width, stride, winner, ws.sgm_winner[worker],
                                                         disparity.ptr<float>(y), local_vertical, local_radius);
+                           ShiftRow(disparity.ptr<float>(y), width, options.min_disparity, x_offset);
                          });
 }
 
@@ -282,26 +281,20 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   const int n = std::min(options.max_disparity - dmin + 1, left.cols);
   result.disparity.create(left.size(), CV_32FC1);
   if (options.method == DisparityMethod::kCensus) {
-    CensusLocal(ws, options, n, threads, result.disparity);
+    CensusLocal(ws, options, n, threads, x_offset, result.disparity);
   } else {
     // The intensity-adaptive penalty reads the left image row by row: make it continuous.
     const cv::Mat gray = left.isContinuous() ? left : left.clone();
-    Sgm(ws, gray, options, n, threads, result.disparity);
-  }
-  for (int y = 0; y < result.disparity.rows; ++y) {
-    float* d = result.disparity.ptr<float>(y);
-    for (int x = 0; x < result.disparity.cols; ++x) {
-      if (!std::isfinite(d[x])) continue;
-      d[x] += static_cast<float>(dmin);
-      if (x_offset + x - d[x] < -0.5f) d[x] = std::numeric_limits<float>::infinity();
-    }
+    Sgm(ws, gray, options, n, threads, x_offset, result.disparity);
   }
   result.timings.matching_ms = stage.ElapsedMs();
 
   stage.Restart();
   if (options.median_filter) {
-    cv::Mat filtered;
-    internal::Median3x3(result.disparity, filtered);
+    cv::Mat filtered(result.disparity.size(), CV_32FC1);
+    internal::ParallelRanges(result.disparity.rows, threads, [&](int y_begin, int y_end, int) {
+      internal::Median3x3Rows(result.disparity, filtered, y_begin, y_end);
+    });
     result.disparity = filtered;
   }
   if (options.fill_invalid) FillInvalid(result.disparity);

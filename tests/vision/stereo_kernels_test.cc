@@ -7,6 +7,8 @@
 #include <bit>
 #include <limits>
 #include <random>
+#include <string>
+#include <algorithm>
 
 #include <gtest/gtest.h>
 
@@ -48,6 +50,61 @@ TEST(StereoKernels, VectorisedWinnersMatchThePortableOnes) {
         best = std::min(best, static_cast<uint32_t>(agg[(xr + d) * stride + d]) << kDisparityBits | d);
       }
       ASSERT_EQ(right_fast[width - 1 - xr], best) << "n " << n << " xr " << xr;
+    }
+  }
+}
+
+TEST(StereoKernels, FusedBoxAndWinnersMatchTheSeparatePassesAndTheDefinition) {
+  std::mt19937 rng(5);
+  for (int n : {1, 5, 17, 32, 33, 64, 69, 100, 128}) {
+    for (int width : {1, 3, 40, 150}) {
+      for (int radius : {0, 1, 2, 3}) {
+        const int stride = CostStride(n);
+        std::vector<uint16_t> vertical(static_cast<size_t>(width) * stride);
+        // Few distinct values so ties are common; padding entries get small values that must
+        // be ignored.
+        std::uniform_int_distribution<int> value(0, 9);
+        for (int x = 0; x < width; ++x) {
+          for (int d = 0; d < stride; ++d) vertical[x * stride + d] = static_cast<uint16_t>(d < n ? 2 + value(rng) : 0);
+        }
+        const size_t row = static_cast<size_t>(width) * stride;
+        std::vector<uint16_t> box_fast(row);
+        std::vector<uint16_t> box_portable(row);
+        std::vector<uint16_t> left_fast(width);
+        std::vector<uint16_t> left_portable(width);
+        std::vector<uint32_t> right_fast(width + stride, 7);
+        std::vector<uint32_t> right_portable(width + stride, 7);
+        BoxAndWinners(vertical.data(), width, stride, n, radius, true, true, box_fast.data(), left_fast.data(),
+                      right_fast.data());
+        BoxAndWinners(vertical.data(), width, stride, n, radius, true, false, box_portable.data(), left_portable.data(),
+                      right_portable.data());
+        const std::string where = "n " + std::to_string(n) + " width " + std::to_string(width) + " r " +
+                                  std::to_string(radius);
+        for (int x = 0; x < width; ++x) {
+          for (int d = 0; d < n; ++d) {
+            int expected = 0;
+            for (int k = -radius; k <= radius; ++k) expected += vertical[std::clamp(x + k, 0, width - 1) * stride + d];
+            ASSERT_EQ(box_fast[x * stride + d], expected) << where << " x " << x << " d " << d;
+            ASSERT_EQ(box_portable[x * stride + d], expected) << where << " x " << x << " d " << d;
+          }
+        }
+        ASSERT_EQ(left_fast, left_portable) << where;
+        for (int x = 0; x < width; ++x) {
+          uint32_t best = std::numeric_limits<uint32_t>::max();
+          for (int d = 0; d < std::min(x + 1, n); ++d) {
+            best = std::min(best, static_cast<uint32_t>(box_fast[x * stride + d]) << kDisparityBits | d);
+          }
+          ASSERT_EQ(left_fast[x], best & (kMaxDisparities - 1)) << where << " x " << x;
+        }
+        for (int xr = 0; xr < width; ++xr) {
+          uint32_t best = std::numeric_limits<uint32_t>::max();
+          for (int d = 0; d < n && xr + d < width; ++d) {
+            best = std::min(best, static_cast<uint32_t>(box_fast[(xr + d) * stride + d]) << kDisparityBits | d);
+          }
+          ASSERT_EQ(right_fast[width - 1 - xr], best) << where << " xr " << xr;
+          ASSERT_EQ(right_portable[width - 1 - xr], best) << where << " xr " << xr;
+        }
+      }
     }
   }
 }

@@ -167,20 +167,31 @@ inline float Median9(float p0, float p1, float p2, float p3, float p4, float p5,
 
 }  // namespace
 
-void Median3x3(const cv::Mat& in, cv::Mat& out) {
-  cv::Mat padded;
-  cv::copyMakeBorder(in, padded, 1, 1, 1, 1, cv::BORDER_REPLICATE);
-  out.create(in.size(), CV_32FC1);
+void Median3x3Rows(const cv::Mat& in, cv::Mat& out, int y_begin, int y_end) {
   const int w = in.cols;
-  for (int y = 0; y < in.rows; ++y) {
-    const float* __restrict a = padded.ptr<float>(y);
-    const float* __restrict b = padded.ptr<float>(y + 1);
-    const float* __restrict c = padded.ptr<float>(y + 2);
+  const int h = in.rows;
+  for (int y = y_begin; y < y_end; ++y) {
+    // Replicated borders: the rows above and below clamped, the first and last columns by hand.
+    const float* __restrict a = in.ptr<float>(std::max(y - 1, 0));
+    const float* __restrict b = in.ptr<float>(y);
+    const float* __restrict c = in.ptr<float>(std::min(y + 1, h - 1));
     float* __restrict o = out.ptr<float>(y);
-    for (int x = 0; x < w; ++x) {
-      o[x] = Median9(a[x], a[x + 1], a[x + 2], b[x], b[x + 1], b[x + 2], c[x], c[x + 1], c[x + 2]);
+    auto at = [w](const float* row, int x) { return row[std::clamp(x, 0, w - 1)]; };
+    auto border = [&](int x) {
+      return Median9(at(a, x - 1), at(a, x), at(a, x + 1), at(b, x - 1), at(b, x), at(b, x + 1), at(c, x - 1), at(c, x),
+                     at(c, x + 1));
+    };
+    o[0] = border(0);
+    for (int x = 1; x < w - 1; ++x) {
+      o[x] = Median9(a[x - 1], a[x], a[x + 1], b[x - 1], b[x], b[x + 1], c[x - 1], c[x], c[x + 1]);
     }
+    if (w > 1) o[w - 1] = border(w - 1);
   }
+}
+
+void Median3x3(const cv::Mat& in, cv::Mat& out) {
+  out.create(in.size(), CV_32FC1);
+  Median3x3Rows(in, out, 0, in.rows);
 }
 
 uint8_t* CostWindow::Slot(int k) const {
@@ -350,22 +361,145 @@ void RightWinners(const uint16_t* agg, int width, int stride, int n, bool vector
   }
 }
 
-void SelectDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
+namespace {
+
+void HorizontalBox(const uint16_t* vertical, int w, int stride, int r, uint16_t* box) {
+  const size_t row_size = static_cast<size_t>(w) * stride;
+  if (r == 0) {
+    std::copy(vertical, vertical + row_size, box);
+    return;
+  }
+  uint16_t* __restrict acc = box;
+  std::fill(acc, acc + stride, uint16_t{0});
+  for (int k = -r; k <= r; ++k) {
+    const uint16_t* v = vertical + static_cast<size_t>(std::clamp(k, 0, w - 1)) * stride;
+    for (int d = 0; d < stride; ++d) acc[d] = static_cast<uint16_t>(acc[d] + v[d]);
+  }
+  for (int x = 1; x < w; ++x) {
+    const uint16_t* __restrict before = box + static_cast<size_t>(x - 1) * stride;
+    uint16_t* __restrict out = box + static_cast<size_t>(x) * stride;
+    const uint16_t* __restrict add = vertical + static_cast<size_t>(std::min(x + r, w - 1)) * stride;
+    const uint16_t* __restrict sub = vertical + static_cast<size_t>(std::max(x - r - 1, 0)) * stride;
+    for (int d = 0; d < stride; ++d) out[d] = static_cast<uint16_t>(before[d] + add[d] - sub[d]);
+  }
+}
+
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+// The fused pass for a stride of 32 * kBlocks. Per left pixel x: the box is the previous one
+// plus the column entering minus the one leaving (kBlocks registers of 32 costs); the
+// candidates (cost << kDisparityBits | d) in 2 * kBlocks registers of 16 give the left winner
+// by a horizontal min; lane d of the window `right` holds the best so far of right pixel
+// x - d, so the candidates update it lane by lane, its lane n - 1 (right pixel x - n + 1,
+// which no later left pixel sees) is final, and a shift by one lane moves it on to x + 1.
+template <int kBlocks>
+void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool left_right, uint16_t* box,
+                         uint16_t* left_best, uint32_t* right_best) {
+  constexpr int kStride = 32 * kBlocks;
+  constexpr int kQuads = 2 * kBlocks;
+  const __m512i never = _mm512_set1_epi32(-1);
+  __m512i index[kQuads];
+  for (int q = 0; q < kQuads; ++q) {
+    index[q] = _mm512_add_epi32(_mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0),
+                                _mm512_set1_epi32(16 * q));
+  }
+  // Lanes of disparities < n (the rest of the stride is padding).
+  __mmask16 full[kQuads];
+  for (int q = 0; q < kQuads; ++q) full[q] = _mm512_cmplt_epi32_mask(index[q], _mm512_set1_epi32(n));
+  const int emit_quad = (n - 1) / 16;
+  const __m512i emit_lane = _mm512_set1_epi32((n - 1) % 16);
+  auto column = [&](int x) { return vertical + static_cast<size_t>(std::clamp(x, 0, width - 1)) * kStride; };
+
+  __m512i sum[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) sum[b] = _mm512_setzero_si512();
+  for (int k = -r; k <= r; ++k) {
+    for (int b = 0; b < kBlocks; ++b) sum[b] = _mm512_add_epi16(sum[b], _mm512_loadu_si512(column(k) + 32 * b));
+  }
+  __m512i window[kQuads];
+  for (int q = 0; q < kQuads; ++q) window[q] = never;
+  for (int x = 0; x < width; ++x) {
+    if (x > 0) {
+      const uint16_t* add = column(x + r);
+      const uint16_t* sub = column(x - r - 1);
+      for (int b = 0; b < kBlocks; ++b) {
+        sum[b] = _mm512_sub_epi16(_mm512_add_epi16(sum[b], _mm512_loadu_si512(add + 32 * b)),
+                                  _mm512_loadu_si512(sub + 32 * b));
+      }
+    }
+    uint16_t* out = box + static_cast<size_t>(x) * kStride;
+    for (int b = 0; b < kBlocks; ++b) _mm512_storeu_si512(out + 32 * b, sum[b]);
+    // Left border: only d <= x has a right pixel.
+    __mmask16 valid[kQuads];
+    for (int q = 0; q < kQuads; ++q) {
+      valid[q] = x + 1 >= n ? full[q] : _mm512_cmplt_epi32_mask(index[q], _mm512_set1_epi32(x + 1));
+    }
+    __m512i candidate[kQuads];
+    for (int b = 0; b < kBlocks; ++b) {
+      const __m512i lo = _mm512_cvtepu16_epi32(_mm512_castsi512_si256(sum[b]));
+      const __m512i hi = _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(sum[b], 1));
+      candidate[2 * b] = _mm512_mask_or_epi32(never, valid[2 * b], _mm512_slli_epi32(lo, kDisparityBits), index[2 * b]);
+      candidate[2 * b + 1] =
+          _mm512_mask_or_epi32(never, valid[2 * b + 1], _mm512_slli_epi32(hi, kDisparityBits), index[2 * b + 1]);
+    }
+    __m512i best = candidate[0];
+    for (int q = 1; q < kQuads; ++q) best = _mm512_min_epu32(best, candidate[q]);
+    left_best[x] = static_cast<uint16_t>(_mm512_reduce_min_epu32(best) & (kMaxDisparities - 1));
+    if (!left_right) continue;
+    for (int q = 0; q < kQuads; ++q) window[q] = _mm512_min_epu32(window[q], candidate[q]);
+    if (x >= n - 1) {
+      __m512i last = window[0];
+      for (int q = 1; q < kQuads; ++q) last = q == emit_quad ? window[q] : last;
+      right_best[width - 1 - (x - n + 1)] =
+          static_cast<uint32_t>(_mm_cvtsi128_si32(_mm512_castsi512_si128(_mm512_permutexvar_epi32(emit_lane, last))));
+    }
+    for (int q = kQuads - 1; q > 0; --q) window[q] = _mm512_alignr_epi32(window[q], window[q - 1], 15);
+    window[0] = _mm512_alignr_epi32(window[0], never, 15);
+  }
+  if (!left_right) return;
+  // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
+  // shift, lane j + 1).
+  alignas(64) uint32_t lanes[kStride];
+  for (int q = 0; q < kQuads; ++q) _mm512_store_si512(lanes + 16 * q, window[q]);
+  for (int j = 0; j < n - 1; ++j) {
+    const int xr = width - 1 - j;
+    if (xr >= 0 && xr > width - n) right_best[width - 1 - xr] = lanes[j + 1];
+  }
+}
+#endif
+
+}  // namespace
+
+void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int radius, bool left_right,
+                   bool vectorised, uint16_t* box, uint16_t* left_best, uint32_t* right_best) {
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+  if (vectorised && stride % 32 == 0 && stride <= 128) {
+    switch (stride / 32) {
+      case 1: return BoxAndWinnersAvx512<1>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      case 2: return BoxAndWinnersAvx512<2>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      case 3: return BoxAndWinnersAvx512<3>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      case 4: return BoxAndWinnersAvx512<4>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      default: break;
+    }
+  }
+#endif
+  HorizontalBox(vertical, width, stride, radius, box);
+  LeftWinners(box, width, stride, n, vectorised, left_best);
+  if (left_right) {
+    std::fill(right_best, right_best + width + stride, std::numeric_limits<uint32_t>::max());
+    RightWinners(box, width, stride, n, vectorised, right_best);
+  }
+}
+
+namespace {
+
+// Subpixel offsets, uniqueness and the left-right check of a row whose winners are known.
+void FinishDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
                         WinnerScratch& scratch, float* disparity_row, const uint16_t* local_vertical,
                         int local_radius) {
   const int n = options.num_disparities;
   constexpr uint32_t kNever = std::numeric_limits<uint32_t>::max();
   const float kInvalid = std::numeric_limits<float>::infinity();
   const bool lr = options.left_right_check;
-  scratch.left_best.resize(static_cast<size_t>(width));
   const uint16_t* left_best = scratch.left_best.data();
-  LeftWinners(agg, width, stride, n, true, scratch.left_best.data());
-  if (lr) {
-    // One entry per right pixel in reversed order (index width - 1 - x_right), plus `stride`
-    // spare entries that absorb the impossible d > x of the left border.
-    scratch.right_best.assign(static_cast<size_t>(width + stride), kNever);
-    RightWinners(agg, width, stride, n, true, scratch.right_best.data());
-  }
 
   if (options.subpixel == SubpixelFit::kNone) {
     for (int x = 0; x < width; ++x) disparity_row[x] = static_cast<float>(left_best[x]);
@@ -438,6 +572,32 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
       if (std::abs(dr - d0) > options.left_right_tolerance) disparity_row[x] = kInvalid;
     }
   }
+}
+
+}  // namespace
+
+void SelectDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
+                        WinnerScratch& scratch, float* disparity_row, const uint16_t* local_vertical,
+                        int local_radius) {
+  const int n = options.num_disparities;
+  scratch.left_best.resize(static_cast<size_t>(width));
+  LeftWinners(agg, width, stride, n, true, scratch.left_best.data());
+  if (options.left_right_check) {
+    // One entry per right pixel in reversed order (index width - 1 - x_right), plus `stride`
+    // spare entries that absorb the impossible d > x of the left border.
+    scratch.right_best.assign(static_cast<size_t>(width + stride), std::numeric_limits<uint32_t>::max());
+    RightWinners(agg, width, stride, n, true, scratch.right_best.data());
+  }
+  FinishDisparityRow(agg, width, stride, options, scratch, disparity_row, local_vertical, local_radius);
+}
+
+void BoxSelectDisparityRow(const uint16_t* vertical, int width, int stride, int radius, const WinnerOptions& options,
+                           WinnerScratch& scratch, uint16_t* box, float* disparity_row) {
+  scratch.left_best.resize(static_cast<size_t>(width));
+  scratch.right_best.resize(static_cast<size_t>(width + stride));
+  BoxAndWinners(vertical, width, stride, options.num_disparities, radius, options.left_right_check, true, box,
+                scratch.left_best.data(), scratch.right_best.data());
+  FinishDisparityRow(box, width, stride, options, scratch, disparity_row, nullptr, 0);
 }
 
 }  // namespace anthesis::vision::internal

@@ -82,6 +82,9 @@ class CostWindow {
 // 3x3 median of a CV_32FC1 map with replicated borders (cv::medianBlur's result, which is
 // not vectorised for floats and was the slowest step of the census mode). +inf sorts last.
 void Median3x3(const cv::Mat& in, cv::Mat& out);
+// The same for rows y_begin .. y_end - 1 of `out` (already allocated, not `in`), so the rows
+// can be split between threads.
+void Median3x3Rows(const cv::Mat& in, cv::Mat& out, int y_begin, int y_end);
 
 // What the winner-takes-all keeps of the options.
 struct WinnerOptions {
@@ -107,6 +110,21 @@ struct WinnerScratch {
 void SelectDisparityRow(const uint16_t* agg, int width, int stride, const WinnerOptions& options,
                         WinnerScratch& scratch, float* disparity_row,
                         const uint16_t* local_vertical = nullptr, int local_radius = 0);
+
+// SelectDisparityRow of the horizontal box over x - radius .. x + radius (borders replicated)
+// of the column sums `vertical` (the census mode's aggregation): the box row is written to
+// `box` (width * stride entries). With AVX-512 and a stride of 32..128 the box, both winner
+// searches and the right winners' window stay in registers in one pass over the row (the
+// separate box, left-winner and right-winner passes were half of the census mode's time).
+void BoxSelectDisparityRow(const uint16_t* vertical, int width, int stride, int radius, const WinnerOptions& options,
+                           WinnerScratch& scratch, uint16_t* box, float* disparity_row);
+
+// The box and winners of BoxSelectDisparityRow, fused (`vectorised`, when the build and the
+// stride allow) or as the box followed by LeftWinners and RightWinners; exposed for tests.
+// right_best: width + stride entries, the right winners of every right pixel (when
+// `left_right`; untouched otherwise).
+void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int radius, bool left_right,
+                   bool vectorised, uint16_t* box, uint16_t* left_best, uint32_t* right_best);
 
 // The two halves of SelectDisparityRow's search, in a portable and (when built with AVX-512)
 // a vectorised version, exposed so tests can check they agree.
