@@ -157,7 +157,9 @@ Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat&
 }
 
 
-Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right) {
+Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right,
+                                                      DetectionResult* left_detections,
+                                                      DetectionResult* right_detections) {
   Stopwatch watch;
   auto detections = DetectFlowersInPair(left, right, options_.detector, right_detector_);
   if (!detections.ok()) return detections.error();
@@ -165,7 +167,9 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
   auto result = LocateBinocular(left, right, detections->left, detections->right);
   if (!result.ok()) return result;
   result->timings.detect_ms = detect_ms;
-  result->timings.total_ms += detect_ms;
+  result->timings.total_ms = watch.ElapsedMs();
+  if (left_detections != nullptr) *left_detections = std::move(detections->left);
+  if (right_detections != nullptr) *right_detections = std::move(detections->right);
   return result;
 }
 

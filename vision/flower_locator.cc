@@ -197,17 +197,33 @@ Expected<FlowerLocator> FlowerLocator::Create(const RectifiedStereo& stereo, con
   return locator;
 }
 
-Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const cv::Mat& right_image, const cv::Mat& labels,
-                                              std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids) {
-  // Grey once for the (up to three) matcher passes, and a third of the pixels to downsize.
-  cv::Mat left = left_image;
-  cv::Mat right = right_image;
+Status FlowerLocator::MakeGreyPair(const cv::Mat& left, const cv::Mat& right, bool half, GreyPair& grey) {
   try {
-    if (left_image.type() == CV_8UC3) cv::cvtColor(left_image, left, cv::COLOR_BGR2GRAY);
-    if (right_image.type() == CV_8UC3) cv::cvtColor(right_image, right, cv::COLOR_BGR2GRAY);
+    grey.left = left;
+    grey.right = right;
+    if (left.type() == CV_8UC3) cv::cvtColor(left, grey.left, cv::COLOR_BGR2GRAY);
+    if (right.type() == CV_8UC3) cv::cvtColor(right, grey.right, cv::COLOR_BGR2GRAY);
+    if (half) {
+      cv::resize(grey.left, grey.half_left, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+      cv::resize(grey.right, grey.half_right, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+    }
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("disparity input conversion failed: ") + e.what());
   }
+  return Status::Ok();
+}
+
+Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const cv::Mat& right_image, const cv::Mat& labels,
+                                              std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids,
+                                              const GreyPair* grey) {
+  // Grey once for the (up to three) matcher passes, and a third of the pixels to downsize.
+  GreyPair own_grey;
+  if (grey == nullptr) {
+    ANTHESIS_RETURN_IF_ERROR(MakeGreyPair(left_image, right_image, false, own_grey));
+    grey = &own_grey;
+  }
+  const cv::Mat& left = grey->left;
+  const cv::Mat& right = grey->right;
   const int lo = options_.disparity.min_disparity;
   const int hi = options_.disparity.max_disparity;
   const int window = options_.coarse_window_px;
@@ -218,12 +234,12 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
   }
   if (window > 0 && 2 * window < hi - lo && !open.empty()) {
     // Coarse: each region's median disparity on the half-size pair.
-    cv::Mat half_left;
-    cv::Mat half_right;
+    cv::Mat half_left = grey->half_left;
+    cv::Mat half_right = grey->half_right;
     cv::Mat half_labels;
     try {
-      cv::resize(left, half_left, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
-      cv::resize(right, half_right, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+      if (half_left.empty()) cv::resize(left, half_left, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+      if (half_right.empty()) cv::resize(right, half_right, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
       cv::resize(labels, half_labels, half_left.size(), 0, 0, cv::INTER_NEAREST);
     } catch (const cv::Exception& e) {
       return MakeError(ErrorCode::kInternal, std::string("coarse disparity failed: ") + e.what());

@@ -152,7 +152,9 @@ struct LocatedFlower {
 
 struct LocateTimings {
   double detect_ms = 0.0;     // 2D detection (both views for binocular)
-  double rectify_ms = 0.0;    // rectification of the pair
+  double rectify_ms = 0.0;    // rectification of the pair (two-view with detection in the same
+                              // call: of the whole pair, on the other core during detection, so
+                              // total_ms is less than the stages' sum)
   double disparity_ms = 0.0;  // two-view: ROI disparity; binocular: matching
   double locate_ms = 0.0;     // depths, planes, triangulation, axes
   double total_ms = 0.0;
@@ -174,14 +176,20 @@ class FlowerLocator {
  public:
   static Expected<FlowerLocator> Create(const RectifiedStereo& stereo, const LocatorOptions& options);
 
-  // Paper C: first / second view of the moved camera (CV_8UC3 BGR, the cameras' size).
-  Expected<LocateResult> LocateTwoView(const cv::Mat& first, const cv::Mat& second);
+  // Paper C: first / second view of the moved camera (CV_8UC3 BGR, the cameras' size). The
+  // first view's detection runs on one core while the other rectifies the pair; the
+  // detections are stored in `detections` when it is given.
+  Expected<LocateResult> LocateTwoView(const cv::Mat& first, const cv::Mat& second,
+                                       DetectionResult* detections = nullptr);
   // The same with the first view's detections already made.
   Expected<LocateResult> LocateTwoView(const cv::Mat& first, const cv::Mat& second,
                                        const DetectionResult& first_detections);
 
   // Paper H: left / right views of the binocular head.
-  Expected<LocateResult> LocateBinocular(const cv::Mat& left, const cv::Mat& right);
+  // (Both views' detections on the two cores; stored in the pointers when given.)
+  Expected<LocateResult> LocateBinocular(const cv::Mat& left, const cv::Mat& right,
+                                         DetectionResult* left_detections = nullptr,
+                                         DetectionResult* right_detections = nullptr);
   Expected<LocateResult> LocateBinocular(const cv::Mat& left, const cv::Mat& right,
                                          const DetectionResult& left_detections,
                                          const DetectionResult& right_detections);
@@ -197,10 +205,27 @@ class FlowerLocator {
   FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher,
                 StereoMatcher coarse_matcher);
 
+  // The rectified pair as the matcher passes read it: grey, and grey at half size.
+  struct GreyPair {
+    cv::Mat left, right, half_left, half_right;
+  };
+  // Makes `grey` from a rectified pair (BGR or grey), with the half-size pair when `half`.
+  static Status MakeGreyPair(const cv::Mat& left, const cv::Mat& right, bool half, GreyPair& grey);
+
   // The full-size disparity of the rectified pair in each ROI (+inf elsewhere); ROIs without a
   // disparity range get one from the coarse pass over the pixels labelled with their id.
+  // `grey`: the pair already in grey (and at half size), else converted here.
   Expected<cv::Mat> RoiDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& labels,
-                                 std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids);
+                                 std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids,
+                                 const GreyPair* grey = nullptr);
+  // LocateTwoView on detections made; `rectified`: the whole pair rectified already (with its
+  // grey versions), else only the ROIs' surroundings are rectified here.
+  struct RectifiedPair {
+    cv::Mat left, right;
+    GreyPair grey;
+  };
+  Expected<LocateResult> LocateTwoViewDetected(const cv::Mat& first, const cv::Mat& second,
+                                               const DetectionResult& detections, const RectifiedPair* rectified);
 
   RectifiedStereo stereo_;
   LocatorOptions options_;

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -12,6 +13,7 @@
 #include "calibration/base/timing.h"
 #include "vision/flower_locator.h"
 #include "vision/internal/locator_common.h"
+#include "vision/internal/parallel.h"
 
 namespace anthesis::vision {
 
@@ -99,20 +101,47 @@ Eigen::Vector3d FuseAxes(const Eigen::Vector3d& a, double sigma_a, const Eigen::
 
 }  // namespace
 
-Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second) {
-  Stopwatch watch;
-  auto detections = DetectFlowers(first, options_.detector);
-  if (!detections.ok()) return detections.error();
-  const double detect_ms = watch.ElapsedMs();
-  auto result = LocateTwoView(first, second, *detections);
+Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second,
+                                                    DetectionResult* detections_out) {
+  Stopwatch total;
+  // The first view's detection (one core) and the rectification of the whole pair, in grey
+  // and at half size too (the other core): the ROIs are not known before the detection, and
+  // inside them the values are those of rectifying only their surroundings.
+  std::optional<Expected<DetectionResult>> detections;
+  RectifiedPair rectified;
+  Status rectify_status = Status::Ok();
+  double detect_ms = 0.0;
+  double rectify_ms = 0.0;
+  internal::RunWorkers(2, [&](int worker) {
+    Stopwatch watch;
+    if (worker == 0) {
+      detections = DetectFlowers(first, options_.detector);
+      detect_ms = watch.ElapsedMs();
+      return;
+    }
+    rectify_status = stereo_.Rectify(first, second, rectified.left, rectified.right);
+    if (rectify_status.ok()) rectify_status = MakeGreyPair(rectified.left, rectified.right, true, rectified.grey);
+    rectify_ms = watch.ElapsedMs();
+  });
+  if (!detections->ok()) return detections->error();
+  ANTHESIS_RETURN_IF_ERROR(rectify_status);
+  auto result = LocateTwoViewDetected(first, second, **detections, &rectified);
   if (!result.ok()) return result;
   result->timings.detect_ms = detect_ms;
-  result->timings.total_ms += detect_ms;
+  result->timings.rectify_ms += rectify_ms;
+  result->timings.total_ms = total.ElapsedMs();
+  if (detections_out != nullptr) *detections_out = std::move(**detections);
   return result;
 }
 
 Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second,
                                                     const DetectionResult& detections) {
+  return LocateTwoViewDetected(first, second, detections, nullptr);
+}
+
+Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first, const cv::Mat& second,
+                                                            const DetectionResult& detections,
+                                                            const RectifiedPair* rectified) {
   Stopwatch total;
   LocateResult result;
   Stopwatch stage;
@@ -143,7 +172,12 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
   }
   cv::Mat left;
   cv::Mat right;
-  ANTHESIS_RETURN_IF_ERROR(stereo_.RectifyRegions(first, second, needed, left, right));
+  if (rectified != nullptr) {
+    left = rectified->left;
+    right = rectified->right;
+  } else {
+    ANTHESIS_RETURN_IF_ERROR(stereo_.RectifyRegions(first, second, needed, left, right));
+  }
   const cv::Mat labels = stereo_.RectifyLeftMaskRegions(LabelImage(detections, first.size()), rois);
   result.timings.rectify_ms = stage.ElapsedMs();
 
@@ -155,7 +189,7 @@ Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const 
     }
     std::vector<DisparityRoi> open;
     for (const cv::Rect& r : rois) open.push_back({r, -1, -1});
-    auto d = RoiDisparity(left, right, labels, open, roi_ids);
+    auto d = RoiDisparity(left, right, labels, open, roi_ids, rectified != nullptr ? &rectified->grey : nullptr);
     if (!d.ok()) return d.error();
     result.rectified_disparity = *d;
   } else {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <ctime>
 #include <map>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 
@@ -110,44 +111,72 @@ const sim::FlowerViewTruth* FindTruth(const sim::ViewTruth& truth, int id) {
   return nullptr;
 }
 
+// Bit for bit, NaN equal to NaN.
+bool Same(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  for (int i = 0; i < 3; ++i) {
+    if (!(a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i])))) return false;
+  }
+  return true;
+}
+
 // Locates the flowers of one rendered pair from one key-point source and scores them.
 Status EvaluatePair(vision::FlowerLocator& locator, const vision::LocatorOptions& lo, const sim::RenderedView& first,
                     const sim::RenderedView& second, bool binocular, bool truth, const sim::SceneOptions& scene,
                     uint64_t seed, LocateRun& run) {
-  Stopwatch detect_watch;
-  const std::clock_t cpu_start = std::clock();
+  const auto cpu_ms = [](std::clock_t a, std::clock_t b) { return 1000.0 * static_cast<double>(b - a) / CLOCKS_PER_SEC; };
   DetectionResult d1;
   DetectionResult d2;
+  double detect_ms = 0.0;
+  double total_ms = 0.0;
+  double total_cpu_ms = 0.0;
+  std::optional<vision::LocateResult> one_call;
   if (truth) {
     d1 = TruthDetections(first);
     if (binocular) d2 = TruthDetections(second);
   } else {
-    if (binocular) {
-      auto pair = vision::DetectFlowersInPair(first.image, second.image, locator.left_detector(), locator.right_detector());
-      if (!pair.ok()) return pair.error();
-      d1 = std::move(pair->left);
-      d2 = std::move(pair->right);
-    } else {
-      auto a = vision::DetectFlowers(first.image, locator.left_detector());
-      if (!a.ok()) return a.error();
-      d1 = std::move(*a);
-    }
+    // What a user's call takes, detection included (two-view: the first view's detection and
+    // the pair's rectification overlap on the two cores; binocular: both views' detections).
+    const std::clock_t cpu_start = std::clock();
+    auto located = binocular ? locator.LocateBinocular(first.image, second.image, &d1, &d2)
+                             : locator.LocateTwoView(first.image, second.image, &d1);
+    if (!located.ok()) return located.error();
+    total_cpu_ms = cpu_ms(cpu_start, std::clock());
+    detect_ms = located->timings.detect_ms;
+    total_ms = located->timings.total_ms;
+    one_call = std::move(*located);
   }
-  const double detect_ms = truth ? 0.0 : detect_watch.ElapsedMs();
+  // The stereo stage alone, on those detections.
   const std::clock_t cpu_stereo = std::clock();
   auto located = binocular ? locator.LocateBinocular(first.image, second.image, d1, d2)
                            : locator.LocateTwoView(first.image, second.image, d1);
   if (!located.ok()) return located.error();
+  const double stereo_cpu_ms = cpu_ms(cpu_stereo, std::clock());
+  if (truth) {
+    total_ms = located->timings.total_ms;
+    total_cpu_ms = stereo_cpu_ms;
+  } else {
+    // Both paths must locate the same flowers in the same places.
+    bool same = one_call->flowers.size() == located->flowers.size();
+    for (size_t i = 0; same && i < located->flowers.size(); ++i) {
+      const vision::LocatedFlower& a = one_call->flowers[i];
+      const vision::LocatedFlower& b = located->flowers[i];
+      same = a.status == b.status && a.id == b.id &&
+             (a.status != LocateStatus::kLocated || (Same(a.pistil_mm, b.pistil_mm) && Same(a.growth_axis, b.growth_axis)));
+    }
+    if (!same) {
+      return MakeError(ErrorCode::kInternal, "seed " + std::to_string(seed) +
+                                                 ": locating with detection in one call and on the detections made "
+                                                 "gave different flowers");
+    }
+  }
   run.stereo_ms.push_back(located->timings.StereoMs());
   run.detect_ms.push_back(detect_ms);
   run.rectify_ms.push_back(located->timings.rectify_ms);
   run.disparity_ms.push_back(located->timings.disparity_ms);
   run.locate_ms.push_back(located->timings.locate_ms);
-  run.total_ms.push_back(located->timings.total_ms + detect_ms);
-  const std::clock_t cpu_end = std::clock();
-  const auto cpu_ms = [](std::clock_t a, std::clock_t b) { return 1000.0 * static_cast<double>(b - a) / CLOCKS_PER_SEC; };
-  run.stereo_cpu_ms.push_back(cpu_ms(cpu_stereo, cpu_end));
-  run.total_cpu_ms.push_back(cpu_ms(truth ? cpu_stereo : cpu_start, cpu_end));
+  run.total_ms.push_back(total_ms);
+  run.stereo_cpu_ms.push_back(stereo_cpu_ms);
+  run.total_cpu_ms.push_back(total_cpu_ms);
 
   // Which true flower each detection is.
   // (True key points carry their flower's id.)
