@@ -94,8 +94,9 @@ constexpr int kMinGuidedStamenPx = 20;
 // x + shift_px (same row, +-1 px) looks alike: 3x3 means (against sensor noise), grey level
 // and chromaticity within the second-view tolerances. Most of a stamen half hidden in one
 // view still agrees; a stamen landing on petals or leaves does not. 0 when nothing is compared.
+// `box`: where the label's pixels are (LabelBoxes), so the search does not scan the image.
 double ColourAgreement(const cv::Mat& reference, const cv::Mat& other, const cv::Mat& labels, int id, double shift_px,
-                       const LocatorOptions& o) {
+                       const cv::Rect& box, const LocatorOptions& o) {
   if (reference.type() != CV_8UC3 || other.type() != CV_8UC3) return 0.0;
   auto mean3x3 = [](const cv::Mat& image, int x, int y, double out[3]) {
     out[0] = out[1] = out[2] = 0.0;
@@ -119,9 +120,9 @@ double ColourAgreement(const cv::Mat& reference, const cv::Mat& other, const cv:
   const int shift = static_cast<int>(std::lround(shift_px));
   int compared = 0;
   int agreeing = 0;
-  for (int y = 1; y + 1 < labels.rows; ++y) {
+  for (int y = std::max(1, box.y); y + 1 < labels.rows && y < box.y + box.height; ++y) {
     const uint16_t* l = labels.ptr<uint16_t>(y);
-    for (int x = 1; x + 1 < labels.cols; ++x) {
+    for (int x = std::max(1, box.x); x + 1 < labels.cols && x < box.x + box.width; ++x) {
       if (l[x] != id) continue;
       const int xo = x + shift;
       if (xo < 2 || xo + 2 >= other.cols) continue;
@@ -141,6 +142,20 @@ double ColourAgreement(const cv::Mat& reference, const cv::Mat& other, const cv:
   return compared >= kMinGuidedStamenPx / 2 ? static_cast<double>(agreeing) / compared : 0.0;
 }
 constexpr double kMinColourAgreement = 0.5;  // most of the stamen must agree
+
+// The bounding box of each label's pixels (CV_16UC1 labels), in one scan of the image.
+std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels) {
+  std::map<int, cv::Rect> boxes;
+  for (int y = 0; y < labels.rows; ++y) {
+    const uint16_t* l = labels.ptr<uint16_t>(y);
+    for (int x = 0; x < labels.cols; ++x) {
+      if (l[x] == 0) continue;
+      auto [it, fresh] = boxes.try_emplace(l[x], x, y, 1, 1);
+      if (!fresh) it->second |= cv::Rect(x, y, 1, 1);
+    }
+  }
+  return boxes;
+}
 
 }  // namespace
 
@@ -257,6 +272,17 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size()));
     right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size()));
     return Status::Ok();
+  };
+  // Where each stamen label lies, found when first needed (ColourAgreement's search area).
+  std::optional<std::map<int, cv::Rect>> left_stamen_boxes;
+  std::optional<std::map<int, cv::Rect>> right_stamen_boxes;
+  auto left_boxes = [&]() -> const std::map<int, cv::Rect>& {
+    if (!left_stamen_boxes) left_stamen_boxes = LabelBoxes(left_stamens);
+    return *left_stamen_boxes;
+  };
+  auto right_boxes = [&]() -> const std::map<int, cv::Rect>& {
+    if (!right_stamen_boxes) right_stamen_boxes = LabelBoxes(right_stamens);
+    return *right_stamen_boxes;
   };
   if (options_.refine_with_disparity && !lf.empty()) {
     ANTHESIS_RETURN_IF_ERROR(rectify_once());
@@ -376,7 +402,11 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
       // (a patch of petals or leaves may match, the stamen's colour tells).
       const double margin = options_.guided.min_half_patch_px;
       const bool inside = landing.x() >= margin && landing.x() <= other.cols - 1 - margin;
-      const double agreement = inside ? ColourAgreement(reference, other, stamens, id, sign * disparity, options_) : 0.0;
+      const std::map<int, cv::Rect>& boxes = &stamens == &left_stamens ? left_boxes() : right_boxes();
+      const auto box = boxes.find(id);
+      const double agreement = inside && box != boxes.end()
+                                   ? ColourAgreement(reference, other, stamens, id, sign * disparity, box->second, options_)
+                                   : 0.0;
       if (!inside || agreement < kMinColourAgreement) {
         char text[128];
         std::snprintf(text, sizeof text, "%s at d %.1f px: %s", by_patch ? "its patch match" : "its dense disparity",
