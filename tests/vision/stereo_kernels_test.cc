@@ -56,8 +56,8 @@ TEST(StereoKernels, VectorisedWinnersMatchThePortableOnes) {
 
 TEST(StereoKernels, FusedBoxAndWinnersMatchTheSeparatePassesAndTheDefinition) {
   std::mt19937 rng(5);
-  for (int n : {1, 5, 17, 32, 33, 64, 69, 100, 128}) {
-    for (int width : {1, 3, 40, 150}) {
+  for (int n : {1, 5, 17, 32, 33, 64, 69, 100, 128, 134, 200, 256}) {
+    for (int width : {1, 3, 40, 300}) {
       for (int radius : {0, 1, 2, 3}) {
         const int stride = CostStride(n);
         std::vector<uint16_t> vertical(static_cast<size_t>(width) * stride);

@@ -397,14 +397,16 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
   constexpr int kStride = 32 * kBlocks;
   constexpr int kQuads = 2 * kBlocks;
   const __m512i never = _mm512_set1_epi32(-1);
-  __m512i index[kQuads];
-  for (int q = 0; q < kQuads; ++q) {
-    index[q] = _mm512_add_epi32(_mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0),
-                                _mm512_set1_epi32(16 * q));
-  }
+  // The disparity of each lane, read from memory (registers are kept for the box and window).
+  alignas(64) static constexpr auto kIndex = [] {
+    std::array<uint32_t, 256> a{};
+    for (int d = 0; d < 256; ++d) a[d] = static_cast<uint32_t>(d);
+    return a;
+  }();
+  auto index = [](int q) { return _mm512_load_si512(kIndex.data() + 16 * q); };
   // Lanes of disparities < n (the rest of the stride is padding).
   __mmask16 full[kQuads];
-  for (int q = 0; q < kQuads; ++q) full[q] = _mm512_cmplt_epi32_mask(index[q], _mm512_set1_epi32(n));
+  for (int q = 0; q < kQuads; ++q) full[q] = _mm512_cmplt_epi32_mask(index(q), _mm512_set1_epi32(n));
   const int emit_quad = (n - 1) / 16;
   const __m512i emit_lane = _mm512_set1_epi32((n - 1) % 16);
   auto column = [&](int x) { return vertical + static_cast<size_t>(std::clamp(x, 0, width - 1)) * kStride; };
@@ -427,24 +429,19 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
     }
     uint16_t* out = box + static_cast<size_t>(x) * kStride;
     for (int b = 0; b < kBlocks; ++b) _mm512_storeu_si512(out + 32 * b, sum[b]);
-    // Left border: only d <= x has a right pixel.
-    __mmask16 valid[kQuads];
+    const bool border = x + 1 < n;  // left border: only d <= x has a right pixel
+    const __m512i limit = _mm512_set1_epi32(x + 1);
+    __m512i best = never;
     for (int q = 0; q < kQuads; ++q) {
-      valid[q] = x + 1 >= n ? full[q] : _mm512_cmplt_epi32_mask(index[q], _mm512_set1_epi32(x + 1));
+      const __m512i costs = _mm512_cvtepu16_epi32(q % 2 == 0 ? _mm512_castsi512_si256(sum[q / 2])
+                                                             : _mm512_extracti64x4_epi64(sum[q / 2], 1));
+      const __mmask16 valid = border ? _mm512_cmplt_epi32_mask(index(q), limit) : full[q];
+      const __m512i candidate = _mm512_mask_or_epi32(never, valid, _mm512_slli_epi32(costs, kDisparityBits), index(q));
+      best = _mm512_min_epu32(best, candidate);
+      if (left_right) window[q] = _mm512_min_epu32(window[q], candidate);
     }
-    __m512i candidate[kQuads];
-    for (int b = 0; b < kBlocks; ++b) {
-      const __m512i lo = _mm512_cvtepu16_epi32(_mm512_castsi512_si256(sum[b]));
-      const __m512i hi = _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(sum[b], 1));
-      candidate[2 * b] = _mm512_mask_or_epi32(never, valid[2 * b], _mm512_slli_epi32(lo, kDisparityBits), index[2 * b]);
-      candidate[2 * b + 1] =
-          _mm512_mask_or_epi32(never, valid[2 * b + 1], _mm512_slli_epi32(hi, kDisparityBits), index[2 * b + 1]);
-    }
-    __m512i best = candidate[0];
-    for (int q = 1; q < kQuads; ++q) best = _mm512_min_epu32(best, candidate[q]);
     left_best[x] = static_cast<uint16_t>(_mm512_reduce_min_epu32(best) & (kMaxDisparities - 1));
     if (!left_right) continue;
-    for (int q = 0; q < kQuads; ++q) window[q] = _mm512_min_epu32(window[q], candidate[q]);
     if (x >= n - 1) {
       __m512i last = window[0];
       for (int q = 1; q < kQuads; ++q) last = q == emit_quad ? window[q] : last;
@@ -471,12 +468,16 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
 void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int radius, bool left_right,
                    bool vectorised, uint16_t* box, uint16_t* left_best, uint32_t* right_best) {
 #if defined(__AVX512F__) && defined(__AVX512BW__)
-  if (vectorised && stride % 32 == 0 && stride <= 128) {
+  if (vectorised && stride % 32 == 0 && stride <= 256) {
     switch (stride / 32) {
       case 1: return BoxAndWinnersAvx512<1>(vertical, width, n, radius, left_right, box, left_best, right_best);
       case 2: return BoxAndWinnersAvx512<2>(vertical, width, n, radius, left_right, box, left_best, right_best);
       case 3: return BoxAndWinnersAvx512<3>(vertical, width, n, radius, left_right, box, left_best, right_best);
       case 4: return BoxAndWinnersAvx512<4>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      case 5: return BoxAndWinnersAvx512<5>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      case 6: return BoxAndWinnersAvx512<6>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      case 7: return BoxAndWinnersAvx512<7>(vertical, width, n, radius, left_right, box, left_best, right_best);
+      case 8: return BoxAndWinnersAvx512<8>(vertical, width, n, radius, left_right, box, left_best, right_best);
       default: break;
     }
   }

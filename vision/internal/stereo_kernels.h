@@ -113,7 +113,7 @@ void SelectDisparityRow(const uint16_t* agg, int width, int stride, const Winner
 
 // SelectDisparityRow of the horizontal box over x - radius .. x + radius (borders replicated)
 // of the column sums `vertical` (the census mode's aggregation): the box row is written to
-// `box` (width * stride entries). With AVX-512 and a stride of 32..128 the box, both winner
+// `box` (width * stride entries). With AVX-512 and a stride of 32..256 the box, both winner
 // searches and the right winners' window stay in registers in one pass over the row (the
 // separate box, left-winner and right-winner passes were half of the census mode's time).
 void BoxSelectDisparityRow(const uint16_t* vertical, int width, int stride, int radius, const WinnerOptions& options,
