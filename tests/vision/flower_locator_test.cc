@@ -55,8 +55,10 @@ TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
   EXPECT_GE(Summarise(*result->detector).matching_rate_detected, 0.9);  // session 5: 93.3 %
   // Over every flower both views see, guided matching included (sessions 4 and 5: 32 / 38 =
   // 84 % on these scenes, 27 / 38 = 71 % with --no-guided), with no false guided match.
-  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.8);
-  EXPECT_GE(Summarise(*result->detector).guided, 4);  // session 5: 5
+  // Session 6 (chrysanthemum split by sized stamen seeds): 34 / 38, and the detectors find 37
+  // of the 38 in both views, so guided matching has nothing left to do here (0 guided; it was
+  // 5); guided matching itself is tested in guided_locate_test.cc.
+  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.85);
   EXPECT_LE(result->detector->false_guided_matches, 1);
 }
 

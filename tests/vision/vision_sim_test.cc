@@ -35,8 +35,9 @@ TEST(VisionOnRenderedScenes, ChrysanthemumFloors) {
   EXPECT_GE(s.f1.at("best"), 0.9);
   EXPECT_GT(s.f1.at("best"), s.f1.at("fcm"));
   ASSERT_GT(s.targets, 15);
-  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.75);
-  EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.7);
+  // Session 6 (split by sized stamen seeds): recall 33 / 33 (was 29 / 33), precision 42 / 56.
+  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.95);
+  EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.72);
   EXPECT_LE(Median(s.stamen_errors), 1.0);
 }
 
