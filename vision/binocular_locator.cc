@@ -276,13 +276,10 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
   // Where each stamen label lies, found when first needed (ColourAgreement's search area).
   std::optional<std::map<int, cv::Rect>> left_stamen_boxes;
   std::optional<std::map<int, cv::Rect>> right_stamen_boxes;
-  auto left_boxes = [&]() -> const std::map<int, cv::Rect>& {
-    if (!left_stamen_boxes) left_stamen_boxes = LabelBoxes(left_stamens);
-    return *left_stamen_boxes;
-  };
-  auto right_boxes = [&]() -> const std::map<int, cv::Rect>& {
-    if (!right_stamen_boxes) right_stamen_boxes = LabelBoxes(right_stamens);
-    return *right_stamen_boxes;
+  auto stamen_boxes = [&](const cv::Mat& labels) -> const std::map<int, cv::Rect>& {
+    auto& boxes = &labels == &left_stamens ? left_stamen_boxes : right_stamen_boxes;
+    if (!boxes) boxes = LabelBoxes(labels);
+    return *boxes;
   };
   if (options_.refine_with_disparity && !lf.empty()) {
     ANTHESIS_RETURN_IF_ERROR(rectify_once());
@@ -402,7 +399,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
       // (a patch of petals or leaves may match, the stamen's colour tells).
       const double margin = options_.guided.min_half_patch_px;
       const bool inside = landing.x() >= margin && landing.x() <= other.cols - 1 - margin;
-      const std::map<int, cv::Rect>& boxes = &stamens == &left_stamens ? left_boxes() : right_boxes();
+      const std::map<int, cv::Rect>& boxes = stamen_boxes(stamens);
       const auto box = boxes.find(id);
       const double agreement = inside && box != boxes.end()
                                    ? ColourAgreement(reference, other, stamens, id, sign * disparity, box->second, options_)

@@ -60,7 +60,7 @@ Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& with
       if (!yellow.ok()) return yellow.error();
       result.timings.push_back({"saturation", watch.ElapsedMs()});
       watch.Restart();
-      result.mask = *yellow > options.min_yellowness;
+      result.mask = *yellow > options.min_yellowness;  // the yellow pixels: the outside reach's too
     }
     if (!within.empty()) {
       if (options.outside_reach_px > 0) {
@@ -68,9 +68,17 @@ Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& with
         const int r = options.outside_reach_px;
         cv::Mat allowed;
         cv::dilate(within, allowed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
-        auto yellow = ComputeGrey(image_bgr, GreyTransform::kYellowness);
-        if (!yellow.ok()) return yellow.error();
-        allowed &= (*yellow > options.min_yellowness) | within;
+        // (A fresh header: assigning a comparison to one that shares the mask's data would
+        // write into the mask.)
+        cv::Mat yellow_pixels;
+        if (options.source == StamenSource::kFcm) {
+          auto yellow = ComputeGrey(image_bgr, GreyTransform::kYellowness);
+          if (!yellow.ok()) return yellow.error();
+          yellow_pixels = *yellow > options.min_yellowness;
+        } else {
+          yellow_pixels = result.mask;  // already the yellow pixels
+        }
+        allowed &= yellow_pixels | within;
         result.mask &= allowed;
       } else {
         result.mask &= within;

@@ -21,7 +21,6 @@ constexpr double kMoveTimeoutS = 120.0;
 constexpr double kFrameTimeoutS = 10.0;
 constexpr int64_t kSettleUs = 500000;  // a real camera frame this long after arriving shows the pose
 constexpr double kArrivedDeg = 0.05;
-constexpr double kPoseMatchMm = 0.05;  // a simulated frame rendered at the pose
 constexpr const char* kPlanTask = "Plan hand-eye poses";
 constexpr const char* kSolveTask = "Hand-eye solve";
 
@@ -122,11 +121,8 @@ Status Controller::Handle(const actions::CalibHandEyeRun& a) {
 bool Controller::HandEyeFrameAtPose(int64_t after_us) const {
   const auto& latest = state_.camera.latest;
   if (!latest || latest->frame.timestamp_us <= after_us) return false;
-  if (arm_board_ && FrameHasPose(latest->frame)) {
-    const Eigen::Vector3d expected = arm_board_->CameraFromWorld(hand_eye_.gantry, CurrentArmJoints()).translation;
-    return (latest->frame.camera_from_world.translation - expected).norm() < kPoseMatchMm;
-  }
-  return true;
+  return !arm_board_ ||
+         FrameTakenAt(latest->frame, arm_board_->CameraFromWorld(hand_eye_.gantry, CurrentArmJoints()).translation);
 }
 
 void Controller::StartHandEyePlanning() {

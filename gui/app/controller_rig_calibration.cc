@@ -20,7 +20,6 @@ constexpr double kMoveTimeoutS = 120.0;
 constexpr double kFrameTimeoutS = 10.0;
 constexpr int64_t kSettleUs = 500000;  // a real camera frame this long after arriving shows the pose
 constexpr double kArrivedMm = 0.01;
-constexpr double kPoseMatchMm = 0.05;  // a simulated frame rendered at the pose
 
 Eigen::Vector3d ToVector(const std::map<char, double>& position) {
   auto get = [&](char a) {
@@ -348,11 +347,8 @@ void Controller::UpdateRigCalibration() {
   // Settling: the first frame newer than the settle time (and, for the simulated board,
   // rendered exactly at the pose).
   const auto& latest = state_.camera.latest;
-  bool at_pose = latest && latest->frame.timestamp_us > capture.wait_after_us;
-  if (at_pose && rig_board_ && FrameHasPose(latest->frame)) {
-    const Eigen::Vector3d expected = rig_board_->CameraFromWorld(pose).translation;
-    at_pose = (latest->frame.camera_from_world.translation - expected).norm() < kPoseMatchMm;
-  }
+  const bool at_pose = latest && latest->frame.timestamp_us > capture.wait_after_us &&
+                       (!rig_board_ || FrameTakenAt(latest->frame, rig_board_->CameraFromWorld(pose).translation));
   if (!at_pose) {
     if (waited > kFrameTimeoutS) return FailRigCalibration("no camera frame at " + PoseText(pose) + " in time");
     return;

@@ -32,6 +32,11 @@ bool FrameHasPose(const robot::Frame& frame) {
          frame.camera_from_world.translation.norm() > 1e-9;
 }
 
+bool FrameTakenAt(const robot::Frame& frame, const Eigen::Vector3d& expected_mm) {
+  constexpr double kPoseMatchMm = 0.05;  // a simulated frame rendered at the pose
+  return !FrameHasPose(frame) || (frame.camera_from_world.translation - expected_mm).norm() < kPoseMatchMm;
+}
+
 namespace {
 
 const robot::CameraProfile* FindProfileCamera(const robot::RigProfile& profile, const std::string& name) {

@@ -48,6 +48,10 @@ bool IsStereoBoardSpec(const std::string& spec);
 std::string SimulatedCameraName(const std::string& spec);  // "" for "sim"; "LEFT,RIGHT" for stereoboard
 // Whether a frame says where it was taken from (simulated frames do, real cameras do not).
 bool FrameHasPose(const robot::Frame& frame);
+// Whether a frame was taken at the camera pose whose translation is `expected_mm` (world to
+// camera, as Frame::camera_from_world): a simulated frame says so exactly (to 0.05 mm); a real
+// camera's frame cannot tell and counts as taken there.
+bool FrameTakenAt(const robot::Frame& frame, const Eigen::Vector3d& expected_mm);
 
 // Opens the source (may take a moment: a V4L2 device, a renderer's ray table): call it from a
 // worker. `world` is reused when it fits the request, else regenerated into it. A "rigboard"
