@@ -117,6 +117,7 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
   if (stamen != nullptr) {
     flower.stamen_centroid = stamen->centroid;
     flower.stamen_area_px = stamen->area_px;
+    flower.stamen_bbox = stamen->bbox;
     flower.pistil = stamen->centroid;
     flower.pistil_found = true;
     keypoint_confidence = 1.0;

@@ -61,7 +61,15 @@ struct DetectorOptions {
   SegmentationOptions segmentation;  // method `best` by default
   RegionOptions regions;             // area filter of flower instances
   PistilOptions pistil;              // paper C's pistil search (cantaloupe; chrysanthemum fallback)
-  StamenOptions stamen;              // chrysanthemum stamens (paper H's fast FCM by default)
+  // Chrysanthemum stamens: yellowness (session 7; dev seeds 3001-3060: binocular matching
+  // 93.0 -> 95.6 %, false matches 12 -> 4): the S-channel FCM's top class of paper H also takes
+  // in shaded, saturated petal pixels, so a "stamen" grows over the petals and its centroid
+  // moves off the disc. StamenSource::kFcm is paper H's step (the detect command's fcm methods).
+  StamenOptions stamen = [] {
+    StamenOptions yellow;
+    yellow.source = StamenSource::kYellowness;
+    return yellow;
+  }();
   EllipsePoints ellipse_points = EllipsePoints::kContour;  // points the AMS ellipse is fitted to
   OrientationOptions orientation;    // paper C's arrow A -> B, or fused with the ellipse axis
   // Point B for the orientation: the petal-tip centre (FindPetalTips) when this many petals
@@ -114,6 +122,7 @@ struct FlowerDetection {
   std::vector<cv::Point> contour;  // outer petal contour, image coordinates
   std::optional<cv::Point2d> stamen_centroid;  // chrysanthemum: centroid of its largest stamen region
   int stamen_area_px = 0;          // chrysanthemum: that region's area
+  cv::Rect stamen_bbox;            // chrysanthemum: that region's bounding box, px (empty: none)
 };
 
 struct DetectionResult {

@@ -22,6 +22,7 @@ namespace {
 struct DetectArgs {
   std::string species;
   std::string method = "best";
+  std::string stamens;  // "", fcm or yellowness ("": yellowness, fcm with the fcm methods)
   std::string image;
   std::string overlay_out;
   bool json = false;
@@ -52,6 +53,11 @@ void RunDetect(const DetectArgs& args) {
   vision::DetectorOptions options;
   options.species = OrFail(cmd, vision::ParseSpecies(args.species));
   options.segmentation.method = OrFail(cmd, vision::ParseSegmentationMethod(args.method));
+  // Paper H's whole method: the FCM segmentation with its FCM stamen step.
+  const bool paper_h = options.segmentation.method == vision::SegmentationMethod::kFcm ||
+                       options.segmentation.method == vision::SegmentationMethod::kFcmPixel;
+  if (args.stamens == "fcm" || (args.stamens.empty() && paper_h)) options.stamen.source = vision::StamenSource::kFcm;
+  if (args.stamens == "yellowness") options.stamen.source = vision::StamenSource::kYellowness;
   if (!args.camera.empty()) {
     const auto file = OrFail(cmd, calibration::LoadCalibrationFile(args.camera));
     if (!file.camera) Fail(cmd, MakeError(ErrorCode::kInvalidArgument, "'" + args.camera + "' holds no camera"));
@@ -98,6 +104,10 @@ void RegisterDetectCommand(CLI::App& app) {
   cmd->add_option("--method", args->method, "Segmentation method: best, twolevel, otsu, fcm, fcm-pixel")
       ->check(CLI::IsMember({"best", "twolevel", "otsu", "fcm", "fcm-pixel"}))
       ->capture_default_str();
+  cmd->add_option("--stamens", args->stamens,
+                  "Chrysanthemum stamens: yellowness (default) or fcm (paper H's S-channel FCM; the default "
+                  "with --method fcm or fcm-pixel)")
+      ->check(CLI::IsMember({"fcm", "yellowness"}));
   cmd->add_option("image", args->image, "Input image")->required();
   cmd->add_option("--overlay-out", args->overlay_out, "Write the detections drawn on the image (PNG)");
   cmd->add_flag("--json", args->json, "Print the result as JSON (docs/json/detect.md)");
