@@ -157,6 +157,17 @@ std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels) {
   return boxes;
 }
 
+// The stamen region's top and bottom edge rows in rectified pixels (at its centroid's column),
+// for the matcher's part-hidden rule; left NaN without a stamen region.
+template <typename ToRectified>
+StereoFeature WithEdgeRows(StereoFeature feature, const FlowerDetection& f, ToRectified to_rectified) {
+  if (!f.stamen_centroid || f.stamen_bbox.empty()) return feature;
+  const double x = f.stamen_centroid->x;
+  feature.top_px = to_rectified(Eigen::Vector2d(x, f.stamen_bbox.y)).y();
+  feature.bottom_px = to_rectified(Eigen::Vector2d(x, f.stamen_bbox.y + f.stamen_bbox.height - 1)).y();
+  return feature;
+}
+
 }  // namespace
 
 Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right,
@@ -221,7 +232,8 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     double area = 0.0;
     if (!feature(left_detections.flowers[i], px, area)) continue;
     left_feature_px[i] = px;
-    lf.push_back({stereo_.LeftToRectified(px), area});
+    lf.push_back(WithEdgeRows({stereo_.LeftToRectified(px), area}, left_detections.flowers[i],
+                              [&](const Eigen::Vector2d& p) { return stereo_.LeftToRectified(p); }));
     lf_of.push_back(static_cast<int>(i));
   }
   std::vector<StereoFeature> rf;
@@ -232,7 +244,8 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     double area = 0.0;
     if (!feature(right_detections.flowers[j], px, area)) continue;
     right_feature_px[j] = px;
-    rf.push_back({stereo_.RightToRectified(px), area});
+    rf.push_back(WithEdgeRows({stereo_.RightToRectified(px), area}, right_detections.flowers[j],
+                              [&](const Eigen::Vector2d& p) { return stereo_.RightToRectified(p); }));
     rf_of.push_back(static_cast<int>(j));
   }
   result.timings.rectify_ms = stage.ElapsedMs();

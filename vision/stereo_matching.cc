@@ -8,6 +8,10 @@
 
 namespace anthesis::vision {
 
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}  // namespace
+
 Status FeatureMatchOptions::Validate() const {
   auto bad = [](const std::string& m) -> Status { return MakeError(ErrorCode::kInvalidArgument, m); };
   if (!(epipolar_tolerance_px >= 0.0)) return bad("epipolar tolerance must be >= 0 px");
@@ -16,6 +20,9 @@ Status FeatureMatchOptions::Validate() const {
   }
   if (!(max_disparity_gradient > 0.0)) return bad("disparity-gradient limit must be > 0");
   if (!(max_area_ratio == 0.0 || max_area_ratio >= 1.0)) return bad("area ratio limit must be 0 (off) or >= 1");
+  if (!(part_hidden_row_fraction >= 0.0 && part_hidden_row_fraction <= 2.0)) {
+    return bad("part-hidden row fraction must be in [0, 2]");
+  }
   if (max_exhaustive_features < 1 || max_exhaustive_features > 10) {
     return bad("max exhaustive features must be in 1..10");
   }
@@ -43,6 +50,17 @@ const char* MatchStatusName(MatchStatus status) {
 }
 
 namespace {
+
+// The part-hidden rule (FeatureMatchOptions::part_hidden_row_fraction): centroids within that
+// share of the larger radius of each other across the line, and the top or the bottom edges on
+// one line.
+bool PartHiddenOnLine(const StereoFeature& a, const StereoFeature& b, const FeatureMatchOptions& options) {
+  if (options.part_hidden_row_fraction <= 0.0 || !(a.area_px > 0.0 && b.area_px > 0.0)) return false;
+  const double radius = std::sqrt(std::max(a.area_px, b.area_px) / kPi);
+  if (std::abs(a.centroid_px.y() - b.centroid_px.y()) > options.part_hidden_row_fraction * radius) return false;
+  const double tolerance = options.epipolar_tolerance_px;
+  return std::abs(a.top_px - b.top_px) <= tolerance || std::abs(a.bottom_px - b.bottom_px) <= tolerance;
+}
 
 struct Pair {
   int l;
@@ -125,8 +143,10 @@ Expected<FeatureMatchResult> MatchStereoFeatures(const std::vector<StereoFeature
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
   for (const auto* set : {&left, &right}) {
     for (const StereoFeature& f : *set) {
-      if (!f.centroid_px.allFinite() || !std::isfinite(f.area_px) || f.area_px < 0.0) {
-        return MakeError(ErrorCode::kInvalidArgument, "feature centroids and areas must be finite (areas >= 0)");
+      if (!f.centroid_px.allFinite() || !std::isfinite(f.area_px) || f.area_px < 0.0 || std::isinf(f.top_px) ||
+          std::isinf(f.bottom_px)) {
+        return MakeError(ErrorCode::kInvalidArgument,
+                         "feature centroids and areas must be finite (areas >= 0), edge rows finite or NaN");
       }
     }
   }
@@ -141,7 +161,7 @@ Expected<FeatureMatchResult> MatchStereoFeatures(const std::vector<StereoFeature
     for (size_t j = 0; j < right.size(); ++j) {
       const double dy = left[i].centroid_px.y() - right[j].centroid_px.y();
       const double d = left[i].centroid_px.x() - right[j].centroid_px.x();
-      if (std::abs(dy) > options.epipolar_tolerance_px) continue;
+      if (std::abs(dy) > options.epipolar_tolerance_px && !PartHiddenOnLine(left[i], right[j], options)) continue;
       if (d < options.min_disparity_px || d > options.max_disparity_px) continue;
       if (options.max_area_ratio > 0.0 && left[i].area_px > 0.0 && right[j].area_px > 0.0) {
         const double ratio = std::max(left[i].area_px, right[j].area_px) / std::min(left[i].area_px, right[j].area_px);

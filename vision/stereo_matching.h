@@ -5,6 +5,7 @@
 // partner are reported ambiguous, never guessed.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ namespace anthesis::vision {
 struct StereoFeature {
   Eigen::Vector2d centroid_px;  // rectified pixel coordinates
   double area_px = 0.0;         // region area (0 = unknown: no size check)
+  // Rectified rows of the region's top and bottom edges (NaN = unknown: the centroid rule only).
+  double top_px = std::numeric_limits<double>::quiet_NaN();
+  double bottom_px = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct FeatureMatchOptions {
@@ -25,6 +29,14 @@ struct FeatureMatchOptions {
   double max_disparity_px = 1e9;       // from the nearest working distance
   double max_disparity_gradient = 1.0;  // tau(A, B) limit between matched pairs
   double max_area_ratio = 0.0;          // larger / smaller area allowed (0 = no size check)
+  // A disc part hidden in one view (a petal of a flower in front) moves its centroid across
+  // the epipolar line by up to about its radius, while its unhidden edge stays on the line.
+  // Two features whose centroids are farther apart than epipolar_tolerance_px are still
+  // candidates when their top rows or their bottom rows agree within epipolar_tolerance_px
+  // and the centroids lie within this share of the larger feature's radius sqrt(area / pi)
+  // (needs top_px / bottom_px and areas). 0 = the centroid rule only (paper H). Measured in
+  // docs/vision-2d.md (session 7, binocular matching).
+  double part_hidden_row_fraction = 1.0;
   int max_exhaustive_features = 7;      // per group of competing features (1..10); larger
                                         // groups keep only mutually unique pairs
 

@@ -69,6 +69,59 @@ TEST(FeatureMatching, SwapWithDifferentDepthsStillResolves) {
   EXPECT_EQ(result->left[1].right, 1);
 }
 
+// A stamen disc whose centroid's row is known with its top and bottom edge rows.
+StereoFeature Disc(double x, double y, double area, double top, double bottom) {
+  StereoFeature f = F(x, y, area);
+  f.top_px = top;
+  f.bottom_px = bottom;
+  return f;
+}
+
+// Dev seed 3048's pair: a near flower A (d 169) and a far one B (d 104) on one row; a petal
+// hides the bottom of B's disc in the left view, lifting its centroid 3 px off the line, but
+// its top edge stays on it. Without the part-hidden rule B's true partner is no candidate, and
+// taking the most pairs makes the swap (A -> B', B -> A', breaking the disparity gradient).
+TEST(FeatureMatching, APartHiddenDiscKeepsItsUnhiddenEdgeOnTheLine) {
+  const std::vector<StereoFeature> left = {Disc(483.5, 68.8, 680, 54, 84), Disc(547.2, 67.2, 73, 63, 71)};
+  const std::vector<StereoFeature> right = {Disc(314.3, 68.8, 727, 54, 84), Disc(443.3, 70.2, 153, 63.5, 77)};
+  FeatureMatchOptions options;
+  options.min_disparity_px = 30.0;
+  options.max_disparity_px = 300.0;
+  FeatureMatchOptions centroid_only = options;
+  centroid_only.part_hidden_row_fraction = 0.0;
+  const auto paper = MatchStereoFeatures(left, right, centroid_only);
+  ASSERT_TRUE(paper.ok());
+  ASSERT_EQ(paper->matched, 2);
+  EXPECT_EQ(paper->left[0].right, 1) << "the swap the centroid rule alone makes";
+  const auto result = MatchStereoFeatures(left, right, options);
+  ASSERT_TRUE(result.ok());
+  ASSERT_EQ(result->matched, 2);
+  EXPECT_EQ(result->left[0].right, 0);
+  EXPECT_EQ(result->left[1].right, 1);
+  EXPECT_NEAR(result->left[1].epipolar_error_px, -3.0, 1e-9);
+  // Neither edge on the line (the disc is only somewhere near): no candidate.
+  std::vector<StereoFeature> moved = right;
+  moved[1] = Disc(443.3, 70.2, 153, 66, 77);
+  const auto apart = MatchStereoFeatures({left[1]}, {moved[1]}, options);
+  ASSERT_TRUE(apart.ok());
+  EXPECT_EQ(apart->left[0].status, MatchStatus::kUnmatched);
+  // Top edges on one line but the centroids farther apart than the larger disc's radius
+  // (153 px: 7.0 px; a sliver at the top of the disc): no candidate.
+  const auto far = MatchStereoFeatures({Disc(547.2, 62.8, 20, 62, 64)}, {right[1]}, options);
+  ASSERT_TRUE(far.ok());
+  EXPECT_EQ(far->left[0].status, MatchStatus::kUnmatched);
+  // Without edge rows (NaN) or areas the centroid rule alone decides.
+  const auto no_rows = MatchStereoFeatures({F(547.2, 67.2, 73)}, {F(443.3, 70.2, 153)}, options);
+  ASSERT_TRUE(no_rows.ok());
+  EXPECT_EQ(no_rows->left[0].status, MatchStatus::kUnmatched);
+  FeatureMatchOptions bad = options;
+  bad.part_hidden_row_fraction = -1.0;
+  EXPECT_FALSE(MatchStereoFeatures(left, right, bad).ok());
+  std::vector<StereoFeature> infinite = left;
+  infinite[0].top_px = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(MatchStereoFeatures(infinite, right, options).ok());
+}
+
 TEST(FeatureMatching, ReportsAmbiguousAndUnmatchedInsteadOfGuessing) {
   // One left flower, two right candidates on its row (the second flower is hidden on the left).
   const std::vector<StereoFeature> left = {F(300, 100), F(500, 300)};
