@@ -43,6 +43,8 @@ struct BenchArgs {
   int coarse_window_px = vision::LocatorOptions{}.coarse_window_px;
   std::string axis_mode = "fused";
   bool no_guided = false;
+  std::string stamens = "yellowness";  // chrysanthemum stamen source: yellowness or fcm (paper H)
+  bool centroid_epipolar = false;      // binocular: the centroid epipolar rule alone (session 6)
 };
 
 Expected<std::vector<double>> ParseList(const std::string& text) {
@@ -199,6 +201,9 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
   o.threads = a.threads;
   o.locator.coarse_window_px = a.coarse_window_px;
   o.locator.guided_matching = !a.no_guided;
+  o.locator.detector.stamen.source =
+      a.stamens == "fcm" ? vision::StamenSource::kFcm : vision::StamenSource::kYellowness;
+  if (a.centroid_epipolar) o.locator.matching.part_hidden_row_fraction = 0.0;
   o.locator.axis_mode = a.axis_mode == "stereo"      ? vision::AxisMode::kStereo
                         : a.axis_mode == "monocular" ? vision::AxisMode::kMonocular
                                                      : vision::AxisMode::kFused;
@@ -417,6 +422,8 @@ void Run(const BenchArgs& a) {
   out["targets"] = targets;
   out["axis_mode"] = a.axis_mode;
   out["guided_matching"] = !a.no_guided;
+  out["stamens"] = a.stamens;
+  out["part_hidden_rule"] = !a.centroid_epipolar;
   out["load_average"] = [] {
     std::ifstream in("/proc/loadavg");
     double load = -1.0;
@@ -525,6 +532,13 @@ void RegisterBenchLocateCommand(CLI::App& bench) {
       ->capture_default_str();
   cmd->add_flag("--no-guided", args->no_guided,
                 "Binocular: no guided matching of flowers one view's detector missed (as stereo-v3)");
+  cmd->add_option("--stamens", args->stamens,
+                  "Chrysanthemum stamens: yellowness or fcm (paper H's S-channel FCM, sessions 1-6)")
+      ->check(CLI::IsMember({"yellowness", "fcm"}))
+      ->capture_default_str();
+  cmd->add_flag("--centroid-epipolar", args->centroid_epipolar,
+                "Binocular: stamen centroids on the epipolar line only, without the part-hidden disc rule "
+                "(as session 6)");
   cmd->add_option("--json", args->json_out, "Write the results as JSON here");
   cmd->add_option("--report", args->report, "Write report.md and the PNG plots into this folder");
   cmd->callback([args] { Run(*args); });
