@@ -2,6 +2,7 @@
 // scene figures are `anthesis bench locate`), and the coarse-to-fine disparity search agreeing
 // with one full-range pass.
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -58,8 +59,33 @@ TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
   // Session 6 (chrysanthemum split by sized stamen seeds): 34 / 38, and the detectors find 37
   // of the 38 in both views, so guided matching has nothing left to do here (0 guided; it was
   // 5); guided matching itself is tested in guided_locate_test.cc.
-  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.85);
+  // Session 7 (stamens by yellowness, part-hidden disc rule): 36 / 38.
+  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.94);
   EXPECT_LE(result->detector->false_guided_matches, 1);
+}
+
+// Session 7's matching decisions against session 6's on the same pairs: stamens by yellowness
+// instead of paper H's S-channel FCM (whose top class spreads over shaded petals, moving the
+// centroid off the disc) and the part-hidden disc rule beside the centroid epipolar rule.
+TEST(LocateFloors, ChrysanthemumYellowStamensAndPartHiddenRuleMatchMoreWithFewerFalseMatches) {
+  LocateEvalOptions session6 = Options(vision::Species::kChrysanthemum, 6, 200);
+  session6.with_truth_keypoints = false;
+  session6.locator.detector.stamen.source = vision::StamenSource::kFcm;
+  session6.locator.matching.part_hidden_row_fraction = 0.0;
+  LocateEvalOptions session7 = session6;
+  session7.locator.detector.stamen.source = vision::StamenSource::kYellowness;
+  session7.locator.matching.part_hidden_row_fraction = vision::FeatureMatchOptions{}.part_hidden_row_fraction;
+  auto before = RunLocateEval(session6);
+  auto after = RunLocateEval(session7);
+  ASSERT_TRUE(before.ok() && after.ok());
+  const LocateSummary b = Summarise(*before->detector);
+  const LocateSummary a = Summarise(*after->detector);
+  ASSERT_EQ(a.eligible, b.eligible);
+  std::printf("eligible %d: correct matches %d -> %d, false matches %d -> %d\n", a.eligible, b.correct_matches,
+              a.correct_matches, before->detector->false_matches, after->detector->false_matches);
+  // Measured (session 7): 34 -> 36 of 38 correct, false matches 0 -> 0.
+  EXPECT_GE(a.correct_matches, b.correct_matches + 1);
+  EXPECT_LE(after->detector->false_matches, before->detector->false_matches);
 }
 
 // Coarse to fine searches a window around each flower's half-size disparity: on rendered pairs
