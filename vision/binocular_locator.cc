@@ -158,10 +158,17 @@ std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels) {
 }
 
 // The stamen region's top and bottom edge rows in rectified pixels (at its centroid's column),
-// for the matcher's part-hidden rule; left NaN without a stamen region.
+// for the matcher's part-hidden rule; left NaN without a stamen region, or when the region lies
+// within its own size of the image border (a disc or flower cut by the frame: its edges and
+// centroid are not the disc's, and a dense refinement there has half a window).
 template <typename ToRectified>
-StereoFeature WithEdgeRows(StereoFeature feature, const FlowerDetection& f, ToRectified to_rectified) {
+StereoFeature WithEdgeRows(StereoFeature feature, const FlowerDetection& f, cv::Size image, ToRectified to_rectified) {
   if (!f.stamen_centroid || f.stamen_bbox.empty()) return feature;
+  const cv::Rect& b = f.stamen_bbox;
+  const int margin = std::max(b.width, b.height);
+  if (b.x < margin || b.y < margin || b.x + b.width + margin > image.width || b.y + b.height + margin > image.height) {
+    return feature;
+  }
   const double x = f.stamen_centroid->x;
   feature.top_px = to_rectified(Eigen::Vector2d(x, f.stamen_bbox.y)).y();
   feature.bottom_px = to_rectified(Eigen::Vector2d(x, f.stamen_bbox.y + f.stamen_bbox.height - 1)).y();
@@ -232,7 +239,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     double area = 0.0;
     if (!feature(left_detections.flowers[i], px, area)) continue;
     left_feature_px[i] = px;
-    lf.push_back(WithEdgeRows({stereo_.LeftToRectified(px), area}, left_detections.flowers[i],
+    lf.push_back(WithEdgeRows({stereo_.LeftToRectified(px), area}, left_detections.flowers[i], left.size(),
                               [&](const Eigen::Vector2d& p) { return stereo_.LeftToRectified(p); }));
     lf_of.push_back(static_cast<int>(i));
   }
@@ -244,7 +251,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     double area = 0.0;
     if (!feature(right_detections.flowers[j], px, area)) continue;
     right_feature_px[j] = px;
-    rf.push_back(WithEdgeRows({stereo_.RightToRectified(px), area}, right_detections.flowers[j],
+    rf.push_back(WithEdgeRows({stereo_.RightToRectified(px), area}, right_detections.flowers[j], right.size(),
                               [&](const Eigen::Vector2d& p) { return stereo_.RightToRectified(p); }));
     rf_of.push_back(static_cast<int>(j));
   }
@@ -358,6 +365,8 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
         // the right view does not see gets its surroundings' disparity, which may land on
         // another flower's stamen).
         if (OwnStamenAt(right_labels, landing, rf, rf_of, right_detections) != right_id) continue;
+        // A right stamen cut by the frame (no edge rows, WithEdgeRows) has no whole disc to land on.
+        if (std::isnan(rf[it->second].top_px)) continue;
         final_right[k] = it->second;
         right_taken[it->second] = true;
         final_disparity[k] = region->disparity_px;
