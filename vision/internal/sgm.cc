@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#if defined(__AVX512F__) && defined(__AVX512BW__)
+#if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -13,7 +13,19 @@ namespace anthesis::vision::internal {
 namespace {
 
 constexpr int16_t kInfinity = 0x3FFF;  // above any path cost, and safe to add P1/P2 to
-constexpr int kMaxSimdBlocks = 10;     // vector kernels for up to 10 x 32 disparities
+#if defined(__AVX512F__) && defined(__AVX512BW__)
+constexpr bool kHaveSimdSgm = true;
+constexpr int kMaxSimdBlocks = 10;  // vector kernels for up to 10 x 32 disparities
+constexpr int kWideLanes = 32;      // lanes of the registers above 16 disparities
+#elif defined(__AVX2__)
+constexpr bool kHaveSimdSgm = true;
+constexpr int kMaxSimdBlocks = 20;  // AVX2 kernels for up to 20 x 16 disparities
+constexpr int kWideLanes = 16;      // 256-bit registers only
+#else
+constexpr bool kHaveSimdSgm = false;
+constexpr int kMaxSimdBlocks = 0;
+constexpr int kWideLanes = 16;
+#endif
 
 // One path step: cur[d] = c[d] + min(prev[d], prev[d -+ 1] + P1, min(prev) + P2) - min(prev).
 // prev/cur point at the first disparity of a padded vector (prev[-1], prev[n] = kInfinity).
@@ -102,6 +114,48 @@ struct Ymm {
   }
 };
 
+#elif defined(__AVX2__)
+
+// AVX2 only (no AVX-512 on the CPU, e.g. AMD Zen 2/3): 16 path costs per 256-bit register,
+// lane masks as vectors (blendv) and the one-lane shifts across blocks by alignr over the
+// neighbouring register's halves instead of AVX-512's two-source permute. Same arithmetic as
+// the portable loops (16-bit adds and minima), so the same sums.
+struct Avx2 {
+  using V = __m256i;
+  using Mask = __m256i;
+  static constexpr int kLanes = 16;
+  static V Set1(int16_t v) { return _mm256_set1_epi16(v); }
+  static V Zero() { return _mm256_setzero_si256(); }
+  static V Load(const int16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+  static V Load(const uint16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+  static void Store(int16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
+  static void Store(uint16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
+  static V LoadCosts(const uint8_t* p) { return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))); }
+  static V Add(V a, V b) { return _mm256_add_epi16(a, b); }
+  static V Sub(V a, V b) { return _mm256_sub_epi16(a, b); }
+  static V Min(V a, V b) { return _mm256_min_epi16(a, b); }
+  static V MinU(V a, V b) { return _mm256_min_epu16(a, b); }
+  // All ones in the lanes below `tail`.
+  static Mask TailMask(int tail) {
+    return _mm256_cmpgt_epi16(_mm256_set1_epi16(static_cast<int16_t>(tail)),
+                              _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+  }
+  // b where the mask is set, else a (as AVX-512's mask blend).
+  static V Blend(Mask m, V a, V b) { return _mm256_blendv_epi8(a, b, m); }
+  // Lane i takes a[i - 1], lane 0 takes before[15].
+  static V ShiftLeft(V a, V before) { return _mm256_alignr_epi8(a, _mm256_permute2x128_si256(before, a, 0x21), 14); }
+  // Lane i takes a[i + 1], lane 15 takes after[0].
+  static V ShiftRight(V a, V after) { return _mm256_alignr_epi8(_mm256_permute2x128_si256(a, after, 0x21), a, 2); }
+  static int16_t MinLane(V m) {
+    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
+    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  }
+};
+
+#endif
+
+#if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
+
 // Vector version for up to S::kLanes * kBlocks disparities: S::kLanes path costs per register,
 // the along-the-row path kept in registers (reloading it would stall on store forwarding every
 // pixel), lanes beyond n held at infinity so the disparity range stays exact.
@@ -113,7 +167,11 @@ class SimdRow {
 
   SimdRow(int n, int p1) : p1_(S::Set1(static_cast<int16_t>(p1))), inf_(S::Set1(kInfinity)) {
     const int tail = n - kLanes * (kBlocks - 1);
-    tail_ = static_cast<typename S::Mask>(tail >= kLanes ? ~0u : ((1u << tail) - 1u));
+    if constexpr (requires { S::TailMask(tail); }) {
+      tail_ = S::TailMask(tail);
+    } else {
+      tail_ = static_cast<typename S::Mask>(tail >= kLanes ? ~0u : ((1u << tail) - 1u));
+    }
     alignas(64) int16_t left[kLanes];
     alignas(64) int16_t right[kLanes];
     for (int i = 0; i < kLanes; ++i) {
@@ -154,8 +212,8 @@ class SimdRow {
     V next[kBlocks];
     V m = inf_;
     for (int b = 0; b < kBlocks; ++b) {
-      const V l = S::Permute(h[b], shift_left_, b == 0 ? inf_ : h[b - 1]);
-      const V r = S::Permute(h[b], shift_right_, b == kBlocks - 1 ? inf_ : h[b + 1]);
+      const V l = ShiftLeft(h[b], b == 0 ? inf_ : h[b - 1]);
+      const V r = ShiftRight(h[b], b == kBlocks - 1 ? inf_ : h[b + 1]);
       next[b] = Step(c[b], h[b], l, r, prev_min, jump, b);
       sums[b] = next[b];  // the first path of the pixel
       m = S::MinU(m, next[b]);
@@ -165,11 +223,27 @@ class SimdRow {
   }
 
  private:
+  // Lane i takes a[i - 1] (lane 0: before's last) / a[i + 1] (the last lane: after's first).
+  V ShiftLeft(V a, V before) const {
+    if constexpr (requires { S::ShiftLeft(a, before); }) {
+      return S::ShiftLeft(a, before);
+    } else {
+      return S::Permute(a, shift_left_, before);
+    }
+  }
+  V ShiftRight(V a, V after) const {
+    if constexpr (requires { S::ShiftRight(a, after); }) {
+      return S::ShiftRight(a, after);
+    } else {
+      return S::Permute(a, shift_right_, after);
+    }
+  }
+
   V p1_;
   V inf_;
   V shift_left_;
   V shift_right_;
-  typename S::Mask tail_ = 0;
+  typename S::Mask tail_{};
 };
 
 #endif
@@ -182,10 +256,10 @@ class SgmPass {
       : width_(width), params_(params), forward_(forward), b_(buffers) {
     const int n = params.num_disparities;
     stride_ = CostStride(n);
-    lanes_ = n <= 16 ? 16 : 32;  // the vector kernels' register width, in 16-bit lanes
+    lanes_ = n <= 16 ? 16 : kWideLanes;  // the vector kernels' register width, in 16-bit lanes
     blocks_ = (n + lanes_ - 1) / lanes_;
-    // Up to 10 blocks (320 disparities: a binocular head's whole working range) in vectors.
-    const bool vector_layout = kHaveAvx512 && blocks_ <= kMaxSimdBlocks && !params.portable;
+    // Up to 320 disparities (a binocular head's whole working range) in vectors.
+    const bool vector_layout = kHaveSimdSgm && blocks_ <= kMaxSimdBlocks && !params.portable;
     const int lstride = vector_layout ? lanes_ * (blocks_ + 1) : RoundUp(n + 2, 16);
     const int offset = vector_layout ? lanes_ / 2 : 1;
     b_.costs.resize(static_cast<size_t>(width) * stride_);
@@ -227,6 +301,30 @@ class SgmPass {
       case 8: return ProcessRowSimd<Zmm, 8>(costs, sums, add);
       case 9: return ProcessRowSimd<Zmm, 9>(costs, sums, add);
       case 10: return ProcessRowSimd<Zmm, 10>(costs, sums, add);
+      default: break;
+    }
+#elif defined(__AVX2__)
+    switch (params_.portable ? 0 : blocks_) {
+      case 1: return ProcessRowSimd<Avx2, 1>(costs, sums, add);
+      case 2: return ProcessRowSimd<Avx2, 2>(costs, sums, add);
+      case 3: return ProcessRowSimd<Avx2, 3>(costs, sums, add);
+      case 4: return ProcessRowSimd<Avx2, 4>(costs, sums, add);
+      case 5: return ProcessRowSimd<Avx2, 5>(costs, sums, add);
+      case 6: return ProcessRowSimd<Avx2, 6>(costs, sums, add);
+      case 7: return ProcessRowSimd<Avx2, 7>(costs, sums, add);
+      case 8: return ProcessRowSimd<Avx2, 8>(costs, sums, add);
+      case 9: return ProcessRowSimd<Avx2, 9>(costs, sums, add);
+      case 10: return ProcessRowSimd<Avx2, 10>(costs, sums, add);
+      case 11: return ProcessRowSimd<Avx2, 11>(costs, sums, add);
+      case 12: return ProcessRowSimd<Avx2, 12>(costs, sums, add);
+      case 13: return ProcessRowSimd<Avx2, 13>(costs, sums, add);
+      case 14: return ProcessRowSimd<Avx2, 14>(costs, sums, add);
+      case 15: return ProcessRowSimd<Avx2, 15>(costs, sums, add);
+      case 16: return ProcessRowSimd<Avx2, 16>(costs, sums, add);
+      case 17: return ProcessRowSimd<Avx2, 17>(costs, sums, add);
+      case 18: return ProcessRowSimd<Avx2, 18>(costs, sums, add);
+      case 19: return ProcessRowSimd<Avx2, 19>(costs, sums, add);
+      case 20: return ProcessRowSimd<Avx2, 20>(costs, sums, add);
       default: break;
     }
 #endif
@@ -299,7 +397,7 @@ class SgmPass {
     ++row_count_;
   }
 
-#if defined(__AVX512F__) && defined(__AVX512BW__)
+#if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
   template <typename S, int kBlocks>
   void ProcessRowSimd(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     using V = typename S::V;
