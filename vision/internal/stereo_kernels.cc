@@ -7,7 +7,7 @@
 
 #include <opencv2/core.hpp>
 
-#if defined(__AVX512F__) && defined(__AVX512BW__)
+#if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -139,10 +139,22 @@ void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, 
 #else
   (void)vectorised;
 #endif
-  const size_t row_size = static_cast<size_t>(width) * stride;
-  for (size_t i = 0; i < row_size; ++i) vertical[i] = static_cast<uint16_t>(vertical[i] - costs[i]);
-  HammingCostRowPortable(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
-  for (size_t i = 0; i < row_size; ++i) vertical[i] = static_cast<uint16_t>(vertical[i] + costs[i]);
+  // One pass: each pixel's new costs, then vertical += new - old and the costs replaced
+  // (entries num_disparities .. stride - 1 are left alone: they would add and take the same).
+  alignas(64) uint8_t fresh[kMaxDisparities];
+  for (int x = 0; x < width; ++x) {
+    uint8_t* __restrict c = costs + static_cast<size_t>(x) * stride;
+    uint16_t* __restrict v = vertical + static_cast<size_t>(x) * stride;
+    const uint64_t l = left[x];
+    const uint64_t* __restrict r = right_reversed + (width - 1 - x);  // r[d] = right[x - d]
+    const int valid = std::min(x + 1, num_disparities);
+    for (int d = 0; d < valid; ++d) fresh[d] = static_cast<uint8_t>(std::popcount(l ^ r[d]));
+    for (int d = valid; d < num_disparities; ++d) fresh[d] = invalid_cost;
+    for (int d = 0; d < num_disparities; ++d) {
+      v[d] = static_cast<uint16_t>(v[d] + fresh[d] - c[d]);
+      c[d] = fresh[d];
+    }
+  }
 }
 
 namespace {
@@ -293,6 +305,39 @@ void LeftWinners(const uint16_t* agg, int width, int stride, int n, bool vectori
                               (b == blocks - 1 ? tail_mask : 0xFFFFFFFFu);
         if (hit != 0) {
           best = 32 * b + __builtin_ctz(hit);
+          break;
+        }
+      }
+      left_best[x] = static_cast<uint16_t>(best);
+    }
+  }
+#elif defined(__AVX2__)
+  if (vectorised && stride % 16 == 0) {
+    // AVX2 (no AVX-512): the minimum of 16 costs per register by vphminposuw, then the first
+    // lane holding it (the smaller d on ties, as the packed minimum below).
+    const int blocks = stride / 16;
+    const int tail = n - 16 * (blocks - 1);  // real lanes in the last block, 1..16
+    const __m256i tail_mask = _mm256_cmpgt_epi16(_mm256_set1_epi16(static_cast<int16_t>(tail)),
+                                                 _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
+    const uint32_t tail_bits = static_cast<uint32_t>(_mm256_movemask_epi8(tail_mask));
+    const __m256i never = _mm256_set1_epi16(-1);
+    auto load = [&](const uint16_t* a, int b) {
+      const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + 16 * b));
+      return b == blocks - 1 ? _mm256_blendv_epi8(never, v, tail_mask) : v;
+    };
+    for (; x < width; ++x) {
+      const uint16_t* a = agg + static_cast<size_t>(x) * stride;
+      __m256i m = load(a, 0);
+      for (int b = 1; b < blocks; ++b) m = _mm256_min_epu16(m, load(a, b));
+      const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
+      const __m256i target = _mm256_set1_epi16(static_cast<int16_t>(_mm_cvtsi128_si32(q)));
+      int best = 0;
+      for (int b = 0; b < blocks; ++b) {
+        const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + 16 * b));
+        const uint32_t hit = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(v, target))) &
+                             (b == blocks - 1 ? tail_bits : 0xFFFFFFFFu);
+        if (hit != 0) {
+          best = 16 * b + __builtin_ctz(hit) / 2;
           break;
         }
       }
