@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -115,22 +116,38 @@ cv::Mat AddTouchingComponents(const cv::Mat& primary, const cv::Mat& secondary) 
 }
 
 cv::Mat KeepComponentsContaining(const cv::Mat& mask, const cv::Mat& marker) {
-  cv::Mat labels;
-  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-  std::vector<uint8_t> keep(n, 0);
-  for (int y = 0; y < mask.rows; ++y) {
-    const int* l = labels.ptr<int>(y);
-    const uint8_t* m = marker.ptr<uint8_t>(y);
-    for (int x = 0; x < mask.cols; ++x) {
-      if (m[x] != 0) keep[l[x]] = 1;
-    }
-  }
-  keep[0] = 0;
+  // A flood (8-connected) from each marker pixel in the mask, rather than labelling every
+  // component of the whole image and scanning the labels twice: the same pixels, at the
+  // cost of the kept components only (plus one scan for the seeds).
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
-  for (int y = 0; y < mask.rows; ++y) {
-    const int* l = labels.ptr<int>(y);
-    uint8_t* o = out.ptr<uint8_t>(y);
-    for (int x = 0; x < mask.cols; ++x) o[x] = keep[l[x]] != 0 ? 255 : 0;
+  const int rows = mask.rows;
+  const int cols = mask.cols;
+  std::vector<int> stack;
+  for (int y = 0; y < rows; ++y) {
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    const uint8_t* k = marker.ptr<uint8_t>(y);
+    const uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < cols; ++x) {
+      if (m[x] == 0 || k[x] == 0 || o[x] != 0) continue;
+      out.at<uint8_t>(y, x) = 255;
+      stack.push_back(y * cols + x);
+      while (!stack.empty()) {
+        const int i = stack.back();
+        stack.pop_back();
+        const int cy = i / cols;
+        const int cx = i % cols;
+        for (int ny = std::max(cy - 1, 0); ny <= std::min(cy + 1, rows - 1); ++ny) {
+          const uint8_t* mr = mask.ptr<uint8_t>(ny);
+          uint8_t* orow = out.ptr<uint8_t>(ny);
+          for (int nx = std::max(cx - 1, 0); nx <= std::min(cx + 1, cols - 1); ++nx) {
+            if (mr[nx] != 0 && orow[nx] == 0) {
+              orow[nx] = 255;
+              stack.push_back(ny * cols + nx);
+            }
+          }
+        }
+      }
+    }
   }
   return out;
 }

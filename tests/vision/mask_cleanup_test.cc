@@ -1,6 +1,7 @@
 #include "vision/mask_cleanup.h"
 
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -65,6 +66,49 @@ TEST(AddTouchingComponents, AddsOnlyComponentsThatTouch) {
   EXPECT_EQ(out.at<uint8_t>(7, 17), 255);
   EXPECT_EQ(out.at<uint8_t>(32, 32), 0);
   EXPECT_EQ(cv::countNonZero(out), 100 + 25);
+}
+
+TEST(KeepComponentsContaining, KeepsExactlyTheEightConnectedComponentsWithAMarkerPixel) {
+  // Random speckle (many components, diagonal joins, the image border) against the
+  // definition: label the 8-connected components and keep those with a marker pixel.
+  cv::RNG rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    cv::Mat noise(47 + trial, 61, CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 100);
+    const cv::Mat mask = noise < 45 + trial % 5;
+    cv::Mat marker(mask.size(), CV_8UC1);
+    rng.fill(marker, cv::RNG::UNIFORM, 0, 100);
+    marker = marker < 3;
+    cv::Mat labels;
+    const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+    std::vector<uint8_t> keep(n, 0);
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) {
+        if (marker.at<uint8_t>(y, x) != 0) keep[labels.at<int>(y, x)] = 1;
+      }
+    }
+    keep[0] = 0;
+    cv::Mat expected = cv::Mat::zeros(mask.size(), CV_8UC1);
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) expected.at<uint8_t>(y, x) = keep[labels.at<int>(y, x)] != 0 ? 255 : 0;
+    }
+    const cv::Mat out = KeepComponentsContaining(mask, marker);
+    ASSERT_EQ(out.type(), CV_8UC1);
+    EXPECT_EQ(cv::countNonZero(out != expected), 0) << "trial " << trial;
+    EXPECT_GT(cv::countNonZero(out), 0) << "trial " << trial;
+    EXPECT_LT(cv::countNonZero(out), cv::countNonZero(mask)) << "trial " << trial;
+  }
+  // A sub-matrix view (not continuous) works the same.
+  cv::Mat big = cv::Mat::zeros(30, 40, CV_8UC1);
+  cv::rectangle(big, cv::Rect(12, 12, 6, 6), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(big, cv::Rect(25, 12, 4, 4), cv::Scalar(255), cv::FILLED);
+  cv::Mat mark = cv::Mat::zeros(30, 40, CV_8UC1);
+  mark.at<uint8_t>(14, 14) = 255;
+  const cv::Rect roi(10, 10, 20, 15);
+  const cv::Mat kept = KeepComponentsContaining(big(roi), mark(roi));
+  EXPECT_EQ(cv::countNonZero(kept), 36);
+  EXPECT_EQ(kept.at<uint8_t>(4, 4), 255);
+  EXPECT_EQ(kept.at<uint8_t>(3, 16), 0);
 }
 
 TEST(FlowerRegions, FiltersByAreaAndGivesContours) {
