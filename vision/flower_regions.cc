@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <string>
 
@@ -143,6 +145,38 @@ std::vector<cv::Mat> SplitBySizedSeeds(const cv::Mat& region_mask, const std::ve
   return parts;
 }
 
+namespace {
+
+// Sorts pixel indices (ascending on entry) by their distance d[i] > 0, largest first, ties in
+// index order: std::stable_sort's order, by a stable LSD radix sort on the distances' bits
+// (positive floats order as their bit patterns), four byte passes, linear in the pixels.
+void SortByDistanceDescending(const float* d, std::vector<int>& order) {
+  const size_t n = order.size();
+  std::vector<uint32_t> keys(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t bits;
+    std::memcpy(&bits, d + order[i], sizeof bits);
+    keys[i] = ~bits;  // descending distance
+  }
+  std::vector<uint32_t> keys_out(n);
+  std::vector<int> order_out(n);
+  for (int shift = 0; shift < 32; shift += 8) {
+    size_t count[257] = {};
+    for (size_t i = 0; i < n; ++i) ++count[((keys[i] >> shift) & 0xFF) + 1];
+    if (count[((keys[0] >> shift) & 0xFF) + 1] == n) continue;  // one byte value: already in order
+    for (int b = 0; b < 256; ++b) count[b + 1] += count[b];
+    for (size_t i = 0; i < n; ++i) {
+      const size_t to = count[(keys[i] >> shift) & 0xFF]++;
+      keys_out[to] = keys[i];
+      order_out[to] = order[i];
+    }
+    keys.swap(keys_out);
+    order.swap(order_out);
+  }
+}
+
+}  // namespace
+
 std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const DistancePeakOptions& options) {
   std::vector<cv::Point2d> peaks;
   if (region_mask.empty()) return peaks;
@@ -159,7 +193,7 @@ std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const Dis
   }
   if (order.empty()) return peaks;
   const float* d = dist.ptr<float>(0);  // continuous (freshly allocated)
-  std::stable_sort(order.begin(), order.end(), [d](int a, int b) { return d[a] > d[b]; });
+  SortByDistanceDescending(d, order);
   // Union-find over the pixels processed so far, highest first: each component remembers its
   // maximum; where two meet, the lower one's rise above the meeting level is its persistence.
   std::vector<int> parent(dist.total(), -1);
