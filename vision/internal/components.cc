@@ -16,6 +16,12 @@ std::vector<ComponentStats> LabelComponents(const cv::Mat& mask, int connectivit
   for (int y = 0; y < labels.rows; ++y) {
     const int* l = labels.ptr<int>(y);
     for (int x = 0; x < labels.cols; ++x) {
+      // Background runs (most of a flower image) skipped eight labels at a time.
+      while (x + 8 <= labels.cols &&
+             (l[x] | l[x + 1] | l[x + 2] | l[x + 3] | l[x + 4] | l[x + 5] | l[x + 6] | l[x + 7]) == 0) {
+        x += 8;
+      }
+      if (x >= labels.cols) break;
       if (l[x] == 0) continue;
       ComponentStats& s = stats[l[x]];
       ++s.area;
