@@ -161,14 +161,15 @@ std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels) {
 // for the matcher's part-hidden rule; left NaN without a stamen region, or when the region lies
 // within its own size of the image border (a disc or flower cut by the frame: its edges and
 // centroid are not the disc's, and a dense refinement there has half a window).
+bool NearBorder(const cv::Rect& b, cv::Size image) {
+  if (b.empty()) return false;  // unknown (e.g. true key points): not known to be cut
+  const int margin = std::max(b.width, b.height);
+  return b.x < margin || b.y < margin || b.x + b.width + margin > image.width || b.y + b.height + margin > image.height;
+}
+
 template <typename ToRectified>
 StereoFeature WithEdgeRows(StereoFeature feature, const FlowerDetection& f, cv::Size image, ToRectified to_rectified) {
-  if (!f.stamen_centroid || f.stamen_bbox.empty()) return feature;
-  const cv::Rect& b = f.stamen_bbox;
-  const int margin = std::max(b.width, b.height);
-  if (b.x < margin || b.y < margin || b.x + b.width + margin > image.width || b.y + b.height + margin > image.height) {
-    return feature;
-  }
+  if (!f.stamen_centroid || f.stamen_bbox.empty() || NearBorder(f.stamen_bbox, image)) return feature;
   const double x = f.stamen_centroid->x;
   feature.top_px = to_rectified(Eigen::Vector2d(x, f.stamen_bbox.y)).y();
   feature.bottom_px = to_rectified(Eigen::Vector2d(x, f.stamen_bbox.y + f.stamen_bbox.height - 1)).y();
@@ -365,8 +366,8 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
         // the right view does not see gets its surroundings' disparity, which may land on
         // another flower's stamen).
         if (OwnStamenAt(right_labels, landing, rf, rf_of, right_detections) != right_id) continue;
-        // A right stamen cut by the frame (no edge rows, WithEdgeRows) has no whole disc to land on.
-        if (std::isnan(rf[it->second].top_px)) continue;
+        // A right stamen cut by the frame (WithEdgeRows' border rule) has no whole disc to land on.
+        if (NearBorder(right_detections.flowers[rf_of[it->second]].stamen_bbox, right.size())) continue;
         final_right[k] = it->second;
         right_taken[it->second] = true;
         final_disparity[k] = region->disparity_px;
