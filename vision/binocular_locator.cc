@@ -157,16 +157,16 @@ std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels) {
   return boxes;
 }
 
-// The stamen region's top and bottom edge rows in rectified pixels (at its centroid's column),
-// for the matcher's part-hidden rule; left NaN without a stamen region, or when the region lies
-// within its own size of the image border (a disc or flower cut by the frame: its edges and
-// centroid are not the disc's, and a dense refinement there has half a window).
+// Whether a stamen box lies within its own size of the image border: a disc or flower cut by the
+// frame, whose edges and centroid are not the disc's, and where a dense refinement has half a window.
 bool NearBorder(const cv::Rect& b, cv::Size image) {
   if (b.empty()) return false;  // unknown (e.g. true key points): not known to be cut
   const int margin = std::max(b.width, b.height);
   return b.x < margin || b.y < margin || b.x + b.width + margin > image.width || b.y + b.height + margin > image.height;
 }
 
+// The feature with its stamen's top and bottom edge rows in rectified pixels (at the centroid's
+// column), for the matcher's part-hidden rule; left NaN without a stamen box or near the border.
 template <typename ToRectified>
 StereoFeature WithEdgeRows(StereoFeature feature, const FlowerDetection& f, cv::Size image, ToRectified to_rectified) {
   if (!f.stamen_centroid || f.stamen_bbox.empty() || NearBorder(f.stamen_bbox, image)) return feature;

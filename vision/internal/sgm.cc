@@ -1,6 +1,7 @@
 #include "vision/internal/sgm.h"
 
 #include <algorithm>
+#include <utility>
 
 #if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
 #include <immintrin.h>
@@ -61,6 +62,32 @@ inline int16_t* PathAt(SgmPathRow& row, int x) {
   return row.values.data() + static_cast<size_t>(x) * row.lstride + row.offset;
 }
 
+#if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
+
+// The 256-bit operations of both 16-lane register types below (AVX-512VL's Ymm and plain
+// AVX2's Avx2); they differ only in their lane masks and lane shifts.
+struct Reg256 {
+  using V = __m256i;
+  static constexpr int kLanes = 16;
+  static V Set1(int16_t v) { return _mm256_set1_epi16(v); }
+  static V Zero() { return _mm256_setzero_si256(); }
+  static V Load(const int16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+  static V Load(const uint16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
+  static void Store(int16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
+  static void Store(uint16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
+  static V LoadCosts(const uint8_t* p) { return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))); }
+  static V Add(V a, V b) { return _mm256_add_epi16(a, b); }
+  static V Sub(V a, V b) { return _mm256_sub_epi16(a, b); }
+  static V Min(V a, V b) { return _mm256_min_epi16(a, b); }
+  static V MinU(V a, V b) { return _mm256_min_epu16(a, b); }
+  static int16_t MinLane(V m) {
+    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
+    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  }
+};
+
+#endif
+
 #if defined(__AVX512F__) && defined(__AVX512BW__)
 
 // The two register widths of the vector kernels: 512 bits (32 disparities per register) and,
@@ -91,27 +118,10 @@ struct Zmm {
   }
 };
 
-struct Ymm {
-  using V = __m256i;
+struct Ymm : Reg256 {
   using Mask = __mmask16;
-  static constexpr int kLanes = 16;
-  static V Set1(int16_t v) { return _mm256_set1_epi16(v); }
-  static V Zero() { return _mm256_setzero_si256(); }
-  static V Load(const int16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
-  static V Load(const uint16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
-  static void Store(int16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
-  static void Store(uint16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
-  static V LoadCosts(const uint8_t* p) { return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))); }
-  static V Add(V a, V b) { return _mm256_add_epi16(a, b); }
-  static V Sub(V a, V b) { return _mm256_sub_epi16(a, b); }
-  static V Min(V a, V b) { return _mm256_min_epi16(a, b); }
-  static V MinU(V a, V b) { return _mm256_min_epu16(a, b); }
   static V Blend(Mask m, V a, V b) { return _mm256_mask_blend_epi16(m, a, b); }
   static V Permute(V a, V index, V b) { return _mm256_permutex2var_epi16(a, index, b); }
-  static int16_t MinLane(V m) {
-    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
-    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
-  }
 };
 
 #elif defined(__AVX2__)
@@ -120,21 +130,8 @@ struct Ymm {
 // lane masks as vectors (blendv) and the one-lane shifts across blocks by alignr over the
 // neighbouring register's halves instead of AVX-512's two-source permute. Same arithmetic as
 // the portable loops (16-bit adds and minima), so the same sums.
-struct Avx2 {
-  using V = __m256i;
+struct Avx2 : Reg256 {
   using Mask = __m256i;
-  static constexpr int kLanes = 16;
-  static V Set1(int16_t v) { return _mm256_set1_epi16(v); }
-  static V Zero() { return _mm256_setzero_si256(); }
-  static V Load(const int16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
-  static V Load(const uint16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); }
-  static void Store(int16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
-  static void Store(uint16_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
-  static V LoadCosts(const uint8_t* p) { return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))); }
-  static V Add(V a, V b) { return _mm256_add_epi16(a, b); }
-  static V Sub(V a, V b) { return _mm256_sub_epi16(a, b); }
-  static V Min(V a, V b) { return _mm256_min_epi16(a, b); }
-  static V MinU(V a, V b) { return _mm256_min_epu16(a, b); }
   // All ones in the lanes below `tail`.
   static Mask TailMask(int tail) {
     return _mm256_cmpgt_epi16(_mm256_set1_epi16(static_cast<int16_t>(tail)),
@@ -146,10 +143,6 @@ struct Avx2 {
   static V ShiftLeft(V a, V before) { return _mm256_alignr_epi8(a, _mm256_permute2x128_si256(before, a, 0x21), 14); }
   // Lane i takes a[i + 1], lane 15 takes after[0].
   static V ShiftRight(V a, V after) { return _mm256_alignr_epi8(_mm256_permute2x128_si256(a, after, 0x21), a, 2); }
-  static int16_t MinLane(V m) {
-    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
-    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
-  }
 };
 
 #endif
@@ -290,43 +283,9 @@ class SgmPass {
     SetIntensityRows(y);
 #if defined(__AVX512F__) && defined(__AVX512BW__)
     if (!params_.portable && lanes_ == 16) return ProcessRowSimd<Ymm, 1>(costs, sums, add);
-    switch (params_.portable ? 0 : blocks_) {
-      case 1: return ProcessRowSimd<Zmm, 1>(costs, sums, add);
-      case 2: return ProcessRowSimd<Zmm, 2>(costs, sums, add);
-      case 3: return ProcessRowSimd<Zmm, 3>(costs, sums, add);
-      case 4: return ProcessRowSimd<Zmm, 4>(costs, sums, add);
-      case 5: return ProcessRowSimd<Zmm, 5>(costs, sums, add);
-      case 6: return ProcessRowSimd<Zmm, 6>(costs, sums, add);
-      case 7: return ProcessRowSimd<Zmm, 7>(costs, sums, add);
-      case 8: return ProcessRowSimd<Zmm, 8>(costs, sums, add);
-      case 9: return ProcessRowSimd<Zmm, 9>(costs, sums, add);
-      case 10: return ProcessRowSimd<Zmm, 10>(costs, sums, add);
-      default: break;
-    }
+    if (!params_.portable && ProcessRowSimdBlocks<Zmm>(kSimdBlockCounts, costs, sums, add)) return;
 #elif defined(__AVX2__)
-    switch (params_.portable ? 0 : blocks_) {
-      case 1: return ProcessRowSimd<Avx2, 1>(costs, sums, add);
-      case 2: return ProcessRowSimd<Avx2, 2>(costs, sums, add);
-      case 3: return ProcessRowSimd<Avx2, 3>(costs, sums, add);
-      case 4: return ProcessRowSimd<Avx2, 4>(costs, sums, add);
-      case 5: return ProcessRowSimd<Avx2, 5>(costs, sums, add);
-      case 6: return ProcessRowSimd<Avx2, 6>(costs, sums, add);
-      case 7: return ProcessRowSimd<Avx2, 7>(costs, sums, add);
-      case 8: return ProcessRowSimd<Avx2, 8>(costs, sums, add);
-      case 9: return ProcessRowSimd<Avx2, 9>(costs, sums, add);
-      case 10: return ProcessRowSimd<Avx2, 10>(costs, sums, add);
-      case 11: return ProcessRowSimd<Avx2, 11>(costs, sums, add);
-      case 12: return ProcessRowSimd<Avx2, 12>(costs, sums, add);
-      case 13: return ProcessRowSimd<Avx2, 13>(costs, sums, add);
-      case 14: return ProcessRowSimd<Avx2, 14>(costs, sums, add);
-      case 15: return ProcessRowSimd<Avx2, 15>(costs, sums, add);
-      case 16: return ProcessRowSimd<Avx2, 16>(costs, sums, add);
-      case 17: return ProcessRowSimd<Avx2, 17>(costs, sums, add);
-      case 18: return ProcessRowSimd<Avx2, 18>(costs, sums, add);
-      case 19: return ProcessRowSimd<Avx2, 19>(costs, sums, add);
-      case 20: return ProcessRowSimd<Avx2, 20>(costs, sums, add);
-      default: break;
-    }
+    if (!params_.portable && ProcessRowSimdBlocks<Avx2>(kSimdBlockCounts, costs, sums, add)) return;
 #endif
     ProcessRowPortable(costs, sums, add);
   }
@@ -398,6 +357,16 @@ class SgmPass {
   }
 
 #if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
+  // 0 .. kMaxSimdBlocks - 1: the block counts (kB + 1) the vector kernels are instantiated for.
+  static constexpr std::make_integer_sequence<int, kMaxSimdBlocks> kSimdBlockCounts{};
+
+  // The vector kernel for exactly blocks_ blocks; false when blocks_ is beyond them.
+  template <typename S, int... kB>
+  bool ProcessRowSimdBlocks(std::integer_sequence<int, kB...>, const uint8_t* costs, uint16_t* sums,
+                            const uint16_t* add) {
+    return ((blocks_ == kB + 1 && (ProcessRowSimd<S, kB + 1>(costs, sums, add), true)) || ...);
+  }
+
   template <typename S, int kBlocks>
   void ProcessRowSimd(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     using V = typename S::V;
