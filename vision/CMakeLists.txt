@@ -20,6 +20,7 @@ set(VISION_2D_SOURCES
   segmentation.cc
   segmentation_metrics.cc
   stamen.cc
+  stigma_sphere.cc
   thresholds.cc
 )
 

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/base/timing.h"
+#include "vision/stigma_sphere.h"
 
 namespace anthesis::vision {
 
@@ -136,6 +137,16 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
       flower.pistil = pistil->point;
       flower.pistil_found = true;
       keypoint_confidence = pistil->circularity;
+      // Cantaloupe (session 7): A on the stigma sphere's outline centre when a circle near the
+      // dark blob has a clearly stronger outline (stigma_sphere.h; dev seeds 2001-2100: pistils
+      // more than 3 px off 14 -> 9). Default options: DetectorOptions has no field for them yet
+      // (a widely included header; see docs/vision-2d.md, session 7).
+      if (options.species == Species::kCantaloupe) {
+        auto sphere = FindStigmaSphere(image_bgr, region_mask, region.bbox, flower.pistil,
+                                       flower.ellipse.semi_major_px, StigmaSphereOptions{}, prior);
+        if (!sphere.ok()) return sphere.error();
+        if (sphere->moved) flower.pistil = sphere->centre;
+      }
     }
   }
   flower.orientation_deg = std::numeric_limits<double>::quiet_NaN();

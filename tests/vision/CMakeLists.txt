@@ -11,6 +11,7 @@ anthesis_add_test(NAME vision_2d_tests
     mask_cleanup_test.cc
     segmentation_test.cc
     stamen_test.cc
+    stigma_sphere_test.cc
     thresholds_test.cc
   DEPS anthesis::vision opencv_imgcodecs)
 

@@ -1,0 +1,76 @@
+#include "vision/stigma_sphere.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/vision/synthetic_flowers.h"
+
+namespace anthesis::vision {
+namespace {
+
+using testing::FillEllipse;
+
+// A half-lit stigma sphere: a disc (r = 7 px at (52, 50)) whose upper half is as bright as
+// the petals and whose lower half is dark, on a cup whose cast shadow (a dark blob below it,
+// centred at (52, 61)) joins the dark half. A starts in the shadow.
+cv::Mat HalfLitStigma(cv::Mat* mask) {
+  cv::Mat img(100, 100, CV_8UC3, testing::kLeafGreen());
+  FillEllipse(img, {50, 50}, 36, 36, 0, testing::kPetalYellow());
+  FillEllipse(img, {52, 61}, 6, 4, 0, testing::kPistilDark());
+  cv::Mat sphere = cv::Mat::zeros(img.size(), CV_8UC1);
+  FillEllipse(sphere, {52, 50}, 7, 7, 0, cv::Scalar(255));
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      if (sphere.at<uint8_t>(y, x) == 0) continue;
+      // Lit side: brighter than the petals; shaded side: the pistil's dark colour.
+      const cv::Scalar c = y < 50 ? cv::Scalar(150, 235, 250) : testing::kPistilDark();
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(c[0]), static_cast<uint8_t>(c[1]),
+                                          static_cast<uint8_t>(c[2]));
+    }
+  }
+  *mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  FillEllipse(*mask, {50, 50}, 36, 36, 0, cv::Scalar(255));
+  return img;
+}
+
+TEST(FindStigmaSphere, MovesAFromTheShadowToTheSphereOutlineCentre) {
+  cv::Mat mask;
+  const cv::Mat img = HalfLitStigma(&mask);
+  const cv::Rect roi(13, 13, 75, 75);
+  const auto sphere = FindStigmaSphere(img, mask(roi).clone(), roi, {52.0, 60.0}, 36.0, StigmaSphereOptions{});
+  ASSERT_TRUE(sphere.ok()) << sphere.error().message;
+  EXPECT_TRUE(sphere->moved);
+  EXPECT_NEAR(sphere->centre.x, 52.0, 1.0);
+  EXPECT_NEAR(sphere->centre.y, 50.0, 1.0);
+  EXPECT_NEAR(sphere->radius_px, 7.0, 1.5);
+  EXPECT_GT(sphere->score, sphere->start_score);
+}
+
+TEST(FindStigmaSphere, LeavesAGoodAWhereItIs) {
+  cv::Mat mask;
+  const cv::Mat img = HalfLitStigma(&mask);
+  const cv::Rect roi(13, 13, 75, 75);
+  const auto sphere = FindStigmaSphere(img, mask(roi).clone(), roi, {52.3, 49.8}, 36.0, StigmaSphereOptions{});
+  ASSERT_TRUE(sphere.ok());
+  EXPECT_FALSE(sphere->moved);
+  EXPECT_EQ(sphere->centre, cv::Point2d(52.3, 49.8));
+}
+
+TEST(FindStigmaSphere, RejectsBadInput) {
+  cv::Mat img(50, 50, CV_8UC3, cv::Scalar(1, 2, 3));
+  cv::Mat mask(10, 10, CV_8UC1, cv::Scalar(255));
+  EXPECT_FALSE(FindStigmaSphere(img, mask, cv::Rect(45, 45, 10, 10), {50, 50}, 5.0, {}).ok());  // outside
+  EXPECT_FALSE(FindStigmaSphere(img, mask, cv::Rect(0, 0, 12, 10), {5, 5}, 5.0, {}).ok());      // size mismatch
+  StigmaSphereOptions bad;
+  bad.max_radius_fraction = 0.05;  // below the minimum
+  EXPECT_FALSE(FindStigmaSphere(img, mask, cv::Rect(0, 0, 10, 10), {5, 5}, 5.0, bad).ok());
+  // No scale: A is returned unchanged.
+  const auto none = FindStigmaSphere(img, mask, cv::Rect(0, 0, 10, 10), {5, 5}, 0.0, {});
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->moved);
+}
+
+}  // namespace
+}  // namespace anthesis::vision
