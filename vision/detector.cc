@@ -8,13 +8,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/base/timing.h"
-#include "vision/stigma_sphere.h"
 
 namespace anthesis::vision {
 
 namespace {
 
 constexpr double kNoPistilConfidence = 0.5;
+
 constexpr double kPi = 3.14159265358979323846;
 
 cv::Point Rounded(const cv::Point2d& p) {
@@ -35,11 +35,13 @@ const StamenRegion* StamenInside(const StamenResult& stamens, const cv::Mat& par
 // for stamen discs the disc's radius (px), which scales its flower's share of the region.
 struct SplitSeedSet {
   std::vector<cv::Point2d> points;
-  std::vector<double> radii;  // chrysanthemum stamen discs only, else empty
+  std::vector<double> radii;  // stamen discs' radii, or pistils' depths in the region; may be empty
 };
 
+// loose: cantaloupe pistil seeds by SplitOptions' loose limits instead of the round-pistil ones.
 Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& region, const cv::Mat& region_mask,
-                                  const std::optional<StamenResult>& stamens, const DetectorOptions& options) {
+                                  const std::optional<StamenResult>& stamens, const DetectorOptions& options,
+                                  bool loose = false) {
   struct Seed {
     cv::Point2d point;  // ROI coordinates
     double area;
@@ -59,10 +61,14 @@ Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& 
                        std::max(from_area, std::min(from_box, 2.0 * from_area))});
     }
   } else {
-    auto candidates = FindPistilCandidates(image_bgr, region_mask, region.bbox, options.pistil);
+    PistilOptions pistil = options.pistil;
+    if (loose) pistil.max_offset_fraction = options.split.loose_seed_offset_fraction;
+    auto candidates = FindPistilCandidates(image_bgr, region_mask, region.bbox, pistil);
     if (!candidates.ok()) return candidates.error();
+    const double min_circularity = loose ? options.split.loose_seed_circularity : options.split.min_seed_circularity;
+    const double min_contrast = loose ? options.split.loose_seed_contrast : 0.0;
     for (const auto& c : *candidates) {
-      if (c.circularity >= options.split.min_seed_circularity) {
+      if (c.circularity >= min_circularity && c.contrast >= min_contrast) {
         seeds.push_back({c.point - cv::Point2d(region.bbox.tl()), c.area_px, 0.0});
       }
     }
@@ -84,11 +90,85 @@ Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& 
     if (!near) kept.push_back(s);
   }
   SplitSeedSet set;
+  // Cantaloupe: a pistil's distance to the region's outline is about its flower's inner radius
+  // (the side a neighbour covers is no outline), the size its share of the region scales with.
+  const bool sized_pistils = !stamens && options.split.sized_pistil_flood && kept.size() >= 2;
+  cv::Mat depth;
+  if (sized_pistils) cv::distanceTransform(region_mask, depth, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   for (const auto& k : kept) {
     set.points.push_back(k.point);
     if (stamens && options.split.sized_stamen_flood) set.radii.push_back(k.radius);
+    if (sized_pistils) {
+      const cv::Point p = Rounded(k.point);
+      const bool inside = p.x >= 0 && p.y >= 0 && p.x < depth.cols && p.y < depth.rows;
+      set.radii.push_back(std::max(1.0, inside ? static_cast<double>(depth.at<float>(p)) : 0.0));
+    }
   }
   return set;
+}
+
+using FlowerPart = std::pair<FlowerRegion, cv::Mat>;
+
+// The parts of a region whose ellipse fits it badly, cut by its seeds (SplitSeeds, else the
+// distance peaks, else for cantaloupe the loose pistil seeds); empty when it stays whole.
+// Cantaloupe parts are split again up to SplitOptions::max_split_depth levels (depth: this one's).
+Expected<std::vector<FlowerPart>> SplitRegion(const cv::Mat& image_bgr, FlowerRegion& region, const cv::Mat& region_mask,
+                                              double whole_iou, const std::optional<StamenResult>& stamens,
+                                              const DetectorOptions& options, int depth) {
+  std::vector<FlowerPart> flowers;
+  const double max_iou = stamens ? options.split.max_stamen_ellipse_iou : options.split.max_ellipse_iou;
+  if (!(whole_iou < max_iou || max_iou >= 1.0)) return flowers;
+  auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
+  if (!seeds.ok()) return seeds.error();
+  if (options.split.distance_peaks && seeds->points.size() < 2) {
+    auto peaks = FindDistancePeaks(region_mask, options.split.peaks);
+    if (peaks.size() >= 2) *seeds = SplitSeedSet{std::move(peaks), {}};
+  }
+  bool loose = false;
+  if (!stamens && seeds->points.size() < 2 && options.split.loose_pistil_seeds) {
+    seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, true);
+    if (!seeds.ok()) return seeds.error();
+    loose = true;
+  }
+  if (seeds->points.size() < 2) return flowers;
+  const std::vector<cv::Mat> parts = seeds->radii.empty() ? SplitBySeeds(region_mask, seeds->points)
+                                                          : SplitBySizedSeeds(region_mask, seeds->points, seeds->radii);
+  const bool again = !stamens && depth + 1 < options.split.max_split_depth;
+  std::vector<double> ious;  // the parts' ellipse IoUs, when the loose check or a next level needs them
+  for (const auto& part : parts) {
+    FlowerRegion sub;
+    if (cv::countNonZero(part) < options.regions.min_area_px) continue;
+    if (!DescribeRegion(part, region.bbox.tl(), region.label, &sub)) continue;
+    const cv::Rect local = sub.bbox - region.bbox.tl();
+    cv::Mat sub_mask = part(local).clone();
+    if (loose || again) {
+      auto e = FitPetalEllipse(sub.contour, options.ellipse_points);
+      ious.push_back(e.ok() ? EllipseRegionIoU(*e, sub_mask, sub.bbox) : 0.0);
+    }
+    flowers.emplace_back(std::move(sub), std::move(sub_mask));
+  }
+  // Loose seeds may be a shadow on one flower: their cut must leave flower-shaped parts.
+  if (loose && !flowers.empty()) {
+    double weighted = 0.0;
+    double total_area = 0.0;
+    for (size_t i = 0; i < flowers.size(); ++i) {
+      weighted += ious[i] * flowers[i].first.area_px;
+      total_area += flowers[i].first.area_px;
+    }
+    if (weighted < (whole_iou + options.split.loose_min_iou_gain) * total_area) flowers.clear();
+  }
+  if (!again) return flowers;
+  std::vector<FlowerPart> out;
+  for (size_t i = 0; i < flowers.size(); ++i) {
+    auto parts_of_part = SplitRegion(image_bgr, flowers[i].first, flowers[i].second, ious[i], stamens, options, depth + 1);
+    if (!parts_of_part.ok()) return parts_of_part.error();
+    if (parts_of_part->empty()) {
+      out.push_back(std::move(flowers[i]));
+    } else {
+      for (auto& f : *parts_of_part) out.push_back(std::move(f));
+    }
+  }
+  return out;
 }
 
 // Key points of one flower (a region, or a part of a split region).
@@ -138,13 +218,12 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
       flower.pistil = pistil->point;
       flower.pistil_found = true;
       keypoint_confidence = pistil->circularity;
-      // Cantaloupe (session 7): A on the stigma sphere's outline centre when a circle near the
-      // dark blob has a clearly stronger outline (stigma_sphere.h; dev seeds 2001-2100: pistils
-      // more than 3 px off 14 -> 9). Default options: DetectorOptions has no field for them yet
-      // (a widely included header; see docs/vision-2d.md, session 7).
-      if (options.species == Species::kCantaloupe) {
+      // Cantaloupe (sessions 7-8): A on the stigma sphere's outline centre when the dark blob is
+      // not round (a crescent, a cast shadow, the shaded throat) and a circle near it has a
+      // clearly stronger outline (stigma_sphere.h).
+      if (options.species == Species::kCantaloupe && pistil->circularity < options.stigma_sphere_below_circularity) {
         auto sphere = FindStigmaSphere(image_bgr, region_mask, region.bbox, flower.pistil,
-                                       flower.ellipse.semi_major_px, StigmaSphereOptions{}, prior);
+                                       flower.ellipse.semi_major_px, options.stigma_sphere, prior);
         if (!sphere.ok()) return sphere.error();
         if (sphere->moved) flower.pistil = sphere->centre;
       }
@@ -192,11 +271,18 @@ Status SplitOptions::Validate() const {
                   std::isfinite(peaks.min_peak_ratio) && peaks.min_peak_ratio >= 0.0 && peaks.min_peak_ratio <= 1.0 &&
                   std::isfinite(peaks.min_rise_px) && peaks.min_rise_px >= 0.0 &&
                   std::isfinite(peaks.min_rise_fraction) && peaks.min_rise_fraction >= 0.0 &&
-                  peaks.min_rise_fraction <= 1.0;
+                  peaks.min_rise_fraction <= 1.0 &&
+                  std::isfinite(loose_seed_circularity) && loose_seed_circularity >= 0.0 && loose_seed_circularity <= 1.0 &&
+                  std::isfinite(loose_seed_contrast) && loose_seed_contrast >= 0.0 && loose_seed_contrast <= 1.0 &&
+                  std::isfinite(loose_seed_offset_fraction) && loose_seed_offset_fraction > 0.0 &&
+                  loose_seed_offset_fraction <= 10.0 &&
+                  std::isfinite(loose_min_iou_gain) && loose_min_iou_gain >= -1.0 && loose_min_iou_gain <= 1.0 &&
+                  max_split_depth >= 1 && max_split_depth <= 4;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
-                     "split options out of range (IoU, circularity, area ratio, peak ratio and rise fraction in "
-                     "[0, 1], separation, peak depth and rise >= 0)");
+                     "split options out of range (IoU, circularity, contrast, area ratio, peak ratio and rise "
+                     "fraction in [0, 1], separation, peak depth and rise >= 0, loose seed offset in (0, 10], "
+                     "loose IoU gain in [-1, 1], split depth 1-4)");
   }
   return Status::Ok();
 }
@@ -209,10 +295,14 @@ Status DetectorOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(orientation.Validate());
   ANTHESIS_RETURN_IF_ERROR(split.Validate());
   ANTHESIS_RETURN_IF_ERROR(growth.Validate());
+  ANTHESIS_RETURN_IF_ERROR(stigma_sphere.Validate());
   if (camera) ANTHESIS_RETURN_IF_ERROR(camera->Validate());
   if (!(std::isfinite(pistil_reach) && pistil_reach >= 0.0 && pistil_reach <= 2.0 &&
         std::isfinite(pistil_reach_tilt) && pistil_reach_tilt >= 0.0 && pistil_reach_tilt <= 2.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "pistil_reach and pistil_reach_tilt must be in [0, 2]");
+  }
+  if (!(std::isfinite(stigma_sphere_below_circularity) && stigma_sphere_below_circularity >= 0.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "stigma_sphere_below_circularity must be finite and >= 0");
   }
   if (petal_tips != 0 && (petal_tips < 3 || petal_tips > 12)) {
     return MakeError(ErrorCode::kInvalidArgument, "petal_tips must be 0 or in [3, 12]");
@@ -272,27 +362,9 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
         whole_fit = std::make_pair(*ellipse, EllipseRegionIoU(*ellipse, region_mask, region.bbox));
       }
       if (options.split.enabled && whole_fit) {
-        const double max_iou = stamens ? options.split.max_stamen_ellipse_iou : options.split.max_ellipse_iou;
-        if (whole_fit->second < max_iou || max_iou >= 1.0) {
-          auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
-          if (!seeds.ok()) return seeds.error();
-          if (options.split.distance_peaks && seeds->points.size() < 2) {
-            auto peaks = FindDistancePeaks(region_mask, options.split.peaks);
-            if (peaks.size() >= 2) *seeds = SplitSeedSet{std::move(peaks), {}};
-          }
-          if (seeds->points.size() >= 2) {
-            const std::vector<cv::Mat> parts = seeds->radii.empty()
-                                                   ? SplitBySeeds(region_mask, seeds->points)
-                                                   : SplitBySizedSeeds(region_mask, seeds->points, seeds->radii);
-            for (const auto& part : parts) {
-              FlowerRegion sub;
-              if (cv::countNonZero(part) < options.regions.min_area_px) continue;
-              if (!DescribeRegion(part, region.bbox.tl(), region.label, &sub)) continue;
-              const cv::Rect local = sub.bbox - region.bbox.tl();
-              flowers.emplace_back(std::move(sub), part(local).clone());
-            }
-          }
-        }
+        auto parts = SplitRegion(image_bgr, region, region_mask, whole_fit->second, stamens, options, 0);
+        if (!parts.ok()) return parts.error();
+        flowers = std::move(*parts);
       }
       const bool whole = flowers.empty();
       if (whole) flowers.emplace_back(std::move(region), region_mask);

@@ -17,6 +17,7 @@
 #include "vision/species.h"
 #include "vision/stage_timings.h"
 #include "vision/stamen.h"
+#include "vision/stigma_sphere.h"
 
 namespace anthesis::vision {
 
@@ -52,6 +53,25 @@ struct SplitOptions {
   // fewer than two pistils are seen (a pistil hidden in shade or lost to a fold).
   bool distance_peaks = true;
   DistancePeakOptions peaks;
+  // Cantaloupe (session 8): pistil seeds share the region by geodesic distance over each seed's
+  // depth in the region (its distance to the outline, about its flower's inner radius:
+  // SplitBySizedSeeds) instead of the distance-transform watershed, in which the seed that sits
+  // deepest floods a neighbour fused to it without a neck. false = the watershed (sessions 1-7).
+  bool sized_pistil_flood = true;
+  // Cantaloupe (session 8): when neither the round pistils nor the distance peaks give two
+  // seeds, dark blobs within these looser limits are tried as seeds (a stigma whose blob merged
+  // with its shadow is not round; a small flower's pistil lies far from the fused region's
+  // centroid). That split is kept only when its parts fit their AMS ellipses at least as well as
+  // the whole region does (area-weighted IoU >= the region's + loose_min_iou_gain).
+  bool loose_pistil_seeds = true;
+  double loose_seed_circularity = 0.2;      // least circularity of a loose seed's blob, [0, 1]
+  double loose_seed_contrast = 0.25;        // least PistilResult::contrast of its blob, [0, 1]
+  double loose_seed_offset_fraction = 1.2;  // PistilOptions::max_offset_fraction for loose seeds
+  double loose_min_iou_gain = 0.0;          // see above, [-1, 1]
+  // Cantaloupe (session 8): the parts of a split region are split again (their own seeds, the
+  // same rules) up to this many levels in all, for three or more fused flowers; 1 = one split
+  // (sessions 1-7). At most 4.
+  int max_split_depth = 2;
 
   Status Validate() const;
 };
@@ -61,6 +81,13 @@ struct DetectorOptions {
   SegmentationOptions segmentation;  // method `best` by default
   RegionOptions regions;             // area filter of flower instances
   PistilOptions pistil;              // paper C's pistil search (cantaloupe; chrysanthemum fallback)
+  // Cantaloupe (sessions 7-8): A moved to the stigma sphere's outline centre (FindStigmaSphere)
+  // when the dark blob FindPistil took is less circular than this: a round blob is the stigma
+  // itself, a crescent, cast shadow or shaded throat is not (dev seeds 2001-2100 / 3001-3100:
+  // pistils > 5 px off 17 / 21 -> 15 / 19; the same as searching every flower, for fewer
+  // searches). 0 = never, above 1 = every flower (session 7's tag canta-v7).
+  double stigma_sphere_below_circularity = 0.85;
+  StigmaSphereOptions stigma_sphere;  // the search
   // Chrysanthemum stamens: yellowness (session 7; dev seeds 3001-3060: binocular matching
   // 93.0 -> 95.6 %, false matches 12 -> 4): the S-channel FCM's top class of paper H also takes
   // in shaded, saturated petal pixels, so a "stamen" grows over the petals and its centroid

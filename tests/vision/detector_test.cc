@@ -256,3 +256,108 @@ INSTANTIATE_TEST_SUITE_P(Species, TouchingFlowers, ::testing::Values(Species::kC
 
 }  // namespace
 }  // namespace anthesis::vision
+
+namespace anthesis::vision {
+namespace {
+
+// Session 8, cantaloupe: a small flower in front of a larger one, no neck between them. The
+// large flower's pistil sits deepest in the fused region, so the distance-transform watershed
+// floods part of the small flower from it; the geodesic flood over each pistil's depth in the
+// region keeps the small flower's petals with its own pistil.
+TEST(TouchingFlowers, ASmallCantaloupeInFrontOfALargeOneKeepsItsOwnPetals) {
+  SyntheticFlower large;
+  large.centre = {110, 110};
+  large.semi_major = 46;
+  large.semi_minor = 43;
+  large.pistil_offset = {-3, 2};
+  large.pistil_radius = 6;
+  SyntheticFlower small;
+  small.centre = {170, 112};
+  small.semi_major = 30;
+  small.semi_minor = 28;
+  small.pistil_offset = {2, 0};
+  small.pistil_radius = 4;
+  const cv::Mat img = DrawScene({240, 220}, {large, small}, false);  // the small one drawn last
+  cv::Mat small_mask = cv::Mat::zeros(img.size(), CV_8UC1);
+  testing::FillEllipse(small_mask, small.centre, small.semi_major, small.semi_minor, 0, cv::Scalar(255));
+  const int small_area = cv::countNonZero(small_mask);
+  DetectorOptions options;
+  const auto split = DetectFlowers(img, options);
+  ASSERT_TRUE(split.ok()) << split.error().message;
+  ASSERT_EQ(split->flowers.size(), 2u);
+  const FlowerDetection& l = split->flowers[0];  // by decreasing area
+  const FlowerDetection& s = split->flowers[1];
+  EXPECT_LT(cv::norm(l.pistil - (large.centre + large.pistil_offset)), 1.0);
+  EXPECT_LT(cv::norm(s.pistil - (small.centre + small.pistil_offset)), 1.0);
+  EXPECT_GT(s.area_px, 0.92 * small_area);
+  EXPECT_LT(s.area_px, 1.05 * small_area);
+  // The distance-transform watershed (sessions 1-7) gives part of the small flower to the large.
+  options.split.sized_pistil_flood = false;
+  const auto watershed = DetectFlowers(img, options);
+  ASSERT_TRUE(watershed.ok());
+  ASSERT_EQ(watershed->flowers.size(), 2u);
+  EXPECT_LT(watershed->flowers[1].area_px, 0.88 * small_area);
+}
+
+// Session 8, cantaloupe: the pistil of the flower behind merged with a dark shadow into a blob
+// that is not round, so it is no seed by the round-pistil rule; as a loose seed it splits the
+// region, and the split is kept because both parts fit their ellipses better than the whole.
+TEST(TouchingFlowers, ALooseSeedSplitsWhenThePartsAreFlowerShaped) {
+  SyntheticFlower behind;
+  behind.centre = {172, 112};
+  behind.semi_major = 32;
+  behind.semi_minor = 30;
+  behind.pistil_offset = {4, 0};
+  behind.pistil_radius = 4;
+  SyntheticFlower front;
+  front.centre = {110, 110};
+  front.semi_major = 46;
+  front.semi_minor = 43;
+  front.pistil_offset = {-3, 2};
+  front.pistil_radius = 6;
+  cv::Mat img = DrawScene({240, 220}, {behind, front}, false);
+  // A shadow streak joined to the rear pistil: one dark blob, circularity well below 0.7.
+  cv::ellipse(img, cv::Point(184, 116), cv::Size(12, 2), 30, 0, 360, testing::kPistilDark(), cv::FILLED);
+  DetectorOptions options;
+  options.split.loose_pistil_seeds = false;
+  options.split.distance_peaks = false;
+  const auto strict = DetectFlowers(img, options);
+  ASSERT_TRUE(strict.ok());
+  EXPECT_EQ(strict->flowers.size(), 1u) << "one round pistil cannot split the region";
+  options.split.loose_pistil_seeds = true;
+  const auto loose = DetectFlowers(img, options);
+  ASSERT_TRUE(loose.ok()) << loose.error().message;
+  ASSERT_EQ(loose->flowers.size(), 2u);
+  EXPECT_LT(cv::norm(loose->flowers[0].pistil - (front.centre + front.pistil_offset)), 1.5);
+  EXPECT_LT(cv::norm(loose->flowers[1].ellipse.centre - behind.centre), 6.0);
+  // The parts must fit better than the whole: demanding a gain no split reaches keeps it whole.
+  options.split.loose_min_iou_gain = 0.5;
+  const auto demanding = DetectFlowers(img, options);
+  ASSERT_TRUE(demanding.ok());
+  EXPECT_EQ(demanding->flowers.size(), 1u);
+}
+
+TEST(DetectorOptions, NewSplitAndStigmaSphereLimitsAreChecked) {
+  DetectorOptions options;
+  EXPECT_TRUE(options.Validate().ok());
+  options.split.max_split_depth = 0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.split.loose_seed_circularity = 1.5;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.split.loose_seed_offset_fraction = 0.0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.split.loose_min_iou_gain = std::nan("");
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.stigma_sphere_below_circularity = -1.0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.stigma_sphere.min_gain = -1.0;
+  EXPECT_FALSE(options.Validate().ok());
+}
+
+}  // namespace
+}  // namespace anthesis::vision
