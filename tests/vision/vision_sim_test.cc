@@ -17,8 +17,8 @@ TEST(VisionOnRenderedScenes, CantaloupeFloors) {
   EXPECT_LT(s.f1.at("otsu"), s.f1.at("twolevel") - 0.2);
   EXPECT_GE(s.f1.at("best"), 0.945);
   ASSERT_GT(s.targets, 15);
-  // Recall 38/40, precision 48/54 (session 6).
-  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.92);
+  // Recall 38/40, precision 48/54 (session 6); 39/40, 49/56 with session 8's cantaloupe splits.
+  EXPECT_GE(static_cast<double>(s.matched_targets) / s.targets, 0.95);
   EXPECT_GE(static_cast<double>(s.matched_detections) / s.detections, 0.86);
   EXPECT_LE(Median(s.pistil_errors), 0.3);  // 0.18 px
   // Regression floors for the orientation (below the 95 % target; see docs/vision-2d.md).
