@@ -239,6 +239,7 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
     const cv::Point2d region_centre = prior ? prior->centre - cv::Point2d(roi.tl())
                                             : cv::Point2d(region_moments.m10 / region_moments.m00,
                                                           region_moments.m01 / region_moments.m00);
+    cv::Mat allowed;  // where the refined stigma circle may lie: the flower mask dilated by 2 px
     for (auto& contour : contours) {
       const cv::Moments m = cv::moments(contour);
       // Small contours: contourArea underestimates; count their pixels' bounding area instead.
@@ -280,8 +281,8 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
       }
       if (options.refine_circle) {
         cv::Point2d refined;
-        cv::Mat allowed;
-        cv::dilate(region_mask, allowed, cv::Mat(), cv::Point(-1, -1), 2);
+        // The same for every candidate: made once, for the first one refined.
+        if (allowed.empty()) cv::dilate(region_mask, allowed, cv::Mat(), cv::Point(-1, -1), 2);
         // A stigma is at most about half the flower's radius across.
         if (FitStigmaCircle(grey_f, allowed, seed, seed_radius, options.max_stigma_radius_fraction * radius,
                             &refined)) {

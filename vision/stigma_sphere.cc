@@ -169,19 +169,26 @@ Expected<StigmaSphere> FindStigmaSphere(const cv::Mat& image_bgr, const cv::Mat&
         }
       }
     }
+    // Which centres may hold the sphere (the same for every radius bin).
+    std::vector<uint8_t> allowed(static_cast<size_t>(side * side), 0);
+    for (int cy = 1; cy < side - 1; ++cy) {
+      for (int cx = 1; cx < side - 1; ++cx) {
+        const cv::Point2d c(base.x + cx, base.y + cy);
+        allowed[static_cast<size_t>(cy * side + cx)] = cv::norm(c - start) <= reach && inside(c) ? 1 : 0;
+      }
+    }
     std::vector<Candidate> voted;
     for (int b = 0; b < bins; ++b) {
       const double r = r_min + b;
       for (int cy = 1; cy < side - 1; ++cy) {
         for (int cx = 1; cx < side - 1; ++cx) {
+          if (allowed[static_cast<size_t>(cy * side + cx)] == 0) continue;
           // 3x3 sum: the vote of a centre between bins.
           double v = 0.0;
           for (int dy = -1; dy <= 1; ++dy) {
             for (int dx = -1; dx <= 1; ++dx) v += votes[static_cast<size_t>((b * side + cy + dy) * side + cx + dx)];
           }
-          const cv::Point2d c(base.x + cx, base.y + cy);
-          if (cv::norm(c - start) > reach || !inside(c)) continue;
-          voted.push_back({v / (2.0 * kPi * r), c, r});
+          voted.push_back({v / (2.0 * kPi * r), cv::Point2d(base.x + cx, base.y + cy), r});
         }
       }
     }
