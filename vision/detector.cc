@@ -38,10 +38,35 @@ struct SplitSeedSet {
   std::vector<double> radii;  // stamen discs' radii, or pistils' depths in the region; may be empty
 };
 
-// loose: cantaloupe pistil seeds by SplitOptions' loose limits instead of the round-pistil ones.
+// Whether a pistil candidate's blob centroid lies within max_offset region radii sqrt(area / pi)
+// of the region's centroid: FindPistilCandidates' max_offset_fraction test, computed the same way.
+bool WithinOffset(const PistilResult& c, const cv::Mat& region_mask, const cv::Rect& roi, double max_offset) {
+  std::vector<cv::Point> contour = c.contour;
+  for (auto& p : contour) p -= roi.tl();
+  const cv::Moments m = cv::moments(contour);
+  const cv::Point2d centre = m.m00 > 0.0 ? cv::Point2d(m.m10 / m.m00, m.m01 / m.m00)
+                                         : cv::Point2d(cv::mean(contour)[0], cv::mean(contour)[1]);
+  const cv::Moments r = cv::moments(region_mask, true);
+  const double radius = std::sqrt(cv::countNonZero(region_mask) / kPi);
+  return !(cv::norm(centre - cv::Point2d(r.m10 / r.m00, r.m01 / r.m00)) > max_offset * radius);
+}
+
+// Cantaloupe pistil candidates of a region for SplitSeeds, searched once for both its calls
+// (the round-pistil and the loose limits): out to the wider of the two offsets.
+Expected<std::vector<PistilResult>> SeedCandidates(const cv::Mat& image_bgr, const FlowerRegion& region,
+                                                   const cv::Mat& region_mask, const DetectorOptions& options) {
+  PistilOptions pistil = options.pistil;
+  if (options.split.loose_pistil_seeds) {
+    pistil.max_offset_fraction = std::max(pistil.max_offset_fraction, options.split.loose_seed_offset_fraction);
+  }
+  return FindPistilCandidates(image_bgr, region_mask, region.bbox, pistil);
+}
+
+// candidates: SeedCandidates' (cantaloupe; unused with stamens). loose: cantaloupe pistil seeds
+// by SplitOptions' loose limits instead of the round-pistil ones.
 Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& region, const cv::Mat& region_mask,
                                   const std::optional<StamenResult>& stamens, const DetectorOptions& options,
-                                  bool loose = false) {
+                                  const std::vector<PistilResult>& candidates, bool loose = false) {
   struct Seed {
     cv::Point2d point;  // ROI coordinates
     double area;
@@ -61,14 +86,12 @@ Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& 
                        std::max(from_area, std::min(from_box, 2.0 * from_area))});
     }
   } else {
-    PistilOptions pistil = options.pistil;
-    if (loose) pistil.max_offset_fraction = options.split.loose_seed_offset_fraction;
-    auto candidates = FindPistilCandidates(image_bgr, region_mask, region.bbox, pistil);
-    if (!candidates.ok()) return candidates.error();
+    const double max_offset = loose ? options.split.loose_seed_offset_fraction : options.pistil.max_offset_fraction;
     const double min_circularity = loose ? options.split.loose_seed_circularity : options.split.min_seed_circularity;
     const double min_contrast = loose ? options.split.loose_seed_contrast : 0.0;
-    for (const auto& c : *candidates) {
-      if (c.circularity >= min_circularity && c.contrast >= min_contrast) {
+    for (const auto& c : candidates) {
+      if (c.circularity >= min_circularity && c.contrast >= min_contrast &&
+          WithinOffset(c, region_mask, region.bbox, max_offset)) {
         seeds.push_back({c.point - cv::Point2d(region.bbox.tl()), c.area_px, 0.0});
       }
     }
@@ -118,7 +141,13 @@ Expected<std::vector<FlowerPart>> SplitRegion(const cv::Mat& image_bgr, FlowerRe
   std::vector<FlowerPart> flowers;
   const double max_iou = stamens ? options.split.max_stamen_ellipse_iou : options.split.max_ellipse_iou;
   if (!(whole_iou < max_iou || max_iou >= 1.0)) return flowers;
-  auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options);
+  std::vector<PistilResult> candidates;
+  if (!stamens) {
+    auto found = SeedCandidates(image_bgr, region, region_mask, options);
+    if (!found.ok()) return found.error();
+    candidates = std::move(*found);
+  }
+  auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, candidates);
   if (!seeds.ok()) return seeds.error();
   if (options.split.distance_peaks && seeds->points.size() < 2) {
     auto peaks = FindDistancePeaks(region_mask, options.split.peaks);
@@ -126,7 +155,7 @@ Expected<std::vector<FlowerPart>> SplitRegion(const cv::Mat& image_bgr, FlowerRe
   }
   bool loose = false;
   if (!stamens && seeds->points.size() < 2 && options.split.loose_pistil_seeds) {
-    seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, true);
+    seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, candidates, true);
     if (!seeds.ok()) return seeds.error();
     loose = true;
   }
