@@ -13,6 +13,7 @@
 
 #include "calibration/base/timing.h"
 #include "vision/flower_locator.h"
+#include "vision/grey_transform.h"
 #include "vision/internal/locator_common.h"
 #include "vision/internal/parallel.h"
 
@@ -29,6 +30,122 @@ using internal::RectifiedRay;
 using internal::TiltDeg;
 
 namespace {
+
+cv::Mat StamenLabels(const DetectionResult& d, cv::Size size);
+
+// A yellow disc found near a detection that has no stamen region of its own
+// (LocatorOptions::stamen_near_stamenless).
+struct NearbyStamen {
+  cv::Point2d centroid;  // image px
+  int area_px = 0;
+  cv::Rect box;          // image px
+  cv::Mat pixels;        // box-sized CV_8UC1: its pixels (255)
+};
+
+// Smallest nearby disc taken (px): fewer yellow pixels are a glint or a sliver of a neighbour.
+constexpr int kMinNearbyStamenPx = 12;
+// A disc fills pi / 4 of its box; a half-hidden one less. Sparser or longer blobs are no disc.
+constexpr double kMinNearbyStamenFill = 0.45;
+constexpr double kMaxNearbyStamenAspect = 2.5;
+// How far outside the detection's outline the disc's centroid may lie, in disc radii (a disc
+// and a lit fragment of its petals are a petal length apart: about 1.5-3.5 disc radii).
+constexpr double kNearbyStamenReachRadii = 4.0;
+
+// For each detection of `d` without a stamen region (and an outline), the nearest compact
+// yellow disc around it (within its box's size, yellowness above the detector's stamen level)
+// that no detection's stamen region holds; one disc goes to one detection only, the nearest.
+Expected<std::vector<std::optional<NearbyStamen>>> StamensNearStamenless(const cv::Mat& image, const DetectionResult& d,
+                                                                         const StamenOptions& o) {
+  std::vector<std::optional<NearbyStamen>> found(d.flowers.size());
+  std::vector<double> distance_of(d.flowers.size(), 0.0);
+  if (image.type() != CV_8UC3) return found;
+  const cv::Rect frame(0, 0, image.cols, image.rows);
+  const bool have_mask = !d.stamen_mask.empty() && d.stamen_mask.size() == image.size();
+  try {
+    for (size_t i = 0; i < d.flowers.size(); ++i) {
+      const FlowerDetection& f = d.flowers[i];
+      if (f.stamen_centroid || f.contour.size() < 3) continue;
+      const int m = std::max(f.bbox.width, f.bbox.height);
+      const cv::Rect window = cv::Rect(f.bbox.x - m, f.bbox.y - m, f.bbox.width + 2 * m, f.bbox.height + 2 * m) & frame;
+      if (window.width < 3 || window.height < 3) continue;
+      auto yellow = ComputeGrey(image(window), GreyTransform::kYellowness);
+      if (!yellow.ok()) return yellow.error();
+      cv::Mat mask = *yellow > o.min_yellowness;
+      if (have_mask) mask.setTo(0, d.stamen_mask(window) != 0);  // other flowers' stamens
+      if (o.open_radius_px > 0) {
+        const int r = o.open_radius_px;
+        cv::morphologyEx(mask, mask, cv::MORPH_OPEN,
+                         cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+      }
+      cv::Mat labels;
+      cv::Mat stats;
+      cv::Mat centroids;
+      const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+      int best = 0;
+      double best_distance = 0.0;
+      for (int c = 1; c < n; ++c) {
+        const int area = stats.at<int>(c, cv::CC_STAT_AREA);
+        const int w = stats.at<int>(c, cv::CC_STAT_WIDTH);
+        const int h = stats.at<int>(c, cv::CC_STAT_HEIGHT);
+        if (area < kMinNearbyStamenPx || area < kMinNearbyStamenFill * w * h) continue;
+        if (std::max(w, h) > kMaxNearbyStamenAspect * std::min(w, h)) continue;
+        const cv::Point2f centre(static_cast<float>(centroids.at<double>(c, 0) + window.x),
+                                 static_cast<float>(centroids.at<double>(c, 1) + window.y));
+        const double outside = std::max(0.0, -cv::pointPolygonTest(f.contour, centre, true));
+        if (outside > kNearbyStamenReachRadii * std::sqrt(area / kPi) + 2.0) continue;
+        if (best == 0 || outside < best_distance ||
+            (outside == best_distance && area > stats.at<int>(best, cv::CC_STAT_AREA))) {
+          best = c;
+          best_distance = outside;
+        }
+      }
+      if (best == 0) continue;
+      NearbyStamen s;
+      s.area_px = stats.at<int>(best, cv::CC_STAT_AREA);
+      const cv::Rect local(stats.at<int>(best, cv::CC_STAT_LEFT), stats.at<int>(best, cv::CC_STAT_TOP),
+                           stats.at<int>(best, cv::CC_STAT_WIDTH), stats.at<int>(best, cv::CC_STAT_HEIGHT));
+      s.box = local + window.tl();
+      s.pixels = labels(local) == best;
+      s.centroid = cv::Point2d(centroids.at<double>(best, 0) + window.x, centroids.at<double>(best, 1) + window.y);
+      found[i] = std::move(s);
+      distance_of[i] = best_distance;
+    }
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("stamen search near a detection failed: ") + e.what());
+  }
+  // One disc, one detection: fragments of one flower find the same disc; the nearest keeps it.
+  for (size_t a = 0; a < found.size(); ++a) {
+    for (size_t b = a + 1; b < found.size() && found[a]; ++b) {
+      if (!found[b] || (found[a]->box & found[b]->box).empty()) continue;
+      const double radius = std::sqrt(std::max(found[a]->area_px, found[b]->area_px) / kPi);
+      if (std::hypot(found[a]->centroid.x - found[b]->centroid.x, found[a]->centroid.y - found[b]->centroid.y) > radius) {
+        continue;
+      }
+      if (distance_of[b] < distance_of[a] ||
+          (distance_of[b] == distance_of[a] && d.flowers[b].contour.size() > d.flowers[a].contour.size())) {
+        found[a].reset();
+      } else {
+        found[b].reset();
+      }
+    }
+  }
+  return found;
+}
+
+// Stamen pixels labelled by flower (CV_16UC1): the detector's stamen mask inside each flower's
+// outline, or a small disc around the feature point when there is no mask; then the nearby
+// discs of stamenless detections (`nearby`, per detection, may be empty) with their ids.
+cv::Mat StamenLabels(const DetectionResult& d, cv::Size size,
+                     const std::vector<std::optional<NearbyStamen>>& nearby) {
+  cv::Mat labels = StamenLabels(d, size);
+  for (size_t i = 0; i < nearby.size() && i < d.flowers.size(); ++i) {
+    if (!nearby[i]) continue;
+    const cv::Rect box = nearby[i]->box & cv::Rect(0, 0, labels.cols, labels.rows);
+    if (box != nearby[i]->box) continue;
+    labels(box).setTo(cv::Scalar(d.flowers[i].id), nearby[i]->pixels);
+  }
+  return labels;
+}
 
 // Stamen pixels labelled by flower (CV_16UC1): the detector's stamen mask inside each flower's
 // outline, or a small disc around the feature point when there is no mask.
@@ -208,15 +325,47 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
 }
 
 Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right,
-                                                      const DetectionResult& left_detections,
-                                                      const DetectionResult& right_detections) {
+                                                      const DetectionResult& left_found,
+                                                      const DetectionResult& right_found) {
   Stopwatch total;
   LocateResult result;
-  result.right_detections = static_cast<int>(right_detections.flowers.size());
+  result.right_detections = static_cast<int>(right_found.flowers.size());
   const cv::Size size(stereo_.image_size());
   if (left.empty() || right.empty() || left.size() != right.size()) {
     return MakeError(ErrorCode::kInvalidArgument, "left and right images must be non-empty and of one size");
   }
+  // Stamenless chrysanthemum detections take a nearby yellow disc as their stamen
+  // (LocatorOptions::stamen_near_stamenless): in copies of the detections, only when one is found.
+  std::vector<std::optional<NearbyStamen>> left_nearby;
+  std::vector<std::optional<NearbyStamen>> right_nearby;
+  DetectionResult left_with_nearby;
+  DetectionResult right_with_nearby;
+  const DetectionResult* left_used = &left_found;
+  const DetectionResult* right_used = &right_found;
+  if (options_.stamen_near_stamenless && options_.detector.species == Species::kChrysanthemum) {
+    auto with_nearby = [&](const cv::Mat& image, const DetectionResult& found,
+                           std::vector<std::optional<NearbyStamen>>& nearby, DetectionResult& copy,
+                           const DetectionResult*& used) -> Status {
+      auto discs = StamensNearStamenless(image, found, options_.detector.stamen);
+      if (!discs.ok()) return discs.error();
+      if (std::none_of(discs->begin(), discs->end(), [](const auto& n) { return n.has_value(); })) return Status::Ok();
+      nearby = std::move(*discs);
+      copy = found;
+      for (size_t i = 0; i < nearby.size(); ++i) {
+        if (!nearby[i]) continue;
+        FlowerDetection& f = copy.flowers[i];
+        f.stamen_centroid = nearby[i]->centroid;
+        f.stamen_area_px = nearby[i]->area_px;
+        f.stamen_bbox = nearby[i]->box;
+      }
+      used = &copy;
+      return Status::Ok();
+    };
+    ANTHESIS_RETURN_IF_ERROR(with_nearby(left, left_found, left_nearby, left_with_nearby, left_used));
+    ANTHESIS_RETURN_IF_ERROR(with_nearby(right, right_found, right_nearby, right_with_nearby, right_used));
+  }
+  const DetectionResult& left_detections = *left_used;
+  const DetectionResult& right_detections = *right_used;
   // Feature points: the stamen centroid (chrysanthemum) or the pistil, in rectified pixels.
   auto feature = [](const FlowerDetection& f, Eigen::Vector2d& px, double& area) {
     if (f.stamen_centroid) {
@@ -290,8 +439,8 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
   auto rectify_once = [&]() -> Status {
     if (!left_rect.empty()) return Status::Ok();
     ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
-    left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size()));
-    right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size()));
+    left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size(), left_nearby));
+    right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size(), right_nearby));
     return Status::Ok();
   };
   // Where each stamen label lies, found when first needed (ColourAgreement's search area).
@@ -302,6 +451,84 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     if (!boxes) boxes = LabelBoxes(labels);
     return *boxes;
   };
+  // Ties of the centroid matcher, broken by the stamen's patch (LocatorOptions::patch_tie_break):
+  // the patch's unique best place on the line, where the stamen looks alike, on one of the
+  // left feature's free candidates. Two ties choosing one right stamen are both left as they were.
+  // Ambiguous features whose every candidate a broken tie took: unmatched now, open to the
+  // dense landing and guided matching like any unmatched feature.
+  std::vector<bool> tie_lost(lf.size(), false);
+  if (options_.patch_tie_break) {
+    struct TieChoice {
+      int k;
+      int j;
+      double disparity_px;
+    };
+    std::vector<TieChoice> choices;
+    std::vector<bool> right_taken(rf.size(), false);
+    for (int j : final_right) {
+      if (j >= 0) right_taken[j] = true;
+    }
+    for (size_t k = 0; k < lf.size(); ++k) {
+      const FeatureMatch& m = matches->left[k];
+      if (m.status != MatchStatus::kAmbiguous || m.candidates.empty() || !(lf[k].area_px >= kMinGuidedStamenPx)) {
+        continue;
+      }
+      if (m.reason.find("equally consistent") == std::string::npos) continue;
+      ANTHESIS_RETURN_IF_ERROR(rectify_once());
+      auto g = GuidedEpipolarMatch(left_rect, right_rect, lf[k].centroid_px, std::sqrt(lf[k].area_px / kPi),
+                                   options_.matching.min_disparity_px, options_.matching.max_disparity_px,
+                                   EpipolarDirection::kLeftToRight, options_.guided);
+      if (!g.ok()) return g.error();
+      if (g->status != MatchStatus::kMatched) continue;
+      const int id = left_detections.flowers[lf_of[k]].id;
+      const auto& boxes = stamen_boxes(left_stamens);
+      const auto box = boxes.find(id);
+      if (box == boxes.end() ||
+          ColourAgreement(left_rect, right_rect, left_stamens, id, -g->disparity_px, box->second, options_) <
+              kMinColourAgreement) {
+        continue;
+      }
+      int nearest = -1;
+      double nearest_distance = 0.0;
+      for (int j : m.candidates) {
+        if (right_taken[j]) continue;
+        const double distance = (rf[j].centroid_px - g->other_px).norm();
+        const double radius = rf[j].area_px > 0.0 ? std::sqrt(rf[j].area_px / kPi) : 4.0;
+        if (distance > std::max(6.0, 1.5 * radius)) continue;
+        if (nearest < 0 || distance < nearest_distance) {
+          nearest = j;
+          nearest_distance = distance;
+        }
+      }
+      if (nearest >= 0) choices.push_back({static_cast<int>(k), nearest, g->disparity_px});
+    }
+    for (size_t a = 0; a < choices.size(); ++a) {
+      const bool shared = std::any_of(choices.begin(), choices.end(), [&](const TieChoice& c) {
+        return &c != &choices[a] && c.j == choices[a].j;
+      });
+      if (shared) continue;
+      // The disparity-gradient limit against every centroid match, as for guided matches.
+      const TieChoice& c = choices[a];
+      const Eigen::Vector2d right_px = lf[c.k].centroid_px - Eigen::Vector2d(c.disparity_px, 0.0);
+      bool keeps_limit = true;
+      for (size_t k = 0; k < lf.size() && keeps_limit; ++k) {
+        if (final_right[k] < 0 || method[k] != MatchMethod::kCentroid) continue;
+        const Eigen::Vector2d matched_right = lf[k].centroid_px - Eigen::Vector2d(final_disparity[k], 0.0);
+        keeps_limit = DisparityGradient(lf[c.k].centroid_px, right_px, lf[k].centroid_px, matched_right) <=
+                      options_.matching.max_disparity_gradient;
+      }
+      if (!keeps_limit) continue;
+      final_right[c.k] = c.j;
+      final_disparity[c.k] = c.disparity_px;
+      method[c.k] = MatchMethod::kPatchTie;
+      right_taken[c.j] = true;
+    }
+    for (size_t k = 0; k < lf.size(); ++k) {
+      const FeatureMatch& m = matches->left[k];
+      if (final_right[k] >= 0 || m.status != MatchStatus::kAmbiguous || m.candidates.empty()) continue;
+      tie_lost[k] = std::all_of(m.candidates.begin(), m.candidates.end(), [&](int j) { return right_taken[j]; });
+    }
+  }
   if (options_.refine_with_disparity && !lf.empty()) {
     ANTHESIS_RETURN_IF_ERROR(rectify_once());
     const cv::Mat& left_labels = left_stamens;
@@ -449,7 +676,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     for (size_t j = 0; j < rf_of.size(); ++j) right_feature_of_id[right_detections.flowers[rf_of[j]].id] = static_cast<int>(j);
     std::vector<int> landed_feature(lf.size(), -1);
     for (size_t k = 0; k < lf.size(); ++k) {
-      if (final_right[k] >= 0 || matches->left[k].status != MatchStatus::kUnmatched) continue;
+      if (final_right[k] >= 0 || (matches->left[k].status != MatchStatus::kUnmatched && !tie_lost[k])) continue;
       if (lf[k].area_px > 0.0 && lf[k].area_px < kMinGuidedStamenPx) {
         left_guided[k].reason = "too small a stamen to search for";
         continue;
@@ -683,10 +910,10 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     const FeatureMatch& m = matches->left[k];
     const bool guided = left_guided_ok[k];
     if (final_right[k] < 0 && !guided) {
-      out.status = m.status == MatchStatus::kAmbiguous || left_guided[k].status == MatchStatus::kAmbiguous
+      out.status = (m.status == MatchStatus::kAmbiguous && !tie_lost[k]) || left_guided[k].status == MatchStatus::kAmbiguous
                        ? LocateStatus::kAmbiguous
                        : LocateStatus::kUnmatched;
-      out.reason = m.reason;
+      out.reason = tie_lost[k] ? "its candidates were taken by patch tie-breaks" : m.reason;
       if (!left_guided[k].reason.empty()) out.reason += "; guided search: " + left_guided[k].reason;
       result.flowers.push_back(out);
       continue;

@@ -41,6 +41,7 @@ const char* MatchMethodName(MatchMethod method) {
     case MatchMethod::kCentroid: return "centroid";
     case MatchMethod::kDense: return "dense";
     case MatchMethod::kGuided: return "guided";
+    case MatchMethod::kPatchTie: return "patch-tie";
   }
   return "none";
 }

@@ -50,8 +50,10 @@ enum class MatchMethod {
   kCentroid,  // stamen centroids under the epipolar, uniqueness and disparity-gradient rules
   kDense,     // dense disparity of the stamen region landed on a right-view stamen
   kGuided,    // one view's detector missed it: its patch found along the epipolar line
+  kPatchTie,  // centroid candidates tied: its patch along the epipolar line chose one
+              // (LocatorOptions::patch_tie_break)
 };
-// "none", "centroid", "dense", "guided"
+// "none", "centroid", "dense", "guided", "patch-tie"
 const char* MatchMethodName(MatchMethod method);
 
 // Binocular: which views' detectors found the flower.
@@ -115,6 +117,18 @@ struct LocatorOptions {
   // unique among the guided matches and keep the disparity-gradient limit with every match.
   bool guided_matching = true;
   GuidedMatchOptions guided;
+  // Binocular chrysanthemum, beyond paper H (session 8): a detection with no stamen region of
+  // its own (often a lit fragment of a shaded flower whose disc lies just outside its outline)
+  // takes the nearest yellow disc around it that no other detection's stamen holds (yellowness
+  // above detector.stamen.min_yellowness, compact, within a few disc radii of its outline) as
+  // its feature point, instead of the dark-blob pistil or nothing. Measured in
+  // docs/vision-2d.md (session 8, binocular matching).
+  bool stamen_near_stamenless = true;
+  // Binocular, beyond paper H (session 8): a stamen left ambiguous by the centroid matcher
+  // (two equally consistent assignments) is searched for by its patch along its epipolar line
+  // (vision/guided_matching.h); when the patch match is unique, its stamen looks alike there and
+  // it lands on one of its candidates, that candidate is its partner (at the patch's disparity).
+  bool patch_tie_break = true;
   double pixel_sigma_px = 0.7;        // 2D error of A / the stamen centroids, per axis
   double baseline_sigma_mm = 0.05;    // error of the baseline (gantry repeatability, calibration)
 
