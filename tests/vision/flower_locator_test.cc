@@ -60,7 +60,8 @@ TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
   // of the 38 in both views, so guided matching has nothing left to do here (0 guided; it was
   // 5); guided matching itself is tested in guided_locate_test.cc.
   // Session 7 (stamens by yellowness, part-hidden disc rule): 36 / 38.
-  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.94);
+  // Session 8 (nearby discs of stamenless detections, patch tie-break): 37 / 38.
+  EXPECT_GE(Summarise(*result->detector).matching_rate, 0.96);
   EXPECT_LE(result->detector->false_guided_matches, 1);
 }
 
@@ -72,6 +73,8 @@ TEST(LocateFloors, ChrysanthemumYellowStamensAndPartHiddenRuleMatchMoreWithFewer
   session6.with_truth_keypoints = false;
   session6.locator.detector.stamen.source = vision::StamenSource::kFcm;
   session6.locator.matching.part_hidden_row_fraction = 0.0;
+  session6.locator.stamen_near_stamenless = false;  // session 8's rules off in both
+  session6.locator.patch_tie_break = false;
   LocateEvalOptions session7 = session6;
   session7.locator.detector.stamen.source = vision::StamenSource::kYellowness;
   session7.locator.matching.part_hidden_row_fraction = vision::FeatureMatchOptions{}.part_hidden_row_fraction;
@@ -84,6 +87,29 @@ TEST(LocateFloors, ChrysanthemumYellowStamensAndPartHiddenRuleMatchMoreWithFewer
   std::printf("eligible %d: correct matches %d -> %d, false matches %d -> %d\n", a.eligible, b.correct_matches,
               a.correct_matches, before->detector->false_matches, after->detector->false_matches);
   // Measured (session 7): 34 -> 36 of 38 correct, false matches 0 -> 0.
+  EXPECT_GE(a.correct_matches, b.correct_matches + 1);
+  EXPECT_LE(after->detector->false_matches, before->detector->false_matches);
+}
+
+// Session 8's matching decisions against session 7's on the same pairs: a stamenless detection
+// takes the free yellow disc beside it, and centroid ties are broken by the stamen's patch.
+TEST(LocateFloors, ChrysanthemumNearbyDiscsAndPatchTieBreakMatchMoreWithoutMoreFalseMatches) {
+  LocateEvalOptions session7 = Options(vision::Species::kChrysanthemum, 6, 200);
+  session7.with_truth_keypoints = false;
+  session7.locator.stamen_near_stamenless = false;
+  session7.locator.patch_tie_break = false;
+  LocateEvalOptions session8 = session7;
+  session8.locator.stamen_near_stamenless = true;
+  session8.locator.patch_tie_break = true;
+  auto before = RunLocateEval(session7);
+  auto after = RunLocateEval(session8);
+  ASSERT_TRUE(before.ok() && after.ok());
+  const LocateSummary b = Summarise(*before->detector);
+  const LocateSummary a = Summarise(*after->detector);
+  ASSERT_EQ(a.eligible, b.eligible);
+  std::printf("eligible %d: correct matches %d -> %d, false matches %d -> %d\n", a.eligible, b.correct_matches,
+              a.correct_matches, before->detector->false_matches, after->detector->false_matches);
+  // Measured (session 8): 36 -> 37 of 38 correct, false matches 0 -> 0.
   EXPECT_GE(a.correct_matches, b.correct_matches + 1);
   EXPECT_LE(after->detector->false_matches, before->detector->false_matches);
 }
