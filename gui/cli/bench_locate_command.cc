@@ -45,6 +45,8 @@ struct BenchArgs {
   bool no_guided = false;
   std::string stamens = "yellowness";  // chrysanthemum stamen source: yellowness or fcm (paper H)
   bool centroid_epipolar = false;      // binocular: the centroid epipolar rule alone (session 6)
+  bool no_nearby_stamens = false;      // binocular chrysanthemum: no nearby discs for stamenless detections
+  bool no_patch_tie_break = false;     // binocular: centroid ties stay ambiguous (session 7)
 };
 
 Expected<std::vector<double>> ParseList(const std::string& text) {
@@ -204,6 +206,8 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
   o.locator.detector.stamen.source =
       a.stamens == "fcm" ? vision::StamenSource::kFcm : vision::StamenSource::kYellowness;
   if (a.centroid_epipolar) o.locator.matching.part_hidden_row_fraction = 0.0;
+  o.locator.stamen_near_stamenless = !a.no_nearby_stamens;
+  o.locator.patch_tie_break = !a.no_patch_tie_break;
   o.locator.axis_mode = a.axis_mode == "stereo"      ? vision::AxisMode::kStereo
                         : a.axis_mode == "monocular" ? vision::AxisMode::kMonocular
                                                      : vision::AxisMode::kFused;
@@ -424,6 +428,8 @@ void Run(const BenchArgs& a) {
   out["guided_matching"] = !a.no_guided;
   out["stamens"] = a.stamens;
   out["part_hidden_rule"] = !a.centroid_epipolar;
+  out["nearby_stamens"] = !a.no_nearby_stamens;
+  out["patch_tie_break"] = !a.no_patch_tie_break;
   out["load_average"] = [] {
     std::ifstream in("/proc/loadavg");
     double load = -1.0;
@@ -539,6 +545,11 @@ void RegisterBenchLocateCommand(CLI::App& bench) {
   cmd->add_flag("--centroid-epipolar", args->centroid_epipolar,
                 "Binocular: stamen centroids on the epipolar line only, without the part-hidden disc rule "
                 "(as session 6)");
+  cmd->add_flag("--no-nearby-stamens", args->no_nearby_stamens,
+                "Binocular chrysanthemum: a detection without a stamen region does not take the yellow disc beside "
+                "it (as session 7)");
+  cmd->add_flag("--no-patch-tie-break", args->no_patch_tie_break,
+                "Binocular: stamen centroids with two equally consistent partners stay ambiguous (as session 7)");
   cmd->add_option("--json", args->json_out, "Write the results as JSON here");
   cmd->add_option("--report", args->report, "Write report.md and the PNG plots into this folder");
   cmd->callback([args] { Run(*args); });
