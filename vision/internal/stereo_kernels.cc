@@ -118,12 +118,205 @@ void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, 
 }
 #endif
 
+// AVX2 without the AVX-512 kernel above (no vpopcntq, no byte permutation): the right row's
+// descriptors are split into 16 nibble planes (plane k holds bits 4k .. 4k + 3 of each
+// descriptor, one byte each), so 32 consecutive disparities of one plane are one load, and the
+// distances of 32 disparities are the sum of 16 look-ups (vpshufb) of popcount(right nibble ^
+// left nibble): bytes already in disparity order, nothing to narrow or reorder.
+#if defined(__AVX2__) && !(defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__))
+constexpr int kNibbles = 16;
+constexpr int kPlanePadding = 32;  // zero bytes after each plane: a 32-lane load stays inside
+
+// Bits set in each nibble value, in both 128-bit lanes (vpshufb looks up within lanes).
+inline __m256i NibbleBitsLut() {
+  return _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
+}
+
+// planes[k * plane_stride + i] = nibble k of bits[i], then zero bytes up to the stride.
+void NibblePlanes(const uint64_t* bits, int width, int plane_stride, uint8_t* planes) {
+  for (int k = 0; k < kNibbles; ++k) {
+    uint8_t* __restrict p = planes + static_cast<size_t>(k) * plane_stride;
+    const int shift = 4 * k;
+    for (int i = 0; i < width; ++i) p[i] = static_cast<uint8_t>((bits[i] >> shift) & 0x0F);
+    std::fill(p + width, p + std::min(plane_stride, width + kPlanePadding), uint8_t{0});
+  }
+}
+
+// The 16 nibbles of each descriptor, nibble k repeated in the four bytes of entry k (a 32-bit
+// broadcast from memory is a plain load; a byte broadcast also takes a shuffle).
+void NibbleBroadcasts(const uint64_t* bits, int count, uint32_t* table) {
+  const __m128i low = _mm_set1_epi8(0x0F);
+  const __m256i expand_lo =
+      _mm256_setr_epi8(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 6, 6, 6, 6, 7, 7, 7, 7);
+  const __m256i expand_hi = _mm256_add_epi8(expand_lo, _mm256_set1_epi8(8));
+  for (int i = 0; i < count; ++i) {
+    const __m128i q = _mm_cvtsi64_si128(static_cast<long long>(bits[i]));
+    // Byte k = nibble k: the low nibble of byte g at 2g, its high nibble at 2g + 1.
+    const __m128i nibbles = _mm_unpacklo_epi8(_mm_and_si128(q, low), _mm_and_si128(_mm_srli_epi16(q, 4), low));
+    const __m256i both = _mm256_broadcastsi128_si256(nibbles);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(table + 16 * i), _mm256_shuffle_epi8(both, expand_lo));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(table + 16 * i + 8), _mm256_shuffle_epi8(both, expand_hi));
+  }
+}
+
+// The 256- and 128-bit operations of the row kernel on byte lanes (32 or 16 disparities).
+template <int kLanes>
+struct ByteLanes;
+
+template <>
+struct ByteLanes<32> {
+  using V = __m256i;
+  // Distances of 32 disparities: r points at the planes' entry of right pixel x - d0,
+  // nibbles at the left pixel's 16 broadcast entries.
+  template <int kPlaneStride>
+  static V Hamming(const uint8_t* r, int plane_stride, const uint32_t* nibbles) {
+    const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
+    const V lut = NibbleBitsLut();
+    V even = _mm256_setzero_si256();
+    V odd = _mm256_setzero_si256();
+    for (int k = 0; k < kNibbles; k += 2) {
+      const V a = _mm256_loadu_si256(reinterpret_cast<const V*>(r + static_cast<size_t>(k) * ps));
+      const V b = _mm256_loadu_si256(reinterpret_cast<const V*>(r + static_cast<size_t>(k + 1) * ps));
+      even = _mm256_add_epi8(even, _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, _mm256_set1_epi32(static_cast<int>(nibbles[k])))));
+      odd = _mm256_add_epi8(odd, _mm256_shuffle_epi8(lut, _mm256_xor_si256(b, _mm256_set1_epi32(static_cast<int>(nibbles[k + 1])))));
+    }
+    return _mm256_add_epi8(even, odd);
+  }
+  static V Load(const uint8_t* p) { return _mm256_loadu_si256(reinterpret_cast<const V*>(p)); }
+  static void Store(uint8_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<V*>(p), v); }
+  static V Set1(int v) { return _mm256_set1_epi8(static_cast<char>(v)); }
+  static V Iota() {
+    return _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25,
+                            26, 27, 28, 29, 30, 31);
+  }
+  static V Less(V a, V b) { return _mm256_cmpgt_epi8(b, a); }  // a < b (signed bytes)
+  static V Select(V mask, V if_set, V if_clear) { return _mm256_blendv_epi8(if_clear, if_set, mask); }
+  // vertical[0 .. 31] += fresh - old, the byte differences sign-extended to 16 bits.
+  static void AddDiff(uint16_t* vertical, V fresh, V old) {
+    const V diff = _mm256_sub_epi8(fresh, old);
+    __m256i* p = reinterpret_cast<__m256i*>(vertical);
+    _mm256_storeu_si256(p, _mm256_add_epi16(_mm256_loadu_si256(p), _mm256_cvtepi8_epi16(_mm256_castsi256_si128(diff))));
+    _mm256_storeu_si256(p + 1, _mm256_add_epi16(_mm256_loadu_si256(p + 1),
+                                                _mm256_cvtepi8_epi16(_mm256_extracti128_si256(diff, 1))));
+  }
+};
+
+template <>
+struct ByteLanes<16> {
+  using V = __m128i;
+  template <int kPlaneStride>
+  static V Hamming(const uint8_t* r, int plane_stride, const uint32_t* nibbles) {
+    const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
+    const V lut = _mm256_castsi256_si128(NibbleBitsLut());
+    V even = _mm_setzero_si128();
+    V odd = _mm_setzero_si128();
+    for (int k = 0; k < kNibbles; k += 2) {
+      const V a = _mm_loadu_si128(reinterpret_cast<const V*>(r + static_cast<size_t>(k) * ps));
+      const V b = _mm_loadu_si128(reinterpret_cast<const V*>(r + static_cast<size_t>(k + 1) * ps));
+      even = _mm_add_epi8(even, _mm_shuffle_epi8(lut, _mm_xor_si128(a, _mm_set1_epi32(static_cast<int>(nibbles[k])))));
+      odd = _mm_add_epi8(odd, _mm_shuffle_epi8(lut, _mm_xor_si128(b, _mm_set1_epi32(static_cast<int>(nibbles[k + 1])))));
+    }
+    return _mm_add_epi8(even, odd);
+  }
+  static V Load(const uint8_t* p) { return _mm_loadu_si128(reinterpret_cast<const V*>(p)); }
+  static void Store(uint8_t* p, V v) { _mm_storeu_si128(reinterpret_cast<V*>(p), v); }
+  static V Set1(int v) { return _mm_set1_epi8(static_cast<char>(v)); }
+  static V Iota() { return _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
+  static V Less(V a, V b) { return _mm_cmpgt_epi8(b, a); }
+  static V Select(V mask, V if_set, V if_clear) { return _mm_blendv_epi8(if_clear, if_set, mask); }
+  static void AddDiff(uint16_t* vertical, V fresh, V old) {
+    __m256i* p = reinterpret_cast<__m256i*>(vertical);
+    _mm256_storeu_si256(p, _mm256_add_epi16(_mm256_loadu_si256(p), _mm256_cvtepi8_epi16(_mm_sub_epi8(fresh, old))));
+  }
+};
+
+// One block of kLanes disparities d0 .. d0 + kLanes - 1 of one pixel (valid and n counted from
+// d0): lanes below `valid` get their distance, lanes from there to n the invalid cost, lanes
+// from n on keep what `c` holds. With `vertical`: vertical += new - old over the block (the
+// entries below n of `c` hold a row's costs, <= 64, so new - old fits a signed byte; the kept
+// lanes add 0).
+template <int kLanes, int kPlaneStride>
+inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nibbles, int valid, int n,
+                         uint8_t invalid_cost, uint8_t* c, uint16_t* vertical) {
+  using B = ByteLanes<kLanes>;
+  using V = typename B::V;
+  const V invalid = B::Set1(invalid_cost);
+  // A block wholly left of the right image (d0 > x) is all invalid: nothing to look up (its
+  // planes' entries would lie beyond the padding).
+  V fresh = valid > 0 ? B::template Hamming<kPlaneStride>(r, plane_stride, nibbles) : invalid;
+  const bool full = valid >= kLanes;  // then n >= kLanes too
+  if (full && vertical == nullptr) {
+    B::Store(c, fresh);
+    return;
+  }
+  const V old = B::Load(c);
+  if (!full) {
+    const V iota = B::Iota();
+    fresh = B::Select(B::Less(iota, B::Set1(std::clamp(valid, 0, kLanes))), fresh, invalid);
+    fresh = B::Select(B::Less(iota, B::Set1(std::min(n, kLanes))), fresh, old);
+  }
+  if (vertical != nullptr) B::AddDiff(vertical, fresh, old);
+  B::Store(c, fresh);
+}
+
+// kPlaneStride > 0: the planes' stride as a constant (rows up to kPlaneStride - kPlanePadding
+// wide), so the 16 plane offsets are displacements of one address rather than 16 registers
+// (which the compiler spilled); 0: width + kPlanePadding.
+template <int kPlaneStride>
+void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                        int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical) {
+  const int plane_stride = kPlaneStride > 0 ? kPlaneStride : width + kPlanePadding;
+  thread_local std::vector<uint8_t> planes_storage;
+  planes_storage.resize(static_cast<size_t>(kNibbles) * plane_stride);
+  uint8_t* planes = planes_storage.data();
+  NibblePlanes(right_reversed, width, plane_stride, planes);
+  constexpr int kChunk = 64;  // left pixels whose broadcasts are prepared at a time
+  alignas(32) uint32_t broadcasts[kChunk * kNibbles];
+  for (int x0 = 0; x0 < width; x0 += kChunk) {
+    const int count = std::min(kChunk, width - x0);
+    NibbleBroadcasts(left + x0, count, broadcasts);
+    for (int i = 0; i < count; ++i) {
+      const int x = x0 + i;
+      uint8_t* c = costs + static_cast<size_t>(x) * stride;
+      uint16_t* v = vertical == nullptr ? nullptr : vertical + static_cast<size_t>(x) * stride;
+      const uint8_t* r = planes + (width - 1 - x);  // r[d] = the entry of right pixel x - d
+      const uint32_t* nibbles = broadcasts + kNibbles * i;
+      const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
+      int d0 = 0;
+      // 32 lanes while they stay inside the pixel's stride (a multiple of 16), then 16.
+      for (; d0 < num_disparities && d0 + 32 <= stride; d0 += 32) {
+        HammingBlock<32, kPlaneStride>(r + d0, plane_stride, nibbles, valid - d0, num_disparities - d0, invalid_cost,
+                                       c + d0, v == nullptr ? nullptr : v + d0);
+      }
+      if (d0 < num_disparities) {
+        HammingBlock<16, kPlaneStride>(r + d0, plane_stride, nibbles, valid - d0, num_disparities - d0, invalid_cost,
+                                       c + d0, v == nullptr ? nullptr : v + d0);
+      }
+    }
+  }
+}
+
+constexpr int kFixedPlaneStride = 1024 + kPlanePadding;
+
+void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                        int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical = nullptr) {
+  if (width + kPlanePadding <= kFixedPlaneStride) {
+    HammingCostRowAvx2<kFixedPlaneStride>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs,
+                                          vertical);
+  } else {
+    HammingCostRowAvx2<0>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  }
+}
+#endif
+
 }  // namespace
 
 void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
                     int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised) {
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
   if (vectorised) return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
+#elif defined(__AVX2__)
+  if (vectorised) return HammingCostRowAvx2(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
 #else
   (void)vectorised;
 #endif
@@ -135,6 +328,10 @@ void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, 
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
   if (vectorised) {
     return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  }
+#elif defined(__AVX2__)
+  if (vectorised) {
+    return HammingCostRowAvx2(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
   }
 #else
   (void)vectorised;
