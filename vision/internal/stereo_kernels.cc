@@ -259,6 +259,48 @@ inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nib
   B::Store(c, fresh);
 }
 
+// kBlocks whole blocks of 32 disparities (all below n, all with a right pixel) at once, so each
+// left nibble's broadcast is loaded once for all of them (loads, not look-ups, bound the
+// kernel: 16 plane loads per block).
+template <int kBlocks, int kPlaneStride>
+inline void HammingFullBlocks(const uint8_t* r, int plane_stride, const uint32_t* nibbles, uint8_t* c,
+                              uint16_t* vertical) {
+  const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
+  const __m256i lut = NibbleBitsLut();
+  __m256i acc[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) acc[b] = _mm256_setzero_si256();
+  for (int k = 0; k < kNibbles; ++k) {
+    const __m256i l = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
+    const uint8_t* p = r + static_cast<size_t>(k) * ps;
+    for (int b = 0; b < kBlocks; ++b) {
+      const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * b));
+      acc[b] = _mm256_add_epi8(acc[b], _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, l)));
+    }
+  }
+  for (int b = 0; b < kBlocks; ++b) {
+    if (vertical != nullptr) ByteLanes<32>::AddDiff(vertical + 32 * b, acc[b], ByteLanes<32>::Load(c + 32 * b));
+    ByteLanes<32>::Store(c + 32 * b, acc[b]);
+  }
+}
+
+// The first `blocks` whole blocks of 32 disparities, up to four at a time.
+template <int kPlaneStride>
+inline void HammingFullBlocks(int blocks, const uint8_t* r, int plane_stride, const uint32_t* nibbles, uint8_t* c,
+                              uint16_t* vertical) {
+  int b = 0;
+  for (; b + 4 <= blocks; b += 4) {
+    HammingFullBlocks<4, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b,
+                                       vertical == nullptr ? nullptr : vertical + 32 * b);
+  }
+  uint16_t* v = vertical == nullptr ? nullptr : vertical + 32 * b;
+  switch (blocks - b) {
+    case 1: return HammingFullBlocks<1, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    case 2: return HammingFullBlocks<2, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    case 3: return HammingFullBlocks<3, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    default: return;
+  }
+}
+
 // kPlaneStride > 0: the planes' stride as a constant (rows up to kPlaneStride - kPlanePadding
 // wide), so the 16 plane offsets are displacements of one address rather than 16 registers
 // (which the compiler spilled); 0: width + kPlanePadding.
@@ -283,7 +325,13 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
       const uint32_t* nibbles = broadcasts + kNibbles * i;
       const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
       int d0 = 0;
-      // 32 lanes while they stay inside the pixel's stride (a multiple of 16), then 16.
+      if (valid == num_disparities) {
+        // Away from the left border: the whole blocks together.
+        const int blocks = num_disparities / 32;
+        HammingFullBlocks<kPlaneStride>(blocks, r, plane_stride, nibbles, c, v);
+        d0 = 32 * blocks;
+      }
+      // The rest: 32 lanes while they stay inside the pixel's stride (a multiple of 16), then 16.
       for (; d0 < num_disparities && d0 + 32 <= stride; d0 += 32) {
         HammingBlock<32, kPlaneStride>(r + d0, plane_stride, nibbles, valid - d0, num_disparities - d0, invalid_cost,
                                        c + d0, v == nullptr ? nullptr : v + d0);
@@ -705,6 +753,148 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
 }
 #endif
 
+
+#if defined(__AVX2__) && !(defined(__AVX512F__) && defined(__AVX512BW__))
+// The fused pass on AVX2 for a stride of 16 * kBlocks: the box in kBlocks registers of 16
+// costs (the previous box plus the column entering minus the one leaving); candidates are the
+// box's costs with "never" (0xFFFF) in lanes without a right pixel (d > x) or beyond n. The
+// left winner is their minimum (vphminposuw) and the first lane holding it. Without 32-bit
+// packed (cost << kDisparityBits | d) lanes (AVX2 has half the registers), the right winners'
+// window keeps costs and disparities in separate registers: lane d of block q holds the best
+// so far of right pixel x - d; a strictly smaller candidate replaces it (the window sees its
+// right pixel's disparities in increasing order, so ties keep the smaller d, as the packed
+// minimum does); lane n - 1 is final and a shift by one lane moves the window on to x + 1.
+// Costs must be below 0xFFFF (box sums of census costs are at most 15 * 15 * 64).
+template <int kBlocks>
+void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool left_right, uint16_t* box,
+                       uint16_t* left_best, uint32_t* right_best) {
+  constexpr int kStride = 16 * kBlocks;
+  const __m256i never = _mm256_set1_epi16(-1);
+  alignas(32) static constexpr auto kIndex = [] {
+    std::array<uint16_t, 16 * 20> a{};
+    for (size_t d = 0; d < a.size(); ++d) a[d] = static_cast<uint16_t>(d);
+    return a;
+  }();
+  auto index = [](int q) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(kIndex.data() + 16 * q)); };
+  auto load = [](const uint16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); };
+  // Lanes at or beyond n (all in the last block) are never candidates: all ones there, or-ed
+  // into the costs.
+  const __m256i padding = _mm256_cmpgt_epi16(index(kBlocks - 1), _mm256_set1_epi16(static_cast<int16_t>(n - 1)));
+  const int emit_block = (n - 1) / 16;
+  const __m256i emit_pair = _mm256_set1_epi32((n - 1) % 16 / 2);  // the 32-bit lane holding lane n - 1
+  const int emit_shift = 16 * ((n - 1) % 2);
+  auto column = [&](int x) { return vertical + static_cast<size_t>(std::clamp(x, 0, width - 1)) * kStride; };
+  // One lane up across the blocks: lane j of block q from lane j - 1, lane 0 from lane 15 of
+  // block q - 1 (alignr within 128-bit lanes, over the pair of halves from permute2x128).
+  auto shift = [](__m256i block, __m256i below) {
+    return _mm256_alignr_epi8(block, _mm256_permute2x128_si256(block, below, 0x03), 14);
+  };
+  auto lane = [&](__m256i v) {
+    const uint32_t pair = static_cast<uint32_t>(_mm256_cvtsi256_si32(_mm256_permutevar8x32_epi32(v, emit_pair)));
+    return (pair >> emit_shift) & 0xFFFFu;
+  };
+
+  __m256i sum[kBlocks];
+  for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_setzero_si256();
+  for (int k = -r; k <= r; ++k) {
+    for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_add_epi16(sum[q], load(column(k) + 16 * q));
+  }
+  __m256i window_cost[kBlocks];
+  __m256i window_d[kBlocks];
+  for (int q = 0; q < kBlocks; ++q) {
+    window_cost[q] = never;
+    window_d[q] = _mm256_setzero_si256();
+  }
+  for (int x = 0; x < width; ++x) {
+    if (x > 0) {
+      const uint16_t* add = column(x + r);
+      const uint16_t* sub = column(x - r - 1);
+      for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
+    }
+    uint16_t* out = box + static_cast<size_t>(x) * kStride;
+    for (int q = 0; q < kBlocks; ++q) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 16 * q), sum[q]);
+    __m256i candidate[kBlocks];
+    if (x + 1 < n) {  // left border: only d <= x has a right pixel
+      const __m256i limit = _mm256_set1_epi16(static_cast<int16_t>(x));
+      for (int q = 0; q < kBlocks; ++q) candidate[q] = _mm256_or_si256(sum[q], _mm256_cmpgt_epi16(index(q), limit));
+    } else {
+      for (int q = 0; q < kBlocks; ++q) candidate[q] = sum[q];
+    }
+    candidate[kBlocks - 1] = _mm256_or_si256(candidate[kBlocks - 1], padding);
+    __m256i m = candidate[0];
+    for (int q = 1; q < kBlocks; ++q) m = _mm256_min_epu16(m, candidate[q]);
+    const __m128i h = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
+    const __m256i target = _mm256_broadcastw_epi16(h);
+    // The first lane holding it, without a branch per block (which block wins is random, and
+    // the mispredictions cost more than the search): two bits per lane, two blocks per word,
+    // the last pair first so the first hit is kept.
+    int best = 0;
+    for (int q = (kBlocks - 1) / 2 * 2; q >= 0; q -= 2) {
+      uint64_t hits = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q], target)));
+      if (q + 1 < kBlocks) {
+        hits |= static_cast<uint64_t>(static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q + 1], target))))
+                << 32;
+      }
+      best = hits != 0 ? 16 * q + std::countr_zero(hits) / 2 : best;
+    }
+    left_best[x] = static_cast<uint16_t>(best);
+    if (!left_right) continue;
+    for (int q = 0; q < kBlocks; ++q) {
+      const __m256i kept = _mm256_min_epu16(window_cost[q], candidate[q]);
+      const __m256i unchanged = _mm256_cmpeq_epi16(kept, window_cost[q]);
+      window_d[q] = _mm256_blendv_epi8(index(q), window_d[q], unchanged);
+      window_cost[q] = kept;
+    }
+    if (x >= n - 1) {
+      __m256i cost = window_cost[0];
+      __m256i d = window_d[0];
+      for (int q = 1; q < kBlocks; ++q) {
+        if (q == emit_block) {
+          cost = window_cost[q];
+          d = window_d[q];
+        }
+      }
+      right_best[width - 1 - (x - n + 1)] = lane(cost) << kDisparityBits | lane(d);
+    }
+    for (int q = kBlocks - 1; q > 0; --q) {
+      window_cost[q] = shift(window_cost[q], window_cost[q - 1]);
+      window_d[q] = shift(window_d[q], window_d[q - 1]);
+    }
+    window_cost[0] = shift(window_cost[0], never);
+    window_d[0] = shift(window_d[0], _mm256_setzero_si256());
+  }
+  if (!left_right) return;
+  // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
+  // shift, lane j + 1).
+  alignas(32) uint16_t costs[kStride];
+  alignas(32) uint16_t ds[kStride];
+  for (int q = 0; q < kBlocks; ++q) {
+    _mm256_store_si256(reinterpret_cast<__m256i*>(costs + 16 * q), window_cost[q]);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
+  }
+  for (int j = 0; j < n - 1; ++j) {
+    const int xr = width - 1 - j;
+    if (xr >= 0 && xr > width - n) {
+      right_best[width - 1 - xr] = static_cast<uint32_t>(costs[j + 1]) << kDisparityBits | ds[j + 1];
+    }
+  }
+}
+#endif
+
+#if defined(__AVX2__) && !(defined(__AVX512F__) && defined(__AVX512BW__))
+constexpr int kMaxAvx2BoxBlocks = 8;  // fused AVX2 pass for strides up to 8 x 16 (128 disparities)
+
+// BoxAndWinnersAvx2<kBlocks> for the stride's block count, chosen at compile time.
+template <int kBlocks = 1>
+void BoxAndWinnersAvx2Blocks(int blocks, const uint16_t* vertical, int width, int n, int r, bool left_right,
+                             uint16_t* box, uint16_t* left_best, uint32_t* right_best) {
+  if (blocks == kBlocks) return BoxAndWinnersAvx2<kBlocks>(vertical, width, n, r, left_right, box, left_best, right_best);
+  if constexpr (kBlocks < kMaxAvx2BoxBlocks) {
+    BoxAndWinnersAvx2Blocks<kBlocks + 1>(blocks, vertical, width, n, r, left_right, box, left_best, right_best);
+  }
+}
+#endif
+
 }  // namespace
 
 void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int radius, bool left_right,
@@ -722,6 +912,10 @@ void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int r
       case 8: return BoxAndWinnersAvx512<8>(vertical, width, n, radius, left_right, box, left_best, right_best);
       default: break;
     }
+  }
+#elif defined(__AVX2__)
+  if (vectorised && stride % 16 == 0 && stride <= 16 * kMaxAvx2BoxBlocks) {
+    return BoxAndWinnersAvx2Blocks(stride / 16, vertical, width, n, radius, left_right, box, left_best, right_best);
   }
 #endif
   HorizontalBox(vertical, width, stride, radius, box);
