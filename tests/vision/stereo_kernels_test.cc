@@ -1,5 +1,5 @@
-// The hand-vectorised kernels against their portable versions on random costs (on a machine
-// without AVX-512 both calls take the portable path and the test is trivially true).
+// The hand-vectorised kernels against their portable versions on random costs (AVX-512 or AVX2
+// kernels as the build has them; with neither, both calls take the portable path).
 #include "vision/internal/stereo_kernels.h"
 
 #include "vision/internal/sgm.h"
@@ -56,8 +56,8 @@ TEST(StereoKernels, VectorisedWinnersMatchThePortableOnes) {
 
 TEST(StereoKernels, FusedBoxAndWinnersMatchTheSeparatePassesAndTheDefinition) {
   std::mt19937 rng(5);
-  for (int n : {1, 5, 17, 32, 33, 64, 69, 100, 128, 134, 200, 256}) {
-    for (int width : {1, 3, 40, 300}) {
+  for (int n : {1, 5, 16, 17, 32, 33, 48, 64, 69, 100, 127, 128, 134, 200, 256}) {
+    for (int width : {1, 3, 16, 17, 40, 300}) {
       for (int radius : {0, 1, 2, 3}) {
         const int stride = CostStride(n);
         std::vector<uint16_t> vertical(static_cast<size_t>(width) * stride);
@@ -111,14 +111,21 @@ TEST(StereoKernels, FusedBoxAndWinnersMatchTheSeparatePassesAndTheDefinition) {
 
 TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) {
   std::mt19937_64 rng(11);
-  for (int n : {1, 7, 8, 9, 16, 31, 32, 33, 64, 65, 100}) {
-    for (int width : {1, 5, 64, 101}) {
+  // n: below, at and above the 16- and 32-lane blocks (strides of 16 to 272, whole blocks plus
+  // a 16-lane tail); widths: narrower than n (all left border), around the blocks, and one
+  // beyond the AVX2 kernel's fixed plane stride (1024 + padding).
+  for (int n : {1, 7, 8, 9, 16, 17, 31, 32, 33, 40, 48, 63, 64, 65, 100, 128, 129, 270}) {
+    for (int width : {1, 5, 31, 33, 64, 101, 1100}) {
+      if (width == 1100 && n != 64 && n != 17) continue;  // the wide row for two strides only
       const int stride = CostStride(n);
       std::vector<uint64_t> left(width);
       std::vector<uint64_t> right(width);
       for (int x = 0; x < width; ++x) {
-        left[x] = rng() >> 2;  // 62-bit descriptors, as the 9x7 census makes
-        right[x] = rng() >> 2;
+        // 62-bit descriptors, as the 9x7 census makes, and every fourth pair with all 64 bits
+        // (the top nibble plane).
+        const int shift = x % 4 == 0 ? 0 : 2;
+        left[x] = rng() >> shift;
+        right[x] = rng() >> shift;
       }
       std::vector<uint64_t> right_reversed(right.rbegin(), right.rend());
       // Padding entries beyond n must be left alone by both.
@@ -136,7 +143,7 @@ TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) 
       }
       // The sliding-window update: the next row replaces this one and the sums follow.
       std::vector<uint64_t> next_left(width);
-      for (auto& v : next_left) v = rng() >> 2;
+      for (size_t x = 0; x < next_left.size(); ++x) next_left[x] = rng() >> (x % 4 == 1 ? 0 : 2);
       std::vector<uint16_t> vertical(fast.size());
       for (size_t i = 0; i < vertical.size(); ++i) vertical[i] = static_cast<uint16_t>(500 + fast[i]);
       std::vector<uint16_t> vertical_portable = vertical;
@@ -151,6 +158,48 @@ TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) 
           const size_t i = static_cast<size_t>(x) * stride + d;
           ASSERT_EQ(vertical[i], 500 + fresh[i]) << "n " << n << " x " << x << " d " << d;
           ASSERT_EQ(vertical_portable[i], 500 + fresh[i]);
+        }
+      }
+    }
+  }
+}
+
+TEST(StereoKernels, SubpixelFitMatchesItsDefinition) {
+  // SelectDisparityRow's fit (vectorised eight pixels at a time where the build has AVX2, the
+  // rest scalar) against the formulas, exactly: winner d0 (first minimum), c-, c0, c+ around
+  // it, offset 0.5 (c- - c+) / denominator clamped to [-0.5, 0.5], 0 where the denominator is
+  // not positive or d0 is at an end of its range.
+  std::mt19937 rng(17);
+  for (SubpixelFit fit : {SubpixelFit::kParabola, SubpixelFit::kEquiangular}) {
+    for (int n : {3, 16, 64}) {
+      for (int width : {5, 37, 300}) {
+        const int stride = CostStride(n);
+        std::vector<uint16_t> agg(static_cast<size_t>(width) * stride, 0);
+        std::uniform_int_distribution<int> value(0, 40);
+        for (int x = 0; x < width; ++x) {
+          for (int d = 0; d < n; ++d) agg[x * stride + d] = static_cast<uint16_t>(100 + value(rng));
+        }
+        WinnerOptions options;
+        options.num_disparities = n;
+        options.subpixel = fit;
+        options.left_right_check = false;
+        WinnerScratch scratch;
+        std::vector<float> row(width);
+        SelectDisparityRow(agg.data(), width, stride, options, scratch, row.data());
+        for (int x = 0; x < width; ++x) {
+          const uint16_t* a = agg.data() + x * stride;
+          const int valid = std::min(x + 1, n);
+          int d0 = 0;
+          for (int d = 1; d < valid; ++d) d0 = a[d] < a[d0] ? d : d0;
+          float expected = static_cast<float>(d0);
+          if (d0 > 0 && d0 + 1 < valid) {
+            const float cm = a[d0 - 1];
+            const float c0 = a[d0];
+            const float cp = a[d0 + 1];
+            const float denominator = fit == SubpixelFit::kParabola ? cm - 2.0f * c0 + cp : std::max(cm, cp) - c0;
+            if (denominator > 0.0f) expected += std::clamp(0.5f * (cm - cp) / denominator, -0.5f, 0.5f);
+          }
+          ASSERT_EQ(row[x], expected) << "fit " << static_cast<int>(fit) << " n " << n << " width " << width << " x " << x;
         }
       }
     }

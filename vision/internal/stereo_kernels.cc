@@ -974,7 +974,32 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
       }
     }
     const bool parabola = options.subpixel == SubpixelFit::kParabola;
-    for (int x = 0; x < width; ++x) {
+    int x = 0;
+#if defined(__AVX2__)
+    // The loop below eight pixels at a time (the compiler left it scalar): the same operations
+    // in the same order (no contraction), max / min for std::max / std::clamp (the costs are
+    // finite and not negative, so they pick the same values).
+    const __m256 half = _mm256_set1_ps(0.5f);
+    const __m256 two = _mm256_set1_ps(2.0f);
+    const __m256 one = _mm256_set1_ps(1.0f);
+    const __m256 zero = _mm256_setzero_ps();
+    for (; x + 8 <= width; x += 8) {
+      const __m256 cm = _mm256_loadu_ps(c_minus + x);
+      const __m256 c0 = _mm256_loadu_ps(c_zero + x);
+      const __m256 cp = _mm256_loadu_ps(c_plus + x);
+      const __m256 denominator = parabola ? _mm256_add_ps(_mm256_sub_ps(cm, _mm256_mul_ps(two, c0)), cp)
+                                          : _mm256_sub_ps(_mm256_max_ps(cm, cp), c0);
+      const __m256i fit = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(ok + x)));
+      const __m256 usable = _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(fit, _mm256_setzero_si256())),
+                                          _mm256_cmp_ps(denominator, zero, _CMP_GT_OQ));
+      const __m256 ratio = _mm256_div_ps(_mm256_mul_ps(half, _mm256_sub_ps(cm, cp)), _mm256_blendv_ps(one, denominator, usable));
+      const __m256 offset = _mm256_max_ps(_mm256_min_ps(ratio, half), _mm256_set1_ps(-0.5f));
+      const __m256 d = _mm256_cvtepi32_ps(
+          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(left_best + x))));
+      _mm256_storeu_ps(disparity_row + x, _mm256_add_ps(d, _mm256_and_ps(offset, usable)));
+    }
+#endif
+    for (; x < width; ++x) {
       // Parabola: offset 0.5 (c- - c+) / (c- - 2 c0 + c+); equiangular (symmetric V, suits
       // L1-like costs such as Hamming): 0.5 (c- - c+) / (max(c-, c+) - c0). Either clamped to
       // (-0.5, 0.5), and 0 where the denominator is not positive.
