@@ -133,12 +133,20 @@ inline __m256i NibbleBitsLut() {
 }
 
 // planes[k * plane_stride + i] = nibble k of bits[i], then zero bytes up to the stride.
+// Byte g of every descriptor once, then its two nibbles (half the narrowing of a pass per
+// nibble).
 void NibblePlanes(const uint64_t* bits, int width, int plane_stride, uint8_t* planes) {
-  for (int k = 0; k < kNibbles; ++k) {
-    uint8_t* __restrict p = planes + static_cast<size_t>(k) * plane_stride;
-    const int shift = 4 * k;
-    for (int i = 0; i < width; ++i) p[i] = static_cast<uint8_t>((bits[i] >> shift) & 0x0F);
-    std::fill(p + width, p + std::min(plane_stride, width + kPlanePadding), uint8_t{0});
+  for (int g = 0; g < kNibbles / 2; ++g) {
+    uint8_t* __restrict lo = planes + static_cast<size_t>(2 * g) * plane_stride;
+    uint8_t* __restrict hi = lo + plane_stride;
+    const int shift = 8 * g;
+    for (int i = 0; i < width; ++i) {
+      const auto byte = static_cast<uint8_t>(bits[i] >> shift);
+      lo[i] = byte & 0x0F;
+      hi[i] = static_cast<uint8_t>(byte >> 4);
+    }
+    std::fill(lo + width, lo + std::min(plane_stride, width + kPlanePadding), uint8_t{0});
+    std::fill(hi + width, hi + std::min(plane_stride, width + kPlanePadding), uint8_t{0});
   }
 }
 
@@ -949,7 +957,34 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
     float* __restrict c_zero = scratch.fit[1].data();
     float* __restrict c_plus = scratch.fit[2].data();
     uint8_t* __restrict ok = scratch.fit_ok.data();
-    for (int x = 0; x < width; ++x) {
+    int x_gathered = 0;
+#if defined(__AVX2__)
+    if (local_vertical == nullptr) {
+      // The loop below eight pixels at a time: agg[x][d0 - 1], agg[x][d0] and agg[x][d0 + 1] by
+      // two masked gathers of 16-bit pairs (lanes that do not fit read nothing and hold 0).
+      const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+      const __m256i lane_offsets = _mm256_mullo_epi32(lanes, _mm256_set1_epi32(stride));
+      const __m256i low = _mm256_set1_epi32(0xFFFF);
+      const __m256i ones = _mm256_set1_epi32(1);
+      const int* base = reinterpret_cast<const int*>(agg);
+      for (; x_gathered + 8 <= width; x_gathered += 8) {
+        const int x = x_gathered;
+        const __m256i d0 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(left_best + x)));
+        const __m256i valid = _mm256_min_epi32(_mm256_add_epi32(_mm256_set1_epi32(x + 1), lanes), _mm256_set1_epi32(n));
+        const __m256i fit = _mm256_and_si256(_mm256_cmpgt_epi32(d0, _mm256_setzero_si256()),
+                                             _mm256_cmpgt_epi32(valid, _mm256_add_epi32(d0, ones)));
+        const __m256i first = _mm256_add_epi32(_mm256_add_epi32(_mm256_set1_epi32(x * stride - 1), lane_offsets), d0);
+        const __m256i below = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, first, fit, 2);
+        const __m256i above = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, _mm256_add_epi32(first, ones), fit, 2);
+        _mm256_storeu_ps(c_minus + x, _mm256_cvtepi32_ps(_mm256_and_si256(below, low)));
+        _mm256_storeu_ps(c_zero + x, _mm256_cvtepi32_ps(_mm256_srli_epi32(below, 16)));
+        _mm256_storeu_ps(c_plus + x, _mm256_cvtepi32_ps(_mm256_srli_epi32(above, 16)));
+        const __m128i fit16 = _mm_packs_epi32(_mm256_castsi256_si128(fit), _mm256_extracti128_si256(fit, 1));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(ok + x), _mm_and_si128(_mm_packs_epi16(fit16, fit16), _mm_set1_epi8(1)));
+      }
+    }
+#endif
+    for (int x = x_gathered; x < width; ++x) {
       const int d0 = left_best[x];
       const bool fit = d0 > 0 && d0 + 1 < std::min(x + 1, n);
       ok[x] = fit ? 1 : 0;
