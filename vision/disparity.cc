@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <limits>
 #include <string>
 
@@ -94,11 +95,24 @@ double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
   for (int y = 0; y < disparity.rows; ++y) {
     const float* d = disparity.ptr<float>(y);
     const uint8_t* m = mask.empty() ? nullptr : mask.ptr<uint8_t>(y);
-    for (int x = 0; x < disparity.cols; ++x) {
-      if (m != nullptr && m[x] == 0) continue;
-      ++total;
-      if (std::isfinite(d[x])) ++valid;
+    // Finite: the exponent bits not all set (as std::isfinite), counted branch-free so the
+    // loops vectorise (this scan of the whole map was a serial part of a 2-core disparity).
+    uint32_t row_valid = 0;
+    if (m == nullptr) {
+      for (int x = 0; x < disparity.cols; ++x) {
+        row_valid += (std::bit_cast<uint32_t>(d[x]) & 0x7F800000u) != 0x7F800000u ? 1u : 0u;
+      }
+      total += static_cast<size_t>(disparity.cols);
+    } else {
+      uint32_t row_total = 0;
+      for (int x = 0; x < disparity.cols; ++x) {
+        const uint32_t inside = m[x] != 0 ? 1u : 0u;
+        row_total += inside;
+        row_valid += inside & ((std::bit_cast<uint32_t>(d[x]) & 0x7F800000u) != 0x7F800000u ? 1u : 0u);
+      }
+      total += row_total;
     }
+    valid += row_valid;
   }
   return total == 0 ? 0.0 : static_cast<double>(valid) / static_cast<double>(total);
 }

@@ -179,27 +179,44 @@ TEST(StereoKernels, SubpixelFitMatchesItsDefinition) {
         for (int x = 0; x < width; ++x) {
           for (int d = 0; d < n; ++d) agg[x * stride + d] = static_cast<uint16_t>(100 + value(rng));
         }
-        WinnerOptions options;
-        options.num_disparities = n;
-        options.subpixel = fit;
-        options.left_right_check = false;
-        WinnerScratch scratch;
-        std::vector<float> row(width);
-        SelectDisparityRow(agg.data(), width, stride, options, scratch, row.data());
-        for (int x = 0; x < width; ++x) {
-          const uint16_t* a = agg.data() + x * stride;
-          const int valid = std::min(x + 1, n);
-          int d0 = 0;
-          for (int d = 1; d < valid; ++d) d0 = a[d] < a[d0] ? d : d0;
-          float expected = static_cast<float>(d0);
-          if (d0 > 0 && d0 + 1 < valid) {
-            const float cm = a[d0 - 1];
-            const float c0 = a[d0];
-            const float cp = a[d0 + 1];
-            const float denominator = fit == SubpixelFit::kParabola ? cm - 2.0f * c0 + cp : std::max(cm, cp) - c0;
-            if (denominator > 0.0f) expected += std::clamp(0.5f * (cm - cp) / denominator, -0.5f, 0.5f);
+        // The fit on agg itself, and (SGM's) on box sums of local costs over 1 and 5 columns.
+        std::vector<uint16_t> local(agg.size());
+        std::uniform_int_distribution<int> local_value(0, 2000);
+        for (auto& v : local) v = static_cast<uint16_t>(local_value(rng));
+        for (int local_radius : {-1, 0, 2}) {
+          WinnerOptions options;
+          options.num_disparities = n;
+          options.subpixel = fit;
+          options.left_right_check = false;
+          WinnerScratch scratch;
+          std::vector<float> row(width);
+          SelectDisparityRow(agg.data(), width, stride, options, scratch, row.data(),
+                             local_radius < 0 ? nullptr : local.data(), std::max(local_radius, 0));
+          for (int x = 0; x < width; ++x) {
+            const uint16_t* a = agg.data() + x * stride;
+            const int valid = std::min(x + 1, n);
+            int d0 = 0;
+            for (int d = 1; d < valid; ++d) d0 = a[d] < a[d0] ? d : d0;
+            float expected = static_cast<float>(d0);
+            if (d0 > 0 && d0 + 1 < valid) {
+              float cm = a[d0 - 1];
+              float c0 = a[d0];
+              float cp = a[d0 + 1];
+              if (local_radius >= 0) {
+                cm = c0 = cp = 0.0f;
+                for (int i = -local_radius; i <= local_radius; ++i) {
+                  const uint16_t* v = local.data() + std::clamp(x + i, 0, width - 1) * stride;
+                  cm += v[d0 - 1];
+                  c0 += v[d0];
+                  cp += v[d0 + 1];
+                }
+              }
+              const float denominator = fit == SubpixelFit::kParabola ? cm - 2.0f * c0 + cp : std::max(cm, cp) - c0;
+              if (denominator > 0.0f) expected += std::clamp(0.5f * (cm - cp) / denominator, -0.5f, 0.5f);
+            }
+            ASSERT_EQ(row[x], expected) << "fit " << static_cast<int>(fit) << " n " << n << " width " << width
+                                        << " local radius " << local_radius << " x " << x;
           }
-          ASSERT_EQ(row[x], expected) << "fit " << static_cast<int>(fit) << " n " << n << " width " << width << " x " << x;
         }
       }
     }

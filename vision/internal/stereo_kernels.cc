@@ -959,26 +959,43 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
     uint8_t* __restrict ok = scratch.fit_ok.data();
     int x_gathered = 0;
 #if defined(__AVX2__)
-    if (local_vertical == nullptr) {
-      // The loop below eight pixels at a time: agg[x][d0 - 1], agg[x][d0] and agg[x][d0 + 1] by
-      // two masked gathers of 16-bit pairs (lanes that do not fit read nothing and hold 0).
+    {
+      // The loop below eight pixels at a time: the costs at d0 - 1, d0 and d0 + 1 by two masked
+      // gathers of 16-bit pairs per column (lanes that do not fit read nothing and hold 0),
+      // summed over the local box's columns as integers (the float sums below are of integers
+      // under 2^24, so exact: the same values).
+      const uint16_t* source = local_vertical == nullptr ? agg : local_vertical;
+      const int radius = local_vertical == nullptr ? 0 : local_radius;
       const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-      const __m256i lane_offsets = _mm256_mullo_epi32(lanes, _mm256_set1_epi32(stride));
       const __m256i low = _mm256_set1_epi32(0xFFFF);
       const __m256i ones = _mm256_set1_epi32(1);
-      const int* base = reinterpret_cast<const int*>(agg);
+      const __m256i strides = _mm256_set1_epi32(stride);
+      const __m256i last_column = _mm256_set1_epi32(width - 1);
+      const int* base = reinterpret_cast<const int*>(source);
       for (; x_gathered + 8 <= width; x_gathered += 8) {
         const int x = x_gathered;
+        const __m256i xs = _mm256_add_epi32(_mm256_set1_epi32(x), lanes);
         const __m256i d0 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(left_best + x)));
-        const __m256i valid = _mm256_min_epi32(_mm256_add_epi32(_mm256_set1_epi32(x + 1), lanes), _mm256_set1_epi32(n));
+        const __m256i valid = _mm256_min_epi32(_mm256_add_epi32(xs, ones), _mm256_set1_epi32(n));
         const __m256i fit = _mm256_and_si256(_mm256_cmpgt_epi32(d0, _mm256_setzero_si256()),
                                              _mm256_cmpgt_epi32(valid, _mm256_add_epi32(d0, ones)));
-        const __m256i first = _mm256_add_epi32(_mm256_add_epi32(_mm256_set1_epi32(x * stride - 1), lane_offsets), d0);
-        const __m256i below = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, first, fit, 2);
-        const __m256i above = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, _mm256_add_epi32(first, ones), fit, 2);
-        _mm256_storeu_ps(c_minus + x, _mm256_cvtepi32_ps(_mm256_and_si256(below, low)));
-        _mm256_storeu_ps(c_zero + x, _mm256_cvtepi32_ps(_mm256_srli_epi32(below, 16)));
-        _mm256_storeu_ps(c_plus + x, _mm256_cvtepi32_ps(_mm256_srli_epi32(above, 16)));
+        const __m256i below_d0 = _mm256_sub_epi32(d0, ones);
+        __m256i sum_minus = _mm256_setzero_si256();
+        __m256i sum_zero = _mm256_setzero_si256();
+        __m256i sum_plus = _mm256_setzero_si256();
+        for (int i = -radius; i <= radius; ++i) {
+          const __m256i column = _mm256_max_epi32(_mm256_min_epi32(_mm256_add_epi32(xs, _mm256_set1_epi32(i)), last_column),
+                                                  _mm256_setzero_si256());
+          const __m256i first = _mm256_add_epi32(_mm256_mullo_epi32(column, strides), below_d0);
+          const __m256i pair = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, first, fit, 2);
+          const __m256i next = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, _mm256_add_epi32(first, ones), fit, 2);
+          sum_minus = _mm256_add_epi32(sum_minus, _mm256_and_si256(pair, low));
+          sum_zero = _mm256_add_epi32(sum_zero, _mm256_srli_epi32(pair, 16));
+          sum_plus = _mm256_add_epi32(sum_plus, _mm256_srli_epi32(next, 16));
+        }
+        _mm256_storeu_ps(c_minus + x, _mm256_cvtepi32_ps(sum_minus));
+        _mm256_storeu_ps(c_zero + x, _mm256_cvtepi32_ps(sum_zero));
+        _mm256_storeu_ps(c_plus + x, _mm256_cvtepi32_ps(sum_plus));
         const __m128i fit16 = _mm_packs_epi32(_mm256_castsi256_si128(fit), _mm256_extracti128_si256(fit, 1));
         _mm_storel_epi64(reinterpret_cast<__m128i*>(ok + x), _mm_and_si128(_mm_packs_epi16(fit16, fit16), _mm_set1_epi8(1)));
       }
