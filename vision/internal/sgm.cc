@@ -255,7 +255,6 @@ class SgmPass {
     const bool vector_layout = kHaveSimdSgm && blocks_ <= kMaxSimdBlocks && !params.portable;
     const int lstride = vector_layout ? lanes_ * (blocks_ + 1) : RoundUp(n + 2, 16);
     const int offset = vector_layout ? lanes_ / 2 : 1;
-    b_.costs.resize(static_cast<size_t>(width) * stride_);
     b_.zero.assign(static_cast<size_t>(lstride), 0);
     InitPathRow(b_.horizontal[0], 1, lstride, offset);
     InitPathRow(b_.horizontal[1], 1, lstride, offset);
@@ -274,8 +273,6 @@ class SgmPass {
       p2_lut_[g] = static_cast<int16_t>(std::max(p2, std::min(params.p1 + 1, params.p2)));
     }
   }
-
-  uint8_t* CostBuffer() { return b_.costs.data(); }
 
   // Aggregates row y (rows must come in pass order) from its costs c[x * stride + d] into
   // sums[x * stride + d], plus add[x * stride + d] when `add` is given.
@@ -448,29 +445,55 @@ void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_re
   SgmPass forward(w, params, true, ws.forward);
   SgmPass backward(w, params, false, ws.backward);
   const int local_radius = std::max(params.local_radius, 0);
+  const bool two_workers = WorkerCount(params.threads, 2) >= 2 && h >= 2;
+  const int mid = two_workers ? h / 2 : h;
+  // Every row's costs, computed once by the storing phase (rows before `mid` by the forward
+  // pass, the rest by the backward one) and read again by the finishing phase, which used to
+  // compute each row's Hamming costs a second time: 1 byte per cost, half the `stored` sums.
+  ws.forward.costs.resize(row_size * std::max(mid, 1));
+  ws.backward.costs.resize(row_size * std::max(h - mid, 1));
+  auto row_costs = [&](int y) {
+    return y < mid ? ws.forward.costs.data() + row_size * y : ws.backward.costs.data() + row_size * (y - mid);
+  };
 
   // Rows [begin, end) in pass order, storing their sums.
   auto store = [&](SgmPass& pass, int begin, int end, int step) {
     for (int y = begin; y != end; y += step) {
+      uint8_t* costs = row_costs(y);
       HammingCostRow(left.Row(y), right_reversed.data() + static_cast<size_t>(y) * w, w, n, stride, invalid_cost,
-                     pass.CostBuffer());
-      pass.ProcessRow(y, pass.CostBuffer(), ws.stored.data() + row_size * y, nullptr);
+                     costs);
+      pass.ProcessRow(y, costs, ws.stored.data() + row_size * y, nullptr);
     }
   };
-  // Rows [begin, end) in pass order, adding the stored sums of the other pass and finishing.
+  // Rows [begin, end) in pass order, adding the stored sums of the other pass and finishing;
+  // with local costs, their column sums over rows y - r .. y + r (clamped to the image) slide
+  // along with y.
   auto finish = [&](SgmPass& pass, int begin, int end, int step, int worker) {
-    CostWindow& window = ws.windows[worker];
-    window.Start(left, right_reversed, n, local_radius, begin, step);
+    const bool local = params.local_radius >= 0;
+    auto clamped_row = [&](int y) { return row_costs(std::clamp(y, 0, h - 1)); };
+    std::vector<uint16_t>& vertical = ws.local[worker];
+    if (local) {
+      vertical.assign(row_size, 0);
+      for (int k = begin - local_radius; k <= begin + local_radius; ++k) {
+        const uint8_t* __restrict c = clamped_row(k);
+        uint16_t* __restrict v = vertical.data();
+        for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] + c[i]);
+      }
+    }
     uint16_t* __restrict s = ws.sums[worker].data();
     for (int y = begin; y != end; y += step) {
-      pass.ProcessRow(y, window.Centre(), s, ws.stored.data() + row_size * y);
-      finish_row(y, s, params.local_radius >= 0 ? window.Vertical() : nullptr, worker);
-      if (y + step != end) window.Advance();
+      pass.ProcessRow(y, row_costs(y), s, ws.stored.data() + row_size * y);
+      finish_row(y, s, local ? vertical.data() : nullptr, worker);
+      if (local && y + step != end) {
+        const uint8_t* __restrict entering = clamped_row(y + step * (local_radius + 1));
+        const uint8_t* __restrict leaving = clamped_row(y - step * local_radius);
+        uint16_t* __restrict v = vertical.data();
+        for (size_t i = 0; i < row_size; ++i) v[i] = static_cast<uint16_t>(v[i] + entering[i] - leaving[i]);
+      }
     }
   };
 
-  if (WorkerCount(params.threads, 2) >= 2 && h >= 2) {
-    const int mid = h / 2;
+  if (two_workers) {
     RunWorkers(2, [&](int worker) {
       if (worker == 0) {
         store(forward, 0, mid, 1);

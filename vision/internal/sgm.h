@@ -40,7 +40,7 @@ struct SgmPathRow {
 
 // What one pass keeps between rows.
 struct SgmPassBuffers {
-  std::vector<uint8_t> costs;
+  std::vector<uint8_t> costs;  // the cost rows of the rows this pass stores (SgmAggregate)
   std::vector<int16_t> zero;
   SgmPathRow horizontal[2];
   SgmPathRow vertical[2];
@@ -54,7 +54,7 @@ struct SgmWorkspace {
   SgmPassBuffers backward;
   std::vector<uint16_t> stored;   // per row, the sums of the pass that reached it first
   std::vector<uint16_t> sums[2];  // one row per worker
-  CostWindow windows[2];          // cost rows of the finishing phase, one per worker
+  std::vector<uint16_t> local[2];  // per worker: column sums of the local costs (finishing phase)
 };
 
 // Called once per row with the summed path costs sums[x * CostStride(n) + d] and, when
