@@ -5,6 +5,10 @@
 
 #include <opencv2/core.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "vision/image_checks.h"
 #include "vision/internal/parallel.h"
 #include "vision/internal/stereo_kernels.h"
@@ -95,7 +99,33 @@ void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padd
       uint64_t* out = result.bits.data() + static_cast<size_t>(y) * width;
       const uint8_t* p[8];
       for (int g = 0; g < 8; ++g) p[g] = planes.data() + static_cast<size_t>(g) * width;
-      for (int x = 0; x < width; ++x) {
+      int x = 0;
+#if defined(__SSE2__)
+      // 16 descriptors at a time by three rounds of byte, 16-bit and 32-bit interleaves (the
+      // compiler widened every plane byte to 64 bits and shifted it into place instead).
+      for (; x + 16 <= width; x += 16) {
+        __m128i v[8];
+        for (int g = 0; g < 8; ++g) v[g] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p[g] + x));
+        __m128i pairs[8];  // bytes 2k, 2k + 1 of descriptors 0-7 (even entries) and 8-15 (odd ones)
+        for (int k = 0; k < 4; ++k) {
+          pairs[2 * k] = _mm_unpacklo_epi8(v[2 * k], v[2 * k + 1]);
+          pairs[2 * k + 1] = _mm_unpackhi_epi8(v[2 * k], v[2 * k + 1]);
+        }
+        for (int half = 0; half < 2; ++half) {
+          // Bytes 0-3 and 4-7 of descriptors 8 half + 0..3 (lo) and 8 half + 4..7 (hi).
+          const __m128i low_lo = _mm_unpacklo_epi16(pairs[half], pairs[2 + half]);
+          const __m128i low_hi = _mm_unpackhi_epi16(pairs[half], pairs[2 + half]);
+          const __m128i high_lo = _mm_unpacklo_epi16(pairs[4 + half], pairs[6 + half]);
+          const __m128i high_hi = _mm_unpackhi_epi16(pairs[4 + half], pairs[6 + half]);
+          __m128i* o = reinterpret_cast<__m128i*>(out + x + 8 * half);
+          _mm_storeu_si128(o, _mm_unpacklo_epi32(low_lo, high_lo));
+          _mm_storeu_si128(o + 1, _mm_unpackhi_epi32(low_lo, high_lo));
+          _mm_storeu_si128(o + 2, _mm_unpacklo_epi32(low_hi, high_hi));
+          _mm_storeu_si128(o + 3, _mm_unpackhi_epi32(low_hi, high_hi));
+        }
+      }
+#endif
+      for (; x < width; ++x) {
         out[x] = static_cast<uint64_t>(p[0][x]) | static_cast<uint64_t>(p[1][x]) << 8 |
                  static_cast<uint64_t>(p[2][x]) << 16 | static_cast<uint64_t>(p[3][x]) << 24 |
                  static_cast<uint64_t>(p[4][x]) << 32 | static_cast<uint64_t>(p[5][x]) << 40 |

@@ -44,7 +44,8 @@ TEST(Census, NineBySevenUsesSixtyTwoBitsAndLeavesTheRestZero) {
 }
 
 TEST(Census, MatchesADirectComputationOnRandomImages) {
-  cv::Mat image(17, 23, CV_8UC1);
+  for (int cols : {23, 53}) {  // the vectorised interleave's blocks of 16 and a scalar tail
+  cv::Mat image(17, cols, CV_8UC1);
   cv::RNG rng(11);
   rng.fill(image, cv::RNG::UNIFORM, 0, 8);  // few levels: many equal neighbours
   for (const auto& [w, h] : {std::pair{3, 3}, std::pair{7, 5}, std::pair{9, 7}, std::pair{5, 13}}) {
@@ -63,9 +64,10 @@ TEST(Census, MatchesADirectComputationOnRandomImages) {
             ++k;
           }
         }
-        ASSERT_EQ(census->At(x, y), expected) << w << "x" << h << " at " << x << "," << y;
+        ASSERT_EQ(census->At(x, y), expected) << w << "x" << h << " at " << x << "," << y << " cols " << cols;
       }
     }
+  }
   }
 }
 
