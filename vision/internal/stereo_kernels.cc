@@ -129,7 +129,8 @@ constexpr int kPlanePadding = 32;  // zero bytes after each plane: a 32-lane loa
 
 // Bits set in each nibble value, in both 128-bit lanes (vpshufb looks up within lanes).
 inline __m256i NibbleBitsLut() {
-  return _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4, 0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
+  return _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4,  //
+                          0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
 }
 
 // planes[k * plane_stride + i] = nibble k of bits[i], then zero bytes up to the stride.
@@ -185,8 +186,10 @@ struct ByteLanes<32> {
     for (int k = 0; k < kNibbles; k += 2) {
       const V a = _mm256_loadu_si256(reinterpret_cast<const V*>(r + static_cast<size_t>(k) * ps));
       const V b = _mm256_loadu_si256(reinterpret_cast<const V*>(r + static_cast<size_t>(k + 1) * ps));
-      even = _mm256_add_epi8(even, _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, _mm256_set1_epi32(static_cast<int>(nibbles[k])))));
-      odd = _mm256_add_epi8(odd, _mm256_shuffle_epi8(lut, _mm256_xor_si256(b, _mm256_set1_epi32(static_cast<int>(nibbles[k + 1])))));
+      const V la = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
+      const V lb = _mm256_set1_epi32(static_cast<int>(nibbles[k + 1]));
+      even = _mm256_add_epi8(even, _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, la)));
+      odd = _mm256_add_epi8(odd, _mm256_shuffle_epi8(lut, _mm256_xor_si256(b, lb)));
     }
     return _mm256_add_epi8(even, odd);
   }
@@ -194,8 +197,8 @@ struct ByteLanes<32> {
   static void Store(uint8_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<V*>(p), v); }
   static V Set1(int v) { return _mm256_set1_epi8(static_cast<char>(v)); }
   static V Iota() {
-    return _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25,
-                            26, 27, 28, 29, 30, 31);
+    return _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15,  //
+                            16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
   }
   static V Less(V a, V b) { return _mm256_cmpgt_epi8(b, a); }  // a < b (signed bytes)
   static V Select(V mask, V if_set, V if_clear) { return _mm256_blendv_epi8(if_clear, if_set, mask); }
@@ -221,8 +224,10 @@ struct ByteLanes<16> {
     for (int k = 0; k < kNibbles; k += 2) {
       const V a = _mm_loadu_si128(reinterpret_cast<const V*>(r + static_cast<size_t>(k) * ps));
       const V b = _mm_loadu_si128(reinterpret_cast<const V*>(r + static_cast<size_t>(k + 1) * ps));
-      even = _mm_add_epi8(even, _mm_shuffle_epi8(lut, _mm_xor_si128(a, _mm_set1_epi32(static_cast<int>(nibbles[k])))));
-      odd = _mm_add_epi8(odd, _mm_shuffle_epi8(lut, _mm_xor_si128(b, _mm_set1_epi32(static_cast<int>(nibbles[k + 1])))));
+      const V la = _mm_set1_epi32(static_cast<int>(nibbles[k]));
+      const V lb = _mm_set1_epi32(static_cast<int>(nibbles[k + 1]));
+      even = _mm_add_epi8(even, _mm_shuffle_epi8(lut, _mm_xor_si128(a, la)));
+      odd = _mm_add_epi8(odd, _mm_shuffle_epi8(lut, _mm_xor_si128(b, lb)));
     }
     return _mm_add_epi8(even, odd);
   }
@@ -271,8 +276,9 @@ inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nib
 // left nibble's broadcast is loaded once for all of them (loads, not look-ups, bound the
 // kernel: 16 plane loads per block).
 template <int kBlocks, int kPlaneStride>
-inline void HammingFullBlocks(const uint8_t* r, int plane_stride, const uint32_t* nibbles, uint8_t* c,
-                              uint16_t* vertical) {
+// (Forced inline: a call per pixel cost about a tenth of the census mode's time.)
+[[gnu::always_inline]] inline void HammingFullBlocks(const uint8_t* r, int plane_stride, const uint32_t* nibbles,
+                                                     uint8_t* c, uint16_t* vertical) {
   const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
   const __m256i lut = NibbleBitsLut();
   __m256i acc[kBlocks];
@@ -293,8 +299,8 @@ inline void HammingFullBlocks(const uint8_t* r, int plane_stride, const uint32_t
 
 // The first `blocks` whole blocks of 32 disparities, up to four at a time.
 template <int kPlaneStride>
-inline void HammingFullBlocks(int blocks, const uint8_t* r, int plane_stride, const uint32_t* nibbles, uint8_t* c,
-                              uint16_t* vertical) {
+[[gnu::always_inline]] inline void HammingFullBlocks(int blocks, const uint8_t* r, int plane_stride,
+                                                     const uint32_t* nibbles, uint8_t* c, uint16_t* vertical) {
   int b = 0;
   for (; b + 4 <= blocks; b += 4) {
     HammingFullBlocks<4, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b,
@@ -817,7 +823,9 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
     if (x > 0) {
       const uint16_t* add = column(x + r);
       const uint16_t* sub = column(x - r - 1);
-      for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
+      for (int q = 0; q < kBlocks; ++q) {
+        sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
+      }
     }
     uint16_t* out = box + static_cast<size_t>(x) * kStride;
     for (int q = 0; q < kBlocks; ++q) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 16 * q), sum[q]);
@@ -840,8 +848,8 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
     for (int q = (kBlocks - 1) / 2 * 2; q >= 0; q -= 2) {
       uint64_t hits = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q], target)));
       if (q + 1 < kBlocks) {
-        hits |= static_cast<uint64_t>(static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q + 1], target))))
-                << 32;
+        const auto next = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q + 1], target)));
+        hits |= static_cast<uint64_t>(next) << 32;
       }
       best = hits != 0 ? 16 * q + std::countr_zero(hits) / 2 : best;
     }
@@ -896,7 +904,9 @@ constexpr int kMaxAvx2BoxBlocks = 8;  // fused AVX2 pass for strides up to 8 x 1
 template <int kBlocks = 1>
 void BoxAndWinnersAvx2Blocks(int blocks, const uint16_t* vertical, int width, int n, int r, bool left_right,
                              uint16_t* box, uint16_t* left_best, uint32_t* right_best) {
-  if (blocks == kBlocks) return BoxAndWinnersAvx2<kBlocks>(vertical, width, n, r, left_right, box, left_best, right_best);
+  if (blocks == kBlocks) {
+    return BoxAndWinnersAvx2<kBlocks>(vertical, width, n, r, left_right, box, left_best, right_best);
+  }
   if constexpr (kBlocks < kMaxAvx2BoxBlocks) {
     BoxAndWinnersAvx2Blocks<kBlocks + 1>(blocks, vertical, width, n, r, left_right, box, left_best, right_best);
   }
@@ -984,11 +994,12 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
         __m256i sum_zero = _mm256_setzero_si256();
         __m256i sum_plus = _mm256_setzero_si256();
         for (int i = -radius; i <= radius; ++i) {
-          const __m256i column = _mm256_max_epi32(_mm256_min_epi32(_mm256_add_epi32(xs, _mm256_set1_epi32(i)), last_column),
-                                                  _mm256_setzero_si256());
+          const __m256i shifted = _mm256_add_epi32(xs, _mm256_set1_epi32(i));
+          const __m256i column = _mm256_max_epi32(_mm256_min_epi32(shifted, last_column), _mm256_setzero_si256());
           const __m256i first = _mm256_add_epi32(_mm256_mullo_epi32(column, strides), below_d0);
           const __m256i pair = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, first, fit, 2);
-          const __m256i next = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, _mm256_add_epi32(first, ones), fit, 2);
+          const __m256i next =
+              _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, _mm256_add_epi32(first, ones), fit, 2);
           sum_minus = _mm256_add_epi32(sum_minus, _mm256_and_si256(pair, low));
           sum_zero = _mm256_add_epi32(sum_zero, _mm256_srli_epi32(pair, 16));
           sum_plus = _mm256_add_epi32(sum_plus, _mm256_srli_epi32(next, 16));
@@ -997,7 +1008,8 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
         _mm256_storeu_ps(c_zero + x, _mm256_cvtepi32_ps(sum_zero));
         _mm256_storeu_ps(c_plus + x, _mm256_cvtepi32_ps(sum_plus));
         const __m128i fit16 = _mm_packs_epi32(_mm256_castsi256_si128(fit), _mm256_extracti128_si256(fit, 1));
-        _mm_storel_epi64(reinterpret_cast<__m128i*>(ok + x), _mm_and_si128(_mm_packs_epi16(fit16, fit16), _mm_set1_epi8(1)));
+        const __m128i fit8 = _mm_and_si128(_mm_packs_epi16(fit16, fit16), _mm_set1_epi8(1));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(ok + x), fit8);
       }
     }
 #endif
@@ -1044,7 +1056,8 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
       const __m256i fit = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(ok + x)));
       const __m256 usable = _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(fit, _mm256_setzero_si256())),
                                           _mm256_cmp_ps(denominator, zero, _CMP_GT_OQ));
-      const __m256 ratio = _mm256_div_ps(_mm256_mul_ps(half, _mm256_sub_ps(cm, cp)), _mm256_blendv_ps(one, denominator, usable));
+      const __m256 ratio =
+          _mm256_div_ps(_mm256_mul_ps(half, _mm256_sub_ps(cm, cp)), _mm256_blendv_ps(one, denominator, usable));
       const __m256 offset = _mm256_max_ps(_mm256_min_ps(ratio, half), _mm256_set1_ps(-0.5f));
       const __m256 d = _mm256_cvtepi32_ps(
           _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(left_best + x))));
