@@ -273,10 +273,9 @@ inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nib
 }
 
 // kBlocks whole blocks of 32 disparities (all below n, all with a right pixel) at once, so each
-// left nibble's broadcast is loaded once for all of them (loads, not look-ups, bound the
-// kernel: 16 plane loads per block).
+// left nibble's broadcast is loaded once for all of them rather than once per block (a third
+// fewer loads). Forced inline: as a call per pixel it measured about a tenth slower.
 template <int kBlocks, int kPlaneStride>
-// (Forced inline: a call per pixel cost about a tenth of the census mode's time.)
 [[gnu::always_inline]] inline void HammingFullBlocks(const uint8_t* r, int plane_stride, const uint32_t* nibbles,
                                                      uint8_t* c, uint16_t* vertical) {
   const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
