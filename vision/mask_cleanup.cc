@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -31,20 +32,120 @@ Status MaskCleanupOptions::Validate() const {
   return Status::Ok();
 }
 
+namespace {
+
+// A run of background pixels [x0, x1) on one row, and its union-find parent (run index).
+struct BackgroundRun {
+  int x0 = 0;
+  int x1 = 0;
+  int parent = 0;
+};
+
+int FindRoot(std::vector<BackgroundRun>& runs, int i) {
+  while (runs[i].parent != i) {
+    runs[i].parent = runs[runs[i].parent].parent;  // path halving
+    i = runs[i].parent;
+  }
+  return i;
+}
+
+// Index of the first pixel at or after x (up to n) whose zero-ness differs from `zero`:
+// eight pixels at a time while they are all alike.
+int RunEnd(const uint8_t* row, int x, int n, bool zero) {
+  constexpr uint64_t kLow = 0x0101010101010101ULL;
+  constexpr uint64_t kHigh = 0x8080808080808080ULL;
+  while (x + 8 <= n) {
+    uint64_t v;
+    std::memcpy(&v, row + x, 8);
+    const bool has_zero_byte = ((v - kLow) & ~v & kHigh) != 0;
+    if (zero ? v != 0 : has_zero_byte) break;
+    x += 8;
+  }
+  while (x < n && (row[x] == 0) == zero) ++x;
+  return x;
+}
+
+// The runs of background pixels enclosed by the mask (not 4-connected to the image border
+// through background), each as (row, x0, x1). Background runs row by row, joined where they
+// overlap on the row above; those touching the border are outside, the rest are holes: the
+// same pixels as a flood of the background from a one-pixel frame around the mask, at the
+// cost of the runs (a few per row) instead of the background's pixels.
+struct HoleRun {
+  int y = 0;
+  int x0 = 0;
+  int x1 = 0;
+};
+
+std::vector<HoleRun> EnclosedBackgroundRuns(const cv::Mat& mask) {
+  const int rows = mask.rows;
+  const int cols = mask.cols;
+  std::vector<BackgroundRun> runs;
+  std::vector<int> row_start(static_cast<size_t>(rows) + 1, 0);
+  for (int y = 0; y < rows; ++y) {
+    row_start[y] = static_cast<int>(runs.size());
+    const uint8_t* m = mask.ptr<uint8_t>(y);
+    int x = 0;
+    while (x < cols) {
+      if (m[x] != 0) {
+        x = RunEnd(m, x, cols, false);
+        continue;
+      }
+      const int x0 = x;
+      x = RunEnd(m, x, cols, true);
+      const int index = static_cast<int>(runs.size());
+      runs.push_back({x0, x, index});
+    }
+  }
+  row_start[rows] = static_cast<int>(runs.size());
+  // One more run stands for the frame around the image: every run touching the border joins it.
+  const int frame = static_cast<int>(runs.size());
+  runs.push_back({0, 0, frame});
+  auto unite = [&](int a, int b) {
+    a = FindRoot(runs, a);
+    b = FindRoot(runs, b);
+    if (a != b) runs[std::max(a, b)].parent = std::min(a, b);
+  };
+  for (int y = 0; y < rows; ++y) {
+    for (int i = row_start[y]; i < row_start[y + 1]; ++i) {
+      if (y == 0 || y == rows - 1 || runs[i].x0 == 0 || runs[i].x1 == cols) unite(i, frame);
+    }
+    if (y == 0) continue;
+    // Overlapping runs of rows y - 1 and y (each row's runs in x order): a merge walk.
+    int a = row_start[y - 1];
+    int b = row_start[y];
+    while (a < row_start[y] && b < row_start[y + 1]) {
+      if (runs[a].x0 < runs[b].x1 && runs[b].x0 < runs[a].x1) unite(a, b);
+      if (runs[a].x1 < runs[b].x1) {
+        ++a;
+      } else {
+        ++b;
+      }
+    }
+  }
+  std::vector<HoleRun> holes;
+  const int outside = FindRoot(runs, frame);
+  for (int y = 0; y < rows; ++y) {
+    for (int i = row_start[y]; i < row_start[y + 1]; ++i) {
+      if (FindRoot(runs, i) != outside) holes.push_back({y, runs[i].x0, runs[i].x1});
+    }
+  }
+  return holes;
+}
+
+}  // namespace
+
 void FillHoles(cv::Mat& mask, double max_hole_px) {
-  // Flood the background from a one-pixel frame around the mask (4-connected, so 8-connected
-  // flowers are closed barriers); background left unflooded is enclosed by flower.
-  cv::Mat padded;
-  cv::copyMakeBorder(mask, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-  cv::floodFill(padded, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4);
-  cv::Mat holes = padded(cv::Rect(1, 1, mask.cols, mask.rows)) == 0;
-  const int hole_px = cv::countNonZero(holes);
-  if (hole_px == 0) return;
+  const std::vector<HoleRun> runs = EnclosedBackgroundRuns(mask);
+  if (runs.empty()) return;
+  long hole_px = 0;
+  for (const HoleRun& r : runs) hole_px += r.x1 - r.x0;
   // All holes together within the limit: fill them at once (the common case, no labelling).
   if (hole_px <= max_hole_px) {
-    mask.setTo(255, holes);
+    for (const HoleRun& r : runs) std::memset(mask.ptr<uint8_t>(r.y) + r.x0, 255, static_cast<size_t>(r.x1 - r.x0));
     return;
   }
+  cv::Mat holes = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (const HoleRun& r : runs) std::memset(holes.ptr<uint8_t>(r.y) + r.x0, 255, static_cast<size_t>(r.x1 - r.x0));
   cv::Mat labels;
   const auto stats = internal::LabelComponents(holes, 8, labels);
   std::vector<uint8_t> fill(stats.size(), 0);

@@ -56,6 +56,66 @@ TEST(FillNearlyEnclosedHoles, FillsADiscInsideAnOpenRing) {
   EXPECT_EQ(mask.at<uint8_t>(50, 85), 0);
 }
 
+// The definition FillHoles had before it worked on runs: flood the background from a
+// one-pixel frame (4-connected); what stays unflooded is a hole; holes filled all at once when
+// together within the limit, else each 8-connected hole within it.
+cv::Mat FillHolesByFlood(const cv::Mat& mask, double max_hole_px) {
+  cv::Mat out = mask.clone();
+  cv::Mat padded;
+  cv::copyMakeBorder(out, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::floodFill(padded, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4);
+  const cv::Mat holes = padded(cv::Rect(1, 1, out.cols, out.rows)) == 0;
+  if (cv::countNonZero(holes) <= max_hole_px) {
+    out.setTo(255, holes);
+    return out;
+  }
+  cv::Mat labels;
+  cv::Mat stats;
+  cv::Mat centroids;
+  cv::connectedComponentsWithStats(holes, labels, stats, centroids, 8, CV_32S);
+  for (int y = 0; y < out.rows; ++y) {
+    for (int x = 0; x < out.cols; ++x) {
+      const int l = labels.at<int>(y, x);
+      if (l > 0 && stats.at<int>(l, cv::CC_STAT_AREA) <= max_hole_px) out.at<uint8_t>(y, x) = 255;
+    }
+  }
+  return out;
+}
+
+TEST(FillHoles, FillsExactlyWhatAFloodOfTheBackgroundFromTheBorderLeaves) {
+  // Random speckle at several densities (holes of every shape, diagonal gaps that a
+  // 4-connected flood does not pass, runs at the border), rings, limits that fill all, some
+  // or none of the holes, odd widths and a sub-matrix view.
+  cv::RNG rng(11);
+  int compared = 0;
+  int with_holes = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    cv::Mat noise(23 + trial, 37 + 3 * trial, CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 100);
+    cv::Mat mask = noise < 30 + trial % 40;
+    mask.setTo(255 - (trial % 3) * 50, mask);  // non-zero need not be 255
+    if (trial % 4 == 0) cv::circle(mask, {mask.cols / 2, mask.rows / 2}, mask.rows / 3, cv::Scalar(255), 2);
+    for (const double limit : {1e9, 3.0, 0.0, 20.0}) {
+      const cv::Mat expected = FillHolesByFlood(mask, limit);
+      cv::Mat got = mask.clone();
+      FillHoles(got, limit);
+      ASSERT_EQ(cv::countNonZero(got != expected), 0) << "trial " << trial << " limit " << limit;
+      ++compared;
+      if (limit == 1e9 && cv::countNonZero(expected != mask) > 0) ++with_holes;
+    }
+  }
+  EXPECT_GT(with_holes, 30);  // the masks do have holes to fill
+  // A view into a larger image: only the view is filled, its own border is the border.
+  cv::Mat big = cv::Mat::zeros(50, 50, CV_8UC1);
+  cv::rectangle(big, cv::Rect(10, 10, 30, 30), cv::Scalar(255), 2);
+  cv::Mat view = big(cv::Rect(5, 5, 30, 40));
+  const cv::Mat expected = FillHolesByFlood(view, 1e9);
+  FillHoles(view, 1e9);
+  EXPECT_EQ(cv::countNonZero(view != expected), 0);
+  EXPECT_EQ(big.at<uint8_t>(20, 20), 0);  // the square is cut by the view's edge: not enclosed
+  EXPECT_EQ(compared, 240);
+}
+
 TEST(AddTouchingComponents, AddsOnlyComponentsThatTouch) {
   cv::Mat primary = cv::Mat::zeros(40, 40, CV_8UC1);
   cv::rectangle(primary, cv::Rect(5, 5, 10, 10), cv::Scalar(255), cv::FILLED);
