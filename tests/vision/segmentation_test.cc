@@ -1,8 +1,10 @@
 #include "vision/segmentation.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "tests/vision/synthetic_flowers.h"
 #include "vision/segmentation_metrics.h"
@@ -186,6 +188,70 @@ TEST(GreyTransforms, YellownessIsHighOnYellowAndLowOnLeavesAndWhite) {
   const auto w = ComputeGrey(img, GreyTransform::kWhiteness);
   EXPECT_EQ(w->at<uint8_t>(0, 2), 240);
   EXPECT_EQ(w->at<uint8_t>(0, 0), 40);
+}
+
+// The per-pixel definitions, one pixel at a time (the library computes 16 at a time where
+// the CPU has AVX2, the rest of each row one by one).
+uint8_t YellownessOf(int b, int g, int r) {
+  const int hi = std::max(b, std::max(g, r));
+  const int gain = hi < 25 ? 0 : static_cast<int>(256.0 / std::sqrt(hi / 255.0) + 0.5);
+  const int y = std::max(0, std::min(r, g) - b - 4 * std::max(0, g - r));
+  return static_cast<uint8_t>(std::min(255, (y * gain) >> 8));
+}
+uint8_t WhitenessOf(int b, int g, int r) { return static_cast<uint8_t>(std::min(b, std::min(g, r))); }
+uint8_t SaturationOf(int b, int g, int r) {
+  const int hi = std::max(b, std::max(g, r));
+  const int lo = std::min(b, std::min(g, r));
+  const int inverse = hi == 0 ? 0 : static_cast<int>((255 << 12) / double(hi) + 0.5);
+  return static_cast<uint8_t>(((hi - lo) * inverse + (1 << 11)) >> 12);
+}
+
+TEST(GreyTransforms, EveryPixelEqualsItsDefinitionWhateverTheWidthAndLayout) {
+  // Random colours (and near-yellow ones, where every term of the yellowness matters), widths
+  // around the 16-pixel blocks, a continuous image and a sub-matrix view.
+  cv::RNG rng(23);
+  int yellow_levels = 0;
+  for (int width : {1, 15, 16, 17, 31, 33, 47, 64, 99, 640}) {
+    cv::Mat big(9, width + 5, CV_8UC3);
+    rng.fill(big, cv::RNG::UNIFORM, 0, 256);
+    for (int y = 0; y < big.rows; y += 2) {
+      for (int x = 0; x < big.cols; ++x) {
+        const int r = rng.uniform(0, 256);
+        big.at<cv::Vec3b>(y, x) = {static_cast<uint8_t>(rng.uniform(0, r + 1)),
+                                   static_cast<uint8_t>(std::clamp(r + rng.uniform(-40, 10), 0, 255)), static_cast<uint8_t>(r)};
+      }
+    }
+    for (const cv::Mat& img : {cv::Mat(big(cv::Rect(0, 0, width, big.rows)).clone()), cv::Mat(big(cv::Rect(3, 1, width, 7)))}) {
+      const cv::Mat yellow = *ComputeGrey(img, GreyTransform::kYellowness);
+      const cv::Mat white = *ComputeGrey(img, GreyTransform::kWhiteness);
+      const cv::Mat saturation = *ComputeGrey(img, GreyTransform::kSaturation);
+      for (int y = 0; y < img.rows; ++y) {
+        for (int x = 0; x < img.cols; ++x) {
+          const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
+          ASSERT_EQ(yellow.at<uint8_t>(y, x), YellownessOf(p[0], p[1], p[2])) << width << " " << x << "," << y;
+          ASSERT_EQ(white.at<uint8_t>(y, x), WhitenessOf(p[0], p[1], p[2])) << width << " " << x << "," << y;
+          ASSERT_EQ(saturation.at<uint8_t>(y, x), SaturationOf(p[0], p[1], p[2])) << width << " " << x << "," << y;
+          yellow_levels += yellow.at<uint8_t>(y, x) > 0 ? 1 : 0;
+        }
+      }
+    }
+  }
+  EXPECT_GT(yellow_levels, 1000);  // the yellowness was not all zero
+  // Every colour with one channel at the extremes: the gain table's ends, saturation of black.
+  cv::Mat edges(1, 256 * 4, CV_8UC3);
+  for (int v = 0; v < 256; ++v) {
+    edges.at<cv::Vec3b>(0, 4 * v) = {0, static_cast<uint8_t>(v), static_cast<uint8_t>(v)};
+    edges.at<cv::Vec3b>(0, 4 * v + 1) = {static_cast<uint8_t>(v), static_cast<uint8_t>(v), 255};
+    edges.at<cv::Vec3b>(0, 4 * v + 2) = {0, 0, static_cast<uint8_t>(v)};
+    edges.at<cv::Vec3b>(0, 4 * v + 3) = {static_cast<uint8_t>(v), static_cast<uint8_t>(v), static_cast<uint8_t>(v)};
+  }
+  const cv::Mat yellow = *ComputeGrey(edges, GreyTransform::kYellowness);
+  const cv::Mat saturation = *ComputeGrey(edges, GreyTransform::kSaturation);
+  for (int x = 0; x < edges.cols; ++x) {
+    const cv::Vec3b p = edges.at<cv::Vec3b>(0, x);
+    ASSERT_EQ(yellow.at<uint8_t>(0, x), YellownessOf(p[0], p[1], p[2])) << x;
+    ASSERT_EQ(saturation.at<uint8_t>(0, x), SaturationOf(p[0], p[1], p[2])) << x;
+  }
 }
 
 }  // namespace
