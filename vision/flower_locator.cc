@@ -9,7 +9,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vision/internal/locator_common.h"
-#include "vision/internal/parallel.h"
 #include "vision/triangulation.h"
 
 // The locator's set-up, options and shared depth passes; the two-view method (paper C) is in
@@ -23,108 +22,6 @@ using internal::RectifiedRay;
 namespace {
 
 bool Positive(double v) { return std::isfinite(v) && v > 0.0; }
-
-// Rough cost of a split ROI's extra call (a full-size result map to allocate and fill, the
-// cores' hand-overs), in the units of RoiCost: about a 5000-pixel crop at 16 disparities.
-constexpr double kSeparateCallCost = 5000.0 * (16 + 8);
-
-// Work of one ROI for the matcher: its crop (the ROI with the census, aggregation and SGM
-// run-in context, and its disparity range to the left, as StereoMatcher::ComputeInRois cuts
-// it) times its disparities plus a census's worth.
-double RoiCost(const DisparityRoi& roi, const DisparityOptions& o, cv::Size image) {
-  const int lo = roi.min_disparity >= 0 ? std::max(roi.min_disparity, o.min_disparity) : o.min_disparity;
-  const int hi = roi.max_disparity >= 0 ? std::min(roi.max_disparity, o.max_disparity) : o.max_disparity;
-  const int run_in = o.method == DisparityMethod::kSgm ? 16 : 0;
-  const int cx = o.census_width / 2 + o.aggregation_window / 2 + 2 + run_in;
-  const int cy = o.census_height / 2 + o.aggregation_window / 2 + 2 + run_in;
-  const cv::Rect r = roi.rect & cv::Rect(0, 0, image.width, image.height);
-  const double width = std::min(image.width, r.width + (hi - lo) + 2 * cx);
-  const double height = std::min(image.height, r.height + 2 * cy);
-  return width * height * (hi - lo + 1 + 8);
-}
-
-// The matcher's disparities in the ROIs, with both cores busy: ComputeInRois gives each of
-// several ROIs to one core (largest first), which leaves the other idle when one ROI outweighs
-// the rest (a stamen searched over the whole range, or two or three flowers of a size), while
-// a ROI computed alone is split between the cores. So the ROIs whose separate, split run
-// shortens the estimated schedule run alone first (largest first), the rest together. Each
-// ROI's values come from its own crop either way, and overlapping ROIs are merged in their
-// order as ComputeInRois does (the later one's values win): the same map.
-Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
-                                       const std::vector<DisparityRoi>& rois) {
-  const DisparityOptions& o = matcher.options();
-  const size_t n = rois.size();
-  if (n < 2 || internal::WorkerCount(o.threads, 2) < 2) {
-    auto all = matcher.ComputeInRois(left, right, rois);
-    if (!all.ok()) return all.error();
-    return all->disparity;
-  }
-  std::vector<double> cost(n);
-  std::vector<size_t> order(n);
-  for (size_t i = 0; i < n; ++i) {
-    cost[i] = RoiCost(rois[i], o, left.size());
-    order[i] = i;
-  }
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cost[a] > cost[b]; });
-  // Estimated schedule with the `alone` largest ROIs run alone: theirs halved, the rest by
-  // the matcher's list scheduling (each next ROI to the core free first).
-  auto schedule = [&](size_t alone) {
-    double t = 0.0;
-    for (size_t k = 0; k < alone; ++k) t += 0.5 * cost[order[k]] + kSeparateCallCost;
-    if (n - alone == 1) return t + 0.5 * cost[order[alone]];  // a single ROI is split too
-    double core[2] = {0.0, 0.0};
-    for (size_t k = alone; k < n; ++k) *std::min_element(core, core + 2) += cost[order[k]];
-    return t + std::max(core[0], core[1]);
-  };
-  size_t alone = 0;
-  double best = schedule(0);
-  for (size_t k = 1; k + 1 < n; ++k) {  // (n - 1 alone is all of them: the same as n - 2)
-    const double t = schedule(k);
-    if (t < best) {
-      best = t;
-      alone = k;
-    }
-  }
-  if (alone == 0) {
-    auto all = matcher.ComputeInRois(left, right, rois);
-    if (!all.ok()) return all.error();
-    return all->disparity;
-  }
-  std::vector<cv::Mat> maps;
-  std::vector<size_t> map_of(n, 0);
-  for (size_t k = 0; k < alone; ++k) {
-    auto one = matcher.ComputeInRois(left, right, std::vector<DisparityRoi>{rois[order[k]]});
-    if (!one.ok()) return one.error();
-    map_of[order[k]] = maps.size();
-    maps.push_back(one->disparity);
-  }
-  const size_t rest_map = maps.size();
-  std::vector<DisparityRoi> rest;
-  for (size_t k = alone; k < n; ++k) map_of[order[k]] = rest_map;
-  for (size_t i = 0; i < n; ++i) {
-    if (map_of[i] == rest_map) rest.push_back(rois[i]);
-  }
-  auto together = matcher.ComputeInRois(left, right, rest);
-  if (!together.ok()) return together.error();
-  maps.push_back(together->disparity);
-  // Each ROI from the map it was computed in, in ROI order (clipped as ComputeInRois clips).
-  // Into the rest's map itself unless a ROI run alone overlaps one of the rest: then into a
-  // copy, so the rest's values are still there to copy back in order.
-  const cv::Rect image(0, 0, left.cols, left.rows);
-  bool mixed_overlap = false;
-  for (size_t i = 0; i < n && !mixed_overlap; ++i) {
-    for (size_t j = 0; j < n && !mixed_overlap; ++j) {
-      mixed_overlap = map_of[i] != rest_map && map_of[j] == rest_map && !(rois[i].rect & rois[j].rect & image).empty();
-    }
-  }
-  cv::Mat disparity = mixed_overlap ? maps[rest_map].clone() : maps[rest_map];
-  for (size_t i = 0; i < n; ++i) {
-    if (map_of[i] == rest_map && !mixed_overlap) continue;
-    const cv::Rect r = rois[i].rect & image;
-    maps[map_of[i]](r).copyTo(disparity(r));
-  }
-  return disparity;
-}
 
 }  // namespace
 
@@ -360,7 +257,7 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
     if (!half_rois.empty()) {
       std::vector<DisparityRoi> half_ranged;
       for (const cv::Rect& h : half_rois) half_ranged.push_back({h, -1, -1});
-      auto coarse = BalancedRoiDisparity(coarse_matcher_, half_left, half_right, half_ranged);
+      auto coarse = internal::BalancedRoiDisparity(coarse_matcher_, half_left, half_right, half_ranged);
       if (!coarse.ok()) return coarse.error();
       for (size_t k = 0; k < half_rois.size(); ++k) {
         const cv::Rect& h = half_rois[k];
@@ -376,7 +273,7 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
       }
     }
   }
-  auto fine = BalancedRoiDisparity(matcher_, left, right, rois);
+  auto fine = internal::BalancedRoiDisparity(matcher_, left, right, rois);
   if (!fine.ok()) return fine.error();
   cv::Mat disparity = *fine;
 
@@ -392,7 +289,7 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
     if (!region.ok() || at_low_edge || at_high_edge) again.push_back({r.rect, -1, -1});
   }
   if (!again.empty()) {
-    auto full = BalancedRoiDisparity(matcher_, left, right, again);
+    auto full = internal::BalancedRoiDisparity(matcher_, left, right, again);
     if (!full.ok()) return full.error();
     for (const DisparityRoi& r : again) (*full)(r.rect).copyTo(disparity(r.rect));
   }

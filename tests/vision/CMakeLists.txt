@@ -35,6 +35,7 @@ set(VISION_STEREO_TEST_SOURCES
   guided_locate_test.cc
   guided_matching_test.cc
   region_depth_test.cc
+  roi_schedule_test.cc
   stereo_kernels_test.cc
   stereo_matching_test.cc
   stereo_rectification_test.cc

@@ -1,10 +1,12 @@
 #include "vision/internal/locator_common.h"
 
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
 
+#include "vision/internal/parallel.h"
 #include "vision/triangulation.h"
 
 namespace anthesis::vision::internal {
@@ -77,4 +79,110 @@ LocatedFlower FromDetection(const FlowerDetection& f) {
   out.score = f.score;
   return out;
 }
+
+namespace {
+
+// Rough cost of a split ROI's extra call (a full-size result map to allocate and fill, the
+// cores' hand-overs), in the units of RoiCost: about a 5000-pixel crop at 16 disparities.
+constexpr double kSeparateCallCost = 5000.0 * (16 + 8);
+
+}  // namespace
+
+double RoiCost(const DisparityRoi& roi, const DisparityOptions& o, cv::Size image) {
+  const int lo = roi.min_disparity >= 0 ? std::max(roi.min_disparity, o.min_disparity) : o.min_disparity;
+  const int hi = roi.max_disparity >= 0 ? std::min(roi.max_disparity, o.max_disparity) : o.max_disparity;
+  const int run_in = o.method == DisparityMethod::kSgm ? 16 : 0;
+  const int cx = o.census_width / 2 + o.aggregation_window / 2 + 2 + run_in;
+  const int cy = o.census_height / 2 + o.aggregation_window / 2 + 2 + run_in;
+  const cv::Rect r = roi.rect & cv::Rect(0, 0, image.width, image.height);
+  const double width = std::min(image.width, r.width + (hi - lo) + 2 * cx);
+  const double height = std::min(image.height, r.height + 2 * cy);
+  return width * height * (hi - lo + 1 + 8);
+}
+
+size_t RoisToRunAlone(const std::vector<double>& sorted_costs) {
+  const size_t n = sorted_costs.size();
+  // Estimated schedule with the `alone` largest ROIs run alone: theirs halved, the rest by
+  // the matcher's list scheduling (each next ROI to the core free first).
+  auto schedule = [&](size_t alone) {
+    double t = 0.0;
+    for (size_t k = 0; k < alone; ++k) t += 0.5 * sorted_costs[k] + kSeparateCallCost;
+    if (n - alone == 1) return t + 0.5 * sorted_costs[alone];  // a single ROI is split too
+    double core[2] = {0.0, 0.0};
+    for (size_t k = alone; k < n; ++k) *std::min_element(core, core + 2) += sorted_costs[k];
+    return t + std::max(core[0], core[1]);
+  };
+  size_t alone = 0;
+  if (n < 2) return alone;
+  double best = schedule(0);
+  for (size_t k = 1; k + 1 < n; ++k) {  // (n - 1 alone is all of them: the same as n - 2)
+    const double t = schedule(k);
+    if (t < best) {
+      best = t;
+      alone = k;
+    }
+  }
+  return alone;
+}
+
+Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
+                                       const std::vector<DisparityRoi>& rois) {
+  const DisparityOptions& o = matcher.options();
+  const size_t n = rois.size();
+  if (n < 2 || WorkerCount(o.threads, 2) < 2) {
+    auto all = matcher.ComputeInRois(left, right, rois);
+    if (!all.ok()) return all.error();
+    return all->disparity;
+  }
+  std::vector<double> cost(n);
+  std::vector<size_t> order(n);
+  for (size_t i = 0; i < n; ++i) {
+    cost[i] = RoiCost(rois[i], o, left.size());
+    order[i] = i;
+  }
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return cost[a] > cost[b]; });
+  std::vector<double> sorted_costs;
+  for (size_t i : order) sorted_costs.push_back(cost[i]);
+  const size_t alone = RoisToRunAlone(sorted_costs);
+  if (alone == 0) {
+    auto all = matcher.ComputeInRois(left, right, rois);
+    if (!all.ok()) return all.error();
+    return all->disparity;
+  }
+  std::vector<cv::Mat> maps;
+  std::vector<size_t> map_of(n, 0);
+  for (size_t k = 0; k < alone; ++k) {
+    auto one = matcher.ComputeInRois(left, right, std::vector<DisparityRoi>{rois[order[k]]});
+    if (!one.ok()) return one.error();
+    map_of[order[k]] = maps.size();
+    maps.push_back(one->disparity);
+  }
+  const size_t rest_map = maps.size();
+  std::vector<DisparityRoi> rest;
+  for (size_t k = alone; k < n; ++k) map_of[order[k]] = rest_map;
+  for (size_t i = 0; i < n; ++i) {
+    if (map_of[i] == rest_map) rest.push_back(rois[i]);
+  }
+  auto together = matcher.ComputeInRois(left, right, rest);
+  if (!together.ok()) return together.error();
+  maps.push_back(together->disparity);
+  // Each ROI from the map it was computed in, in ROI order (clipped as ComputeInRois clips).
+  // Into the rest's map itself unless a ROI run alone overlaps one of the rest: then into a
+  // copy, so the rest's values are still there to copy back in order.
+  const cv::Rect image(0, 0, left.cols, left.rows);
+  bool mixed_overlap = false;
+  for (size_t i = 0; i < n && !mixed_overlap; ++i) {
+    for (size_t j = 0; j < n && !mixed_overlap; ++j) {
+      mixed_overlap = map_of[i] != rest_map && map_of[j] == rest_map && !(rois[i].rect & rois[j].rect & image).empty();
+    }
+  }
+  cv::Mat disparity = mixed_overlap ? maps[rest_map].clone() : maps[rest_map];
+  for (size_t i = 0; i < n; ++i) {
+    if (map_of[i] == rest_map && !mixed_overlap) continue;
+    const cv::Rect r = rois[i].rect & image;
+    maps[map_of[i]](r).copyTo(disparity(r));
+  }
+  return disparity;
+}
+
 }  // namespace anthesis::vision::internal

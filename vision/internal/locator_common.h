@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
+#include <vector>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -46,5 +48,24 @@ MonocularAxis MonocularAxisOf(const FlowerDetection& f, const GrowthAxisOptions&
 
 // A located flower's fields copied from its detection (id, box, A, B, score).
 LocatedFlower FromDetection(const FlowerDetection& f);
+
+// The matcher's disparities in the ROIs (as StereoMatcher::ComputeInRois gives them: +inf
+// outside, later ROIs' values over earlier ones'), with both cores busy: ComputeInRois gives
+// each of several ROIs to one core (largest first), which leaves the other idle when one ROI
+// outweighs the rest (a stamen searched over the whole range, or two or three flowers of a
+// size), while a ROI computed alone is split between the cores. So the ROIs whose separate,
+// split run shortens the estimated schedule (RoisToRunAlone) run alone first, the rest
+// together. Each ROI's values come from its own crop either way: the same map.
+Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
+                                       const std::vector<DisparityRoi>& rois);
+
+// Work of one ROI for the matcher: its crop (the ROI with the census, aggregation and SGM
+// run-in context, and its disparity range to the left, as StereoMatcher::ComputeInRois cuts
+// it) times its disparities plus a census's worth (8).
+double RoiCost(const DisparityRoi& roi, const DisparityOptions& o, cv::Size image);
+
+// How many of the largest ROIs (costs sorted largest first: crop pixels x disparities) to run
+// alone, by an estimate of the two cores' schedule; 0 = all together.
+size_t RoisToRunAlone(const std::vector<double>& sorted_costs);
 
 }  // namespace anthesis::vision::internal
