@@ -218,6 +218,9 @@ std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const Dis
   for (const int p : order) {
     parent[p] = p;
     peak_of[p] = p;
+    // p's root, kept as the unions go (it is the higher of the two each time), instead of a
+    // find from p per neighbour: the same roots, unions and comparisons.
+    int a = p;
     const int x = p % cols;
     const int y = p / cols;
     for (int k = 0; k < 8; ++k) {
@@ -226,7 +229,6 @@ std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const Dis
       if (nx < 0 || ny < 0 || nx >= cols || ny >= dist.rows) continue;
       const int q = ny * cols + nx;
       if (parent[q] < 0) continue;
-      const int a = find(p);
       const int b = find(q);
       if (a == b) continue;
       // The component with the lower maximum ends here, at level d[p].
@@ -235,6 +237,7 @@ std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const Dis
       const int low = a_higher ? b : a;
       if (qualifies(peak_of[low], d[p])) significant.push_back(peak_of[low]);
       parent[low] = high;
+      a = high;
     }
   }
   // The component that absorbed all others ends at level 0 (with equal maxima it need not be

@@ -1,5 +1,6 @@
 #include "vision/mask_cleanup.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -208,6 +209,87 @@ TEST(FindDistancePeaks, GivesOnePeakPerDiscJoinedByANeck) {
   cv::circle(fused, {60, 50}, 28, cv::Scalar(255), cv::FILLED);
   cv::circle(fused, {85, 50}, 26, cv::Scalar(255), cv::FILLED);
   EXPECT_EQ(FindDistancePeaks(fused).size(), 1u);
+}
+
+// FindDistancePeaks by its definition, written plainly: the mask's pixels by descending
+// distance (ties by index), merged in that order with their processed 8-neighbours; where two
+// components meet, the one with the lower maximum is a peak when it qualifies.
+std::vector<cv::Point2d> DistancePeaksByDefinition(const cv::Mat& mask, const DistancePeakOptions& o) {
+  cv::Mat dist;
+  cv::distanceTransform(mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const int cols = dist.cols;
+  const float* d = dist.ptr<float>(0);
+  std::vector<int> order;
+  for (int i = 0; i < static_cast<int>(dist.total()); ++i) {
+    if (d[i] > 0.f) order.push_back(i);
+  }
+  std::vector<cv::Point2d> peaks;
+  if (order.empty()) return peaks;
+  std::stable_sort(order.begin(), order.end(), [d](int a, int b) { return d[a] > d[b]; });
+  std::vector<int> parent(dist.total(), -1);
+  std::vector<int> peak_of(dist.total(), -1);
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i];
+    return i;
+  };
+  const double top = d[order.front()];
+  std::vector<int> significant;
+  for (const int p : order) {
+    parent[p] = p;
+    peak_of[p] = p;
+    for (int k = 0; k < 8; ++k) {
+      const int dx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+      const int dy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+      const int nx = p % cols + dx[k];
+      const int ny = p / cols + dy[k];
+      if (nx < 0 || ny < 0 || nx >= cols || ny >= dist.rows || parent[ny * cols + nx] < 0) continue;
+      const int a = find(p);
+      const int b = find(ny * cols + nx);
+      if (a == b) continue;
+      const int high = d[peak_of[a]] >= d[peak_of[b]] ? a : b;
+      const int low = high == a ? b : a;
+      const double h = d[peak_of[low]];
+      if (h >= o.min_peak_px && h >= o.min_peak_ratio * top && h - d[p] >= std::max(o.min_rise_px, o.min_rise_fraction * h)) {
+        significant.push_back(peak_of[low]);
+      }
+      parent[low] = high;
+    }
+  }
+  if (top >= o.min_peak_px) significant.push_back(peak_of[find(order.front())]);
+  std::stable_sort(significant.begin(), significant.end(), [d](int a, int b) { return d[a] > d[b]; });
+  for (const int s : significant) peaks.emplace_back(s % cols, s / cols);
+  return peaks;
+}
+
+TEST(FindDistancePeaks, EqualsItsDefinitionOnRandomBlobs) {
+  // Overlapping discs and speckle (many saddles, equal distances, the mask border), default
+  // and loose options (many peaks).
+  cv::RNG rng(17);
+  DistancePeakOptions loose;
+  loose.min_peak_px = 1.0;
+  loose.min_peak_ratio = 0.0;
+  loose.min_rise_px = 0.0;
+  loose.min_rise_fraction = 0.0;
+  size_t peaks_seen = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    cv::Mat mask = cv::Mat::zeros(60 + trial, 90, CV_8UC1);
+    for (int k = 0; k < 3 + trial % 6; ++k) {
+      cv::circle(mask, {rng.uniform(0, mask.cols), rng.uniform(0, mask.rows)}, rng.uniform(3, 25), cv::Scalar(255), cv::FILLED);
+    }
+    cv::Mat noise(mask.size(), CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 100);
+    mask.setTo(0, noise < 3);
+    for (const DistancePeakOptions& o : {DistancePeakOptions{}, loose}) {
+      const auto expected = DistancePeaksByDefinition(mask, o);
+      const auto got = FindDistancePeaks(mask, o);
+      ASSERT_EQ(got.size(), expected.size()) << "trial " << trial;
+      for (size_t i = 0; i < got.size(); ++i) {
+        ASSERT_EQ(got[i], expected[i]) << "trial " << trial << " peak " << i;
+      }
+      peaks_seen += got.size();
+    }
+  }
+  EXPECT_GT(peaks_seen, 200u);
 }
 
 // A small flower overlapping a large one (white on white, no neck), each seed sized by its
