@@ -1,6 +1,7 @@
 // Paper C: flowers located from two views of one camera moved by the gantry (see
 // flower_locator.h).
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -199,13 +200,14 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
 
   stage.Restart();
   const cv::Mat& disparity = result.rectified_disparity;
-  for (size_t i = 0; i < detections.flowers.size(); ++i) {
+  // Each flower from the shared disparity map alone (depth, plane, axes): the flowers split
+  // between the cores, each taking the next one, and kept in detection order.
+  auto locate_one = [&](size_t i) -> LocatedFlower {
     const FlowerDetection& f = detections.flowers[i];
     LocatedFlower out = FromDetection(f);
     if (roi_of[i] < 0) {
       out.reason = "flower outside the rectified view";
-      result.flowers.push_back(out);
-      continue;
+      return out;
     }
     const cv::Rect roi = rois[roi_of[i]];
     const cv::Mat own = labels(roi) == f.id;
@@ -220,8 +222,7 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
     auto region = RobustRegionDisparity(disparity(roi), disc, options_.region_depth);
     if (!region.ok()) {
       out.reason = "no depth at the pistil: " + region.error().message;
-      result.flowers.push_back(out);
-      continue;
+      return out;
     }
     // A depth at the end of the search range is the range's, not the flower's: it is nearer or
     // farther than the working range, or the second view does not see it.
@@ -230,8 +231,7 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
     if (region->disparity_px < lo + 1.0 || region->disparity_px > hi - 1.0) {
       out.reason = "disparity at the limit of the search range (outside the working depths, or not seen in "
                    "the second view)";
-      result.flowers.push_back(out);
-      continue;
+      return out;
     }
     if (options_.second_view_check) {
       const SecondViewColour c = CompareWithSecondView(left, right, disparity, roi, disc);
@@ -243,15 +243,13 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
                       "pistil hidden in the second view (its colour there differs: %.0f grey levels, chromaticity %.2f)",
                       c.brightness_diff, c.chromaticity_diff);
         out.reason = what;
-        result.flowers.push_back(out);
-        continue;
+        return out;
       }
     }
     auto pistil = stereo_.RectifiedToLeft(a, region->disparity_px);
     if (!pistil.ok()) {
       out.reason = "no depth at the pistil: " + pistil.error().message;
-      result.flowers.push_back(out);
-      continue;
+      return out;
     }
     out.status = LocateStatus::kLocated;
     out.pistil_mm = *pistil;
@@ -321,8 +319,14 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
                                     RectifiedRay(stereo_, stereo_.LeftToRectified(out.centre_px));
       out.centre_mm = NearestOnAxis(out.pistil_mm, axis, ray_b);
     }
-    result.flowers.push_back(out);
-  }
+    return out;
+  };
+  std::vector<LocatedFlower> located(detections.flowers.size());
+  std::atomic<size_t> next{0};
+  internal::RunWorkers(internal::WorkerCount(options_.disparity.threads, static_cast<int>(located.size())), [&](int) {
+    for (size_t i = next++; i < located.size(); i = next++) located[i] = locate_one(i);
+  });
+  result.flowers = std::move(located);
   result.timings.locate_ms = stage.ElapsedMs();
   for (const LocatedFlower& f : result.flowers) result.matched += f.status == LocateStatus::kLocated ? 1 : 0;
   result.timings.total_ms = total.ElapsedMs();
