@@ -1,6 +1,7 @@
 #include "vision/thresholds.h"
 
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
@@ -36,10 +37,27 @@ Expected<Histogram256> ComputeHistogram(const cv::Mat& image, const cv::Mat& mas
   }
   // Four partial histograms break the store-to-load dependency on repeated levels.
   std::array<std::array<uint32_t, 256>, 4> partial{};
+  uint32_t zeros = 0;
   for (int y = 0; y < image.rows; ++y) {
     const uint8_t* p = image.ptr<uint8_t>(y);
     if (mask.empty()) {
       int x = 0;
+      for (; x + 32 <= image.cols; x += 32) {
+        // Runs of level 0 (most of a yellowness or saturation image of leaves) counted 32 at
+        // a time instead of one store per pixel to the same bin.
+        uint64_t w[4];
+        std::memcpy(w, p + x, sizeof w);
+        if ((w[0] | w[1] | w[2] | w[3]) == 0) {
+          zeros += 32;
+          continue;
+        }
+        for (int k = 0; k < 32; k += 4) {
+          ++partial[0][p[x + k]];
+          ++partial[1][p[x + k + 1]];
+          ++partial[2][p[x + k + 2]];
+          ++partial[3][p[x + k + 3]];
+        }
+      }
       for (; x + 4 <= image.cols; x += 4) {
         ++partial[0][p[x]];
         ++partial[1][p[x + 1]];
@@ -58,6 +76,7 @@ Expected<Histogram256> ComputeHistogram(const cv::Mat& image, const cv::Mat& mas
   for (int i = 0; i < 256; ++i) {
     histogram[i] = static_cast<double>(partial[0][i]) + partial[1][i] + partial[2][i] + partial[3][i];
   }
+  histogram[0] += zeros;
   return histogram;
 }
 

@@ -1,5 +1,6 @@
 #include "vision/thresholds.h"
 
+#include <array>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -123,6 +124,30 @@ TEST(Thresholds, RejectEmptyAndInvalidHistograms) {
   EXPECT_FALSE(ThresholdAbove(img, std::nan("")).ok());
   EXPECT_FALSE(ComputeHistogram(cv::Mat()).ok());
   EXPECT_FALSE(ComputeHistogram(cv::Mat(4, 4, CV_32FC1)).ok());
+}
+
+TEST(Histogram, CountsEveryLevelWhateverTheRunsOfZeros) {
+  // Mostly-zero images (the 32-pixel runs of level 0 are counted at once), widths around the
+  // runs, a sub-matrix view: every bin equals a plain count.
+  cv::RNG rng(31);
+  for (int width : {1, 31, 32, 33, 64, 95, 640}) {
+    cv::Mat big(7, width + 3, CV_8UC1);
+    rng.fill(big, cv::RNG::UNIFORM, 0, 256);
+    cv::Mat sparse;
+    cv::Mat keep = big > 230;
+    big.copyTo(sparse, keep);  // zeros elsewhere
+    for (const cv::Mat& img : {sparse, cv::Mat(sparse(cv::Rect(2, 1, width, 5))), cv::Mat(big(cv::Rect(1, 0, width, 7)))}) {
+      std::array<double, 256> expected{};
+      for (int y = 0; y < img.rows; ++y) {
+        for (int x = 0; x < img.cols; ++x) expected[img.at<uint8_t>(y, x)] += 1.0;
+      }
+      const auto h = ComputeHistogram(img);
+      ASSERT_TRUE(h.ok());
+      for (int i = 0; i < 256; ++i) ASSERT_EQ((*h)[i], expected[i]) << "width " << width << " level " << i;
+    }
+  }
+  const auto zeros = ComputeHistogram(cv::Mat::zeros(480, 640, CV_8UC1));
+  EXPECT_EQ((*zeros)[0], 640.0 * 480.0);
 }
 
 }  // namespace
