@@ -80,10 +80,8 @@ struct LocatorOptions {
   // .. d + window around it (2 x window disparities, a multiple of the cost vectors' width; a
   // flower spans a few mm of depth, the working range a hundred px of disparity); a flower
   // whose disparity lands on the window's edge is searched again over the whole range.
-  // 8 (16 disparities, one 256-bit vector of costs; session 8, was 16): on dev seeds 2001 and
-  // 3001 x 60 the same cantaloupe successes (142 / 142) and chrysanthemum matches (442) for
-  // 16-18 % less cantaloupe stereo CPU. 0: one full-range pass.
-  int coarse_window_px = 8;
+  // 0: one full-range pass.
+  int coarse_window_px = 16;
   RegionDepthOptions region_depth;   // the robust pistil depth
   double pistil_radius_fraction = 0.25;  // pistil region: a disc of this share of the ellipse's
                                          // semi-minor axis (kept within 3..15 px)
