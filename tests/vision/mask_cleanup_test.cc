@@ -1,5 +1,6 @@
 #include "vision/mask_cleanup.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -54,6 +55,66 @@ TEST(FillNearlyEnclosedHoles, FillsADiscInsideAnOpenRing) {
   EXPECT_EQ(mask.at<uint8_t>(50, 50), 255);
   EXPECT_EQ(mask.at<uint8_t>(5, 5), 0);
   EXPECT_EQ(mask.at<uint8_t>(50, 85), 0);
+}
+
+// The definition FillHoles had before it worked on runs: flood the background from a
+// one-pixel frame (4-connected); what stays unflooded is a hole; holes filled all at once when
+// together within the limit, else each 8-connected hole within it.
+cv::Mat FillHolesByFlood(const cv::Mat& mask, double max_hole_px) {
+  cv::Mat out = mask.clone();
+  cv::Mat padded;
+  cv::copyMakeBorder(out, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::floodFill(padded, cv::Point(0, 0), cv::Scalar(128), nullptr, cv::Scalar(), cv::Scalar(), 4);
+  const cv::Mat holes = padded(cv::Rect(1, 1, out.cols, out.rows)) == 0;
+  if (cv::countNonZero(holes) <= max_hole_px) {
+    out.setTo(255, holes);
+    return out;
+  }
+  cv::Mat labels;
+  cv::Mat stats;
+  cv::Mat centroids;
+  cv::connectedComponentsWithStats(holes, labels, stats, centroids, 8, CV_32S);
+  for (int y = 0; y < out.rows; ++y) {
+    for (int x = 0; x < out.cols; ++x) {
+      const int l = labels.at<int>(y, x);
+      if (l > 0 && stats.at<int>(l, cv::CC_STAT_AREA) <= max_hole_px) out.at<uint8_t>(y, x) = 255;
+    }
+  }
+  return out;
+}
+
+TEST(FillHoles, FillsExactlyWhatAFloodOfTheBackgroundFromTheBorderLeaves) {
+  // Random speckle at several densities (holes of every shape, diagonal gaps that a
+  // 4-connected flood does not pass, runs at the border), rings, limits that fill all, some
+  // or none of the holes, odd widths and a sub-matrix view.
+  cv::RNG rng(11);
+  int compared = 0;
+  int with_holes = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    cv::Mat noise(23 + trial, 37 + 3 * trial, CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 100);
+    cv::Mat mask = noise < 30 + trial % 40;
+    mask.setTo(255 - (trial % 3) * 50, mask);  // non-zero need not be 255
+    if (trial % 4 == 0) cv::circle(mask, {mask.cols / 2, mask.rows / 2}, mask.rows / 3, cv::Scalar(255), 2);
+    for (const double limit : {1e9, 3.0, 0.0, 20.0}) {
+      const cv::Mat expected = FillHolesByFlood(mask, limit);
+      cv::Mat got = mask.clone();
+      FillHoles(got, limit);
+      ASSERT_EQ(cv::countNonZero(got != expected), 0) << "trial " << trial << " limit " << limit;
+      ++compared;
+      if (limit == 1e9 && cv::countNonZero(expected != mask) > 0) ++with_holes;
+    }
+  }
+  EXPECT_GT(with_holes, 30);  // the masks do have holes to fill
+  // A view into a larger image: only the view is filled, its own border is the border.
+  cv::Mat big = cv::Mat::zeros(50, 50, CV_8UC1);
+  cv::rectangle(big, cv::Rect(10, 10, 30, 30), cv::Scalar(255), 2);
+  cv::Mat view = big(cv::Rect(5, 5, 30, 40));
+  const cv::Mat expected = FillHolesByFlood(view, 1e9);
+  FillHoles(view, 1e9);
+  EXPECT_EQ(cv::countNonZero(view != expected), 0);
+  EXPECT_EQ(big.at<uint8_t>(20, 20), 0);  // the square is cut by the view's edge: not enclosed
+  EXPECT_EQ(compared, 240);
 }
 
 TEST(AddTouchingComponents, AddsOnlyComponentsThatTouch) {
@@ -148,6 +209,87 @@ TEST(FindDistancePeaks, GivesOnePeakPerDiscJoinedByANeck) {
   cv::circle(fused, {60, 50}, 28, cv::Scalar(255), cv::FILLED);
   cv::circle(fused, {85, 50}, 26, cv::Scalar(255), cv::FILLED);
   EXPECT_EQ(FindDistancePeaks(fused).size(), 1u);
+}
+
+// FindDistancePeaks by its definition, written plainly: the mask's pixels by descending
+// distance (ties by index), merged in that order with their processed 8-neighbours; where two
+// components meet, the one with the lower maximum is a peak when it qualifies.
+std::vector<cv::Point2d> DistancePeaksByDefinition(const cv::Mat& mask, const DistancePeakOptions& o) {
+  cv::Mat dist;
+  cv::distanceTransform(mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const int cols = dist.cols;
+  const float* d = dist.ptr<float>(0);
+  std::vector<int> order;
+  for (int i = 0; i < static_cast<int>(dist.total()); ++i) {
+    if (d[i] > 0.f) order.push_back(i);
+  }
+  std::vector<cv::Point2d> peaks;
+  if (order.empty()) return peaks;
+  std::stable_sort(order.begin(), order.end(), [d](int a, int b) { return d[a] > d[b]; });
+  std::vector<int> parent(dist.total(), -1);
+  std::vector<int> peak_of(dist.total(), -1);
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i];
+    return i;
+  };
+  const double top = d[order.front()];
+  std::vector<int> significant;
+  for (const int p : order) {
+    parent[p] = p;
+    peak_of[p] = p;
+    for (int k = 0; k < 8; ++k) {
+      const int dx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
+      const int dy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+      const int nx = p % cols + dx[k];
+      const int ny = p / cols + dy[k];
+      if (nx < 0 || ny < 0 || nx >= cols || ny >= dist.rows || parent[ny * cols + nx] < 0) continue;
+      const int a = find(p);
+      const int b = find(ny * cols + nx);
+      if (a == b) continue;
+      const int high = d[peak_of[a]] >= d[peak_of[b]] ? a : b;
+      const int low = high == a ? b : a;
+      const double h = d[peak_of[low]];
+      if (h >= o.min_peak_px && h >= o.min_peak_ratio * top && h - d[p] >= std::max(o.min_rise_px, o.min_rise_fraction * h)) {
+        significant.push_back(peak_of[low]);
+      }
+      parent[low] = high;
+    }
+  }
+  if (top >= o.min_peak_px) significant.push_back(peak_of[find(order.front())]);
+  std::stable_sort(significant.begin(), significant.end(), [d](int a, int b) { return d[a] > d[b]; });
+  for (const int s : significant) peaks.emplace_back(s % cols, s / cols);
+  return peaks;
+}
+
+TEST(FindDistancePeaks, EqualsItsDefinitionOnRandomBlobs) {
+  // Overlapping discs and speckle (many saddles, equal distances, the mask border), default
+  // and loose options (many peaks).
+  cv::RNG rng(17);
+  DistancePeakOptions loose;
+  loose.min_peak_px = 1.0;
+  loose.min_peak_ratio = 0.0;
+  loose.min_rise_px = 0.0;
+  loose.min_rise_fraction = 0.0;
+  size_t peaks_seen = 0;
+  for (int trial = 0; trial < 30; ++trial) {
+    cv::Mat mask = cv::Mat::zeros(60 + trial, 90, CV_8UC1);
+    for (int k = 0; k < 3 + trial % 6; ++k) {
+      cv::circle(mask, {rng.uniform(0, mask.cols), rng.uniform(0, mask.rows)}, rng.uniform(3, 25), cv::Scalar(255), cv::FILLED);
+    }
+    cv::Mat noise(mask.size(), CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 100);
+    mask.setTo(0, noise < 3);
+    for (const DistancePeakOptions& o : {DistancePeakOptions{}, loose}) {
+      const auto expected = DistancePeaksByDefinition(mask, o);
+      const auto got = FindDistancePeaks(mask, o);
+      ASSERT_EQ(got.size(), expected.size()) << "trial " << trial;
+      for (size_t i = 0; i < got.size(); ++i) {
+        ASSERT_EQ(got[i], expected[i]) << "trial " << trial << " peak " << i;
+      }
+      peaks_seen += got.size();
+    }
+  }
+  EXPECT_GT(peaks_seen, 200u);
 }
 
 // A small flower overlapping a large one (white on white, no neck), each seed sized by its

@@ -118,12 +118,266 @@ void HammingCostRowAvx512(const uint64_t* left, const uint64_t* right_reversed, 
 }
 #endif
 
+// AVX2 without the AVX-512 kernel above (no vpopcntq, no byte permutation): the right row's
+// descriptors are split into 16 nibble planes (plane k holds bits 4k .. 4k + 3 of each
+// descriptor, one byte each), so 32 consecutive disparities of one plane are one load, and the
+// distances of 32 disparities are the sum of 16 look-ups (vpshufb) of popcount(right nibble ^
+// left nibble): bytes already in disparity order, nothing to narrow or reorder.
+#if defined(__AVX2__) && !(defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__))
+constexpr int kNibbles = 16;
+constexpr int kPlanePadding = 32;  // zero bytes after each plane: a 32-lane load stays inside
+
+// Bits set in each nibble value, in both 128-bit lanes (vpshufb looks up within lanes).
+inline __m256i NibbleBitsLut() {
+  return _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4,  //
+                          0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
+}
+
+// planes[k * plane_stride + i] = nibble k of bits[i], then zero bytes up to the stride.
+// Byte g of every descriptor once, then its two nibbles (half the narrowing of a pass per
+// nibble).
+void NibblePlanes(const uint64_t* bits, int width, int plane_stride, uint8_t* planes) {
+  for (int g = 0; g < kNibbles / 2; ++g) {
+    uint8_t* __restrict lo = planes + static_cast<size_t>(2 * g) * plane_stride;
+    uint8_t* __restrict hi = lo + plane_stride;
+    const int shift = 8 * g;
+    for (int i = 0; i < width; ++i) {
+      const auto byte = static_cast<uint8_t>(bits[i] >> shift);
+      lo[i] = byte & 0x0F;
+      hi[i] = static_cast<uint8_t>(byte >> 4);
+    }
+    std::fill(lo + width, lo + std::min(plane_stride, width + kPlanePadding), uint8_t{0});
+    std::fill(hi + width, hi + std::min(plane_stride, width + kPlanePadding), uint8_t{0});
+  }
+}
+
+// The 16 nibbles of each descriptor, nibble k repeated in the four bytes of entry k (a 32-bit
+// broadcast from memory is a plain load; a byte broadcast also takes a shuffle).
+void NibbleBroadcasts(const uint64_t* bits, int count, uint32_t* table) {
+  const __m128i low = _mm_set1_epi8(0x0F);
+  const __m256i expand_lo =
+      _mm256_setr_epi8(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 6, 6, 6, 6, 7, 7, 7, 7);
+  const __m256i expand_hi = _mm256_add_epi8(expand_lo, _mm256_set1_epi8(8));
+  for (int i = 0; i < count; ++i) {
+    const __m128i q = _mm_cvtsi64_si128(static_cast<long long>(bits[i]));
+    // Byte k = nibble k: the low nibble of byte g at 2g, its high nibble at 2g + 1.
+    const __m128i nibbles = _mm_unpacklo_epi8(_mm_and_si128(q, low), _mm_and_si128(_mm_srli_epi16(q, 4), low));
+    const __m256i both = _mm256_broadcastsi128_si256(nibbles);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(table + 16 * i), _mm256_shuffle_epi8(both, expand_lo));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(table + 16 * i + 8), _mm256_shuffle_epi8(both, expand_hi));
+  }
+}
+
+// The 256- and 128-bit operations of the row kernel on byte lanes (32 or 16 disparities).
+template <int kLanes>
+struct ByteLanes;
+
+template <>
+struct ByteLanes<32> {
+  using V = __m256i;
+  // Distances of 32 disparities: r points at the planes' entry of right pixel x - d0,
+  // nibbles at the left pixel's 16 broadcast entries.
+  template <int kPlaneStride>
+  static V Hamming(const uint8_t* r, int plane_stride, const uint32_t* nibbles) {
+    const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
+    const V lut = NibbleBitsLut();
+    V even = _mm256_setzero_si256();
+    V odd = _mm256_setzero_si256();
+    for (int k = 0; k < kNibbles; k += 2) {
+      const V a = _mm256_loadu_si256(reinterpret_cast<const V*>(r + static_cast<size_t>(k) * ps));
+      const V b = _mm256_loadu_si256(reinterpret_cast<const V*>(r + static_cast<size_t>(k + 1) * ps));
+      const V la = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
+      const V lb = _mm256_set1_epi32(static_cast<int>(nibbles[k + 1]));
+      even = _mm256_add_epi8(even, _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, la)));
+      odd = _mm256_add_epi8(odd, _mm256_shuffle_epi8(lut, _mm256_xor_si256(b, lb)));
+    }
+    return _mm256_add_epi8(even, odd);
+  }
+  static V Load(const uint8_t* p) { return _mm256_loadu_si256(reinterpret_cast<const V*>(p)); }
+  static void Store(uint8_t* p, V v) { _mm256_storeu_si256(reinterpret_cast<V*>(p), v); }
+  static V Set1(int v) { return _mm256_set1_epi8(static_cast<char>(v)); }
+  static V Iota() {
+    return _mm256_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15,  //
+                            16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31);
+  }
+  static V Less(V a, V b) { return _mm256_cmpgt_epi8(b, a); }  // a < b (signed bytes)
+  static V Select(V mask, V if_set, V if_clear) { return _mm256_blendv_epi8(if_clear, if_set, mask); }
+  // vertical[0 .. 31] += fresh - old, the byte differences sign-extended to 16 bits.
+  static void AddDiff(uint16_t* vertical, V fresh, V old) {
+    const V diff = _mm256_sub_epi8(fresh, old);
+    __m256i* p = reinterpret_cast<__m256i*>(vertical);
+    _mm256_storeu_si256(p, _mm256_add_epi16(_mm256_loadu_si256(p), _mm256_cvtepi8_epi16(_mm256_castsi256_si128(diff))));
+    _mm256_storeu_si256(p + 1, _mm256_add_epi16(_mm256_loadu_si256(p + 1),
+                                                _mm256_cvtepi8_epi16(_mm256_extracti128_si256(diff, 1))));
+  }
+};
+
+template <>
+struct ByteLanes<16> {
+  using V = __m128i;
+  template <int kPlaneStride>
+  static V Hamming(const uint8_t* r, int plane_stride, const uint32_t* nibbles) {
+    const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
+    const V lut = _mm256_castsi256_si128(NibbleBitsLut());
+    V even = _mm_setzero_si128();
+    V odd = _mm_setzero_si128();
+    for (int k = 0; k < kNibbles; k += 2) {
+      const V a = _mm_loadu_si128(reinterpret_cast<const V*>(r + static_cast<size_t>(k) * ps));
+      const V b = _mm_loadu_si128(reinterpret_cast<const V*>(r + static_cast<size_t>(k + 1) * ps));
+      const V la = _mm_set1_epi32(static_cast<int>(nibbles[k]));
+      const V lb = _mm_set1_epi32(static_cast<int>(nibbles[k + 1]));
+      even = _mm_add_epi8(even, _mm_shuffle_epi8(lut, _mm_xor_si128(a, la)));
+      odd = _mm_add_epi8(odd, _mm_shuffle_epi8(lut, _mm_xor_si128(b, lb)));
+    }
+    return _mm_add_epi8(even, odd);
+  }
+  static V Load(const uint8_t* p) { return _mm_loadu_si128(reinterpret_cast<const V*>(p)); }
+  static void Store(uint8_t* p, V v) { _mm_storeu_si128(reinterpret_cast<V*>(p), v); }
+  static V Set1(int v) { return _mm_set1_epi8(static_cast<char>(v)); }
+  static V Iota() { return _mm_setr_epi8(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
+  static V Less(V a, V b) { return _mm_cmpgt_epi8(b, a); }
+  static V Select(V mask, V if_set, V if_clear) { return _mm_blendv_epi8(if_clear, if_set, mask); }
+  static void AddDiff(uint16_t* vertical, V fresh, V old) {
+    __m256i* p = reinterpret_cast<__m256i*>(vertical);
+    _mm256_storeu_si256(p, _mm256_add_epi16(_mm256_loadu_si256(p), _mm256_cvtepi8_epi16(_mm_sub_epi8(fresh, old))));
+  }
+};
+
+// One block of kLanes disparities d0 .. d0 + kLanes - 1 of one pixel (valid and n counted from
+// d0): lanes below `valid` get their distance, lanes from there to n the invalid cost, lanes
+// from n on keep what `c` holds. With `vertical`: vertical += new - old over the block (the
+// entries below n of `c` hold a row's costs, <= 64, so new - old fits a signed byte; the kept
+// lanes add 0).
+template <int kLanes, int kPlaneStride>
+inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nibbles, int valid, int n,
+                         uint8_t invalid_cost, uint8_t* c, uint16_t* vertical) {
+  using B = ByteLanes<kLanes>;
+  using V = typename B::V;
+  const V invalid = B::Set1(invalid_cost);
+  // A block wholly left of the right image (d0 > x) is all invalid: nothing to look up (its
+  // planes' entries would lie beyond the padding).
+  V fresh = valid > 0 ? B::template Hamming<kPlaneStride>(r, plane_stride, nibbles) : invalid;
+  const bool full = valid >= kLanes;  // then n >= kLanes too
+  if (full && vertical == nullptr) {
+    B::Store(c, fresh);
+    return;
+  }
+  const V old = B::Load(c);
+  if (!full) {
+    const V iota = B::Iota();
+    fresh = B::Select(B::Less(iota, B::Set1(std::clamp(valid, 0, kLanes))), fresh, invalid);
+    fresh = B::Select(B::Less(iota, B::Set1(std::min(n, kLanes))), fresh, old);
+  }
+  if (vertical != nullptr) B::AddDiff(vertical, fresh, old);
+  B::Store(c, fresh);
+}
+
+// kBlocks whole blocks of 32 disparities (all below n, all with a right pixel) at once, so each
+// left nibble's broadcast is loaded once for all of them rather than once per block (a third
+// fewer loads). Forced inline: as a call per pixel it measured about a tenth slower.
+template <int kBlocks, int kPlaneStride>
+[[gnu::always_inline]] inline void HammingFullBlocks(const uint8_t* r, int plane_stride, const uint32_t* nibbles,
+                                                     uint8_t* c, uint16_t* vertical) {
+  const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
+  const __m256i lut = NibbleBitsLut();
+  __m256i acc[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) acc[b] = _mm256_setzero_si256();
+  for (int k = 0; k < kNibbles; ++k) {
+    const __m256i l = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
+    const uint8_t* p = r + static_cast<size_t>(k) * ps;
+    for (int b = 0; b < kBlocks; ++b) {
+      const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * b));
+      acc[b] = _mm256_add_epi8(acc[b], _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, l)));
+    }
+  }
+  for (int b = 0; b < kBlocks; ++b) {
+    if (vertical != nullptr) ByteLanes<32>::AddDiff(vertical + 32 * b, acc[b], ByteLanes<32>::Load(c + 32 * b));
+    ByteLanes<32>::Store(c + 32 * b, acc[b]);
+  }
+}
+
+// The first `blocks` whole blocks of 32 disparities, up to four at a time.
+template <int kPlaneStride>
+[[gnu::always_inline]] inline void HammingFullBlocks(int blocks, const uint8_t* r, int plane_stride,
+                                                     const uint32_t* nibbles, uint8_t* c, uint16_t* vertical) {
+  int b = 0;
+  for (; b + 4 <= blocks; b += 4) {
+    HammingFullBlocks<4, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b,
+                                       vertical == nullptr ? nullptr : vertical + 32 * b);
+  }
+  uint16_t* v = vertical == nullptr ? nullptr : vertical + 32 * b;
+  switch (blocks - b) {
+    case 1: return HammingFullBlocks<1, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    case 2: return HammingFullBlocks<2, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    case 3: return HammingFullBlocks<3, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    default: return;
+  }
+}
+
+// kPlaneStride > 0: the planes' stride as a constant (rows up to kPlaneStride - kPlanePadding
+// wide), so the 16 plane offsets are displacements of one address rather than 16 registers
+// (which the compiler spilled); 0: width + kPlanePadding.
+template <int kPlaneStride>
+void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                        int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical) {
+  const int plane_stride = kPlaneStride > 0 ? kPlaneStride : width + kPlanePadding;
+  thread_local std::vector<uint8_t> planes_storage;
+  planes_storage.resize(static_cast<size_t>(kNibbles) * plane_stride);
+  uint8_t* planes = planes_storage.data();
+  NibblePlanes(right_reversed, width, plane_stride, planes);
+  constexpr int kChunk = 64;  // left pixels whose broadcasts are prepared at a time
+  alignas(32) uint32_t broadcasts[kChunk * kNibbles];
+  for (int x0 = 0; x0 < width; x0 += kChunk) {
+    const int count = std::min(kChunk, width - x0);
+    NibbleBroadcasts(left + x0, count, broadcasts);
+    for (int i = 0; i < count; ++i) {
+      const int x = x0 + i;
+      uint8_t* c = costs + static_cast<size_t>(x) * stride;
+      uint16_t* v = vertical == nullptr ? nullptr : vertical + static_cast<size_t>(x) * stride;
+      const uint8_t* r = planes + (width - 1 - x);  // r[d] = the entry of right pixel x - d
+      const uint32_t* nibbles = broadcasts + kNibbles * i;
+      const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
+      int d0 = 0;
+      if (valid == num_disparities) {
+        // Away from the left border: the whole blocks together.
+        const int blocks = num_disparities / 32;
+        HammingFullBlocks<kPlaneStride>(blocks, r, plane_stride, nibbles, c, v);
+        d0 = 32 * blocks;
+      }
+      // The rest: 32 lanes while they stay inside the pixel's stride (a multiple of 16), then 16.
+      for (; d0 < num_disparities && d0 + 32 <= stride; d0 += 32) {
+        HammingBlock<32, kPlaneStride>(r + d0, plane_stride, nibbles, valid - d0, num_disparities - d0, invalid_cost,
+                                       c + d0, v == nullptr ? nullptr : v + d0);
+      }
+      if (d0 < num_disparities) {
+        HammingBlock<16, kPlaneStride>(r + d0, plane_stride, nibbles, valid - d0, num_disparities - d0, invalid_cost,
+                                       c + d0, v == nullptr ? nullptr : v + d0);
+      }
+    }
+  }
+}
+
+constexpr int kFixedPlaneStride = 1024 + kPlanePadding;
+
+void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                        int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical = nullptr) {
+  if (width + kPlanePadding <= kFixedPlaneStride) {
+    HammingCostRowAvx2<kFixedPlaneStride>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs,
+                                          vertical);
+  } else {
+    HammingCostRowAvx2<0>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  }
+}
+#endif
+
 }  // namespace
 
 void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int width,
                     int num_disparities, int stride, uint8_t invalid_cost, uint8_t* costs, bool vectorised) {
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
   if (vectorised) return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
+#elif defined(__AVX2__)
+  if (vectorised) return HammingCostRowAvx2(left, right_reversed, width, num_disparities, stride, invalid_cost, costs);
 #else
   (void)vectorised;
 #endif
@@ -135,6 +389,10 @@ void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, 
 #if defined(__AVX512F__) && defined(__AVX512BW__) && defined(__AVX512VBMI__)
   if (vectorised) {
     return HammingCostRowAvx512(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  }
+#elif defined(__AVX2__)
+  if (vectorised) {
+    return HammingCostRowAvx2(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
   }
 #else
   (void)vectorised;
@@ -508,6 +766,152 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
 }
 #endif
 
+
+#if defined(__AVX2__) && !(defined(__AVX512F__) && defined(__AVX512BW__))
+// The fused pass on AVX2 for a stride of 16 * kBlocks: the box in kBlocks registers of 16
+// costs (the previous box plus the column entering minus the one leaving); candidates are the
+// box's costs with "never" (0xFFFF) in lanes without a right pixel (d > x) or beyond n. The
+// left winner is their minimum (vphminposuw) and the first lane holding it. Without 32-bit
+// packed (cost << kDisparityBits | d) lanes (AVX2 has half the registers), the right winners'
+// window keeps costs and disparities in separate registers: lane d of block q holds the best
+// so far of right pixel x - d; a strictly smaller candidate replaces it (the window sees its
+// right pixel's disparities in increasing order, so ties keep the smaller d, as the packed
+// minimum does); lane n - 1 is final and a shift by one lane moves the window on to x + 1.
+// Costs must be below 0xFFFF (box sums of census costs are at most 15 * 15 * 64).
+template <int kBlocks>
+void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool left_right, uint16_t* box,
+                       uint16_t* left_best, uint32_t* right_best) {
+  constexpr int kStride = 16 * kBlocks;
+  const __m256i never = _mm256_set1_epi16(-1);
+  alignas(32) static constexpr auto kIndex = [] {
+    std::array<uint16_t, 16 * 20> a{};
+    for (size_t d = 0; d < a.size(); ++d) a[d] = static_cast<uint16_t>(d);
+    return a;
+  }();
+  auto index = [](int q) { return _mm256_load_si256(reinterpret_cast<const __m256i*>(kIndex.data() + 16 * q)); };
+  auto load = [](const uint16_t* p) { return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)); };
+  // Lanes at or beyond n (all in the last block) are never candidates: all ones there, or-ed
+  // into the costs.
+  const __m256i padding = _mm256_cmpgt_epi16(index(kBlocks - 1), _mm256_set1_epi16(static_cast<int16_t>(n - 1)));
+  const int emit_block = (n - 1) / 16;
+  const __m256i emit_pair = _mm256_set1_epi32((n - 1) % 16 / 2);  // the 32-bit lane holding lane n - 1
+  const int emit_shift = 16 * ((n - 1) % 2);
+  auto column = [&](int x) { return vertical + static_cast<size_t>(std::clamp(x, 0, width - 1)) * kStride; };
+  // One lane up across the blocks: lane j of block q from lane j - 1, lane 0 from lane 15 of
+  // block q - 1 (alignr within 128-bit lanes, over the pair of halves from permute2x128).
+  auto shift = [](__m256i block, __m256i below) {
+    return _mm256_alignr_epi8(block, _mm256_permute2x128_si256(block, below, 0x03), 14);
+  };
+  auto lane = [&](__m256i v) {
+    const uint32_t pair = static_cast<uint32_t>(_mm256_cvtsi256_si32(_mm256_permutevar8x32_epi32(v, emit_pair)));
+    return (pair >> emit_shift) & 0xFFFFu;
+  };
+
+  __m256i sum[kBlocks];
+  for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_setzero_si256();
+  for (int k = -r; k <= r; ++k) {
+    for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_add_epi16(sum[q], load(column(k) + 16 * q));
+  }
+  __m256i window_cost[kBlocks];
+  __m256i window_d[kBlocks];
+  for (int q = 0; q < kBlocks; ++q) {
+    window_cost[q] = never;
+    window_d[q] = _mm256_setzero_si256();
+  }
+  for (int x = 0; x < width; ++x) {
+    if (x > 0) {
+      const uint16_t* add = column(x + r);
+      const uint16_t* sub = column(x - r - 1);
+      for (int q = 0; q < kBlocks; ++q) {
+        sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
+      }
+    }
+    uint16_t* out = box + static_cast<size_t>(x) * kStride;
+    for (int q = 0; q < kBlocks; ++q) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 16 * q), sum[q]);
+    __m256i candidate[kBlocks];
+    if (x + 1 < n) {  // left border: only d <= x has a right pixel
+      const __m256i limit = _mm256_set1_epi16(static_cast<int16_t>(x));
+      for (int q = 0; q < kBlocks; ++q) candidate[q] = _mm256_or_si256(sum[q], _mm256_cmpgt_epi16(index(q), limit));
+    } else {
+      for (int q = 0; q < kBlocks; ++q) candidate[q] = sum[q];
+    }
+    candidate[kBlocks - 1] = _mm256_or_si256(candidate[kBlocks - 1], padding);
+    __m256i m = candidate[0];
+    for (int q = 1; q < kBlocks; ++q) m = _mm256_min_epu16(m, candidate[q]);
+    const __m128i h = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
+    const __m256i target = _mm256_broadcastw_epi16(h);
+    // The first lane holding it, without a branch per block (which block wins is random, and
+    // the mispredictions cost more than the search): two bits per lane, two blocks per word,
+    // the last pair first so the first hit is kept.
+    int best = 0;
+    for (int q = (kBlocks - 1) / 2 * 2; q >= 0; q -= 2) {
+      uint64_t hits = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q], target)));
+      if (q + 1 < kBlocks) {
+        const auto next = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q + 1], target)));
+        hits |= static_cast<uint64_t>(next) << 32;
+      }
+      best = hits != 0 ? 16 * q + std::countr_zero(hits) / 2 : best;
+    }
+    left_best[x] = static_cast<uint16_t>(best);
+    if (!left_right) continue;
+    for (int q = 0; q < kBlocks; ++q) {
+      const __m256i kept = _mm256_min_epu16(window_cost[q], candidate[q]);
+      const __m256i unchanged = _mm256_cmpeq_epi16(kept, window_cost[q]);
+      window_d[q] = _mm256_blendv_epi8(index(q), window_d[q], unchanged);
+      window_cost[q] = kept;
+    }
+    if (x >= n - 1) {
+      __m256i cost = window_cost[0];
+      __m256i d = window_d[0];
+      for (int q = 1; q < kBlocks; ++q) {
+        if (q == emit_block) {
+          cost = window_cost[q];
+          d = window_d[q];
+        }
+      }
+      right_best[width - 1 - (x - n + 1)] = lane(cost) << kDisparityBits | lane(d);
+    }
+    for (int q = kBlocks - 1; q > 0; --q) {
+      window_cost[q] = shift(window_cost[q], window_cost[q - 1]);
+      window_d[q] = shift(window_d[q], window_d[q - 1]);
+    }
+    window_cost[0] = shift(window_cost[0], never);
+    window_d[0] = shift(window_d[0], _mm256_setzero_si256());
+  }
+  if (!left_right) return;
+  // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
+  // shift, lane j + 1).
+  alignas(32) uint16_t costs[kStride];
+  alignas(32) uint16_t ds[kStride];
+  for (int q = 0; q < kBlocks; ++q) {
+    _mm256_store_si256(reinterpret_cast<__m256i*>(costs + 16 * q), window_cost[q]);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
+  }
+  for (int j = 0; j < n - 1; ++j) {
+    const int xr = width - 1 - j;
+    if (xr >= 0 && xr > width - n) {
+      right_best[width - 1 - xr] = static_cast<uint32_t>(costs[j + 1]) << kDisparityBits | ds[j + 1];
+    }
+  }
+}
+#endif
+
+#if defined(__AVX2__) && !(defined(__AVX512F__) && defined(__AVX512BW__))
+constexpr int kMaxAvx2BoxBlocks = 8;  // fused AVX2 pass for strides up to 8 x 16 (128 disparities)
+
+// BoxAndWinnersAvx2<kBlocks> for the stride's block count, chosen at compile time.
+template <int kBlocks = 1>
+void BoxAndWinnersAvx2Blocks(int blocks, const uint16_t* vertical, int width, int n, int r, bool left_right,
+                             uint16_t* box, uint16_t* left_best, uint32_t* right_best) {
+  if (blocks == kBlocks) {
+    return BoxAndWinnersAvx2<kBlocks>(vertical, width, n, r, left_right, box, left_best, right_best);
+  }
+  if constexpr (kBlocks < kMaxAvx2BoxBlocks) {
+    BoxAndWinnersAvx2Blocks<kBlocks + 1>(blocks, vertical, width, n, r, left_right, box, left_best, right_best);
+  }
+}
+#endif
+
 }  // namespace
 
 void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int radius, bool left_right,
@@ -525,6 +929,10 @@ void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int r
       case 8: return BoxAndWinnersAvx512<8>(vertical, width, n, radius, left_right, box, left_best, right_best);
       default: break;
     }
+  }
+#elif defined(__AVX2__)
+  if (vectorised && stride % 16 == 0 && stride <= 16 * kMaxAvx2BoxBlocks) {
+    return BoxAndWinnersAvx2Blocks(stride / 16, vertical, width, n, radius, left_right, box, left_best, right_best);
   }
 #endif
   HorizontalBox(vertical, width, stride, radius, box);
@@ -558,7 +966,53 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
     float* __restrict c_zero = scratch.fit[1].data();
     float* __restrict c_plus = scratch.fit[2].data();
     uint8_t* __restrict ok = scratch.fit_ok.data();
-    for (int x = 0; x < width; ++x) {
+    int x_gathered = 0;
+#if defined(__AVX2__)
+    {
+      // The loop below eight pixels at a time: the costs at d0 - 1, d0 and d0 + 1 by two masked
+      // gathers of 16-bit pairs per column (lanes that do not fit read nothing and hold 0),
+      // summed over the local box's columns as integers (the float sums below are of integers
+      // under 2^24, so exact: the same values).
+      const uint16_t* source = local_vertical == nullptr ? agg : local_vertical;
+      const int radius = local_vertical == nullptr ? 0 : local_radius;
+      const __m256i lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+      const __m256i low = _mm256_set1_epi32(0xFFFF);
+      const __m256i ones = _mm256_set1_epi32(1);
+      const __m256i strides = _mm256_set1_epi32(stride);
+      const __m256i last_column = _mm256_set1_epi32(width - 1);
+      const int* base = reinterpret_cast<const int*>(source);
+      for (; x_gathered + 8 <= width; x_gathered += 8) {
+        const int x = x_gathered;
+        const __m256i xs = _mm256_add_epi32(_mm256_set1_epi32(x), lanes);
+        const __m256i d0 = _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(left_best + x)));
+        const __m256i valid = _mm256_min_epi32(_mm256_add_epi32(xs, ones), _mm256_set1_epi32(n));
+        const __m256i fit = _mm256_and_si256(_mm256_cmpgt_epi32(d0, _mm256_setzero_si256()),
+                                             _mm256_cmpgt_epi32(valid, _mm256_add_epi32(d0, ones)));
+        const __m256i below_d0 = _mm256_sub_epi32(d0, ones);
+        __m256i sum_minus = _mm256_setzero_si256();
+        __m256i sum_zero = _mm256_setzero_si256();
+        __m256i sum_plus = _mm256_setzero_si256();
+        for (int i = -radius; i <= radius; ++i) {
+          const __m256i shifted = _mm256_add_epi32(xs, _mm256_set1_epi32(i));
+          const __m256i column = _mm256_max_epi32(_mm256_min_epi32(shifted, last_column), _mm256_setzero_si256());
+          const __m256i first = _mm256_add_epi32(_mm256_mullo_epi32(column, strides), below_d0);
+          const __m256i pair = _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, first, fit, 2);
+          const __m256i next =
+              _mm256_mask_i32gather_epi32(_mm256_setzero_si256(), base, _mm256_add_epi32(first, ones), fit, 2);
+          sum_minus = _mm256_add_epi32(sum_minus, _mm256_and_si256(pair, low));
+          sum_zero = _mm256_add_epi32(sum_zero, _mm256_srli_epi32(pair, 16));
+          sum_plus = _mm256_add_epi32(sum_plus, _mm256_srli_epi32(next, 16));
+        }
+        _mm256_storeu_ps(c_minus + x, _mm256_cvtepi32_ps(sum_minus));
+        _mm256_storeu_ps(c_zero + x, _mm256_cvtepi32_ps(sum_zero));
+        _mm256_storeu_ps(c_plus + x, _mm256_cvtepi32_ps(sum_plus));
+        const __m128i fit16 = _mm_packs_epi32(_mm256_castsi256_si128(fit), _mm256_extracti128_si256(fit, 1));
+        const __m128i fit8 = _mm_and_si128(_mm_packs_epi16(fit16, fit16), _mm_set1_epi8(1));
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(ok + x), fit8);
+      }
+    }
+#endif
+    for (int x = x_gathered; x < width; ++x) {
       const int d0 = left_best[x];
       const bool fit = d0 > 0 && d0 + 1 < std::min(x + 1, n);
       ok[x] = fit ? 1 : 0;
@@ -583,7 +1037,33 @@ void FinishDisparityRow(const uint16_t* agg, int width, int stride, const Winner
       }
     }
     const bool parabola = options.subpixel == SubpixelFit::kParabola;
-    for (int x = 0; x < width; ++x) {
+    int x = 0;
+#if defined(__AVX2__)
+    // The loop below eight pixels at a time (the compiler left it scalar): the same operations
+    // in the same order (no contraction), max / min for std::max / std::clamp (the costs are
+    // finite and not negative, so they pick the same values).
+    const __m256 half = _mm256_set1_ps(0.5f);
+    const __m256 two = _mm256_set1_ps(2.0f);
+    const __m256 one = _mm256_set1_ps(1.0f);
+    const __m256 zero = _mm256_setzero_ps();
+    for (; x + 8 <= width; x += 8) {
+      const __m256 cm = _mm256_loadu_ps(c_minus + x);
+      const __m256 c0 = _mm256_loadu_ps(c_zero + x);
+      const __m256 cp = _mm256_loadu_ps(c_plus + x);
+      const __m256 denominator = parabola ? _mm256_add_ps(_mm256_sub_ps(cm, _mm256_mul_ps(two, c0)), cp)
+                                          : _mm256_sub_ps(_mm256_max_ps(cm, cp), c0);
+      const __m256i fit = _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(ok + x)));
+      const __m256 usable = _mm256_and_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(fit, _mm256_setzero_si256())),
+                                          _mm256_cmp_ps(denominator, zero, _CMP_GT_OQ));
+      const __m256 ratio =
+          _mm256_div_ps(_mm256_mul_ps(half, _mm256_sub_ps(cm, cp)), _mm256_blendv_ps(one, denominator, usable));
+      const __m256 offset = _mm256_max_ps(_mm256_min_ps(ratio, half), _mm256_set1_ps(-0.5f));
+      const __m256 d = _mm256_cvtepi32_ps(
+          _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(left_best + x))));
+      _mm256_storeu_ps(disparity_row + x, _mm256_add_ps(d, _mm256_and_ps(offset, usable)));
+    }
+#endif
+    for (; x < width; ++x) {
       // Parabola: offset 0.5 (c- - c+) / (c- - 2 c0 + c+); equiangular (symmetric V, suits
       // L1-like costs such as Hamming): 0.5 (c- - c+) / (max(c-, c+) - c0). Either clamped to
       // (-0.5, 0.5), and 0 where the denominator is not positive.
