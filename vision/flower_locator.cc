@@ -41,6 +41,7 @@ const char* MatchMethodName(MatchMethod method) {
     case MatchMethod::kCentroid: return "centroid";
     case MatchMethod::kDense: return "dense";
     case MatchMethod::kGuided: return "guided";
+    case MatchMethod::kPatchTie: return "patch-tie";
   }
   return "none";
 }
@@ -255,12 +256,14 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
       half_of.push_back(i);
     }
     if (!half_rois.empty()) {
-      auto coarse = coarse_matcher_.ComputeInRois(half_left, half_right, half_rois);
+      std::vector<DisparityRoi> half_ranged;
+      for (const cv::Rect& h : half_rois) half_ranged.push_back({h, -1, -1});
+      auto coarse = internal::BalancedRoiDisparity(coarse_matcher_, half_left, half_right, half_ranged);
       if (!coarse.ok()) return coarse.error();
       for (size_t k = 0; k < half_rois.size(); ++k) {
         const cv::Rect& h = half_rois[k];
         const size_t i = half_of[k];
-        auto region = RobustRegionDisparity(coarse->disparity(h), half_labels(h) == roi_ids[i], options_.region_depth);
+        auto region = RobustRegionDisparity((*coarse)(h), half_labels(h) == roi_ids[i], options_.region_depth);
         if (!region.ok()) continue;  // searched over the whole range
         const double d = 2.0 * region->disparity_px;
         // 2 * window disparities (d - window + 1 .. d + window): a multiple of the cost rows'
@@ -271,25 +274,25 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
       }
     }
   }
-  auto fine = matcher_.ComputeInRois(left, right, rois);
+  auto fine = internal::BalancedRoiDisparity(matcher_, left, right, rois);
   if (!fine.ok()) return fine.error();
-  cv::Mat disparity = fine->disparity;
+  cv::Mat disparity = *fine;
 
   // A region whose disparity sits at its window's edge was given the wrong window (the coarse
   // pass saw something else): search it again over the whole range.
-  std::vector<cv::Rect> again;
+  std::vector<DisparityRoi> again;
   for (size_t i = 0; i < rois.size(); ++i) {
     if (!windowed[i]) continue;
     const DisparityRoi& r = rois[i];
     auto region = RobustRegionDisparity(disparity(r.rect), labels(r.rect) == roi_ids[i], options_.region_depth);
     const bool at_low_edge = region.ok() && region->disparity_px < r.min_disparity + 1.0 && r.min_disparity > lo;
     const bool at_high_edge = region.ok() && region->disparity_px > r.max_disparity - 1.0 && r.max_disparity < hi;
-    if (!region.ok() || at_low_edge || at_high_edge) again.push_back(r.rect);
+    if (!region.ok() || at_low_edge || at_high_edge) again.push_back({r.rect, -1, -1});
   }
   if (!again.empty()) {
-    auto full = matcher_.ComputeInRois(left, right, again);
+    auto full = internal::BalancedRoiDisparity(matcher_, left, right, again);
     if (!full.ok()) return full.error();
-    for (const cv::Rect& r : again) full->disparity(r).copyTo(disparity(r));
+    for (const DisparityRoi& r : again) (*full)(r.rect).copyTo(disparity(r.rect));
   }
   return disparity;
 }
