@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vision/image_checks.h"
+#include "vision/internal/pistil_inputs.h"
 
 namespace anthesis::vision {
 
@@ -179,14 +180,7 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
                                                          const cv::Rect& roi, const PistilOptions& options,
                                                          const std::optional<PistilPrior>& prior) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
-  if (prior && !(std::isfinite(prior->centre.x) && std::isfinite(prior->centre.y) && prior->radius_px > 0.0)) {
-    return MakeError(ErrorCode::kInvalidArgument, "pistil prior needs a finite centre and a positive reach");
-  }
-  ANTHESIS_RETURN_IF_ERROR(CheckImage(image_bgr, CV_8UC3, "colour image"));
-  ANTHESIS_RETURN_IF_ERROR(CheckImage(region_mask, CV_8UC1, "flower mask"));
-  if ((roi & cv::Rect(0, 0, image_bgr.cols, image_bgr.rows)) != roi || roi.size() != region_mask.size()) {
-    return MakeError(ErrorCode::kInvalidArgument, "flower ROI is outside the image or does not match its mask");
-  }
+  ANTHESIS_RETURN_IF_ERROR(internal::CheckPistilSearchInputs(image_bgr, region_mask, roi, prior));
   try {
     std::vector<PistilResult> results;
     const double area = cv::countNonZero(region_mask);

@@ -65,6 +65,22 @@ TEST(LocateFloors, ChrysanthemumBinocularDepthAndMatching) {
   EXPECT_LE(result->detector->false_guided_matches, 1);
 }
 
+// Runs the same pairs under two sets of matching decisions: `after` must match at least one more
+// flower correctly than `before`, with no more false matches.
+void ExpectMoreCorrectMatchesWithoutMoreFalseOnes(const LocateEvalOptions& before_options,
+                                                  const LocateEvalOptions& after_options) {
+  auto before = RunLocateEval(before_options);
+  auto after = RunLocateEval(after_options);
+  ASSERT_TRUE(before.ok() && after.ok());
+  const LocateSummary b = Summarise(*before->detector);
+  const LocateSummary a = Summarise(*after->detector);
+  ASSERT_EQ(a.eligible, b.eligible);
+  std::printf("eligible %d: correct matches %d -> %d, false matches %d -> %d\n", a.eligible, b.correct_matches,
+              a.correct_matches, before->detector->false_matches, after->detector->false_matches);
+  EXPECT_GE(a.correct_matches, b.correct_matches + 1);
+  EXPECT_LE(after->detector->false_matches, before->detector->false_matches);
+}
+
 // Session 7's matching decisions against session 6's on the same pairs: stamens by yellowness
 // instead of paper H's S-channel FCM (whose top class spreads over shaded petals, moving the
 // centroid off the disc) and the part-hidden disc rule beside the centroid epipolar rule.
@@ -78,17 +94,8 @@ TEST(LocateFloors, ChrysanthemumYellowStamensAndPartHiddenRuleMatchMoreWithFewer
   LocateEvalOptions session7 = session6;
   session7.locator.detector.stamen.source = vision::StamenSource::kYellowness;
   session7.locator.matching.part_hidden_row_fraction = vision::FeatureMatchOptions{}.part_hidden_row_fraction;
-  auto before = RunLocateEval(session6);
-  auto after = RunLocateEval(session7);
-  ASSERT_TRUE(before.ok() && after.ok());
-  const LocateSummary b = Summarise(*before->detector);
-  const LocateSummary a = Summarise(*after->detector);
-  ASSERT_EQ(a.eligible, b.eligible);
-  std::printf("eligible %d: correct matches %d -> %d, false matches %d -> %d\n", a.eligible, b.correct_matches,
-              a.correct_matches, before->detector->false_matches, after->detector->false_matches);
   // Measured (session 7): 34 -> 36 of 38 correct, false matches 0 -> 0.
-  EXPECT_GE(a.correct_matches, b.correct_matches + 1);
-  EXPECT_LE(after->detector->false_matches, before->detector->false_matches);
+  ExpectMoreCorrectMatchesWithoutMoreFalseOnes(session6, session7);
 }
 
 // Session 8's matching decisions against session 7's on the same pairs: a stamenless detection
@@ -101,17 +108,8 @@ TEST(LocateFloors, ChrysanthemumNearbyDiscsAndPatchTieBreakMatchMoreWithoutMoreF
   LocateEvalOptions session8 = session7;
   session8.locator.stamen_near_stamenless = true;
   session8.locator.patch_tie_break = true;
-  auto before = RunLocateEval(session7);
-  auto after = RunLocateEval(session8);
-  ASSERT_TRUE(before.ok() && after.ok());
-  const LocateSummary b = Summarise(*before->detector);
-  const LocateSummary a = Summarise(*after->detector);
-  ASSERT_EQ(a.eligible, b.eligible);
-  std::printf("eligible %d: correct matches %d -> %d, false matches %d -> %d\n", a.eligible, b.correct_matches,
-              a.correct_matches, before->detector->false_matches, after->detector->false_matches);
   // Measured (session 8): 36 -> 37 of 38 correct, false matches 0 -> 0.
-  EXPECT_GE(a.correct_matches, b.correct_matches + 1);
-  EXPECT_LE(after->detector->false_matches, before->detector->false_matches);
+  ExpectMoreCorrectMatchesWithoutMoreFalseOnes(session7, session8);
 }
 
 // Coarse to fine searches a window around each flower's half-size disparity: on rendered pairs
