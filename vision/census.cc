@@ -56,12 +56,20 @@ void CompareGroup(const uint8_t* centre, const std::array<const uint8_t*, 8>& n,
 
 namespace internal {
 
-void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result) {
+void CensusPrepare(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result) {
   const int rx = options.window_width / 2;
   const int ry = options.window_height / 2;
-  const int width = gray.cols;
-  const int height = gray.rows;
   cv::copyMakeBorder(gray, padded, ry, ry, rx, rx, cv::BORDER_REPLICATE);
+  result.width = gray.cols;
+  result.height = gray.rows;
+  result.bit_count = options.BitCount();
+  result.bits.resize(static_cast<size_t>(gray.cols) * gray.rows);
+}
+
+void CensusRows(const cv::Mat& padded, const CensusOptions& options, CensusImage& result, int y_begin, int y_end) {
+  const int rx = options.window_width / 2;
+  const int ry = options.window_height / 2;
+  const int width = result.width;
 
   // Neighbour offsets in row-major window order without the centre.
   std::vector<cv::Point> offsets;
@@ -72,12 +80,7 @@ void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padd
   }
   const int groups = static_cast<int>((offsets.size() + 7) / 8);
 
-  result.width = width;
-  result.height = height;
-  result.bit_count = options.BitCount();
-  result.bits.resize(static_cast<size_t>(width) * height);
-
-  ParallelRanges(height, options.threads, [&](int y_begin, int y_end, int) {
+  {
     std::vector<uint8_t> planes(static_cast<size_t>(8) * width, 0);
     for (int y = y_begin; y < y_end; ++y) {
       const uint8_t* centre = padded.ptr<uint8_t>(y + ry) + rx;
@@ -132,6 +135,13 @@ void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padd
                  static_cast<uint64_t>(p[6][x]) << 48 | static_cast<uint64_t>(p[7][x]) << 56;
       }
     }
+  }
+}
+
+void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result) {
+  CensusPrepare(gray, options, padded, result);
+  ParallelRanges(gray.rows, options.threads, [&](int y_begin, int y_end, int) {
+    CensusRows(padded, options, result, y_begin, y_end);
   });
 }
 

@@ -119,9 +119,9 @@ double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
 
 namespace {
 
-void ReverseRows(const CensusImage& census, std::vector<uint64_t>& reversed) {
-  reversed.resize(census.bits.size());
-  for (int y = 0; y < census.height; ++y) {
+// Rows [y_begin, y_end) of `census` reversed into `reversed` (already sized).
+void ReverseRows(const CensusImage& census, std::vector<uint64_t>& reversed, int y_begin, int y_end) {
+  for (int y = y_begin; y < y_end; ++y) {
     const uint64_t* src = census.Row(y);
     uint64_t* dst = reversed.data() + static_cast<size_t>(y) * census.width;
     for (int x = 0; x < census.width; ++x) dst[x] = src[census.width - 1 - x];
@@ -272,21 +272,31 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   DisparityResult result;
   Stopwatch stage;
   if (internal::WorkerCount(threads, 2) >= 2) {
-    // One image per core: one parallel region instead of two.
+    // Both images in one parallel region, as small jobs of rows handed out one at a time: with
+    // one fixed job per image the pool's second thread often woke too late and the calling
+    // thread did both (the census ran mostly serially).
     const CensusOptions one{options.census_width, options.census_height, 1};
-    internal::RunWorkers(2, [&](int worker) {
-      if (worker == 0) {
-        internal::CensusInto(left, one, ws.padded, ws.census_left);
+    internal::CensusPrepare(left, one, ws.padded, ws.census_left);
+    internal::CensusPrepare(right, one, ws.padded_right, ws.census_right);
+    ws.right_reversed.resize(ws.census_right.bits.size());
+    constexpr int kRowsPerJob = 32;
+    const int chunks = (left.rows + kRowsPerJob - 1) / kRowsPerJob;
+    internal::ParallelJobs(2 * chunks, 2, [&](int job) {
+      const int y_begin = (job / 2) * kRowsPerJob;
+      const int y_end = std::min(y_begin + kRowsPerJob, left.rows);
+      if (job % 2 == 0) {
+        internal::CensusRows(ws.padded, one, ws.census_left, y_begin, y_end);
       } else {
-        internal::CensusInto(right, one, ws.padded_right, ws.census_right);
-        ReverseRows(ws.census_right, ws.right_reversed);
+        internal::CensusRows(ws.padded_right, one, ws.census_right, y_begin, y_end);
+        ReverseRows(ws.census_right, ws.right_reversed, y_begin, y_end);
       }
     });
   } else {
     const CensusOptions census_options{options.census_width, options.census_height, threads};
     internal::CensusInto(left, census_options, ws.padded, ws.census_left);
     internal::CensusInto(right, census_options, ws.padded_right, ws.census_right);
-    ReverseRows(ws.census_right, ws.right_reversed);
+    ws.right_reversed.resize(ws.census_right.bits.size());
+    ReverseRows(ws.census_right, ws.right_reversed, 0, ws.census_right.height);
   }
   result.timings.census_ms = stage.ElapsedMs();
 
@@ -306,9 +316,14 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   stage.Restart();
   if (options.median_filter) {
     cv::Mat filtered(result.disparity.size(), CV_32FC1);
-    internal::ParallelRanges(result.disparity.rows, threads, [&](int y_begin, int y_end, int) {
-      internal::Median3x3Rows(result.disparity, filtered, y_begin, y_end);
-    });
+    // Jobs of 32 rows handed out one at a time (see the census above).
+    constexpr int kRowsPerJob = 32;
+    const int rows = result.disparity.rows;
+    internal::ParallelJobs((rows + kRowsPerJob - 1) / kRowsPerJob, internal::WorkerCount(threads, rows),
+                           [&](int job) {
+                             internal::Median3x3Rows(result.disparity, filtered, job * kRowsPerJob,
+                                                     std::min((job + 1) * kRowsPerJob, rows));
+                           });
     result.disparity = filtered;
   }
   if (options.fill_invalid) FillInvalid(result.disparity);

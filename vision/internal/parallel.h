@@ -42,4 +42,20 @@ inline void ParallelRanges(int count, int requested_threads,
   });
 }
 
+// Runs job(j) for j = 0 .. jobs-1 on up to `workers` threads, the jobs handed out one at a time
+// (a worker that wakes late takes what is left instead of leaving its fixed half to the
+// caller's thread). For short regions split into many independent jobs.
+inline void ParallelJobs(int jobs, int workers, const std::function<void(int job)>& job) {
+  if (workers <= 1 || jobs <= 1) {
+    for (int j = 0; j < jobs; ++j) job(j);
+    return;
+  }
+  cv::parallel_for_(
+      cv::Range(0, jobs),
+      [&](const cv::Range& range) {
+        for (int j = range.start; j < range.end; ++j) job(j);
+      },
+      jobs);
+}
+
 }  // namespace anthesis::vision::internal

@@ -36,6 +36,11 @@ inline constexpr int kCostLanes = 16;
 // then use 256-bit registers) rather than half-empty rows of 32.
 inline int CostStride(int num_disparities) { return RoundUp(num_disparities, num_disparities <= 16 ? 16 : kCostLanes); }
 
+// CensusInto in two steps, for callers that split the rows themselves: CensusPrepare pads the
+// image and sizes `result`; CensusRows then fills descriptor rows [y_begin, y_end) (any split
+// gives the same descriptors).
+void CensusPrepare(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result);
+void CensusRows(const cv::Mat& padded, const CensusOptions& options, CensusImage& result, int y_begin, int y_end);
 // Census transform into `result` (its memory reused), with `padded` as scratch. Inputs are
 // already validated.
 void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result);
