@@ -470,10 +470,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     }
     for (size_t k = 0; k < lf.size(); ++k) {
       const FeatureMatch& m = matches->left[k];
-      if (m.status != MatchStatus::kAmbiguous || m.candidates.empty() || !(lf[k].area_px >= kMinGuidedStamenPx)) {
-        continue;
-      }
-      if (m.reason.find("equally consistent") == std::string::npos) continue;
+      if (!m.tie || m.candidates.empty() || !(lf[k].area_px >= kMinGuidedStamenPx)) continue;
       ANTHESIS_RETURN_IF_ERROR(rectify_once());
       auto g = GuidedEpipolarMatch(left_rect, right_rect, lf[k].centroid_px, std::sqrt(lf[k].area_px / kPi),
                                    options_.matching.min_disparity_px, options_.matching.max_disparity_px,

@@ -119,6 +119,10 @@ double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
 
 namespace {
 
+// Rows per job of the short 2-core regions (census stage, median filter): many small jobs
+// handed out one at a time, so a pool thread that wakes late still takes its share.
+constexpr int kRowsPerJob = 32;
+
 // Rows [y_begin, y_end) of `census` reversed into `reversed` (already sized).
 void ReverseRows(const CensusImage& census, std::vector<uint64_t>& reversed, int y_begin, int y_end) {
   for (int y = y_begin; y < y_end; ++y) {
@@ -279,7 +283,6 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
     internal::CensusPrepare(left, one, ws.padded, ws.census_left);
     internal::CensusPrepare(right, one, ws.padded_right, ws.census_right);
     ws.right_reversed.resize(ws.census_right.bits.size());
-    constexpr int kRowsPerJob = 32;
     const int chunks = (left.rows + kRowsPerJob - 1) / kRowsPerJob;
     internal::ParallelJobs(2 * chunks, 2, [&](int job) {
       const int y_begin = (job / 2) * kRowsPerJob;
@@ -316,8 +319,7 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   stage.Restart();
   if (options.median_filter) {
     cv::Mat filtered(result.disparity.size(), CV_32FC1);
-    // Jobs of 32 rows handed out one at a time (see the census above).
-    constexpr int kRowsPerJob = 32;
+    // Row jobs handed out one at a time (see the census above).
     const int rows = result.disparity.rows;
     internal::ParallelJobs((rows + kRowsPerJob - 1) / kRowsPerJob, internal::WorkerCount(threads, rows),
                            [&](int job) {

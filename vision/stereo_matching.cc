@@ -237,6 +237,7 @@ Expected<FeatureMatchResult> MatchStereoFeatures(const std::vector<StereoFeature
       } else {
         result.left[i].status = MatchStatus::kAmbiguous;
         result.left[i].reason = std::to_string(choices.size()) + " equally consistent assignments";
+        result.left[i].tie = true;
       }
     }
   }

@@ -60,6 +60,9 @@ struct FeatureMatch {
   double epipolar_error_px = 0.0;  // y_l - y_r (kMatched only)
   std::vector<int> candidates;   // right features that passed epipolar, range and size checks
   std::string reason;            // why unmatched or ambiguous
+  // kAmbiguous because several assignments are equally consistent (a tie), not because the
+  // group had too many competing features to resolve.
+  bool tie = false;
 };
 
 struct FeatureMatchResult {
