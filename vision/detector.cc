@@ -14,7 +14,6 @@ namespace anthesis::vision {
 namespace {
 
 constexpr double kNoPistilConfidence = 0.5;
-
 constexpr double kPi = 3.14159265358979323846;
 
 cv::Point Rounded(const cv::Point2d& p) {
@@ -38,17 +37,26 @@ struct SplitSeedSet {
   std::vector<double> radii;  // stamen discs' radii, or pistils' depths in the region; may be empty
 };
 
-// Whether a pistil candidate's blob centroid lies within max_offset region radii sqrt(area / pi)
-// of the region's centroid: FindPistilCandidates' max_offset_fraction test, computed the same way.
-bool WithinOffset(const PistilResult& c, const cv::Mat& region_mask, const cv::Rect& roi, double max_offset) {
+// A region's centroid and radius sqrt(area / pi), in its ROI's coordinates.
+struct RegionCentre {
+  cv::Point2d centre;
+  double radius = 0.0;
+};
+
+RegionCentre CentreOf(const cv::Mat& region_mask) {
+  const cv::Moments r = cv::moments(region_mask, true);
+  return {cv::Point2d(r.m10 / r.m00, r.m01 / r.m00), std::sqrt(cv::countNonZero(region_mask) / kPi)};
+}
+
+// Whether a pistil candidate's blob centroid lies within max_offset region radii of the region's
+// centroid: FindPistilCandidates' max_offset_fraction test, computed the same way.
+bool WithinOffset(const PistilResult& c, const RegionCentre& region, const cv::Rect& roi, double max_offset) {
   std::vector<cv::Point> contour = c.contour;
   for (auto& p : contour) p -= roi.tl();
   const cv::Moments m = cv::moments(contour);
   const cv::Point2d centre = m.m00 > 0.0 ? cv::Point2d(m.m10 / m.m00, m.m01 / m.m00)
                                          : cv::Point2d(cv::mean(contour)[0], cv::mean(contour)[1]);
-  const cv::Moments r = cv::moments(region_mask, true);
-  const double radius = std::sqrt(cv::countNonZero(region_mask) / kPi);
-  return !(cv::norm(centre - cv::Point2d(r.m10 / r.m00, r.m01 / r.m00)) > max_offset * radius);
+  return !(cv::norm(centre - region.centre) > max_offset * region.radius);
 }
 
 // Cantaloupe pistil candidates of a region for SplitSeeds, searched once for both its calls
@@ -89,9 +97,10 @@ Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& 
     const double max_offset = loose ? options.split.loose_seed_offset_fraction : options.pistil.max_offset_fraction;
     const double min_circularity = loose ? options.split.loose_seed_circularity : options.split.min_seed_circularity;
     const double min_contrast = loose ? options.split.loose_seed_contrast : 0.0;
+    const RegionCentre whole = candidates.empty() ? RegionCentre{} : CentreOf(region_mask);
     for (const auto& c : candidates) {
       if (c.circularity >= min_circularity && c.contrast >= min_contrast &&
-          WithinOffset(c, region_mask, region.bbox, max_offset)) {
+          WithinOffset(c, whole, region.bbox, max_offset)) {
         seeds.push_back({c.point - cv::Point2d(region.bbox.tl()), c.area_px, 0.0});
       }
     }
