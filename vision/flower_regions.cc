@@ -182,22 +182,32 @@ std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const Dis
   if (region_mask.empty()) return peaks;
   cv::Mat dist;
   cv::distanceTransform(region_mask, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  // The distances in a frame one pixel wider on every side (0: never processed), so each
+  // pixel's 8 neighbours are at fixed offsets, without bounds checks.
   const int cols = dist.cols;
-  std::vector<int> order;
+  const int width = cols + 2;
+  std::vector<float> d(static_cast<size_t>(dist.rows + 2) * width, 0.f);
+  std::vector<int> order;  // padded indices, ascending: the image's index order
   order.reserve(static_cast<size_t>(cv::countNonZero(region_mask)));
   for (int y = 0; y < dist.rows; ++y) {
-    const float* d = dist.ptr<float>(y);
+    const float* row = dist.ptr<float>(y);
+    float* out = d.data() + static_cast<size_t>(y + 1) * width + 1;
+    const int base = (y + 1) * width + 1;
     for (int x = 0; x < cols; ++x) {
-      if (d[x] > 0.f) order.push_back(y * cols + x);
+      if (row[x] > 0.f) {
+        out[x] = row[x];
+        order.push_back(base + x);
+      }
     }
   }
   if (order.empty()) return peaks;
-  const float* d = dist.ptr<float>(0);  // continuous (freshly allocated)
-  SortByDistanceDescending(d, order);
+  SortByDistanceDescending(d.data(), order);
   // Union-find over the pixels processed so far, highest first: each component remembers its
-  // maximum; where two meet, the lower one's rise above the meeting level is its persistence.
-  std::vector<int> parent(dist.total(), -1);
-  std::vector<int> peak_of(dist.total(), -1);  // for roots: the pixel of the component's maximum
+  // maximum (pixel and height); where two meet, the lower one's rise above the meeting level
+  // is its persistence.
+  std::vector<int> parent(d.size(), -1);
+  std::vector<int> peak_of(d.size(), -1);  // for roots: the pixel of the component's maximum
+  std::vector<float> height(d.size(), 0.f);  // for roots: d at that pixel
   auto find = [&](int i) {
     while (parent[i] != i) {
       parent[i] = parent[parent[i]];
@@ -206,45 +216,43 @@ std::vector<cv::Point2d> FindDistancePeaks(const cv::Mat& region_mask, const Dis
     return i;
   };
   const double top = d[order.front()];
+  const double min_height = std::max(options.min_peak_px, options.min_peak_ratio * top);
   std::vector<int> significant;
-  auto qualifies = [&](int peak_pixel, double level) {
-    const double h = d[peak_pixel];
-    const double rise = h - level;
-    return h >= options.min_peak_px && h >= options.min_peak_ratio * top &&
-           rise >= std::max(options.min_rise_px, options.min_rise_fraction * h);
+  auto qualifies = [&](double h, double level) {
+    return h >= min_height && h - level >= std::max(options.min_rise_px, options.min_rise_fraction * h);
   };
-  constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
-  constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+  // The neighbours (dx, dy) = (1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1).
+  const int offset[8] = {1, -1, width, -width, width + 1, 1 - width, width - 1, -width - 1};
   for (const int p : order) {
+    const float level = d[p];
     parent[p] = p;
     peak_of[p] = p;
+    height[p] = level;
     // p's root, kept as the unions go (it is the higher of the two each time), instead of a
     // find from p per neighbour: the same roots, unions and comparisons.
     int a = p;
-    const int x = p % cols;
-    const int y = p / cols;
+    float height_a = level;
     for (int k = 0; k < 8; ++k) {
-      const int nx = x + kDx[k];
-      const int ny = y + kDy[k];
-      if (nx < 0 || ny < 0 || nx >= cols || ny >= dist.rows) continue;
-      const int q = ny * cols + nx;
+      const int q = p + offset[k];
       if (parent[q] < 0) continue;
       const int b = find(q);
       if (a == b) continue;
       // The component with the lower maximum ends here, at level d[p].
-      const bool a_higher = d[peak_of[a]] >= d[peak_of[b]];
+      const float height_b = height[b];
+      const bool a_higher = height_a >= height_b;
       const int high = a_higher ? a : b;
       const int low = a_higher ? b : a;
-      if (qualifies(peak_of[low], d[p])) significant.push_back(peak_of[low]);
+      if (qualifies(a_higher ? height_b : height_a, level)) significant.push_back(peak_of[low]);
       parent[low] = high;
       a = high;
+      if (!a_higher) height_a = height_b;
     }
   }
   // The component that absorbed all others ends at level 0 (with equal maxima it need not be
   // the one of order.front()).
   if (top >= options.min_peak_px) significant.push_back(peak_of[find(order.front())]);
-  std::stable_sort(significant.begin(), significant.end(), [d](int a, int b) { return d[a] > d[b]; });
-  for (const int s : significant) peaks.emplace_back(s % cols, s / cols);
+  std::stable_sort(significant.begin(), significant.end(), [&d](int a, int b) { return d[a] > d[b]; });
+  for (const int s : significant) peaks.emplace_back(s % width - 1, s / width - 1);
   return peaks;
 }
 
