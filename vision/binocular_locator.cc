@@ -14,6 +14,7 @@
 #include "calibration/base/timing.h"
 #include "vision/flower_locator.h"
 #include "vision/grey_transform.h"
+#include "vision/internal/detection_steps.h"
 #include "vision/internal/locator_common.h"
 #include "vision/internal/parallel.h"
 
@@ -297,14 +298,11 @@ StereoFeature WithEdgeRows(StereoFeature feature, const FlowerDetection& f, cv::
 
 Expected<PairDetections> DetectFlowersInPair(const cv::Mat& left, const cv::Mat& right,
                                              const DetectorOptions& left_options, const DetectorOptions& right_options) {
-  std::optional<Expected<DetectionResult>> found[2];
-  internal::RunWorkers(2, [&](int view) {
-    found[view] = view == 0 ? DetectFlowers(left, left_options) : DetectFlowers(right, right_options);
-  });
-  for (const auto& f : found) {
-    if (!f->ok()) return f->error();
-  }
-  return PairDetections{std::move(**found[0]), std::move(**found[1])};
+  // Both views' frame-wide steps on the two cores, then all their regions on both, largest
+  // first: the cores stay busy however unequal the views are.
+  auto found = internal::DetectFlowersOnCores({left, right}, {&left_options, &right_options}, 2);
+  if (!found.ok()) return found.error();
+  return PairDetections{std::move((*found)[0]), std::move((*found)[1])};
 }
 
 

@@ -2,12 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/base/timing.h"
+#include "vision/internal/detection_steps.h"
+#include "vision/internal/staged_jobs.h"
 
 namespace anthesis::vision {
 
@@ -348,7 +352,9 @@ Status DetectorOptions::Validate() const {
   return Status::Ok();
 }
 
-Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const DetectorOptions& options) {
+namespace internal {
+
+Expected<DetectionStart> StartDetection(const cv::Mat& image_bgr, const DetectorOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
   if (options.camera && !image_bgr.empty() &&
       (options.camera->width != image_bgr.cols || options.camera->height != image_bgr.rows)) {
@@ -357,8 +363,8 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
                          std::to_string(options.camera->height) + " but the image is " +
                          std::to_string(image_bgr.cols) + "x" + std::to_string(image_bgr.rows));
   }
-  Stopwatch total;
-  DetectionResult result;
+  DetectionStart start;
+  DetectionResult& result = start.result;
   result.species = options.species;
   result.method = options.segmentation.method;
   auto segmentation = SegmentFlowers(image_bgr, options.species, options.segmentation);
@@ -368,17 +374,16 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
 
   try {
     Stopwatch watch;
-    std::optional<StamenResult> stamens;
     if (options.species == Species::kChrysanthemum) {
       auto found = FindStamens(image_bgr, result.mask, options.stamen);
       if (!found.ok()) return found.error();
-      stamens = std::move(*found);
-      result.stamen_mask = stamens->mask;
+      start.stamens = std::move(*found);
+      result.stamen_mask = start.stamens->mask;
       // A yellow centre found outside the petal mask (FindStamens' outside reach) is part of
       // its flower: it and the ring of reach around it (the dark gap between a shaded centre
       // and its petals) join the petal pieces around it into one region, with the stamen inside.
       if (const int r = options.stamen.outside_reach_px; r > 0) {
-        cv::Mat outside = stamens->mask & ~result.mask;
+        cv::Mat outside = start.stamens->mask & ~result.mask;
         if (cv::countNonZero(outside) > 0) {
           cv::dilate(outside, outside, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
           result.mask = result.mask | outside;
@@ -389,39 +394,128 @@ Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const Detector
     }
     auto regions = ExtractFlowerRegions(result.mask, options.regions);
     if (!regions.ok()) return regions.error();
+    start.regions = std::move(*regions);
     result.timings.push_back({"regions", watch.ElapsedMs()});
-
-    watch.Restart();
-    for (auto& region : regions->regions) {
-      const cv::Mat region_mask = RegionMask(*regions, region.label, region.bbox);
-      std::vector<std::pair<FlowerRegion, cv::Mat>> flowers;
-      std::optional<std::pair<EllipseFit, double>> whole_fit;
-      if (auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points); ellipse.ok()) {
-        whole_fit = std::make_pair(*ellipse, EllipseRegionIoU(*ellipse, region_mask, region.bbox));
-      }
-      if (options.split.enabled && whole_fit) {
-        auto parts = SplitRegion(image_bgr, region, region_mask, whole_fit->second, stamens, options, 0);
-        if (!parts.ok()) return parts.error();
-        flowers = std::move(*parts);
-      }
-      const bool whole = flowers.empty();
-      if (whole) flowers.emplace_back(std::move(region), region_mask);
-      for (auto& [flower_region, flower_mask] : flowers) {
-        auto flower = DescribeFlower(image_bgr, flower_region, flower_mask, stamens, options,
-                                     whole ? whole_fit : std::nullopt);
-        if (!flower.ok()) return flower.error();
-        if (flower->has_value()) result.flowers.push_back(std::move(**flower));
-      }
-    }
-    std::stable_sort(result.flowers.begin(), result.flowers.end(),
-                     [](const FlowerDetection& a, const FlowerDetection& b) { return a.area_px > b.area_px; });
-    for (size_t i = 0; i < result.flowers.size(); ++i) result.flowers[i].id = static_cast<int>(i + 1);
-    result.timings.push_back({"keypoints", watch.ElapsedMs()});
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("detection failed: ") + e.what());
   }
-  result.total_ms = total.ElapsedMs();
+  return start;
+}
+
+Expected<std::vector<FlowerDetection>> DetectRegionFlowers(const cv::Mat& image_bgr, DetectionStart& start,
+                                                           size_t index, const DetectorOptions& options) {
+  std::vector<FlowerDetection> found;
+  try {
+    FlowerRegion& region = start.regions.regions[index];
+    const std::optional<StamenResult>& stamens = start.stamens;
+    const cv::Mat region_mask = RegionMask(start.regions, region.label, region.bbox);
+    std::vector<std::pair<FlowerRegion, cv::Mat>> flowers;
+    std::optional<std::pair<EllipseFit, double>> whole_fit;
+    if (auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points); ellipse.ok()) {
+      whole_fit = std::make_pair(*ellipse, EllipseRegionIoU(*ellipse, region_mask, region.bbox));
+    }
+    if (options.split.enabled && whole_fit) {
+      auto parts = SplitRegion(image_bgr, region, region_mask, whole_fit->second, stamens, options, 0);
+      if (!parts.ok()) return parts.error();
+      flowers = std::move(*parts);
+    }
+    const bool whole = flowers.empty();
+    if (whole) flowers.emplace_back(std::move(region), region_mask);
+    for (auto& [flower_region, flower_mask] : flowers) {
+      auto flower = DescribeFlower(image_bgr, flower_region, flower_mask, stamens, options,
+                                   whole ? whole_fit : std::nullopt);
+      if (!flower.ok()) return flower.error();
+      if (flower->has_value()) found.push_back(std::move(**flower));
+    }
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("detection failed: ") + e.what());
+  }
+  return found;
+}
+
+DetectionResult FinishDetection(DetectionStart&& start, std::vector<std::vector<FlowerDetection>>&& per_region,
+                                double keypoints_ms) {
+  DetectionResult result = std::move(start.result);
+  for (auto& flowers : per_region) {
+    for (auto& f : flowers) result.flowers.push_back(std::move(f));
+  }
+  std::stable_sort(result.flowers.begin(), result.flowers.end(),
+                   [](const FlowerDetection& a, const FlowerDetection& b) { return a.area_px > b.area_px; });
+  for (size_t i = 0; i < result.flowers.size(); ++i) result.flowers[i].id = static_cast<int>(i + 1);
+  result.timings.push_back({"keypoints", keypoints_ms});
+  result.total_ms = start.total.ElapsedMs();
   return result;
+}
+
+double RegionWork(const DetectionStart& start, size_t index) {
+  return static_cast<double>(start.regions.regions[index].bbox.area());
+}
+
+Expected<std::vector<DetectionResult>> DetectFlowersOnCores(const std::vector<cv::Mat>& images,
+                                                            const std::vector<const DetectorOptions*>& options,
+                                                            int threads,
+                                                            const std::vector<std::function<void()>>& side_steps) {
+  const size_t frames = images.size();
+  if (options.size() != frames) return MakeError(ErrorCode::kInvalidArgument, "one detector options per frame");
+  std::vector<std::optional<Expected<DetectionStart>>> starts(frames);
+  std::vector<std::vector<size_t>> order(frames);  // each frame's regions, largest first
+  std::vector<std::vector<std::optional<Expected<std::vector<FlowerDetection>>>>> found(frames);
+  std::vector<double> started_regions_ms(frames, 0.0);  // when the frame's regions were known
+  std::vector<std::function<int()>> steps;
+  for (size_t f = 0; f < frames; ++f) {
+    steps.push_back([&, f]() -> int {
+      starts[f] = StartDetection(images[f], *options[f]);
+      if (!starts[f]->ok()) return 0;
+      const DetectionStart& start = **starts[f];
+      const size_t n = start.regions.regions.size();
+      order[f].resize(n);
+      for (size_t i = 0; i < n; ++i) order[f][i] = i;
+      std::stable_sort(order[f].begin(), order[f].end(),
+                       [&](size_t a, size_t b) { return RegionWork(start, a) > RegionWork(start, b); });
+      found[f].resize(n);
+      started_regions_ms[f] = start.total.ElapsedMs();
+      return static_cast<int>(n);
+    });
+  }
+  for (const auto& side : side_steps) {
+    steps.push_back([&side]() -> int {
+      side();
+      return 0;
+    });
+  }
+  RunStagedJobs(threads, steps, [&](int list, int job) {
+    const size_t f = static_cast<size_t>(list);
+    const size_t i = order[f][static_cast<size_t>(job)];
+    found[f][i] = DetectRegionFlowers(images[f], **starts[f], i, *options[f]);
+  });
+  std::vector<DetectionResult> results;
+  for (size_t f = 0; f < frames; ++f) {
+    if (!starts[f]->ok()) return starts[f]->error();
+    std::vector<std::vector<FlowerDetection>> per_region(found[f].size());
+    for (size_t i = 0; i < found[f].size(); ++i) {
+      if (!found[f][i]->ok()) return found[f][i]->error();
+      per_region[i] = std::move(**found[f][i]);
+    }
+    DetectionStart& start = **starts[f];
+    const double keypoints_ms = start.total.ElapsedMs() - started_regions_ms[f];
+    results.push_back(FinishDetection(std::move(start), std::move(per_region), keypoints_ms));
+  }
+  return results;
+}
+
+}  // namespace internal
+
+Expected<DetectionResult> DetectFlowers(const cv::Mat& image_bgr, const DetectorOptions& options) {
+  auto start = internal::StartDetection(image_bgr, options);
+  if (!start.ok()) return start.error();
+  Stopwatch watch;
+  std::vector<std::vector<FlowerDetection>> per_region(start->regions.regions.size());
+  for (size_t i = 0; i < per_region.size(); ++i) {
+    auto flowers = internal::DetectRegionFlowers(image_bgr, *start, i, options);
+    if (!flowers.ok()) return flowers.error();
+    per_region[i] = std::move(*flowers);
+  }
+  return internal::FinishDetection(std::move(*start), std::move(per_region), watch.ElapsedMs());
 }
 
 }  // namespace anthesis::vision

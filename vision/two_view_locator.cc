@@ -13,6 +13,7 @@
 
 #include "calibration/base/timing.h"
 #include "vision/flower_locator.h"
+#include "vision/internal/detection_steps.h"
 #include "vision/internal/locator_common.h"
 #include "vision/internal/parallel.h"
 
@@ -105,33 +106,32 @@ Eigen::Vector3d FuseAxes(const Eigen::Vector3d& a, double sigma_a, const Eigen::
 Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second,
                                                     DetectionResult* detections_out) {
   Stopwatch total;
-  // The first view's detection (one core) and the rectification of the whole pair, in grey
-  // and at half size too (the other core): the ROIs are not known before the detection, and
-  // inside them the values are those of rectifying only their surroundings.
-  std::optional<Expected<DetectionResult>> detections;
+  // The first view's detection and the rectification of the whole pair, in grey and at half
+  // size too, on the two cores: the rectification beside the detection's frame-wide step, then
+  // the detection's regions on both (internal::DetectFlowersOnCores). The ROIs are not known
+  // before the detection, and inside them the values are those of rectifying only their
+  // surroundings.
   RectifiedPair rectified;
   Status rectify_status = Status::Ok();
-  double detect_ms = 0.0;
   double rectify_ms = 0.0;
-  internal::RunWorkers(2, [&](int worker) {
+  Stopwatch detect_watch;
+  auto rectify = [&]() {
     Stopwatch watch;
-    if (worker == 0) {
-      detections = DetectFlowers(first, options_.detector);
-      detect_ms = watch.ElapsedMs();
-      return;
-    }
     rectify_status = stereo_.Rectify(first, second, rectified.left, rectified.right);
     if (rectify_status.ok()) rectify_status = MakeGreyPair(rectified.left, rectified.right, true, rectified.grey);
     rectify_ms = watch.ElapsedMs();
-  });
-  if (!detections->ok()) return detections->error();
+  };
+  auto found = internal::DetectFlowersOnCores({first}, {&options_.detector}, 2, {rectify});
+  const double detect_ms = detect_watch.ElapsedMs();
+  if (!found.ok()) return found.error();
   ANTHESIS_RETURN_IF_ERROR(rectify_status);
-  auto result = LocateTwoViewDetected(first, second, **detections, &rectified);
+  DetectionResult& detections = found->front();
+  auto result = LocateTwoViewDetected(first, second, detections, &rectified);
   if (!result.ok()) return result;
   result->timings.detect_ms = detect_ms;
   result->timings.rectify_ms += rectify_ms;
   result->timings.total_ms = total.ElapsedMs();
-  if (detections_out != nullptr) *detections_out = std::move(**detections);
+  if (detections_out != nullptr) *detections_out = std::move(detections);
   return result;
 }
 

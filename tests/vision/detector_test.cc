@@ -1,11 +1,17 @@
 #include "vision/detector.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <functional>
+#include <mutex>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "tests/vision/synthetic_flowers.h"
+#include "vision/internal/detection_steps.h"
+#include "vision/internal/staged_jobs.h"
 #include "vision/overlay.h"
 
 namespace anthesis::vision {
@@ -357,6 +363,159 @@ TEST(DetectorOptions, NewSplitAndStigmaSphereLimitsAreChecked) {
   options = {};
   options.stigma_sphere.min_gain = -1.0;
   EXPECT_FALSE(options.Validate().ok());
+}
+
+// Bit for bit, NaN equal to NaN.
+bool Same(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+void ExpectSameDetections(const DetectionResult& got, const DetectionResult& expected, const std::string& what) {
+  ASSERT_EQ(got.flowers.size(), expected.flowers.size()) << what;
+  EXPECT_EQ(cv::countNonZero(got.mask != expected.mask), 0) << what;
+  EXPECT_EQ(got.stamen_mask.empty(), expected.stamen_mask.empty()) << what;
+  if (!got.stamen_mask.empty()) {
+    EXPECT_EQ(cv::countNonZero(got.stamen_mask != expected.stamen_mask), 0) << what;
+  }
+  ASSERT_EQ(got.timings.size(), expected.timings.size()) << what;
+  for (size_t i = 0; i < got.timings.size(); ++i) EXPECT_EQ(got.timings[i].stage, expected.timings[i].stage) << what;
+  for (size_t i = 0; i < got.flowers.size(); ++i) {
+    const FlowerDetection& a = got.flowers[i];
+    const FlowerDetection& b = expected.flowers[i];
+    const std::string at = what + ", flower " + std::to_string(i);
+    EXPECT_EQ(a.id, b.id) << at;
+    EXPECT_EQ(a.bbox, b.bbox) << at;
+    EXPECT_EQ(a.area_px, b.area_px) << at;
+    EXPECT_EQ(a.pistil, b.pistil) << at;
+    EXPECT_EQ(a.pistil_found, b.pistil_found) << at;
+    EXPECT_EQ(a.ellipse.centre, b.ellipse.centre) << at;
+    EXPECT_TRUE(Same(a.ellipse.semi_major_px, b.ellipse.semi_major_px) && Same(a.ellipse.semi_minor_px, b.ellipse.semi_minor_px) &&
+                Same(a.ellipse.angle_deg, b.ellipse.angle_deg))
+        << at;
+    EXPECT_EQ(a.centre, b.centre) << at;
+    EXPECT_EQ(a.centre_from_tips, b.centre_from_tips) << at;
+    EXPECT_TRUE(Same(a.orientation_deg, b.orientation_deg) && Same(a.orientation_sigma_deg, b.orientation_sigma_deg) &&
+                Same(a.paper_orientation_deg, b.paper_orientation_deg) && Same(a.tilt_deg, b.tilt_deg) &&
+                Same(a.score, b.score))
+        << at;
+    EXPECT_EQ(a.growth.valid, b.growth.valid) << at;
+    EXPECT_TRUE(Same(a.growth.orientation_deg, b.growth.orientation_deg) && Same(a.growth.tilt_deg, b.growth.tilt_deg)) << at;
+    EXPECT_EQ(a.contour, b.contour) << at;
+    EXPECT_EQ(a.stamen_centroid.has_value(), b.stamen_centroid.has_value()) << at;
+    if (a.stamen_centroid && b.stamen_centroid) {
+      EXPECT_EQ(*a.stamen_centroid, *b.stamen_centroid) << at;
+    }
+    EXPECT_EQ(a.stamen_area_px, b.stamen_area_px) << at;
+    EXPECT_EQ(a.stamen_bbox, b.stamen_bbox) << at;
+  }
+}
+
+// Frames with lone, touching (split) and overlapping flowers of random sizes.
+cv::Mat RandomScene(cv::RNG& rng, bool chrysanthemum) {
+  std::vector<SyntheticFlower> flowers;
+  const int n = rng.uniform(2, 7);
+  for (int k = 0; k < n; ++k) {
+    SyntheticFlower f;
+    f.centre = {rng.uniform(30.0, 290.0), rng.uniform(30.0, 210.0)};
+    f.semi_major = rng.uniform(18.0, 45.0);
+    f.semi_minor = f.semi_major * rng.uniform(0.6, 1.0);
+    f.angle_deg = rng.uniform(0.0, 180.0);
+    f.pistil_offset = {rng.uniform(-6.0, 6.0), rng.uniform(-6.0, 6.0)};
+    f.pistil_radius = rng.uniform(3.0, 6.0);
+    flowers.push_back(f);
+    if (k == 0) {  // a touching neighbour
+      SyntheticFlower g = f;
+      g.centre.x += 1.6 * f.semi_major;
+      flowers.push_back(g);
+    }
+  }
+  return DrawScene({320, 240}, flowers, chrysanthemum, nullptr, static_cast<unsigned>(rng.uniform(1, 1000)));
+}
+
+// DetectFlowersOnCores is DetectFlowers for every frame, whatever the frames, the threads and
+// the work beside them; each side step runs once.
+TEST(DetectFlowersOnCores, GivesEachFrameDetectFlowersOwnResult) {
+  cv::RNG rng(41);
+  size_t flowers_seen = 0;
+  for (int trial = 0; trial < 6; ++trial) {
+    std::vector<cv::Mat> images;
+    std::vector<DetectorOptions> options(3);
+    for (int f = 0; f < 3; ++f) {
+      const bool chrysanthemum = (trial + f) % 2 == 1;
+      images.push_back(RandomScene(rng, chrysanthemum));
+      options[f].species = chrysanthemum ? Species::kChrysanthemum : Species::kCantaloupe;
+    }
+    std::vector<DetectionResult> expected;
+    for (int f = 0; f < 3; ++f) {
+      auto one = DetectFlowers(images[f], options[f]);
+      ASSERT_TRUE(one.ok()) << one.error().message;
+      flowers_seen += one->flowers.size();
+      expected.push_back(std::move(*one));
+    }
+    for (const int frames : {1, 2, 3}) {
+      for (const int threads : {1, 2, 3}) {
+        std::atomic<int> side_runs{0};
+        const std::vector<cv::Mat> some(images.begin(), images.begin() + frames);
+        std::vector<const DetectorOptions*> some_options;
+        for (int f = 0; f < frames; ++f) some_options.push_back(&options[f]);
+        auto got = internal::DetectFlowersOnCores(some, some_options, threads, {[&] { ++side_runs; }});
+        ASSERT_TRUE(got.ok()) << got.error().message;
+        ASSERT_EQ(got->size(), static_cast<size_t>(frames));
+        EXPECT_EQ(side_runs.load(), 1);
+        for (int f = 0; f < frames; ++f) {
+          ExpectSameDetections((*got)[f], expected[f],
+                               "trial " + std::to_string(trial) + ", " + std::to_string(frames) + " frames, " +
+                                   std::to_string(threads) + " threads, frame " + std::to_string(f));
+        }
+      }
+    }
+  }
+  EXPECT_GT(flowers_seen, 40u);
+}
+
+TEST(DetectFlowersOnCores, AFrameErrorIsDetectFlowersError) {
+  const cv::Mat good = DrawScene({320, 240}, Flowers(), false);
+  const cv::Mat empty;
+  DetectorOptions options;
+  const auto expected = DetectFlowers(empty, options);
+  ASSERT_FALSE(expected.ok());
+  const auto got = internal::DetectFlowersOnCores({good, empty}, {&options, &options}, 2);
+  ASSERT_FALSE(got.ok());
+  EXPECT_EQ(got.error().message, expected.error().message);
+  EXPECT_FALSE(internal::DetectFlowersOnCores({good}, {&options, &options}, 2).ok());
+}
+
+// Every job of every list runs once, after its list's first step; lists without jobs (side
+// steps) and more lists than threads included.
+TEST(RunStagedJobs, RunsEveryJobOnceAfterItsListsFirstStep) {
+  cv::RNG rng(5);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int lists = rng.uniform(1, 6);
+    const int threads = rng.uniform(0, 4);
+    std::vector<int> counts(lists);
+    for (int& c : counts) c = rng.uniform(0, 30);
+    std::vector<std::atomic<bool>> stepped(lists);
+    std::mutex mutex;
+    std::vector<std::vector<int>> runs(lists);
+    bool early = false;
+    std::vector<std::function<int()>> steps;
+    for (int i = 0; i < lists; ++i) {
+      runs[i].assign(counts[i], 0);
+      steps.push_back([&, i] {
+        volatile double spin = 0.0;
+        for (int k = 0; k < 20000 * (i + 1); ++k) spin = spin + k;  // unequal first steps
+        stepped[i] = true;
+        return counts[i];
+      });
+    }
+    internal::RunStagedJobs(threads, steps, [&](int list, int job) {
+      std::lock_guard<std::mutex> lock(mutex);
+      if (!stepped[list]) early = true;
+      ++runs[list][job];
+    });
+    EXPECT_FALSE(early) << "trial " << trial;
+    for (int i = 0; i < lists; ++i) {
+      for (int j = 0; j < counts[i]; ++j) ASSERT_EQ(runs[i][j], 1) << "trial " << trial << " list " << i << " job " << j;
+    }
+  }
 }
 
 }  // namespace
