@@ -310,21 +310,41 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
                                                       DetectionResult* left_detections,
                                                       DetectionResult* right_detections) {
   Stopwatch watch;
-  auto detections = DetectFlowersInPair(left, right, options_.detector, right_detector_);
+  // Both views' detections on the two cores, and beside their frame-wide steps the pair's
+  // rectification and grey versions (they do not depend on the detections).
+  RectifiedPair rectified;
+  Status rectify_status = Status::Ok();
+  auto rectify = [&]() {
+    if (left.empty() || right.empty() || left.size() != right.size()) return;  // LocateBinocularDetected says why
+    rectify_status = stereo_.Rectify(left, right, rectified.left, rectified.right);
+    if (rectify_status.ok()) rectify_status = MakeGreyPair(rectified.left, rectified.right, true, rectified.grey);
+  };
+  auto detections =
+      internal::DetectFlowersOnCores({left, right}, {&options_.detector, &right_detector_}, 2, {rectify});
   if (!detections.ok()) return detections.error();
   const double detect_ms = watch.ElapsedMs();
-  auto result = LocateBinocular(left, right, detections->left, detections->right);
+  // Without it (bad input, a failed rectification) the stereo stage rectifies, or says why not.
+  const bool have_rectified = rectify_status.ok() && !rectified.left.empty();
+  auto result = LocateBinocularDetected(left, right, (*detections)[0], (*detections)[1],
+                                        have_rectified ? &rectified : nullptr);
   if (!result.ok()) return result;
   result->timings.detect_ms = detect_ms;
   result->timings.total_ms = watch.ElapsedMs();
-  if (left_detections != nullptr) *left_detections = std::move(detections->left);
-  if (right_detections != nullptr) *right_detections = std::move(detections->right);
+  if (left_detections != nullptr) *left_detections = std::move((*detections)[0]);
+  if (right_detections != nullptr) *right_detections = std::move((*detections)[1]);
   return result;
 }
 
 Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const cv::Mat& right,
                                                       const DetectionResult& left_found,
                                                       const DetectionResult& right_found) {
+  return LocateBinocularDetected(left, right, left_found, right_found, nullptr);
+}
+
+Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& left, const cv::Mat& right,
+                                                              const DetectionResult& left_found,
+                                                              const DetectionResult& right_found,
+                                                              const RectifiedPair* rectified) {
   Stopwatch total;
   LocateResult result;
   result.right_detections = static_cast<int>(right_found.flowers.size());
@@ -436,10 +456,54 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
   cv::Mat right_stamens;
   auto rectify_once = [&]() -> Status {
     if (!left_rect.empty()) return Status::Ok();
-    ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
+    if (rectified != nullptr) {
+      left_rect = rectified->left;
+      right_rect = rectified->right;
+    } else {
+      ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
+    }
     left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size(), left_nearby));
     right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size(), right_nearby));
     return Status::Ok();
+  };
+  // The rectified pair in grey, for the matcher passes (made beside the detections, or here once).
+  GreyPair own_grey;
+  const GreyPair* grey = rectified != nullptr ? &rectified->grey : nullptr;
+  auto grey_once = [&]() -> Expected<const GreyPair*> {
+    ANTHESIS_RETURN_IF_ERROR(rectify_once());
+    if (grey == nullptr) {
+      ANTHESIS_RETURN_IF_ERROR(MakeGreyPair(left_rect, right_rect, false, own_grey));
+      grey = &own_grey;
+    }
+    return grey;
+  };
+  // Guided patch searches of features along their epipolar lines, spread over the cores (each
+  // reads the rectified pair alone): search i of `searches`, in order.
+  struct PatchSearch {
+    bool left_to_right = true;
+    Eigen::Vector2d point_px;
+    double radius_px = 0.0;
+    double min_disparity_px = 0.0;
+    double max_disparity_px = 0.0;
+  };
+  auto search_patches = [&](const std::vector<PatchSearch>& searches) -> Expected<std::vector<GuidedMatch>> {
+    std::vector<std::optional<Expected<GuidedMatch>>> found(searches.size());
+    if (!searches.empty()) ANTHESIS_RETURN_IF_ERROR(rectify_once());
+    const int n = static_cast<int>(searches.size());
+    internal::ParallelJobs(n, internal::WorkerCount(options_.disparity.threads, n), [&](int i) {
+      const PatchSearch& q = searches[static_cast<size_t>(i)];
+      found[static_cast<size_t>(i)] =
+          q.left_to_right ? GuidedEpipolarMatch(left_rect, right_rect, q.point_px, q.radius_px, q.min_disparity_px,
+                                                q.max_disparity_px, EpipolarDirection::kLeftToRight, options_.guided)
+                          : GuidedEpipolarMatch(right_rect, left_rect, q.point_px, q.radius_px, q.min_disparity_px,
+                                                q.max_disparity_px, EpipolarDirection::kRightToLeft, options_.guided);
+    });
+    std::vector<GuidedMatch> out;
+    for (auto& f : found) {
+      if (!f->ok()) return f->error();
+      out.push_back(std::move(**f));
+    }
+    return out;
   };
   // Where each stamen label lies, found when first needed (ColourAgreement's search area).
   std::optional<std::map<int, cv::Rect>> left_stamen_boxes;
@@ -466,14 +530,21 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     for (int j : final_right) {
       if (j >= 0) right_taken[j] = true;
     }
+    std::vector<size_t> tied;
+    std::vector<PatchSearch> tie_searches;
     for (size_t k = 0; k < lf.size(); ++k) {
       const FeatureMatch& m = matches->left[k];
       if (!m.tie || m.candidates.empty() || !(lf[k].area_px >= kMinGuidedStamenPx)) continue;
-      ANTHESIS_RETURN_IF_ERROR(rectify_once());
-      auto g = GuidedEpipolarMatch(left_rect, right_rect, lf[k].centroid_px, std::sqrt(lf[k].area_px / kPi),
-                                   options_.matching.min_disparity_px, options_.matching.max_disparity_px,
-                                   EpipolarDirection::kLeftToRight, options_.guided);
-      if (!g.ok()) return g.error();
+      tied.push_back(k);
+      tie_searches.push_back({true, lf[k].centroid_px, std::sqrt(lf[k].area_px / kPi), options_.matching.min_disparity_px,
+                              options_.matching.max_disparity_px});
+    }
+    auto tie_patches = search_patches(tie_searches);
+    if (!tie_patches.ok()) return tie_patches.error();
+    for (size_t t = 0; t < tied.size(); ++t) {
+      const size_t k = tied[t];
+      const FeatureMatch& m = matches->left[k];
+      const GuidedMatch* g = &(*tie_patches)[t];
       if (g->status != MatchStatus::kMatched) continue;
       const int id = left_detections.flowers[lf_of[k]].id;
       const auto& boxes = stamen_boxes(left_stamens);
@@ -554,7 +625,9 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     if (!rois.empty()) {
       std::vector<int> roi_ids;
       for (int k : roi_feature) roi_ids.push_back(left_detections.flowers[lf_of[k]].id);
-      auto d = RoiDisparity(left_rect, right_rect, left_labels, rois, roi_ids);
+      auto pair_grey = grey_once();
+      if (!pair_grey.ok()) return pair_grey.error();
+      auto d = RoiDisparity(left_rect, right_rect, left_labels, rois, roi_ids, *pair_grey);
       if (!d.ok()) return d.error();
       std::vector<bool> right_taken(rf.size(), false);
       for (int j : final_right) {
@@ -670,17 +743,25 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     std::map<int, int> right_feature_of_id;
     for (size_t j = 0; j < rf_of.size(); ++j) right_feature_of_id[right_detections.flowers[rf_of[j]].id] = static_cast<int>(j);
     std::vector<int> landed_feature(lf.size(), -1);
+    // The unmatched left features' patch searches first (on the cores), then their decisions in order.
+    std::vector<size_t> searched;
+    std::vector<PatchSearch> left_searches;
     for (size_t k = 0; k < lf.size(); ++k) {
       if (final_right[k] >= 0 || (matches->left[k].status != MatchStatus::kUnmatched && !tie_lost[k])) continue;
       if (lf[k].area_px > 0.0 && lf[k].area_px < kMinGuidedStamenPx) {
         left_guided[k].reason = "too small a stamen to search for";
         continue;
       }
+      searched.push_back(k);
+      left_searches.push_back({true, lf[k].centroid_px, radius_of(left_detections.flowers[lf_of[k]], lf[k].area_px), lo, hi});
+    }
+    auto left_patches = search_patches(left_searches);
+    if (!left_patches.ok()) return left_patches.error();
+    for (size_t t = 0; t < searched.size(); ++t) {
+      const size_t k = searched[t];
       const FlowerDetection& f = left_detections.flowers[lf_of[k]];
-      auto g = GuidedEpipolarMatch(left_rect, right_rect, lf[k].centroid_px, radius_of(f, lf[k].area_px), lo, hi,
-                                   EpipolarDirection::kLeftToRight, options_.guided);
-      if (!g.ok()) return g.error();
-      left_guided[k] = decide(*g, left_dense[k], left_rect, right_rect, left_stamens, f.id, lf[k].centroid_px, -1.0);
+      left_guided[k] = decide((*left_patches)[t], left_dense[k], left_rect, right_rect, left_stamens, f.id,
+                              lf[k].centroid_px, -1.0);
       if (left_guided[k].status != MatchStatus::kMatched) continue;
       const int id_there = OwnStamenAt(right_stamens, left_guided[k].other_px, rf, rf_of, right_detections);
       if (id_there != 0) {
@@ -705,14 +786,16 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
     }
     // Their patches first; the dense disparity only for those the patch did not find.
     std::vector<std::optional<GuidedMatch>> right_patch(rf.size());
+    std::vector<int> right_searched;
+    std::vector<PatchSearch> right_searches;
     for (int j : right_open) {
       if (rf[j].area_px > 0.0 && rf[j].area_px < kMinGuidedStamenPx) continue;
-      const FlowerDetection& f = right_detections.flowers[rf_of[j]];
-      auto g = GuidedEpipolarMatch(right_rect, left_rect, rf[j].centroid_px, radius_of(f, rf[j].area_px), lo, hi,
-                                   EpipolarDirection::kRightToLeft, options_.guided);
-      if (!g.ok()) return g.error();
-      right_patch[j] = *g;
+      right_searched.push_back(j);
+      right_searches.push_back({false, rf[j].centroid_px, radius_of(right_detections.flowers[rf_of[j]], rf[j].area_px), lo, hi});
     }
+    auto right_patches = search_patches(right_searches);
+    if (!right_patches.ok()) return right_patches.error();
+    for (size_t t = 0; t < right_searched.size(); ++t) right_patch[right_searched[t]] = std::move((*right_patches)[t]);
     std::vector<int> right_dense_wanted;
     for (int j : right_open) {
       if (right_patch[j] && right_patch[j]->status == MatchStatus::kUnmatched) right_dense_wanted.push_back(j);
@@ -722,13 +805,11 @@ Expected<LocateResult> FlowerLocator::LocateBinocular(const cv::Mat& left, const
       cv::Mat mirrored_left;
       cv::Mat mirrored_right;
       cv::Mat mirrored_labels;
+      auto pair_grey = grey_once();
+      if (!pair_grey.ok()) return pair_grey.error();
       try {
-        cv::Mat grey_left = left_rect;
-        cv::Mat grey_right = right_rect;
-        if (left_rect.type() == CV_8UC3) cv::cvtColor(left_rect, grey_left, cv::COLOR_BGR2GRAY);
-        if (right_rect.type() == CV_8UC3) cv::cvtColor(right_rect, grey_right, cv::COLOR_BGR2GRAY);
-        cv::flip(grey_right, mirrored_left, 1);
-        cv::flip(grey_left, mirrored_right, 1);
+        cv::flip((*pair_grey)->right, mirrored_left, 1);
+        cv::flip((*pair_grey)->left, mirrored_right, 1);
       } catch (const cv::Exception& e) {
         return MakeError(ErrorCode::kInternal, std::string("mirroring the pair failed: ") + e.what());
       }

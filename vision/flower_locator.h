@@ -240,6 +240,11 @@ class FlowerLocator {
   };
   Expected<LocateResult> LocateTwoViewDetected(const cv::Mat& first, const cv::Mat& second,
                                                const DetectionResult& detections, const RectifiedPair* rectified);
+  // LocateBinocular on detections made; `rectified`: the whole pair rectified already (with its
+  // grey versions, made beside the detections), else rectified and converted here.
+  Expected<LocateResult> LocateBinocularDetected(const cv::Mat& left, const cv::Mat& right,
+                                                 const DetectionResult& left_found, const DetectionResult& right_found,
+                                                 const RectifiedPair* rectified);
 
   RectifiedStereo stereo_;
   LocatorOptions options_;
@@ -248,8 +253,8 @@ class FlowerLocator {
   DetectorOptions right_detector_;
 };
 
-// The 2D detections of both views of a binocular pair, the two views on the two cores (the
-// detector itself runs on one).
+// The 2D detections of both views of a binocular pair, on the two cores: each view's
+// frame-wide step on one, then both views' regions on both.
 struct PairDetections {
   DetectionResult left;
   DetectionResult right;
