@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdint>
 #include <vector>
 #include <string>
 
@@ -14,6 +15,69 @@
 #include "vision/thresholds.h"
 
 namespace anthesis::vision {
+
+namespace {
+
+// `yellow` & (`within` dilated by `kernel`, anchor at its centre, OpenCV's neutral border), in
+// place: the same pixels as cv::dilate then the masks' AND, but the dilation looked up only at
+// the yellow pixels outside `within` (few: most yellow pixels lie in a flower). Each kernel
+// row is an interval of columns (an ellipse's); per image row, a running count of `within`
+// pixels answers "any within pixel in this interval" in O(1). Returns false (nothing done)
+// when a kernel row is not one interval.
+bool KeepYellowNearWithin(cv::Mat& yellow, const cv::Mat& within, const cv::Mat& kernel) {
+  const int rows = yellow.rows;
+  const int cols = yellow.cols;
+  const int ax = kernel.cols / 2;
+  const int ay = kernel.rows / 2;
+  std::vector<int> first(kernel.rows, -1);  // each kernel row's column interval
+  std::vector<int> last(kernel.rows, -2);
+  for (int ky = 0; ky < kernel.rows; ++ky) {
+    const uint8_t* k = kernel.ptr<uint8_t>(ky);
+    for (int kx = 0; kx < kernel.cols; ++kx) {
+      if (k[kx] == 0) continue;
+      if (first[ky] < 0) {
+        first[ky] = kx;
+      } else if (last[ky] != kx - 1) {
+        return false;
+      }
+      last[ky] = kx;
+    }
+  }
+  // counts[y][x]: within pixels of row y left of column x (rows made when first needed).
+  std::vector<std::vector<int>> counts(static_cast<size_t>(rows));
+  auto row_counts = [&](int y) -> const std::vector<int>& {
+    std::vector<int>& c = counts[static_cast<size_t>(y)];
+    if (c.empty()) {
+      c.resize(static_cast<size_t>(cols) + 1);
+      const uint8_t* w = within.ptr<uint8_t>(y);
+      c[0] = 0;
+      for (int x = 0; x < cols; ++x) c[x + 1] = c[x] + (w[x] != 0 ? 1 : 0);
+    }
+    return c;
+  };
+  for (int y = 0; y < rows; ++y) {
+    uint8_t* m = yellow.ptr<uint8_t>(y);
+    const uint8_t* w = within.ptr<uint8_t>(y);
+    for (int x = 0; x < cols; ++x) {
+      if (m[x] == 0 || w[x] != 0) continue;
+      bool near = false;
+      for (int ky = 0; ky < kernel.rows && !near; ++ky) {
+        if (first[ky] < 0) continue;
+        const int yy = y + ky - ay;
+        if (yy < 0 || yy >= rows) continue;
+        const int x0 = std::max(0, x + first[ky] - ax);
+        const int x1 = std::min(cols - 1, x + last[ky] - ax);
+        if (x0 > x1) continue;
+        const std::vector<int>& c = row_counts(yy);
+        near = c[x1 + 1] - c[x0] > 0;
+      }
+      if (!near) m[x] = 0;
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 Status StamenOptions::Validate() const {
   ANTHESIS_RETURN_IF_ERROR(fcm.Validate());
@@ -66,8 +130,7 @@ Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& with
       if (options.outside_reach_px > 0) {
         // Near the mask, outside it, only yellow pixels (leaves and soil are not).
         const int r = options.outside_reach_px;
-        cv::Mat allowed;
-        cv::dilate(within, allowed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+        const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
         // (A fresh header: assigning a comparison to one that shares the mask's data would
         // write into the mask.)
         cv::Mat yellow_pixels;
@@ -78,8 +141,15 @@ Expected<StamenResult> FindStamens(const cv::Mat& image_bgr, const cv::Mat& with
         } else {
           yellow_pixels = result.mask;  // already the yellow pixels
         }
-        allowed &= yellow_pixels | within;
-        result.mask &= allowed;
+        // mask & dilated(within) & (yellow | within); for the yellowness source the mask is the
+        // yellow pixels, so that is the yellow pixels within reach of the flower mask.
+        const bool sparse = options.source != StamenSource::kFcm && KeepYellowNearWithin(result.mask, within, kernel);
+        if (!sparse) {
+          cv::Mat allowed;
+          cv::dilate(within, allowed, kernel);
+          allowed &= yellow_pixels | within;
+          result.mask &= allowed;
+        }
       } else {
         result.mask &= within;
       }

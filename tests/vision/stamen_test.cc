@@ -1,6 +1,9 @@
 #include "vision/stamen.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "vision/grey_transform.h"
 
 #include "tests/vision/synthetic_flowers.h"
 
@@ -112,6 +115,47 @@ TEST(FindStamens, TakesAYellowCentreLeftOutOfThePetalMask) {
   StamenOptions bad;
   bad.outside_reach_px = 21;
   EXPECT_FALSE(FindStamens(img, petals, bad).ok());
+}
+
+// The outside reach by its definition: the yellow pixels AND the flower mask dilated by the
+// reach's ellipse (cv::dilate), for random yellow speckle and masks touching the image border,
+// every reach; with no opening and every component kept, that is the whole stamen mask.
+TEST(FindStamens, OutsideReachIsTheYellowPixelsInTheDilatedMask) {
+  cv::RNG rng(23);
+  int kept_outside = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const cv::Size size(70 + trial, 50 + 2 * trial);
+    cv::Mat img(size, CV_8UC3, cv::Scalar(70, 105, 80));
+    cv::Mat within = cv::Mat::zeros(size, CV_8UC1);
+    for (int k = 0; k < 3; ++k) {
+      cv::circle(within, {rng.uniform(-10, size.width + 10), rng.uniform(-10, size.height + 10)}, rng.uniform(3, 20),
+                 cv::Scalar(255), cv::FILLED);
+    }
+    cv::Mat speckle(size, CV_8UC1);
+    rng.fill(speckle, cv::RNG::UNIFORM, 0, 100);
+    img.setTo(cv::Scalar(20, 190, 235), speckle < 30);
+    StamenOptions options;
+    options.source = StamenSource::kYellowness;
+    options.open_radius_px = 0;
+    options.min_area_px = 1;
+    options.outside_reach_px = trial % 8;
+    const auto got = FindStamens(img, within, options);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    auto yellowness = ComputeGrey(img, GreyTransform::kYellowness);
+    ASSERT_TRUE(yellowness.ok());
+    cv::Mat expected = *yellowness > options.min_yellowness;
+    if (options.outside_reach_px > 0) {
+      const int r = options.outside_reach_px;
+      cv::Mat reach;
+      cv::dilate(within, reach, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
+      expected &= reach;
+    } else {
+      expected &= within;
+    }
+    ASSERT_EQ(cv::countNonZero(got->mask != expected), 0) << "trial " << trial;
+    kept_outside += cv::countNonZero(expected & ~within);
+  }
+  EXPECT_GT(kept_outside, 500);  // the reach kept yellow pixels outside the mask
 }
 
 }  // namespace
