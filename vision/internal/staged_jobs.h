@@ -17,7 +17,7 @@ namespace anthesis::vision::internal {
 
 // Runs one task per first step on up to `threads` threads of the pool (0 = all cores): task i
 // runs first_steps[i](), which returns how many jobs it makes (0: none), then takes jobs one at a
-// time, its own list's first, then the other lists' in order, by run_job(list, job), until no
+// time, its own lists' first, then the other lists' in order, by run_job(list, job), until no
 // job is left. Each job runs exactly once; a list's jobs run only after its first step returned.
 // A task waits for another list's first step only when that step is running (so on another
 // thread); a list whose step has not started is left to the task that will run it. With one
@@ -38,7 +38,8 @@ inline void RunStagedJobs(int threads, const std::vector<std::function<int()>>& 
     for (int j = lists[i].next++; j < count; j = lists[i].next++) run_job(i, j);
   };
   RunWorkers(WorkerCount(threads, n), [&](int worker) {
-    // Workers may be fewer than lists: each runs every workers-th list's first step.
+    // Workers may be fewer than lists: each runs every workers-th list's first step (all of
+    // them before any job: a first step left for later would run alone at the end).
     const int workers = WorkerCount(threads, n);
     for (int i = worker; i < n; i += workers) {
       lists[i].started = true;
@@ -48,8 +49,8 @@ inline void RunStagedJobs(int threads, const std::vector<std::function<int()>>& 
         lists[i].count = count < 0 ? 0 : count;
       }
       published.notify_all();
-      drain(i);
     }
+    for (int i = worker; i < n; i += workers) drain(i);
     for (int k = 0; k < n; ++k) {
       if (!lists[k].started) continue;
       if (lists[k].count.load() < 0) {
