@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -216,6 +217,16 @@ cv::Mat AddTouchingComponents(const cv::Mat& primary, const cv::Mat& secondary) 
   return primary | KeepComponentsContaining(secondary, near_primary);
 }
 
+namespace {
+
+// The high bit of each byte of v set where that byte is non-zero, the other bits clear.
+inline uint64_t NonZeroBytes(uint64_t v) {
+  constexpr uint64_t kLow7 = 0x7F7F7F7F7F7F7F7FULL;
+  return (((v & kLow7) + kLow7) | v) & ~kLow7;
+}
+
+}  // namespace
+
 cv::Mat KeepComponentsContaining(const cv::Mat& mask, const cv::Mat& marker) {
   // A flood (8-connected) from each marker pixel in the mask, rather than labelling every
   // component of the whole image and scanning the labels twice: the same pixels, at the
@@ -229,6 +240,16 @@ cv::Mat KeepComponentsContaining(const cv::Mat& mask, const cv::Mat& marker) {
     const uint8_t* k = marker.ptr<uint8_t>(y);
     const uint8_t* o = out.ptr<uint8_t>(y);
     for (int x = 0; x < cols; ++x) {
+      // Runs where the mask or the marker is empty (most of an image) skipped 8 pixels at a time.
+      while (x + 8 <= cols) {
+        uint64_t mw;
+        uint64_t kw;
+        std::memcpy(&mw, m + x, sizeof mw);
+        std::memcpy(&kw, k + x, sizeof kw);
+        if ((NonZeroBytes(mw) & NonZeroBytes(kw)) != 0) break;  // some pixel set in both
+        x += 8;
+      }
+      if (x >= cols) break;
       if (m[x] == 0 || k[x] == 0 || o[x] != 0) continue;
       out.at<uint8_t>(y, x) = 255;
       stack.push_back(y * cols + x);

@@ -129,6 +129,41 @@ TEST(AddTouchingComponents, AddsOnlyComponentsThatTouch) {
   EXPECT_EQ(cv::countNonZero(out), 100 + 25);
 }
 
+// Sparse markers and masks of any non-zero value (1 and 2 do not share a bit): the runs skipped
+// eight pixels at a time must still find every pixel set in both.
+TEST(KeepComponentsContaining, FindsSparseMarkersWhateverTheMaskValues) {
+  cv::RNG rng(9);
+  for (int trial = 0; trial < 20; ++trial) {
+    cv::Mat noise(40 + trial, 67 + trial, CV_8UC1);
+    rng.fill(noise, cv::RNG::UNIFORM, 0, 100);
+    cv::Mat mask = cv::Mat::zeros(noise.size(), CV_8UC1);
+    mask.setTo(1 + trial % 2, noise < 40);
+    cv::Mat marker_noise(mask.size(), CV_8UC1);
+    rng.fill(marker_noise, cv::RNG::UNIFORM, 0, 1000);
+    cv::Mat marker = cv::Mat::zeros(mask.size(), CV_8UC1);
+    marker.setTo(2, marker_noise < 4);
+    cv::Mat labels;
+    const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+    std::vector<uint8_t> keep(n, 0);
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) {
+        if (marker.at<uint8_t>(y, x) != 0) keep[labels.at<int>(y, x)] = 1;
+      }
+    }
+    keep[0] = 0;
+    int kept = 0;
+    const cv::Mat out = KeepComponentsContaining(mask, marker);
+    for (int y = 0; y < mask.rows; ++y) {
+      for (int x = 0; x < mask.cols; ++x) {
+        const bool expected = keep[labels.at<int>(y, x)] != 0;
+        ASSERT_EQ(out.at<uint8_t>(y, x) != 0, expected) << "trial " << trial << " at " << x << "," << y;
+        kept += expected ? 1 : 0;
+      }
+    }
+    EXPECT_GT(kept, 0) << "trial " << trial;
+  }
+}
+
 TEST(KeepComponentsContaining, KeepsExactlyTheEightConnectedComponentsWithAMarkerPixel) {
   // Random speckle (many components, diagonal joins, the image border) against the
   // definition: label the 8-connected components and keep those with a marker pixel.
