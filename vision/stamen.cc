@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <vector>
 #include <string>
 
@@ -17,6 +18,12 @@
 namespace anthesis::vision {
 
 namespace {
+
+// The high bit of each byte of v set where that byte is non-zero, the other bits clear.
+inline uint64_t NonZeroBytes(uint64_t v) {
+  constexpr uint64_t kLow7 = 0x7F7F7F7F7F7F7F7FULL;
+  return (((v & kLow7) + kLow7) | v) & ~kLow7;
+}
 
 // `yellow` & (`within` dilated by `kernel`, anchor at its centre, OpenCV's neutral border), in
 // place: the same pixels as cv::dilate then the masks' AND, but the dilation looked up only at
@@ -59,6 +66,16 @@ bool KeepYellowNearWithin(cv::Mat& yellow, const cv::Mat& within, const cv::Mat&
     uint8_t* m = yellow.ptr<uint8_t>(y);
     const uint8_t* w = within.ptr<uint8_t>(y);
     for (int x = 0; x < cols; ++x) {
+      // Runs without a yellow pixel outside the mask (most of an image) skipped 8 at a time.
+      while (x + 8 <= cols) {
+        uint64_t mw;
+        uint64_t ww;
+        std::memcpy(&mw, m + x, sizeof mw);
+        std::memcpy(&ww, w + x, sizeof ww);
+        if ((NonZeroBytes(mw) & ~NonZeroBytes(ww)) != 0) break;
+        x += 8;
+      }
+      if (x >= cols) break;
       if (m[x] == 0 || w[x] != 0) continue;
       bool near = false;
       for (int ky = 0; ky < kernel.rows && !near; ++ky) {
