@@ -3,6 +3,7 @@
 // real-time priority, alarms, disconnects.
 #include "robot/grbl_client.h"
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -64,6 +65,15 @@ class GrblClientFake : public ::testing::Test {
     std::string lines;
     for (char c : w) {
       if (c != '?') lines.push_back(c);
+    }
+    return lines;
+  }
+  // Waits until the client has written `count` more whole lines; returns them (`?` removed).
+  std::string WrittenLines(int count, int timeout_ms = 2000) {
+    std::string lines;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (std::count(lines.begin(), lines.end(), '\n') < count && std::chrono::steady_clock::now() < deadline) {
+      lines += Written("\n", 50);
     }
     return lines;
   }
@@ -209,10 +219,17 @@ TEST_F(GrblClientFake, AnAlarmDropsEverythingQueuedAndWaitsForAReset) {
   Connect();
   std::vector<CommandFuture> futures;
   for (int i = 0; i < 10; ++i) futures.push_back(client_->Send("G1 X-100.000 Y-20.000 F3000"));
-  Written("\n");
-  MemoryTransport::Send(*pipe_, "ok\r\nALARM:1\r\n[MSG:Reset to continue]\r\n");
+  // The 128-byte receive buffer holds five of these lines (25 bytes without spaces); the first
+  // `ok` makes room for a sixth. Wait for each before the alarm, so lines 1-5 are surely sent
+  // and 6-9 surely not.
+  const std::string first = WrittenLines(5);
+  ASSERT_EQ(std::count(first.begin(), first.end(), '\n'), 5) << first;
+  MemoryTransport::Send(*pipe_, "ok\r\n");
+  const std::string fifth = WrittenLines(1);
+  ASSERT_EQ(std::count(fifth.begin(), fifth.end(), '\n'), 1) << fifth;
+  MemoryTransport::Send(*pipe_, "ALARM:1\r\n[MSG:Reset to continue]\r\n");
   EXPECT_TRUE(Await(futures[0]).ok);
-  for (size_t i = 5; i < futures.size(); ++i) {
+  for (size_t i = 6; i < futures.size(); ++i) {
     const CommandResult r = Await(futures[i]);
     EXPECT_EQ(r.outcome, LineOutcome::kNotSent) << i;
     EXPECT_NE(r.failure.message.find("ALARM:1"), std::string::npos) << r.failure.message;
@@ -224,7 +241,7 @@ TEST_F(GrblClientFake, AnAlarmDropsEverythingQueuedAndWaitsForAReset) {
   client_->SoftReset();
   EXPECT_FALSE(MemoryTransport::WaitWritten(*pipe_, "\x18", 500).empty());
   MemoryTransport::Send(*pipe_, "\r\nGrbl 1.1h ['$' for help]\r\n[MSG:'$H'|'$X' to unlock]\r\n");
-  for (size_t i = 1; i < 5; ++i) {
+  for (size_t i = 1; i < 6; ++i) {
     const CommandResult r = Await(futures[i]);
     EXPECT_EQ(r.outcome, LineOutcome::kUnconfirmed) << i;  // flushed by the reset
   }
