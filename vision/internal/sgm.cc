@@ -51,16 +51,23 @@ inline int16_t PathStep(const uint8_t* __restrict c, const int16_t* __restrict p
   return m;
 }
 
+// A row of path costs holds width + 2 pixel slots: x = -1 and x = width are all zeros with
+// minimum 0 (a predecessor outside the image: the step then gives L = C whatever P1, P2 >= 0
+// are), so the vector kernels' diagonal paths need no test at the row's ends.
 void InitPathRow(SgmPathRow& row, int width, int lstride, int offset) {
   row.lstride = lstride;
   row.offset = offset;
-  row.values.assign(static_cast<size_t>(width) * lstride, kInfinity);
-  row.minima.assign(static_cast<size_t>(width), 0);
+  row.values.assign(static_cast<size_t>(width + 2) * lstride, kInfinity);
+  std::fill(row.values.begin(), row.values.begin() + lstride, int16_t{0});
+  std::fill(row.values.end() - lstride, row.values.end(), int16_t{0});
+  row.minima.assign(static_cast<size_t>(width + 2), 0);
 }
 
 inline int16_t* PathAt(SgmPathRow& row, int x) {
-  return row.values.data() + static_cast<size_t>(x) * row.lstride + row.offset;
+  return row.values.data() + static_cast<ptrdiff_t>(x + 1) * row.lstride + row.offset;
 }
+
+inline int16_t* MinAt(SgmPathRow& row, int x) { return row.minima.data() + (x + 1); }
 
 #if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
 
@@ -80,10 +87,13 @@ struct Reg256 {
   static V Sub(V a, V b) { return _mm256_sub_epi16(a, b); }
   static V Min(V a, V b) { return _mm256_min_epi16(a, b); }
   static V MinU(V a, V b) { return _mm256_min_epu16(a, b); }
-  static int16_t MinLane(V m) {
-    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
-    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  // The minimum of the lanes (all in 0 .. kInfinity) in lane 0 of the result.
+  static __m128i MinLanes(V m) {
+    return _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
   }
+  // Lane 0 of q in every lane (stays in the vector unit: no round trip through a scalar register).
+  static V Broadcast(__m128i q) { return _mm256_broadcastw_epi16(q); }
+  static V Broadcast(const int16_t* p) { return _mm256_set1_epi16(*p); }
 };
 
 #endif
@@ -110,12 +120,13 @@ struct Zmm {
   static V MinU(V a, V b) { return _mm512_min_epu16(a, b); }
   static V Blend(Mask m, V a, V b) { return _mm512_mask_blend_epi16(m, a, b); }
   static V Permute(V a, V index, V b) { return _mm512_permutex2var_epi16(a, index, b); }
-  // Minimum of the lanes (all in 0 .. kInfinity), as a scalar.
-  static int16_t MinLane(V m) {
-    const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_castsi512_si256(_mm512_shuffle_i64x2(m, m, 0xEE)));
-    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
-    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  // The minimum of the lanes (all in 0 .. kInfinity) in lane 0 of the result.
+  static __m128i MinLanes(V m) {
+    const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_extracti64x4_epi64(m, 1));
+    return _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
   }
+  static V Broadcast(__m128i q) { return _mm512_broadcastw_epi16(q); }
+  static V Broadcast(const int16_t* p) { return _mm512_set1_epi16(*p); }
 };
 
 struct Ymm : Reg256 {
@@ -151,8 +162,12 @@ struct Avx2 : Reg256 {
 
 // Vector version for up to S::kLanes * kBlocks disparities: S::kLanes path costs per register,
 // the along-the-row path kept in registers (reloading it would stall on store forwarding every
-// pixel), lanes beyond n held at infinity so the disparity range stays exact.
-template <typename S, int kBlocks>
+// pixel), lanes beyond n held at infinity so the disparity range stays exact (kPartial: n is
+// not a multiple of S::kLanes, so the last block has such lanes; otherwise nothing to hold).
+// The minima stay vectors: each path's minimum is reduced to lane 0 by minpos and broadcast
+// back (or stored as 16 bits for the next row and broadcast from memory there), never moved
+// through a scalar register, and the jump term min + P2 is a vector add.
+template <typename S, int kBlocks, bool kPartial>
 class SimdRow {
  public:
   using V = typename S::V;
@@ -180,28 +195,35 @@ class SimdRow {
     const V t = S::Add(S::Min(l, r), p1_);
     const V best = S::Min(S::Min(p, jump), t);
     const V v = S::Add(S::Sub(best, prev_min), c);
-    return block == kBlocks - 1 ? S::Blend(tail_, inf_, v) : v;
+    if constexpr (kPartial) {
+      return block == kBlocks - 1 ? S::Blend(tail_, inf_, v) : v;
+    } else {
+      return v;
+    }
   }
 
-  // A path whose predecessor is in memory (previous row): writes cur, adds into sums.
-  int16_t FromMemory(const V* c, const int16_t* prev, int16_t prev_min_scalar, int16_t p2, int16_t* cur, V* sums) const {
-    const V prev_min = S::Set1(prev_min_scalar);
-    const V jump = S::Set1(static_cast<int16_t>(prev_min_scalar + p2));
+  // A path whose predecessor is in memory (previous row; its minimum at *prev_min_at, the
+  // step's P2 at *p2_at): writes cur, adds into sums, stores min(cur) at *min_at.
+  void FromMemory(const V* c, const int16_t* prev, const int16_t* prev_min_at, const int16_t* p2_at, int16_t* cur,
+                  int16_t* min_at, V* sums) const {
+    const V prev_min = S::Broadcast(prev_min_at);
+    const V jump = S::Add(prev_min, S::Broadcast(p2_at));  // 16-bit wrap-around, as the scalar sum
     V m = inf_;
     for (int b = 0; b < kBlocks; ++b) {
       const int16_t* q = prev + kLanes * b;
       const V v = Step(c[b], S::Load(q), S::Load(q - 1), S::Load(q + 1), prev_min, jump, b);
       S::Store(cur + kLanes * b, v);
       sums[b] = S::Add(sums[b], v);
-      m = S::MinU(m, v);
+      m = b == 0 ? v : S::MinU(m, v);
     }
-    return S::MinLane(m);
+    *min_at = static_cast<int16_t>(_mm_extract_epi16(S::MinLanes(m), 0));
   }
 
-  // The along-the-row path: h holds the previous pixel's costs and becomes this pixel's.
-  int16_t InRegisters(const V* c, V* h, int16_t prev_min_scalar, int16_t p2, V* sums) const {
-    const V prev_min = S::Set1(prev_min_scalar);
-    const V jump = S::Set1(static_cast<int16_t>(prev_min_scalar + p2));
+  // The along-the-row path: h and h_min (broadcast) hold the previous pixel's costs and
+  // minimum and become this pixel's; p2 = this step's P2 (broadcast).
+  void InRegisters(const V* c, V* h, V& h_min, V p2, V* sums) const {
+    const V prev_min = h_min;
+    const V jump = S::Add(prev_min, p2);
     V next[kBlocks];
     V m = inf_;
     for (int b = 0; b < kBlocks; ++b) {
@@ -209,10 +231,10 @@ class SimdRow {
       const V r = ShiftRight(h[b], b == kBlocks - 1 ? inf_ : h[b + 1]);
       next[b] = Step(c[b], h[b], l, r, prev_min, jump, b);
       sums[b] = next[b];  // the first path of the pixel
-      m = S::MinU(m, next[b]);
+      m = b == 0 ? next[b] : S::MinU(m, next[b]);
     }
     for (int b = 0; b < kBlocks; ++b) h[b] = next[b];
-    return S::MinLane(m);
+    h_min = S::Broadcast(S::MinLanes(m));
   }
 
  private:
@@ -266,6 +288,7 @@ class SgmPass {
       }
     }
     zero_offset_ = offset;
+    b_.step_p2.assign(static_cast<size_t>(4) * width, 0);
     for (int g = 0; g < 256; ++g) {
       const double scale = params.p2_intensity_scale;
       const int p2 = scale > 0 && params.gray != nullptr ? static_cast<int>(std::lround(params.p2 / (1.0 + g / scale)))
@@ -279,7 +302,7 @@ class SgmPass {
   void ProcessRow(int y, const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     SetIntensityRows(y);
 #if defined(__AVX512F__) && defined(__AVX512BW__)
-    if (!params_.portable && lanes_ == 16) return ProcessRowSimd<Ymm, 1>(costs, sums, add);
+    if (!params_.portable && lanes_ == 16) return Dispatch<Ymm, 1>(params_.num_disparities != 16, costs, sums, add);
     if (!params_.portable && ProcessRowSimdBlocks<Zmm>(kSimdBlockCounts, costs, sums, add)) return;
 #elif defined(__AVX2__)
     if (!params_.portable && ProcessRowSimdBlocks<Avx2>(kSimdBlockCounts, costs, sums, add)) return;
@@ -327,22 +350,22 @@ class SgmPass {
       SgmPathRow& h_prev = b_.horizontal[i % 2];
       SgmPathRow& h_cur = b_.horizontal[1 - i % 2];
       const int x_before = forward_ ? x - 1 : x + 1;
-      h_cur.minima[0] = PathStep<true>(c, i == 0 ? zero : PathAt(h_prev, 0), i == 0 ? 0 : h_prev.minima[0], n,
+      *MinAt(h_cur, 0) = PathStep<true>(c, i == 0 ? zero : PathAt(h_prev, 0), i == 0 ? 0 : *MinAt(h_prev, 0), n,
                                        p1, i == 0 ? 0 : P2(gray_row_, x_before, gray_row_, x), PathAt(h_cur, 0), s);
       // Across rows: from the same column of the previous row.
-      vertical[cur].minima[x] =
-          PathStep<false>(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : vertical[prev].minima[x],
+      *MinAt(vertical[cur], x) =
+          PathStep<false>(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : *MinAt(vertical[prev], x),
                           n, p1, P2(gray_prev_, x, gray_row_, x), PathAt(vertical[cur], x), s);
       if (eight) {
         const bool has_minus = !first_row && x > 0;
         const bool has_plus = !first_row && x + 1 < w;
-        dminus[cur].minima[x] =
+        *MinAt(dminus[cur], x) =
             PathStep<false>(c, has_minus ? PathAt(dminus[prev], x - 1) : zero,
-                            has_minus ? dminus[prev].minima[x - 1] : 0, n, p1,
+                            has_minus ? *MinAt(dminus[prev], x - 1) : 0, n, p1,
                             has_minus ? P2(gray_prev_, x - 1, gray_row_, x) : 0, PathAt(dminus[cur], x), s);
-        dplus[cur].minima[x] =
+        *MinAt(dplus[cur], x) =
             PathStep<false>(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
-                            has_plus ? dplus[prev].minima[x + 1] : 0, n, p1,
+                            has_plus ? *MinAt(dplus[prev], x + 1) : 0, n, p1,
                             has_plus ? P2(gray_prev_, x + 1, gray_row_, x) : 0, PathAt(dplus[cur], x), s);
       }
       if (add != nullptr) {
@@ -361,51 +384,126 @@ class SgmPass {
   template <typename S, int... kB>
   bool ProcessRowSimdBlocks(std::integer_sequence<int, kB...>, const uint8_t* costs, uint16_t* sums,
                             const uint16_t* add) {
-    return ((blocks_ == kB + 1 && (ProcessRowSimd<S, kB + 1>(costs, sums, add), true)) || ...);
+    const bool partial = params_.num_disparities % S::kLanes != 0;
+    return ((blocks_ == kB + 1 && (Dispatch<S, kB + 1>(partial, costs, sums, add), true)) || ...);
   }
 
   template <typename S, int kBlocks>
+  void Dispatch(bool partial, const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
+    if (partial) {
+      ProcessRowSimd<S, kBlocks, true>(costs, sums, add);
+    } else {
+      ProcessRowSimd<S, kBlocks, false>(costs, sums, add);
+    }
+  }
+
+  // The P2 of every pixel's steps in this row, for the vector kernels (as the portable loop's
+  // P2() calls; 0 where the predecessor is outside the image): step_p2[k * width + x] for the
+  // along-the-row (k = 0), vertical (1), x - 1 diagonal (2) and x + 1 diagonal (3) paths.
+  // With a constant P2 the rows after the first are all alike and filled once.
+  void FillStepPenalties() {
+    const int w = width_;
+    const bool first_row = row_count_ == 0;
+    if (gray_row_ == nullptr && row_count_ >= 2) return;
+    int16_t* along = b_.step_p2.data();
+    int16_t* vertical = along + w;
+    int16_t* minus = vertical + w;
+    int16_t* plus = minus + w;
+    // First the grey-level steps |a - b| (the look-up index; loops the compiler vectorises),
+    // then the look-up in place, then the steps from outside the image.
+    if (gray_row_ == nullptr) {
+      std::fill(along, along + 4 * w, int16_t{0});  // P2() gives p2_lut_[0] without an image
+    } else {
+      const uint8_t* __restrict g = gray_row_;
+      const uint8_t* __restrict gp = gray_prev_;
+      auto step = [](uint8_t a, uint8_t b) { return static_cast<int16_t>(a > b ? a - b : b - a); };
+      const int o = forward_ ? -1 : 1;  // the previous pixel along the row
+      for (int x = std::max(0, -o); x < w - std::max(0, o); ++x) along[x] = step(g[x + o], g[x]);
+      for (int x = 0; x < w; ++x) vertical[x] = step(gp[x], g[x]);
+      for (int x = 1; x < w; ++x) minus[x] = step(gp[x - 1], g[x]);
+      for (int x = 0; x + 1 < w; ++x) plus[x] = step(gp[x + 1], g[x]);
+      along[forward_ ? 0 : w - 1] = 0;  // (set below; indices for now)
+      minus[0] = 0;
+      plus[w - 1] = 0;
+    }
+    for (int i = 0; i < 4 * w; ++i) along[i] = p2_lut_[static_cast<uint16_t>(along[i])];
+    along[forward_ ? 0 : w - 1] = 0;
+    if (first_row) {
+      std::fill(minus, minus + 2 * w, int16_t{0});
+    } else {
+      minus[0] = 0;
+      plus[w - 1] = 0;
+    }
+  }
+
+  // Pointers hoisted out of the pixel loop (every buffer a local, no reloads through `this`);
+  // the predecessors of the first row, and of the diagonals outside the image, are zero vectors
+  // with minimum 0 (a step of 0 pixels on `zero` for the first row, the path rows' outer zero
+  // slots for the diagonals).
+  template <typename S, int kBlocks, bool kPartial>
   void ProcessRowSimd(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     using V = typename S::V;
     constexpr int kLanes = S::kLanes;
-    const SimdRow<S, kBlocks> k(params_.num_disparities, params_.p1);
+    FillStepPenalties();
+    const SimdRow<S, kBlocks, kPartial> k(params_.num_disparities, params_.p1);
     const int w = width_;
     const int prev = row_count_ % 2;
     const int cur = 1 - prev;
     const bool first_row = row_count_ == 0;
-    const int16_t* zero = b_.zero.data() + zero_offset_;
     const bool eight = params_.paths == 8;
-    SgmPathRow* vertical = b_.vertical;
-    SgmPathRow* dminus = b_.diagonal_minus;
-    SgmPathRow* dplus = b_.diagonal_plus;
+    const ptrdiff_t ls = b_.vertical[0].lstride;
+    const ptrdiff_t stride = stride_;
+    const int16_t* zero = b_.zero.data() + zero_offset_;
+    const int16_t* zero_min = b_.zero.data();
+    const ptrdiff_t pstep = first_row ? 0 : ls;  // per pixel, in the previous row
+    const ptrdiff_t mstep = first_row ? 0 : 1;
+    const int16_t* const p2_along = b_.step_p2.data();
+    const int16_t* const p2_vertical = p2_along + w;
+    const int16_t* const p2_minus = p2_vertical + w;
+    const int16_t* const p2_plus = p2_minus + w;
+    const int16_t* const v_prev = first_row ? zero : PathAt(b_.vertical[prev], 0);
+    const int16_t* const v_prev_min = first_row ? zero_min : MinAt(b_.vertical[prev], 0);
+    int16_t* const v_cur = PathAt(b_.vertical[cur], 0);
+    int16_t* const v_cur_min = MinAt(b_.vertical[cur], 0);
+    const int16_t* m_prev = zero;
+    const int16_t* m_prev_min = zero_min;
+    const int16_t* p_prev = zero;
+    const int16_t* p_prev_min = zero_min;
+    int16_t* m_cur = nullptr;
+    int16_t* m_cur_min = nullptr;
+    int16_t* p_cur = nullptr;
+    int16_t* p_cur_min = nullptr;
+    if (eight) {
+      if (!first_row) {
+        m_prev = PathAt(b_.diagonal_minus[prev], -1);  // pixel x reads slot x - 1
+        m_prev_min = MinAt(b_.diagonal_minus[prev], -1);
+        p_prev = PathAt(b_.diagonal_plus[prev], 1);  // pixel x reads slot x + 1
+        p_prev_min = MinAt(b_.diagonal_plus[prev], 1);
+      }
+      m_cur = PathAt(b_.diagonal_minus[cur], 0);
+      m_cur_min = MinAt(b_.diagonal_minus[cur], 0);
+      p_cur = PathAt(b_.diagonal_plus[cur], 0);
+      p_cur_min = MinAt(b_.diagonal_plus[cur], 0);
+    }
     V h[kBlocks];
     for (int b = 0; b < kBlocks; ++b) h[b] = S::Zero();  // before the first pixel: L = C
-    int16_t h_min = 0;
+    V h_min = S::Zero();
 
     for (int i = 0; i < w; ++i) {
-      const int x = forward_ ? i : w - 1 - i;
-      const uint8_t* cp = costs + static_cast<size_t>(x) * stride_;
+      const ptrdiff_t x = forward_ ? i : w - 1 - i;
+      const uint8_t* cp = costs + x * stride;
       V c[kBlocks];
       V s[kBlocks];
       for (int b = 0; b < kBlocks; ++b) c[b] = S::LoadCosts(cp + kLanes * b);
-      const int x_before = forward_ ? x - 1 : x + 1;
-      h_min = k.InRegisters(c, h, h_min, i == 0 ? 0 : P2(gray_row_, x_before, gray_row_, x), s);
-      vertical[cur].minima[x] =
-          k.FromMemory(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : vertical[prev].minima[x],
-                       P2(gray_prev_, x, gray_row_, x), PathAt(vertical[cur], x), s);
+      k.InRegisters(c, h, h_min, S::Broadcast(p2_along + x), s);
+      k.FromMemory(c, v_prev + x * pstep, v_prev_min + x * mstep, p2_vertical + x, v_cur + x * ls, v_cur_min + x, s);
       if (eight) {
-        const bool has_minus = !first_row && x > 0;
-        const bool has_plus = !first_row && x + 1 < w;
-        dminus[cur].minima[x] = k.FromMemory(c, has_minus ? PathAt(dminus[prev], x - 1) : zero,
-                                             has_minus ? dminus[prev].minima[x - 1] : 0,
-                                             has_minus ? P2(gray_prev_, x - 1, gray_row_, x) : 0, PathAt(dminus[cur], x), s);
-        dplus[cur].minima[x] = k.FromMemory(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
-                                            has_plus ? dplus[prev].minima[x + 1] : 0,
-                                            has_plus ? P2(gray_prev_, x + 1, gray_row_, x) : 0, PathAt(dplus[cur], x), s);
+        k.FromMemory(c, m_prev + x * pstep, m_prev_min + x * mstep, p2_minus + x, m_cur + x * ls, m_cur_min + x, s);
+        k.FromMemory(c, p_prev + x * pstep, p_prev_min + x * mstep, p2_plus + x, p_cur + x * ls, p_cur_min + x, s);
       }
-      uint16_t* out = sums + static_cast<size_t>(x) * stride_;
+      uint16_t* out = sums + x * stride;
       if (add != nullptr) {
-        const uint16_t* o = add + static_cast<size_t>(x) * stride_;
+        const uint16_t* o = add + x * stride;
         for (int b = 0; b < kBlocks; ++b) s[b] = S::Add(s[b], S::Load(o + kLanes * b));
       }
       for (int b = 0; b < kBlocks; ++b) S::Store(out + kLanes * b, s[b]);

@@ -42,6 +42,7 @@ struct SgmPathRow {
 struct SgmPassBuffers {
   std::vector<uint8_t> costs;  // the cost rows of the rows this pass stores (SgmAggregate)
   std::vector<int16_t> zero;
+  std::vector<int16_t> step_p2;  // the current row's P2 per pixel and path (vector kernels)
   SgmPathRow horizontal[2];
   SgmPathRow vertical[2];
   SgmPathRow diagonal_minus[2];
