@@ -37,6 +37,7 @@ set(VISION_STEREO_TEST_SOURCES
   guided_matching_test.cc
   region_depth_test.cc
   roi_schedule_test.cc
+  sgm_test.cc
   stereo_kernels_test.cc
   stereo_matching_test.cc
   stereo_rectification_test.cc

@@ -209,7 +209,7 @@ class SimdRow {
     const V prev_min = S::Broadcast(prev_min_at);
     const V jump = S::Add(prev_min, S::Broadcast(p2_at));  // 16-bit wrap-around, as the scalar sum
     V m = inf_;
-    #pragma GCC unroll 20
+#pragma GCC unroll 20
     for (int b = 0; b < kBlocks; ++b) {
       const int16_t* q = prev + kLanes * b;
       const V v = Step(c[b], S::Load(q), S::Load(q - 1), S::Load(q + 1), prev_min, jump, b);
@@ -227,7 +227,7 @@ class SimdRow {
     const V jump = S::Add(prev_min, p2);
     V next[kBlocks];
     V m = inf_;
-    #pragma GCC unroll 20
+#pragma GCC unroll 20
     for (int b = 0; b < kBlocks; ++b) {
       const V l = ShiftLeft(h[b], b == 0 ? inf_ : h[b - 1]);
       const V r = ShiftRight(h[b], b == kBlocks - 1 ? inf_ : h[b + 1]);
@@ -235,7 +235,7 @@ class SimdRow {
       sums[b] = next[b];  // the first path of the pixel
       m = b == 0 ? next[b] : S::MinU(m, next[b]);
     }
-    #pragma GCC unroll 20
+#pragma GCC unroll 20
     for (int b = 0; b < kBlocks; ++b) h[b] = next[b];
     h_min = S::Broadcast(S::MinLanes(m));
   }
@@ -429,7 +429,9 @@ class SgmPass {
       minus[0] = 0;
       plus[w - 1] = 0;
     }
-    for (int i = 0; i < 4 * w; ++i) along[i] = p2_lut_[static_cast<uint16_t>(along[i])];
+    const int16_t* lut = p2_lut_;
+#pragma GCC unroll 8
+    for (int i = 0; i < 4 * w; ++i) along[i] = lut[static_cast<uint16_t>(along[i])];
     along[forward_ ? 0 : w - 1] = 0;
     if (first_row) {
       std::fill(minus, minus + 2 * w, int16_t{0});
@@ -497,7 +499,7 @@ class SgmPass {
       const uint8_t* cp = costs + x * stride;
       V c[kBlocks];
       V s[kBlocks];
-      #pragma GCC unroll 20
+#pragma GCC unroll 20
       for (int b = 0; b < kBlocks; ++b) c[b] = S::LoadCosts(cp + kLanes * b);
       k.InRegisters(c, h, h_min, S::Broadcast(p2_along + x), s);
       k.FromMemory(c, v_prev + x * pstep, v_prev_min + x * mstep, p2_vertical + x, v_cur + x * ls, v_cur_min + x, s);
@@ -508,10 +510,10 @@ class SgmPass {
       uint16_t* out = sums + x * stride;
       if (add != nullptr) {
         const uint16_t* o = add + x * stride;
-        #pragma GCC unroll 20
+#pragma GCC unroll 20
         for (int b = 0; b < kBlocks; ++b) s[b] = S::Add(s[b], S::Load(o + kLanes * b));
       }
-      #pragma GCC unroll 20
+#pragma GCC unroll 20
       for (int b = 0; b < kBlocks; ++b) S::Store(out + kLanes * b, s[b]);
     }
     ++row_count_;
