@@ -69,6 +69,21 @@ inline int16_t* PathAt(SgmPathRow& row, int x) {
 
 inline int16_t* MinAt(SgmPathRow& row, int x) { return row.minima.data() + (x + 1); }
 
+// The vector kernels' row of the three paths from the previous row: per pixel a slot of three
+// padded vectors of `lstride` (vertical, x - 1 diagonal, x + 1 diagonal; each starting at
+// `offset`) and four minima (the fourth unused); slots x = -1 and x = width all zeros.
+constexpr int kAcrossPaths = 3;
+constexpr int kAcrossMinima = 4;
+void InitAcrossRow(SgmPathRow& row, int width, int lstride, int offset) {
+  const size_t slot = static_cast<size_t>(kAcrossPaths) * lstride;
+  row.lstride = lstride;
+  row.offset = offset;
+  row.values.assign((width + 2) * slot, kInfinity);
+  std::fill(row.values.begin(), row.values.begin() + slot, int16_t{0});
+  std::fill(row.values.end() - slot, row.values.end(), int16_t{0});
+  row.minima.assign(static_cast<size_t>(width + 2) * kAcrossMinima, 0);
+}
+
 #if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
 
 // The 256-bit operations of both 16-lane register types below (AVX-512VL's Ymm and plain
@@ -280,18 +295,27 @@ class SgmPass {
     const bool vector_layout = kHaveSimdSgm && blocks_ <= kMaxSimdBlocks && !params.portable;
     const int lstride = vector_layout ? lanes_ * (blocks_ + 1) : RoundUp(n + 2, 16);
     const int offset = vector_layout ? lanes_ / 2 : 1;
-    b_.zero.assign(static_cast<size_t>(lstride), 0);
-    InitPathRow(b_.horizontal[0], 1, lstride, offset);
-    InitPathRow(b_.horizontal[1], 1, lstride, offset);
-    for (int k = 0; k < 2; ++k) {
-      InitPathRow(b_.vertical[k], width, lstride, offset);
-      if (params.paths == 8) {
-        InitPathRow(b_.diagonal_minus[k], width, lstride, offset);
-        InitPathRow(b_.diagonal_plus[k], width, lstride, offset);
+    if (vector_layout) {
+      // The first row's predecessors: zero slots around the one its pixels all read (step 0).
+      const int slot = kAcrossPaths * lstride;
+      b_.zero.assign(static_cast<size_t>(4) * slot, 0);
+      zero_offset_ = slot + offset;
+      for (int k = 0; k < 2; ++k) InitAcrossRow(b_.across[k], width, lstride, offset);
+      b_.step_index.assign(static_cast<size_t>(4) * width, 0);
+      b_.step_p2.assign(static_cast<size_t>(kAcrossMinima) * width, 0);
+    } else {
+      b_.zero.assign(static_cast<size_t>(lstride), 0);
+      zero_offset_ = offset;
+      InitPathRow(b_.horizontal[0], 1, lstride, offset);
+      InitPathRow(b_.horizontal[1], 1, lstride, offset);
+      for (int k = 0; k < 2; ++k) {
+        InitPathRow(b_.vertical[k], width, lstride, offset);
+        if (params.paths == 8) {
+          InitPathRow(b_.diagonal_minus[k], width, lstride, offset);
+          InitPathRow(b_.diagonal_plus[k], width, lstride, offset);
+        }
       }
     }
-    zero_offset_ = offset;
-    b_.step_p2.assign(static_cast<size_t>(4) * width, 0);
     for (int g = 0; g < 256; ++g) {
       const double scale = params.p2_intensity_scale;
       const int p2 = scale > 0 && params.gray != nullptr ? static_cast<int>(std::lround(params.p2 / (1.0 + g / scale)))
@@ -401,19 +425,19 @@ class SgmPass {
   }
 
   // The P2 of every pixel's steps in this row, for the vector kernels (as the portable loop's
-  // P2() calls; 0 where the predecessor is outside the image): step_p2[k * width + x] for the
-  // along-the-row (k = 0), vertical (1), x - 1 diagonal (2) and x + 1 diagonal (3) paths.
+  // P2() calls; 0 where the predecessor is outside the image): step_p2[4 * x + k] for the
+  // along-the-row (k = 0), vertical (1), x - 1 diagonal (2) and x + 1 diagonal (3) steps.
   // With a constant P2 the rows after the first are all alike and filled once.
   void FillStepPenalties() {
     const int w = width_;
     const bool first_row = row_count_ == 0;
     if (gray_row_ == nullptr && row_count_ >= 2) return;
-    int16_t* along = b_.step_p2.data();
+    // First the grey-level steps |a - b| (the look-up's index; loops the compiler vectorises),
+    // then the look-up, interleaving the four paths, then the steps from outside the image.
+    int16_t* along = b_.step_index.data();
     int16_t* vertical = along + w;
     int16_t* minus = vertical + w;
     int16_t* plus = minus + w;
-    // First the grey-level steps |a - b| (the look-up index; loops the compiler vectorises),
-    // then the look-up in place, then the steps from outside the image.
     if (gray_row_ == nullptr) {
       std::fill(along, along + 4 * w, int16_t{0});  // P2() gives p2_lut_[0] without an image
     } else {
@@ -425,30 +449,39 @@ class SgmPass {
       for (int x = 0; x < w; ++x) vertical[x] = step(gp[x], g[x]);
       for (int x = 1; x < w; ++x) minus[x] = step(gp[x - 1], g[x]);
       for (int x = 0; x + 1 < w; ++x) plus[x] = step(gp[x + 1], g[x]);
-      along[forward_ ? 0 : w - 1] = 0;  // (set below; indices for now)
+      along[forward_ ? 0 : w - 1] = 0;  // indices for now; these steps' P2 is set to 0 below
       minus[0] = 0;
       plus[w - 1] = 0;
     }
     const int16_t* lut = p2_lut_;
-#pragma GCC unroll 8
-    for (int i = 0; i < 4 * w; ++i) along[i] = lut[static_cast<uint16_t>(along[i])];
-    along[forward_ ? 0 : w - 1] = 0;
-    if (first_row) {
-      std::fill(minus, minus + 2 * w, int16_t{0});
-    } else {
-      minus[0] = 0;
-      plus[w - 1] = 0;
+    int16_t* __restrict out = b_.step_p2.data();
+#pragma GCC unroll 4
+    for (int x = 0; x < w; ++x) {
+      out[4 * x + 0] = lut[static_cast<uint16_t>(along[x])];
+      out[4 * x + 1] = lut[static_cast<uint16_t>(vertical[x])];
+      out[4 * x + 2] = lut[static_cast<uint16_t>(minus[x])];
+      out[4 * x + 3] = lut[static_cast<uint16_t>(plus[x])];
+    }
+    out[4 * (forward_ ? 0 : w - 1)] = 0;
+    for (int x = 0; x < w; ++x) {
+      if (first_row || x == 0) out[4 * x + 2] = 0;
+      if (first_row || x == w - 1) out[4 * x + 3] = 0;
     }
   }
 
-  // Pointers hoisted out of the pixel loop (every buffer a local, no reloads through `this`);
-  // the predecessors of the first row, and of the diagonals outside the image, are zero vectors
-  // with minimum 0 (a step of 0 pixels on `zero` for the first row, the path rows' outer zero
-  // slots for the diagonals).
+  // Pointers hoisted out of the pixel loop (every buffer a local, no reloads through `this`),
+  // the three paths from the previous row at constant offsets from one slot pointer; the
+  // predecessors of the first row, and of the diagonals outside the image, are zero vectors
+  // with minimum 0 (a step of 0 pixels on `zero` for the first row, the rows' outer zero slots
+  // for the diagonals).
   template <typename S, int kBlocks, bool kPartial>
   void ProcessRowSimd(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     using V = typename S::V;
     constexpr int kLanes = S::kLanes;
+    constexpr ptrdiff_t kL = kLanes * (kBlocks + 1);  // one path's vector, padded
+    constexpr ptrdiff_t kSlot = kAcrossPaths * kL;     // one pixel's three paths
+    constexpr ptrdiff_t kM = kAcrossMinima;
+    constexpr ptrdiff_t kOffset = kLanes / 2;
     FillStepPenalties();
     const SimdRow<S, kBlocks, kPartial> k(params_.num_disparities, params_.p1);
     const int w = width_;
@@ -456,40 +489,15 @@ class SgmPass {
     const int cur = 1 - prev;
     const bool first_row = row_count_ == 0;
     const bool eight = params_.paths == 8;
-    const ptrdiff_t ls = b_.vertical[0].lstride;
     const ptrdiff_t stride = stride_;
-    const int16_t* zero = b_.zero.data() + zero_offset_;
-    const int16_t* zero_min = b_.zero.data();
-    const ptrdiff_t pstep = first_row ? 0 : ls;  // per pixel, in the previous row
-    const ptrdiff_t mstep = first_row ? 0 : 1;
-    const int16_t* const p2_along = b_.step_p2.data();
-    const int16_t* const p2_vertical = p2_along + w;
-    const int16_t* const p2_minus = p2_vertical + w;
-    const int16_t* const p2_plus = p2_minus + w;
-    const int16_t* const v_prev = first_row ? zero : PathAt(b_.vertical[prev], 0);
-    const int16_t* const v_prev_min = first_row ? zero_min : MinAt(b_.vertical[prev], 0);
-    int16_t* const v_cur = PathAt(b_.vertical[cur], 0);
-    int16_t* const v_cur_min = MinAt(b_.vertical[cur], 0);
-    const int16_t* m_prev = zero;
-    const int16_t* m_prev_min = zero_min;
-    const int16_t* p_prev = zero;
-    const int16_t* p_prev_min = zero_min;
-    int16_t* m_cur = nullptr;
-    int16_t* m_cur_min = nullptr;
-    int16_t* p_cur = nullptr;
-    int16_t* p_cur_min = nullptr;
-    if (eight) {
-      if (!first_row) {
-        m_prev = PathAt(b_.diagonal_minus[prev], -1);  // pixel x reads slot x - 1
-        m_prev_min = MinAt(b_.diagonal_minus[prev], -1);
-        p_prev = PathAt(b_.diagonal_plus[prev], 1);  // pixel x reads slot x + 1
-        p_prev_min = MinAt(b_.diagonal_plus[prev], 1);
-      }
-      m_cur = PathAt(b_.diagonal_minus[cur], 0);
-      m_cur_min = MinAt(b_.diagonal_minus[cur], 0);
-      p_cur = PathAt(b_.diagonal_plus[cur], 0);
-      p_cur_min = MinAt(b_.diagonal_plus[cur], 0);
-    }
+    const int16_t* const prev_row =
+        first_row ? b_.zero.data() + zero_offset_ : b_.across[prev].values.data() + kSlot + kOffset;
+    const int16_t* const prev_min = first_row ? b_.zero.data() + kM : b_.across[prev].minima.data() + kM;
+    const ptrdiff_t pstep = first_row ? 0 : kSlot;  // per pixel, in the previous row
+    const ptrdiff_t mstep = first_row ? 0 : kM;
+    int16_t* const cur_row = b_.across[cur].values.data() + kSlot + kOffset;
+    int16_t* const cur_min = b_.across[cur].minima.data() + kM;
+    const int16_t* const p2 = b_.step_p2.data();
     V h[kBlocks];
     for (int b = 0; b < kBlocks; ++b) h[b] = S::Zero();  // before the first pixel: L = C
     V h_min = S::Zero();
@@ -501,11 +509,16 @@ class SgmPass {
       V s[kBlocks];
 #pragma GCC unroll 20
       for (int b = 0; b < kBlocks; ++b) c[b] = S::LoadCosts(cp + kLanes * b);
-      k.InRegisters(c, h, h_min, S::Broadcast(p2_along + x), s);
-      k.FromMemory(c, v_prev + x * pstep, v_prev_min + x * mstep, p2_vertical + x, v_cur + x * ls, v_cur_min + x, s);
+      const int16_t* pp = prev_row + x * pstep;
+      const int16_t* pm = prev_min + x * mstep;
+      int16_t* cq = cur_row + x * kSlot;
+      int16_t* cm = cur_min + x * kM;
+      const int16_t* q2 = p2 + x * kM;
+      k.InRegisters(c, h, h_min, S::Broadcast(q2), s);
+      k.FromMemory(c, pp, pm, q2 + 1, cq, cm, s);  // vertical
       if (eight) {
-        k.FromMemory(c, m_prev + x * pstep, m_prev_min + x * mstep, p2_minus + x, m_cur + x * ls, m_cur_min + x, s);
-        k.FromMemory(c, p_prev + x * pstep, p_prev_min + x * mstep, p2_plus + x, p_cur + x * ls, p_cur_min + x, s);
+        k.FromMemory(c, pp - kSlot + kL, pm - kM + 1, q2 + 2, cq + kL, cm + 1, s);          // from x - 1
+        k.FromMemory(c, pp + kSlot + 2 * kL, pm + kM + 2, q2 + 3, cq + 2 * kL, cm + 2, s);  // from x + 1
       }
       uint16_t* out = sums + x * stride;
       if (add != nullptr) {

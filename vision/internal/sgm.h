@@ -42,7 +42,12 @@ struct SgmPathRow {
 struct SgmPassBuffers {
   std::vector<uint8_t> costs;  // the cost rows of the rows this pass stores (SgmAggregate)
   std::vector<int16_t> zero;
-  std::vector<int16_t> step_p2;  // the current row's P2 per pixel and path (vector kernels)
+  // Vector kernels: the paths from the previous row (vertical, from x - 1, from x + 1)
+  // interleaved per pixel, one pixel's three vectors side by side, and their minima (4 entries
+  // per pixel); the current row's grey steps per path and the P2 they give (4 per pixel).
+  SgmPathRow across[2];
+  std::vector<int16_t> step_index;
+  std::vector<int16_t> step_p2;
   SgmPathRow horizontal[2];
   SgmPathRow vertical[2];
   SgmPathRow diagonal_minus[2];
