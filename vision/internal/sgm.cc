@@ -463,9 +463,11 @@ class SgmPass {
       out[4 * x + 3] = lut[static_cast<uint16_t>(plus[x])];
     }
     out[4 * (forward_ ? 0 : w - 1)] = 0;
-    for (int x = 0; x < w; ++x) {
-      if (first_row || x == 0) out[4 * x + 2] = 0;
-      if (first_row || x == w - 1) out[4 * x + 3] = 0;
+    if (first_row) {
+      for (int x = 0; x < w; ++x) out[4 * x + 2] = out[4 * x + 3] = 0;
+    } else {
+      out[2] = 0;
+      out[4 * (w - 1) + 3] = 0;
     }
   }
 
