@@ -119,8 +119,8 @@ double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
 
 namespace {
 
-// Rows per job of the short 2-core regions (census stage, median filter): many small jobs
-// handed out one at a time, so a pool thread that wakes late still takes its share.
+// Rows per job of the SGM mode's short 2-core regions (census stage, median filter): many small
+// jobs handed out one at a time, so a pool thread that wakes late still takes its share.
 constexpr int kRowsPerJob = 32;
 
 // Rows [y_begin, y_end) of `census` reversed into `reversed` (already sized).
@@ -160,11 +160,16 @@ internal::WinnerOptions WinnerFrom(const DisparityOptions& o, int num_disparitie
 
 namespace internal {
 
-// Scratch of the local method for one band of rows.
+// Scratch of the local method for one band of rows: the band's own census rows (its rows and
+// the halo its windows need), the cost window, and its raw disparity rows before the median.
 struct LocalBandBuffers {
+  CensusImage census_left;   // the census rows the band reads (BandRows::census_begin on)
+  CensusImage census_right;
+  std::vector<uint64_t> right_reversed;  // census_right's rows, each reversed
   CostWindow window;  // the cost rows inside the vertical window and their sums
   std::vector<uint16_t> box;
   WinnerScratch winner;
+  cv::Mat raw;  // the band's disparity rows (and one more on each inner side) before the median
 };
 
 // All the memory one disparity computation needs, kept between calls.
@@ -176,7 +181,7 @@ struct DisparityWorkspace {
   CensusImage census_left;
   CensusImage census_right;
   std::vector<uint64_t> right_reversed;
-  LocalBandBuffers bands[2];
+  LocalBandBuffers bands[2];  // the census mode's bands (one per worker)
   SgmWorkspace sgm;
   WinnerScratch sgm_winner[2];
 };
@@ -184,55 +189,6 @@ struct DisparityWorkspace {
 }  // namespace internal
 
 namespace {
-
-// Local method: box-aggregated Hamming costs, winner-takes-all. Rows are split into bands,
-// one per worker; each band slides a vertical window of cost rows and a horizontal box.
-void CensusLocal(internal::DisparityWorkspace& ws, const DisparityOptions& options, int num_disparities,
-                 int threads, int x_offset, cv::Mat& disparity) {
-  const CensusImage& left = ws.census_left;
-  const int w = left.width;
-  const int h = left.height;
-  const int stride = internal::CostStride(num_disparities);
-  const int r = options.aggregation_window / 2;
-  const internal::WinnerOptions winner = WinnerFrom(options, num_disparities);
-  const size_t row_size = static_cast<size_t>(w) * stride;
-
-  internal::ParallelRanges(h, std::min(threads, 2), [&](int y_begin, int y_end, int worker) {
-    internal::LocalBandBuffers& b = ws.bands[worker];
-    b.window.Start(left, ws.right_reversed, num_disparities, r, y_begin, 1);
-    b.box.resize(row_size);
-    for (int y = y_begin; y < y_end; ++y) {
-      // Horizontal box over the vertical sums (borders replicated) and the winners, fused.
-      internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(),
-                                      disparity.ptr<float>(y));
-      ShiftRow(disparity.ptr<float>(y), w, options.min_disparity, x_offset);
-      if (y + 1 < y_end) b.window.Advance();
-    }
-  });
-}
-
-void Sgm(internal::DisparityWorkspace& ws, const cv::Mat& gray, const DisparityOptions& options, int num_disparities,
-         int threads, int x_offset, cv::Mat& disparity) {
-  internal::SgmParams params;
-  params.num_disparities = num_disparities;
-  params.paths = options.sgm_paths;
-  params.p1 = options.sgm_p1;
-  params.p2 = options.sgm_p2;
-  params.local_radius = options.sgm_subpixel_window > 0 ? options.sgm_subpixel_window / 2 : -1;
-  params.p2_intensity_scale = options.sgm_p2_intensity_scale;
-  params.gray = options.sgm_p2_intensity_scale > 0 ? gray.ptr<uint8_t>(0) : nullptr;
-  params.threads = threads;
-  const internal::WinnerOptions winner = WinnerFrom(options, num_disparities);
-  const int stride = internal::CostStride(num_disparities);
-  const int width = ws.census_left.width;
-  const int local_radius = std::max(params.local_radius, 0);
-  internal::SgmAggregate(ws.census_left, ws.right_reversed, params, ws.sgm,
-                         [&](int y, const uint16_t* sums, const uint16_t* local_vertical, int worker) {
-                           internal::SelectDisparityRow(sums, width, stride, winner, ws.sgm_winner[worker],
-                                                        disparity.ptr<float>(y), local_vertical, local_radius);
-                           ShiftRow(disparity.ptr<float>(y), width, options.min_disparity, x_offset);
-                         });
-}
 
 // Background filling along rows: an invalid run takes the smaller of the disparities at its
 // two ends (one end at the border); each end is the median of up to three valid pixels
@@ -266,6 +222,138 @@ void FillInvalid(cv::Mat& disparity) {
   }
 }
 
+// Rows of the census mode's band [y_begin, y_end) out of `rows`: the disparity rows it computes
+// (with the median, one more on each inner side, which the median of its edge rows reads) and
+// the census rows their cost windows read (radius r more, clamped to the image, as the window
+// clamps).
+struct BandRows {
+  int disparity_begin = 0;
+  int disparity_end = 0;
+  int census_begin = 0;
+  int census_end = 0;
+};
+
+BandRows RowsOfBand(int y_begin, int y_end, int rows, int r, bool median) {
+  BandRows b;
+  b.disparity_begin = median ? std::max(y_begin - 1, 0) : y_begin;
+  b.disparity_end = median ? std::min(y_end + 1, rows) : y_end;
+  b.census_begin = std::max(b.disparity_begin - r, 0);
+  b.census_end = std::min(b.disparity_end + r, rows);
+  return b;
+}
+
+// Local method: box-aggregated Hamming costs, winner-takes-all, then the median and filling,
+// all in one parallel region. The rows are split into bands, one per worker; each band does
+// everything for its rows on its own: the census transform of the rows it needs (its rows and a
+// halo, into its own buffers: the halo rows are computed by both neighbours), the Hamming
+// cost window sliding down the band with the horizontal box and the winners, and the median
+// of its rows from its raw rows (one more on each inner side). No band waits for another, so
+// there is one hand-over to the pool per call (the census, matching and median regions were
+// three) and a worker that wakes late leaves nothing half done. Only the padding of the two
+// images is serial. The same maps as the image-wide stages: the halo rows are the same
+// descriptors, each window sum the same rows (clamped at the image's borders, which the bands'
+// census rows reach where the image does), each median the same nine values.
+void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
+                 const DisparityOptions& options, int num_disparities, int threads, int x_offset,
+                 DisparityResult& result) {
+  const int w = left.cols;
+  const int h = left.rows;
+  const int stride = internal::CostStride(num_disparities);
+  const int r = options.aggregation_window / 2;
+  const internal::WinnerOptions winner = WinnerFrom(options, num_disparities);
+  const size_t row_size = static_cast<size_t>(w) * stride;
+  const CensusOptions census{options.census_width, options.census_height, 1};
+  const int rx = census.window_width / 2;
+  const int ry = census.window_height / 2;
+  // Replicated borders, as CensusPrepare pads.
+  cv::copyMakeBorder(left, ws.padded, ry, ry, rx, rx, cv::BORDER_REPLICATE);
+  cv::copyMakeBorder(right, ws.padded_right, ry, ry, rx, rx, cv::BORDER_REPLICATE);
+  result.disparity.create(left.size(), CV_32FC1);
+  const int bands = internal::WorkerCount(threads, std::min(h, 2));
+  double stage_ms[2][3] = {};
+
+  internal::ParallelJobs(bands, bands, [&](int band) {
+    internal::LocalBandBuffers& b = ws.bands[band];
+    const int y_begin = static_cast<int>(static_cast<long>(h) * band / bands);
+    const int y_end = static_cast<int>(static_cast<long>(h) * (band + 1) / bands);
+    const BandRows rows = RowsOfBand(y_begin, y_end, h, r, options.median_filter);
+    Stopwatch stage;
+
+    // Census rows census_begin .. census_end - 1, as a census image of their own.
+    const int census_rows = rows.census_end - rows.census_begin;
+    for (auto [padded, image] : {std::pair{&ws.padded, &b.census_left}, std::pair{&ws.padded_right, &b.census_right}}) {
+      image->width = w;
+      image->height = census_rows;
+      image->bit_count = census.BitCount();
+      image->bits.resize(static_cast<size_t>(w) * census_rows);
+      internal::CensusRows(padded->rowRange(rows.census_begin, rows.census_end + 2 * ry), census, *image, 0,
+                           census_rows);
+    }
+    b.right_reversed.resize(b.census_right.bits.size());
+    ReverseRows(b.census_right, b.right_reversed, 0, census_rows);
+    stage_ms[band][0] = stage.ElapsedMs();
+
+    stage.Restart();
+    // The raw rows go to the band's own rows when a median follows, else straight to the map.
+    const int raw_rows = rows.disparity_end - rows.disparity_begin;
+    cv::Mat raw = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
+    if (options.median_filter) {
+      b.raw.create(raw_rows, w, CV_32FC1);
+      raw = b.raw;
+    }
+    b.window.Start(b.census_left, b.right_reversed, num_disparities, r, rows.disparity_begin - rows.census_begin, 1);
+    b.box.resize(row_size);
+    for (int i = 0; i < raw_rows; ++i) {
+      // Horizontal box over the vertical sums (borders replicated) and the winners, fused.
+      internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(),
+                                      raw.ptr<float>(i));
+      ShiftRow(raw.ptr<float>(i), w, options.min_disparity, x_offset);
+      if (i + 1 < raw_rows) b.window.Advance();
+    }
+    stage_ms[band][1] = stage.ElapsedMs();
+
+    stage.Restart();
+    if (options.median_filter) {
+      // Rows y_begin .. y_end - 1 of the raw rows (replicated where they end, which is only at
+      // the image's borders).
+      cv::Mat out = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
+      internal::Median3x3Rows(b.raw, out, y_begin - rows.disparity_begin, y_end - rows.disparity_begin);
+    }
+    if (options.fill_invalid) {
+      cv::Mat mine = result.disparity.rowRange(y_begin, y_end);
+      FillInvalid(mine);
+    }
+    stage_ms[band][2] = stage.ElapsedMs();
+  });
+  // Each stage's time: the longer band's.
+  result.timings.census_ms = std::max(stage_ms[0][0], stage_ms[1][0]);
+  result.timings.matching_ms = std::max(stage_ms[0][1], stage_ms[1][1]);
+  result.timings.postprocess_ms = std::max(stage_ms[0][2], stage_ms[1][2]);
+}
+
+void Sgm(internal::DisparityWorkspace& ws, const cv::Mat& gray, const DisparityOptions& options, int num_disparities,
+         int threads, int x_offset, cv::Mat& disparity) {
+  internal::SgmParams params;
+  params.num_disparities = num_disparities;
+  params.paths = options.sgm_paths;
+  params.p1 = options.sgm_p1;
+  params.p2 = options.sgm_p2;
+  params.local_radius = options.sgm_subpixel_window > 0 ? options.sgm_subpixel_window / 2 : -1;
+  params.p2_intensity_scale = options.sgm_p2_intensity_scale;
+  params.gray = options.sgm_p2_intensity_scale > 0 ? gray.ptr<uint8_t>(0) : nullptr;
+  params.threads = threads;
+  const internal::WinnerOptions winner = WinnerFrom(options, num_disparities);
+  const int stride = internal::CostStride(num_disparities);
+  const int width = ws.census_left.width;
+  const int local_radius = std::max(params.local_radius, 0);
+  internal::SgmAggregate(ws.census_left, ws.right_reversed, params, ws.sgm,
+                         [&](int y, const uint16_t* sums, const uint16_t* local_vertical, int worker) {
+                           internal::SelectDisparityRow(sums, width, stride, winner, ws.sgm_winner[worker],
+                                                        disparity.ptr<float>(y), local_vertical, local_radius);
+                           ShiftRow(disparity.ptr<float>(y), width, options.min_disparity, x_offset);
+                         });
+}
+
 // Disparity of two grey images of the same size (no range check against the width: pixels
 // closer than d to the left border simply have fewer candidates).
 // `right` is the right image shifted by options.min_disparity columns (see ComputeRange) and
@@ -274,6 +362,12 @@ void FillInvalid(cv::Mat& disparity) {
 DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
                               const DisparityOptions& options, int threads, int x_offset) {
   DisparityResult result;
+  const int dmin = options.min_disparity;
+  const int n = std::min(options.max_disparity - dmin + 1, left.cols);
+  if (options.method == DisparityMethod::kCensus) {
+    CensusLocal(ws, left, right, options, n, threads, x_offset, result);
+    return result;
+  }
   Stopwatch stage;
   if (internal::WorkerCount(threads, 2) >= 2) {
     // Both images in one parallel region, as small jobs of rows handed out one at a time: with
@@ -304,16 +398,10 @@ DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& l
   result.timings.census_ms = stage.ElapsedMs();
 
   stage.Restart();
-  const int dmin = options.min_disparity;
-  const int n = std::min(options.max_disparity - dmin + 1, left.cols);
   result.disparity.create(left.size(), CV_32FC1);
-  if (options.method == DisparityMethod::kCensus) {
-    CensusLocal(ws, options, n, threads, x_offset, result.disparity);
-  } else {
-    // The intensity-adaptive penalty reads the left image row by row: make it continuous.
-    const cv::Mat gray = left.isContinuous() ? left : left.clone();
-    Sgm(ws, gray, options, n, threads, x_offset, result.disparity);
-  }
+  // The intensity-adaptive penalty reads the left image row by row: make it continuous.
+  const cv::Mat gray = left.isContinuous() ? left : left.clone();
+  Sgm(ws, gray, options, n, threads, x_offset, result.disparity);
   result.timings.matching_ms = stage.ElapsedMs();
 
   stage.Restart();

@@ -7,7 +7,9 @@
 
 #include "calibration/base/timing.h"
 #include "tests/support/test_data.h"
+#include "vision/census.h"
 #include "vision/disparity_metrics.h"
+#include "vision/internal/stereo_kernels.h"
 
 namespace anthesis::vision {
 namespace {
@@ -234,6 +236,88 @@ TEST_P(DisparityMethods, ColourAndGreyInputsAgree) {
 INSTANTIATE_TEST_SUITE_P(Methods, DisparityMethods,
                          ::testing::Values(DisparityMethod::kCensus, DisparityMethod::kSgm),
                          [](const auto& info) { return std::string(DisparityMethodName(info.param)); });
+
+// The census mode's map built image-wide from its stages (census of both images, the cost
+// window sliding down the whole image, box + winners per row, then the 3x3 median), as the
+// matcher computed it before it split the rows into bands that do every stage on their own.
+cv::Mat CensusModeImageWide(const cv::Mat& left, const cv::Mat& right, const DisparityOptions& o) {
+  const CensusOptions census{o.census_width, o.census_height, 1};
+  const CensusImage l = CensusTransform(left, census).value();
+  const CensusImage r = CensusTransform(right, census).value();
+  std::vector<uint64_t> reversed(r.bits.size());
+  for (int y = 0; y < r.height; ++y) {
+    for (int x = 0; x < r.width; ++x) reversed[static_cast<size_t>(y) * r.width + x] = r.Row(y)[r.width - 1 - x];
+  }
+  const int n = std::min(o.max_disparity + 1, left.cols);
+  const int stride = internal::CostStride(n);
+  const int radius = o.aggregation_window / 2;
+  internal::WinnerOptions winner;
+  winner.num_disparities = n;
+  winner.subpixel = o.subpixel;
+  winner.left_right_check = o.left_right_check;
+  winner.left_right_tolerance = o.left_right_tolerance;
+  winner.uniqueness_ratio = o.uniqueness_ratio;
+  internal::WinnerScratch scratch;
+  std::vector<uint16_t> box(static_cast<size_t>(left.cols) * stride);
+  cv::Mat map(left.size(), CV_32FC1);
+  internal::CostWindow window;
+  window.Start(l, reversed, n, radius, 0, 1);
+  for (int y = 0; y < left.rows; ++y) {
+    internal::BoxSelectDisparityRow(window.Vertical(), left.cols, stride, radius, winner, scratch, box.data(),
+                                    map.ptr<float>(y));
+    if (y + 1 < left.rows) window.Advance();
+  }
+  if (!o.median_filter) return map;
+  cv::Mat filtered;
+  internal::Median3x3(map, filtered);
+  return filtered;
+}
+
+TEST(Disparity, CensusBandsGiveTheImageWideMapForAnyHeightAndWindow) {
+  int compared = 0;
+  for (const int height : {1, 2, 3, 4, 5, 8, 31}) {
+    const cv::Mat texture = Texture({70, height}, 20 + height);
+    const cv::Mat left = To8U(texture);
+    const cv::Mat right = To8U(Shifted(texture, 5.3));
+    for (const int aggregation : {1, 3, 5, 9}) {
+      for (const bool median : {true, false}) {
+        DisparityOptions o = Options(DisparityMethod::kCensus, 24);
+        o.aggregation_window = aggregation;
+        o.median_filter = median;
+        o.census_width = aggregation == 9 ? 5 : 9;
+        o.census_height = aggregation == 9 ? 5 : 7;
+        const cv::Mat expected = CensusModeImageWide(left, right, o);
+        for (const int threads : {1, 2}) {
+          o.threads = threads;
+          const auto got = ComputeDisparity(left, right, o);
+          ASSERT_TRUE(got.ok()) << got.error().message;
+          // inf == inf compares equal, so any difference is a real one.
+          EXPECT_EQ(cv::countNonZero(got->disparity != expected), 0)
+              << "height " << height << ", aggregation " << aggregation << ", median " << median << ", threads "
+              << threads;
+          ++compared;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(compared, 7 * 4 * 2 * 2);
+}
+
+TEST(Disparity, CensusFillingIsTheSameOnOneAndTwoThreads) {
+  const cv::Mat texture = Texture({90, 33}, 9);
+  const cv::Mat left = To8U(texture);
+  const cv::Mat right = To8U(Shifted(texture, 7.5));
+  DisparityOptions o = Options(DisparityMethod::kCensus, 30);
+  o.fill_invalid = true;
+  o.threads = 1;
+  const auto one = ComputeDisparity(left, right, o);
+  o.threads = 2;
+  const auto two = ComputeDisparity(left, right, o);
+  ASSERT_TRUE(one.ok() && two.ok());
+  EXPECT_EQ(cv::countNonZero(one->disparity != two->disparity), 0);
+  // The left border's invalid columns were filled.
+  EXPECT_TRUE(std::isfinite(two->disparity.at<float>(16, 0)));
+}
 
 TEST(Disparity, PaperCensusIsPixelWiseIntegerWinnerTakesAll) {
   const cv::Mat texture = Texture({160, 120}, 8);
