@@ -89,6 +89,15 @@ TEST(StereoKernels, FusedBoxAndWinnersMatchTheSeparatePassesAndTheDefinition) {
           }
         }
         ASSERT_EQ(left_fast, left_portable) << where;
+        // Without the left-right check: the same box and left winners, right winners untouched.
+        std::vector<uint16_t> box_alone(row);
+        std::vector<uint16_t> left_alone(width);
+        std::vector<uint32_t> right_alone(width + stride, 7);
+        BoxAndWinners(vertical.data(), width, stride, n, radius, false, true, box_alone.data(), left_alone.data(),
+                      right_alone.data());
+        ASSERT_EQ(box_alone, box_fast) << where;
+        ASSERT_EQ(left_alone, left_fast) << where;
+        ASSERT_EQ(right_alone, std::vector<uint32_t>(width + stride, 7)) << where;
         for (int x = 0; x < width; ++x) {
           uint32_t best = std::numeric_limits<uint32_t>::max();
           for (int d = 0; d < std::min(x + 1, n); ++d) {

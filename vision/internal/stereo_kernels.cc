@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <limits>
+#include <type_traits>
 
 #include <opencv2/core.hpp>
 
@@ -778,9 +779,9 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
 // right pixel's disparities in increasing order, so ties keep the smaller d, as the packed
 // minimum does); lane n - 1 is final and a shift by one lane moves the window on to x + 1.
 // Costs must be below 0xFFFF (box sums of census costs are at most 15 * 15 * 64).
-template <int kBlocks>
-void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool left_right, uint16_t* box,
-                       uint16_t* left_best, uint32_t* right_best) {
+template <int kBlocks, bool kLeftRight>
+void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16_t* box, uint16_t* left_best,
+                       uint32_t* right_best) {
   constexpr int kStride = 16 * kBlocks;
   const __m256i never = _mm256_set1_epi16(-1);
   alignas(32) static constexpr auto kIndex = [] {
@@ -793,7 +794,7 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
   // Lanes at or beyond n (all in the last block) are never candidates: all ones there, or-ed
   // into the costs.
   const __m256i padding = _mm256_cmpgt_epi16(index(kBlocks - 1), _mm256_set1_epi16(static_cast<int16_t>(n - 1)));
-  const int emit_block = (n - 1) / 16;
+  // Lane n - 1 is in the last block (the caller checks n > 16 * (kBlocks - 1)).
   const __m256i emit_pair = _mm256_set1_epi32((n - 1) % 16 / 2);  // the 32-bit lane holding lane n - 1
   const int emit_shift = 16 * ((n - 1) % 2);
   auto column = [&](int x) { return vertical + static_cast<size_t>(std::clamp(x, 0, width - 1)) * kStride; };
@@ -807,9 +808,11 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
     return (pair >> emit_shift) & 0xFFFFu;
   };
 
+  // The box of x = -1 (columns -r - 1 .. r - 1, clamped), so every pixel's box is the previous
+  // one plus the column entering minus the one leaving (uint16 arithmetic wraps exactly).
   __m256i sum[kBlocks];
   for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_setzero_si256();
-  for (int k = -r; k <= r; ++k) {
+  for (int k = -r - 1; k < r; ++k) {
     for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_add_epi16(sum[q], load(column(k) + 16 * q));
   }
   __m256i window_cost[kBlocks];
@@ -818,18 +821,19 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
     window_cost[q] = never;
     window_d[q] = _mm256_setzero_si256();
   }
-  for (int x = 0; x < width; ++x) {
-    if (x > 0) {
-      const uint16_t* add = column(x + r);
-      const uint16_t* sub = column(x - r - 1);
-      for (int q = 0; q < kBlocks; ++q) {
-        sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
-      }
+  // One left pixel; kBorder: x < n - 1, where only d <= x has a right pixel and no right pixel
+  // is final yet. The two phases are separate loops, without per-pixel branches.
+  auto pixel = [&](int x, auto border) {
+    constexpr bool kBorder = decltype(border)::value;
+    const uint16_t* add = vertical + static_cast<size_t>(std::min(x + r, width - 1)) * kStride;
+    const uint16_t* sub = vertical + static_cast<size_t>(std::max(x - r - 1, 0)) * kStride;
+    for (int q = 0; q < kBlocks; ++q) {
+      sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
     }
     uint16_t* out = box + static_cast<size_t>(x) * kStride;
     for (int q = 0; q < kBlocks; ++q) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 16 * q), sum[q]);
     __m256i candidate[kBlocks];
-    if (x + 1 < n) {  // left border: only d <= x has a right pixel
+    if constexpr (kBorder) {
       const __m256i limit = _mm256_set1_epi16(static_cast<int16_t>(x));
       for (int q = 0; q < kBlocks; ++q) candidate[q] = _mm256_or_si256(sum[q], _mm256_cmpgt_epi16(index(q), limit));
     } else {
@@ -853,44 +857,42 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
       best = hits != 0 ? 16 * q + std::countr_zero(hits) / 2 : best;
     }
     left_best[x] = static_cast<uint16_t>(best);
-    if (!left_right) continue;
-    for (int q = 0; q < kBlocks; ++q) {
-      const __m256i kept = _mm256_min_epu16(window_cost[q], candidate[q]);
-      const __m256i unchanged = _mm256_cmpeq_epi16(kept, window_cost[q]);
-      window_d[q] = _mm256_blendv_epi8(index(q), window_d[q], unchanged);
-      window_cost[q] = kept;
-    }
-    if (x >= n - 1) {
-      __m256i cost = window_cost[0];
-      __m256i d = window_d[0];
-      for (int q = 1; q < kBlocks; ++q) {
-        if (q == emit_block) {
-          cost = window_cost[q];
-          d = window_d[q];
-        }
+    if constexpr (kLeftRight) {
+      for (int q = 0; q < kBlocks; ++q) {
+        const __m256i kept = _mm256_min_epu16(window_cost[q], candidate[q]);
+        const __m256i unchanged = _mm256_cmpeq_epi16(kept, window_cost[q]);
+        window_d[q] = _mm256_blendv_epi8(index(q), window_d[q], unchanged);
+        window_cost[q] = kept;
       }
-      right_best[width - 1 - (x - n + 1)] = lane(cost) << kDisparityBits | lane(d);
+      if constexpr (!kBorder) {
+        right_best[width - 1 - (x - n + 1)] = lane(window_cost[kBlocks - 1]) << kDisparityBits | lane(window_d[kBlocks - 1]);
+      }
+      for (int q = kBlocks - 1; q > 0; --q) {
+        window_cost[q] = shift(window_cost[q], window_cost[q - 1]);
+        window_d[q] = shift(window_d[q], window_d[q - 1]);
+      }
+      window_cost[0] = shift(window_cost[0], never);
+      window_d[0] = shift(window_d[0], _mm256_setzero_si256());
     }
-    for (int q = kBlocks - 1; q > 0; --q) {
-      window_cost[q] = shift(window_cost[q], window_cost[q - 1]);
-      window_d[q] = shift(window_d[q], window_d[q - 1]);
+  };
+  const int border_end = std::min(n - 1, width);
+  int x = 0;
+  for (; x < border_end; ++x) pixel(x, std::true_type{});
+  for (; x < width; ++x) pixel(x, std::false_type{});
+  if constexpr (kLeftRight) {
+    // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
+    // shift, lane j + 1).
+    alignas(32) uint16_t costs[kStride];
+    alignas(32) uint16_t ds[kStride];
+    for (int q = 0; q < kBlocks; ++q) {
+      _mm256_store_si256(reinterpret_cast<__m256i*>(costs + 16 * q), window_cost[q]);
+      _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
     }
-    window_cost[0] = shift(window_cost[0], never);
-    window_d[0] = shift(window_d[0], _mm256_setzero_si256());
-  }
-  if (!left_right) return;
-  // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
-  // shift, lane j + 1).
-  alignas(32) uint16_t costs[kStride];
-  alignas(32) uint16_t ds[kStride];
-  for (int q = 0; q < kBlocks; ++q) {
-    _mm256_store_si256(reinterpret_cast<__m256i*>(costs + 16 * q), window_cost[q]);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
-  }
-  for (int j = 0; j < n - 1; ++j) {
-    const int xr = width - 1 - j;
-    if (xr >= 0 && xr > width - n) {
-      right_best[width - 1 - xr] = static_cast<uint32_t>(costs[j + 1]) << kDisparityBits | ds[j + 1];
+    for (int j = 0; j < n - 1; ++j) {
+      const int xr = width - 1 - j;
+      if (xr >= 0 && xr > width - n) {
+        right_best[width - 1 - xr] = static_cast<uint32_t>(costs[j + 1]) << kDisparityBits | ds[j + 1];
+      }
     }
   }
 }
@@ -904,7 +906,8 @@ template <int kBlocks = 1>
 void BoxAndWinnersAvx2Blocks(int blocks, const uint16_t* vertical, int width, int n, int r, bool left_right,
                              uint16_t* box, uint16_t* left_best, uint32_t* right_best) {
   if (blocks == kBlocks) {
-    return BoxAndWinnersAvx2<kBlocks>(vertical, width, n, r, left_right, box, left_best, right_best);
+    if (left_right) return BoxAndWinnersAvx2<kBlocks, true>(vertical, width, n, r, box, left_best, right_best);
+    return BoxAndWinnersAvx2<kBlocks, false>(vertical, width, n, r, box, left_best, right_best);
   }
   if constexpr (kBlocks < kMaxAvx2BoxBlocks) {
     BoxAndWinnersAvx2Blocks<kBlocks + 1>(blocks, vertical, width, n, r, left_right, box, left_best, right_best);
@@ -931,7 +934,8 @@ void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int r
     }
   }
 #elif defined(__AVX2__)
-  if (vectorised && stride % 16 == 0 && stride <= 16 * kMaxAvx2BoxBlocks) {
+  // (Lane n - 1 in the last block: the stride is n rounded up to 16, as CostStride gives.)
+  if (vectorised && stride % 16 == 0 && stride <= 16 * kMaxAvx2BoxBlocks && n > stride - 16) {
     return BoxAndWinnersAvx2Blocks(stride / 16, vertical, width, n, radius, left_right, box, left_best, right_best);
   }
 #endif
