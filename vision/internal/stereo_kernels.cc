@@ -283,6 +283,7 @@ template <int kBlocks, int kPlaneStride>
   const __m256i lut = NibbleBitsLut();
   __m256i acc[kBlocks];
   for (int b = 0; b < kBlocks; ++b) acc[b] = _mm256_setzero_si256();
+#pragma GCC unroll 16
   for (int k = 0; k < kNibbles; ++k) {
     const __m256i l = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
     const uint8_t* p = r + static_cast<size_t>(k) * ps;
@@ -290,6 +291,9 @@ template <int kBlocks, int kPlaneStride>
       const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * b));
       acc[b] = _mm256_add_epi8(acc[b], _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, l)));
     }
+    // The sums stay running sums in registers: left free, GCC regrouped the 16 adds of a
+    // block and spilled its 15 looked-up vectors to the stack.
+    for (int b = 0; b < kBlocks; ++b) __asm__("" : "+x"(acc[b]));
   }
   for (int b = 0; b < kBlocks; ++b) {
     if (vertical != nullptr) ByteLanes<32>::AddDiff(vertical + 32 * b, acc[b], ByteLanes<32>::Load(c + 32 * b));
