@@ -123,9 +123,11 @@ TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) 
   // n: below, at and above the 16- and 32-lane blocks (strides of 16 to 272, whole blocks plus
   // a 16-lane tail); widths: narrower than n (all left border), around the blocks, and one
   // beyond the AVX2 kernel's fixed plane stride (1024 + padding).
-  for (int n : {1, 7, 8, 9, 16, 17, 31, 32, 33, 40, 48, 63, 64, 65, 100, 128, 129, 270}) {
-    for (int width : {1, 5, 31, 33, 64, 101, 1100}) {
-      if (width == 1100 && n != 64 && n != 17) continue;  // the wide row for two strides only
+  // (32, 64, 96 and 128: the kernel's whole-block row; widths 300 and 1100 reach past its
+  // left border for all of them.)
+  for (int n : {1, 7, 8, 9, 16, 17, 31, 32, 33, 40, 48, 63, 64, 65, 96, 100, 128, 129, 270}) {
+    for (int width : {1, 5, 31, 33, 64, 101, 300, 1100}) {
+      if (width == 1100 && n != 64 && n != 17 && n != 128) continue;  // the wide row for three strides only
       const int stride = CostStride(n);
       std::vector<uint64_t> left(width);
       std::vector<uint64_t> right(width);

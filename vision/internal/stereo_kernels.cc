@@ -321,8 +321,11 @@ template <int kPlaneStride>
 
 // kPlaneStride > 0: the planes' stride as a constant (rows up to kPlaneStride - kPlanePadding
 // wide), so the 16 plane offsets are displacements of one address rather than 16 registers
-// (which the compiler spilled); 0: width + kPlanePadding.
-template <int kPlaneStride>
+// (which the compiler spilled); 0: width + kPlanePadding. kFullBlocks > 0: num_disparities is
+// 32 * kFullBlocks, so away from the left border a pixel is that many whole blocks and nothing
+// else (no per-pixel block count, tail or null checks); 0: any num_disparities. kUpdate:
+// `vertical` is given.
+template <int kPlaneStride, int kFullBlocks, bool kUpdate>
 void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
                         int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical) {
   const int plane_stride = kPlaneStride > 0 ? kPlaneStride : width + kPlanePadding;
@@ -335,12 +338,20 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
   for (int x0 = 0; x0 < width; x0 += kChunk) {
     const int count = std::min(kChunk, width - x0);
     NibbleBroadcasts(left + x0, count, broadcasts);
+    // Pixels x >= num_disparities - 1 have a right pixel for every disparity.
+    const int first_full = std::clamp(num_disparities - 1 - x0, 0, count);
     for (int i = 0; i < count; ++i) {
       const int x = x0 + i;
       uint8_t* c = costs + static_cast<size_t>(x) * stride;
-      uint16_t* v = vertical == nullptr ? nullptr : vertical + static_cast<size_t>(x) * stride;
+      uint16_t* v = kUpdate ? vertical + static_cast<size_t>(x) * stride : nullptr;
       const uint8_t* r = planes + (width - 1 - x);  // r[d] = the entry of right pixel x - d
       const uint32_t* nibbles = broadcasts + kNibbles * i;
+      if constexpr (kFullBlocks > 0) {
+        if (i >= first_full) {
+          HammingFullBlocks<kFullBlocks, kPlaneStride>(r, plane_stride, nibbles, c, v);
+          continue;
+        }
+      }
       const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
       int d0 = 0;
       if (valid == num_disparities) {
@@ -362,16 +373,39 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
   }
 }
 
+// HammingCostRowAvx2 with the plane stride and, for 32, 64, 96 or 128 disparities, the block
+// count as constants.
+template <int kPlaneStride, bool kUpdate>
+void HammingCostRowAvx2Blocks(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                              int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical) {
+  const auto row = [&](auto blocks) {
+    HammingCostRowAvx2<kPlaneStride, decltype(blocks)::value, kUpdate>(left, right_reversed, width, num_disparities,
+                                                                       stride, invalid_cost, costs, vertical);
+  };
+  switch (num_disparities % 32 == 0 ? num_disparities / 32 : 0) {
+    case 1: return row(std::integral_constant<int, 1>{});
+    case 2: return row(std::integral_constant<int, 2>{});
+    case 3: return row(std::integral_constant<int, 3>{});
+    case 4: return row(std::integral_constant<int, 4>{});
+    default: return row(std::integral_constant<int, 0>{});
+  }
+}
+
 constexpr int kFixedPlaneStride = 1024 + kPlanePadding;
 
 void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
                         int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical = nullptr) {
-  if (width + kPlanePadding <= kFixedPlaneStride) {
-    HammingCostRowAvx2<kFixedPlaneStride>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs,
-                                          vertical);
-  } else {
-    HammingCostRowAvx2<0>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  const bool fixed = width + kPlanePadding <= kFixedPlaneStride;
+  if (vertical != nullptr) {
+    return fixed ? HammingCostRowAvx2Blocks<kFixedPlaneStride, true>(left, right_reversed, width, num_disparities,
+                                                                     stride, invalid_cost, costs, vertical)
+                 : HammingCostRowAvx2Blocks<0, true>(left, right_reversed, width, num_disparities, stride,
+                                                     invalid_cost, costs, vertical);
   }
+  return fixed ? HammingCostRowAvx2Blocks<kFixedPlaneStride, false>(left, right_reversed, width, num_disparities,
+                                                                    stride, invalid_cost, costs, nullptr)
+               : HammingCostRowAvx2Blocks<0, false>(left, right_reversed, width, num_disparities, stride, invalid_cost,
+                                                    costs, nullptr);
 }
 #endif
 
