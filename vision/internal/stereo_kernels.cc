@@ -138,11 +138,45 @@ inline __m256i NibbleBitsLut() {
 // Byte g of every descriptor once, then its two nibbles (half the narrowing of a pass per
 // nibble).
 void NibblePlanes(const uint64_t* bits, int width, int plane_stride, uint8_t* planes) {
+  // 16 descriptors at a time: their 16 x 8 bytes transposed into 8 byte planes by four rounds
+  // of interleaves (bytes, bytes, 32- and 64-bit words), then each byte split into its nibbles.
+  const __m128i low = _mm_set1_epi8(0x0F);
+  int start = 0;
+  for (; start + 16 <= width; start += 16) {
+    __m128i q[8];  // descriptors start + 2j, start + 2j + 1
+    for (int j = 0; j < 8; ++j) q[j] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits + start + 2 * j));
+    // Bytes 0-3 (a) and 4-7 (b) of descriptors 4p .. 4p + 3, byte by byte in descriptor order.
+    __m128i a[4];
+    __m128i b[4];
+    for (int p = 0; p < 4; ++p) {
+      const __m128i even = _mm_unpacklo_epi8(q[2 * p], q[2 * p + 1]);  // descriptors 4p, 4p + 2
+      const __m128i odd = _mm_unpackhi_epi8(q[2 * p], q[2 * p + 1]);   // descriptors 4p + 1, 4p + 3
+      a[p] = _mm_unpacklo_epi8(even, odd);
+      b[p] = _mm_unpackhi_epi8(even, odd);
+    }
+    __m128i bytes[8];  // byte g of the 16 descriptors
+    for (int half = 0; half < 2; ++half) {
+      const __m128i* v = half == 0 ? a : b;
+      const __m128i lo01 = _mm_unpacklo_epi32(v[0], v[1]);  // bytes 0, 1 (of 4 half + ...) of 0-7
+      const __m128i hi01 = _mm_unpackhi_epi32(v[0], v[1]);  // bytes 2, 3 of 0-7
+      const __m128i lo23 = _mm_unpacklo_epi32(v[2], v[3]);  // of 8-15
+      const __m128i hi23 = _mm_unpackhi_epi32(v[2], v[3]);
+      bytes[4 * half] = _mm_unpacklo_epi64(lo01, lo23);
+      bytes[4 * half + 1] = _mm_unpackhi_epi64(lo01, lo23);
+      bytes[4 * half + 2] = _mm_unpacklo_epi64(hi01, hi23);
+      bytes[4 * half + 3] = _mm_unpackhi_epi64(hi01, hi23);
+    }
+    for (int g = 0; g < kNibbles / 2; ++g) {
+      uint8_t* lo = planes + static_cast<size_t>(2 * g) * plane_stride + start;
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(lo), _mm_and_si128(bytes[g], low));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(lo + plane_stride), _mm_and_si128(_mm_srli_epi16(bytes[g], 4), low));
+    }
+  }
   for (int g = 0; g < kNibbles / 2; ++g) {
     uint8_t* __restrict lo = planes + static_cast<size_t>(2 * g) * plane_stride;
     uint8_t* __restrict hi = lo + plane_stride;
     const int shift = 8 * g;
-    for (int i = 0; i < width; ++i) {
+    for (int i = start; i < width; ++i) {
       const auto byte = static_cast<uint8_t>(bits[i] >> shift);
       lo[i] = byte & 0x0F;
       hi[i] = static_cast<uint8_t>(byte >> 4);
