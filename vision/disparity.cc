@@ -5,6 +5,7 @@
 #include <bit>
 #include <limits>
 #include <string>
+#include <tuple>
 
 #include <opencv2/imgproc.hpp>
 
@@ -163,6 +164,8 @@ namespace internal {
 // Scratch of the local method for one band of rows: the band's own census rows (its rows and
 // the halo its windows need), the cost window, and its raw disparity rows before the median.
 struct LocalBandBuffers {
+  cv::Mat padded_left;  // the band's census rows of each image with the census window's border
+  cv::Mat padded_right;
   CensusImage census_left;   // the census rows the band reads (BandRows::census_begin on)
   CensusImage census_right;
   std::vector<uint64_t> right_reversed;  // census_right's rows, each reversed
@@ -249,8 +252,8 @@ BandRows RowsOfBand(int y_begin, int y_end, int rows, int r, bool median) {
 // cost window sliding down the band with the horizontal box and the winners, and the median
 // of its rows from its raw rows (one more on each inner side). No band waits for another, so
 // there is one hand-over to the pool per call (the census, matching and median regions were
-// three) and a worker that wakes late leaves nothing half done. Only the padding of the two
-// images is serial. The same maps as the image-wide stages: the halo rows are the same
+// three) and a worker that wakes late leaves nothing half done; nothing but the allocation of
+// the map is serial. The same maps as the image-wide stages: the halo rows are the same
 // descriptors, each window sum the same rows (clamped at the image's borders, which the bands'
 // census rows reach where the image does), each median the same nine values.
 void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
@@ -265,9 +268,6 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
   const CensusOptions census{options.census_width, options.census_height, 1};
   const int rx = census.window_width / 2;
   const int ry = census.window_height / 2;
-  // Replicated borders, as CensusPrepare pads.
-  cv::copyMakeBorder(left, ws.padded, ry, ry, rx, rx, cv::BORDER_REPLICATE);
-  cv::copyMakeBorder(right, ws.padded_right, ry, ry, rx, rx, cv::BORDER_REPLICATE);
   result.disparity.create(left.size(), CV_32FC1);
   const int bands = internal::WorkerCount(threads, std::min(h, 2));
   double stage_ms[2][3] = {};
@@ -279,15 +279,21 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
     const BandRows rows = RowsOfBand(y_begin, y_end, h, r, options.median_filter);
     Stopwatch stage;
 
-    // Census rows census_begin .. census_end - 1, as a census image of their own.
+    // Census rows census_begin .. census_end - 1, as a census image of their own, from the
+    // band's own padded rows. Padded as CensusPrepare pads the whole image: a ROI of a bigger
+    // image (a crop, and these rows of it) takes its border from the pixels around it where
+    // there are some (OpenCV's copyMakeBorder), so the rows above and below are the image's
+    // own and only the image's edges are replicated.
     const int census_rows = rows.census_end - rows.census_begin;
-    for (auto [padded, image] : {std::pair{&ws.padded, &b.census_left}, std::pair{&ws.padded_right, &b.census_right}}) {
+    for (auto [gray, padded, image] :
+         {std::tuple{&left, &b.padded_left, &b.census_left}, std::tuple{&right, &b.padded_right, &b.census_right}}) {
+      cv::copyMakeBorder(gray->rowRange(rows.census_begin, rows.census_end), *padded, ry, ry, rx, rx,
+                         cv::BORDER_REPLICATE);
       image->width = w;
       image->height = census_rows;
       image->bit_count = census.BitCount();
       image->bits.resize(static_cast<size_t>(w) * census_rows);
-      internal::CensusRows(padded->rowRange(rows.census_begin, rows.census_end + 2 * ry), census, *image, 0,
-                           census_rows);
+      internal::CensusRows(*padded, census, *image, 0, census_rows);
     }
     b.right_reversed.resize(b.census_right.bits.size());
     ReverseRows(b.census_right, b.right_reversed, 0, census_rows);

@@ -303,6 +303,27 @@ TEST(Disparity, CensusBandsGiveTheImageWideMapForAnyHeightAndWindow) {
   EXPECT_EQ(compared, 7 * 4 * 2 * 2);
 }
 
+TEST(Disparity, CensusBandsOfAViewTakeTheirBorderFromTheImageAroundIt) {
+  // A view into a bigger pair (as the ROI crops are): the census window's border comes from
+  // the pixels around the view, in the bands as in the image-wide census.
+  const cv::Mat texture = Texture({96, 52}, 31);
+  const cv::Mat left = To8U(texture);
+  const cv::Mat right = To8U(Shifted(texture, 6.2));
+  const cv::Rect view(9, 7, 70, 33);
+  DisparityOptions o = Options(DisparityMethod::kCensus, 20);
+  const cv::Mat expected = CensusModeImageWide(left(view), right(view), o);
+  for (const int threads : {1, 2}) {
+    o.threads = threads;
+    const auto got = ComputeDisparity(left(view), right(view), o);
+    ASSERT_TRUE(got.ok()) << got.error().message;
+    EXPECT_EQ(cv::countNonZero(got->disparity != expected), 0) << "threads " << threads;
+  }
+  // Not the same as an isolated copy of the view, whose border is replicated.
+  const auto isolated = ComputeDisparity(left(view).clone(), right(view).clone(), o);
+  ASSERT_TRUE(isolated.ok());
+  EXPECT_GT(cv::countNonZero(isolated->disparity != expected), 0);
+}
+
 TEST(Disparity, CensusFillingIsTheSameOnOneAndTwoThreads) {
   const cv::Mat texture = Texture({90, 33}, 9);
   const cv::Mat left = To8U(texture);
