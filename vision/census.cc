@@ -1,7 +1,10 @@
 #include "vision/census.h"
 
+#include <algorithm>
 #include <array>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -71,17 +74,23 @@ void CensusRows(const cv::Mat& padded, const CensusOptions& options, CensusImage
   const int ry = options.window_height / 2;
   const int width = result.width;
 
-  // Neighbour offsets in row-major window order without the centre.
-  std::vector<cv::Point> offsets;
+  // Neighbour offsets in row-major window order without the centre (at most 64: Validate).
+  std::array<cv::Point, 64> offset_storage;
+  size_t offset_count = 0;
   for (int dy = -ry; dy <= ry; ++dy) {
     for (int dx = -rx; dx <= rx; ++dx) {
-      if (dx != 0 || dy != 0) offsets.emplace_back(dx, dy);
+      if ((dx != 0 || dy != 0) && offset_count < offset_storage.size()) offset_storage[offset_count++] = {dx, dy};
     }
   }
+  const std::span<const cv::Point> offsets(offset_storage.data(), offset_count);
   const int groups = static_cast<int>((offsets.size() + 7) / 8);
 
   {
-    std::vector<uint8_t> planes(static_cast<size_t>(8) * width, 0);
+    // The byte planes, kept per thread (the census mode calls this for a few rows at a time);
+    // planes past the last group stay zero.
+    thread_local std::vector<uint8_t> planes;
+    planes.resize(static_cast<size_t>(8) * width);
+    std::fill(planes.begin() + static_cast<size_t>(groups) * width, planes.end(), uint8_t{0});
     for (int y = y_begin; y < y_end; ++y) {
       const uint8_t* centre = padded.ptr<uint8_t>(y + ry) + rx;
       for (int g = 0; g < groups; ++g) {

@@ -124,6 +124,10 @@ namespace {
 // jobs handed out one at a time, so a pool thread that wakes late still takes its share.
 constexpr int kRowsPerJob = 32;
 
+// Census rows the census mode makes at a time, ahead of the cost window that reads them (and
+// rows it filters at a time behind it).
+constexpr int kCensusRowsAhead = 8;
+
 // Rows [y_begin, y_end) of `census` reversed into `reversed` (already sized).
 void ReverseRows(const CensusImage& census, std::vector<uint64_t>& reversed, int y_begin, int y_end) {
   for (int y = y_begin; y < y_end; ++y) {
@@ -293,13 +297,20 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
       image->height = census_rows;
       image->bit_count = census.BitCount();
       image->bits.resize(static_cast<size_t>(w) * census_rows);
-      internal::CensusRows(*padded, census, *image, 0, census_rows);
     }
     b.right_reversed.resize(b.census_right.bits.size());
-    ReverseRows(b.census_right, b.right_reversed, 0, census_rows);
-    stage_ms[band][0] = stage.ElapsedMs();
-
-    stage.Restart();
+    // The descriptors are made a few rows ahead of the cost window that reads them (rather than
+    // all of the band's first), so they are still in the core's cache when it does.
+    int census_done = 0;
+    auto census_up_to = [&](int row) {  // rows 0 .. row (local, clamped) are made
+      const int end = std::min(row + 1, census_rows);
+      if (end <= census_done) return;
+      const int next = std::min(std::max(end, census_done + kCensusRowsAhead), census_rows);
+      internal::CensusRows(b.padded_left, census, b.census_left, census_done, next);
+      internal::CensusRows(b.padded_right, census, b.census_right, census_done, next);
+      ReverseRows(b.census_right, b.right_reversed, census_done, next);
+      census_done = next;
+    };
     // The raw rows go to the band's own rows when a median follows, else straight to the map.
     const int raw_rows = rows.disparity_end - rows.disparity_begin;
     cv::Mat raw = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
@@ -307,29 +318,49 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
       b.raw.create(raw_rows, w, CV_32FC1);
       raw = b.raw;
     }
-    b.window.Start(b.census_left, b.right_reversed, num_disparities, r, rows.disparity_begin - rows.census_begin, 1);
+    cv::Mat out = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
+    const int out_begin = y_begin - rows.disparity_begin;  // the band's rows among the raw ones
+    const int out_end = y_end - rows.disparity_begin;
+    // Median (when on) and filling of the band's rows below `end` (local) not done yet, a few
+    // at a time while their raw rows are in the cache.
+    int finished = out_begin;
+    auto finish_below = [&](int end) {
+      end = std::min(end, out_end);
+      if (end <= finished) return;
+      Stopwatch post;
+      // The raw rows are replicated where they end, which is only at the image's borders.
+      if (options.median_filter) internal::Median3x3Rows(b.raw, out, finished, end);
+      if (options.fill_invalid) {
+        cv::Mat rows_done = out.rowRange(finished, end);
+        FillInvalid(rows_done);
+      }
+      finished = end;
+      stage_ms[band][2] += post.ElapsedMs();
+    };
+    const int first = rows.disparity_begin - rows.census_begin;  // the first raw row's census row
+    census_up_to(first + r);
+    stage_ms[band][0] += stage.ElapsedMs();
+    b.window.Start(b.census_left, b.right_reversed, num_disparities, r, first, 1);
     b.box.resize(row_size);
     for (int i = 0; i < raw_rows; ++i) {
       // Horizontal box over the vertical sums (borders replicated) and the winners, fused.
       internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(),
                                       raw.ptr<float>(i));
       ShiftRow(raw.ptr<float>(i), w, options.min_disparity, x_offset);
-      if (i + 1 < raw_rows) b.window.Advance();
+      // Row j's median reads raw rows j - 1 .. j + 1: rows below i are ready (with the median).
+      const int ready = options.median_filter ? i : i + 1;
+      if (ready - finished >= kCensusRowsAhead) finish_below(ready);
+      if (i + 1 < raw_rows) {
+        if (first + i + 1 + r >= census_done) {
+          Stopwatch made;
+          census_up_to(first + i + 1 + r);
+          stage_ms[band][0] += made.ElapsedMs();
+        }
+        b.window.Advance();
+      }
     }
-    stage_ms[band][1] = stage.ElapsedMs();
-
-    stage.Restart();
-    if (options.median_filter) {
-      // Rows y_begin .. y_end - 1 of the raw rows (replicated where they end, which is only at
-      // the image's borders).
-      cv::Mat out = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
-      internal::Median3x3Rows(b.raw, out, y_begin - rows.disparity_begin, y_end - rows.disparity_begin);
-    }
-    if (options.fill_invalid) {
-      cv::Mat mine = result.disparity.rowRange(y_begin, y_end);
-      FillInvalid(mine);
-    }
-    stage_ms[band][2] = stage.ElapsedMs();
+    finish_below(raw_rows);
+    stage_ms[band][1] = stage.ElapsedMs() - stage_ms[band][0] - stage_ms[band][2];
   });
   // Each stage's time: the longer band's.
   result.timings.census_ms = std::max(stage_ms[0][0], stage_ms[1][0]);
