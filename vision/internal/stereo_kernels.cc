@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <limits>
+#include <type_traits>
 
 #include <opencv2/core.hpp>
 
@@ -137,11 +138,45 @@ inline __m256i NibbleBitsLut() {
 // Byte g of every descriptor once, then its two nibbles (half the narrowing of a pass per
 // nibble).
 void NibblePlanes(const uint64_t* bits, int width, int plane_stride, uint8_t* planes) {
+  // 16 descriptors at a time: their 16 x 8 bytes transposed into 8 byte planes by four rounds
+  // of interleaves (bytes, bytes, 32- and 64-bit words), then each byte split into its nibbles.
+  const __m128i low = _mm_set1_epi8(0x0F);
+  int start = 0;
+  for (; start + 16 <= width; start += 16) {
+    __m128i q[8];  // descriptors start + 2j, start + 2j + 1
+    for (int j = 0; j < 8; ++j) q[j] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits + start + 2 * j));
+    // Bytes 0-3 (a) and 4-7 (b) of descriptors 4p .. 4p + 3, byte by byte in descriptor order.
+    __m128i a[4];
+    __m128i b[4];
+    for (int p = 0; p < 4; ++p) {
+      const __m128i even = _mm_unpacklo_epi8(q[2 * p], q[2 * p + 1]);  // descriptors 4p, 4p + 2
+      const __m128i odd = _mm_unpackhi_epi8(q[2 * p], q[2 * p + 1]);   // descriptors 4p + 1, 4p + 3
+      a[p] = _mm_unpacklo_epi8(even, odd);
+      b[p] = _mm_unpackhi_epi8(even, odd);
+    }
+    __m128i bytes[8];  // byte g of the 16 descriptors
+    for (int half = 0; half < 2; ++half) {
+      const __m128i* v = half == 0 ? a : b;
+      const __m128i lo01 = _mm_unpacklo_epi32(v[0], v[1]);  // bytes 0, 1 (of 4 half + ...) of 0-7
+      const __m128i hi01 = _mm_unpackhi_epi32(v[0], v[1]);  // bytes 2, 3 of 0-7
+      const __m128i lo23 = _mm_unpacklo_epi32(v[2], v[3]);  // of 8-15
+      const __m128i hi23 = _mm_unpackhi_epi32(v[2], v[3]);
+      bytes[4 * half] = _mm_unpacklo_epi64(lo01, lo23);
+      bytes[4 * half + 1] = _mm_unpackhi_epi64(lo01, lo23);
+      bytes[4 * half + 2] = _mm_unpacklo_epi64(hi01, hi23);
+      bytes[4 * half + 3] = _mm_unpackhi_epi64(hi01, hi23);
+    }
+    for (int g = 0; g < kNibbles / 2; ++g) {
+      uint8_t* lo = planes + static_cast<size_t>(2 * g) * plane_stride + start;
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(lo), _mm_and_si128(bytes[g], low));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(lo + plane_stride), _mm_and_si128(_mm_srli_epi16(bytes[g], 4), low));
+    }
+  }
   for (int g = 0; g < kNibbles / 2; ++g) {
     uint8_t* __restrict lo = planes + static_cast<size_t>(2 * g) * plane_stride;
     uint8_t* __restrict hi = lo + plane_stride;
     const int shift = 8 * g;
-    for (int i = 0; i < width; ++i) {
+    for (int i = start; i < width; ++i) {
       const auto byte = static_cast<uint8_t>(bits[i] >> shift);
       lo[i] = byte & 0x0F;
       hi[i] = static_cast<uint8_t>(byte >> 4);
@@ -282,6 +317,7 @@ template <int kBlocks, int kPlaneStride>
   const __m256i lut = NibbleBitsLut();
   __m256i acc[kBlocks];
   for (int b = 0; b < kBlocks; ++b) acc[b] = _mm256_setzero_si256();
+#pragma GCC unroll 16
   for (int k = 0; k < kNibbles; ++k) {
     const __m256i l = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
     const uint8_t* p = r + static_cast<size_t>(k) * ps;
@@ -289,6 +325,9 @@ template <int kBlocks, int kPlaneStride>
       const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * b));
       acc[b] = _mm256_add_epi8(acc[b], _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, l)));
     }
+    // The sums stay running sums in registers: left free, GCC regrouped the 16 adds of a
+    // block and spilled its 15 looked-up vectors to the stack.
+    for (int b = 0; b < kBlocks; ++b) __asm__("" : "+x"(acc[b]));
   }
   for (int b = 0; b < kBlocks; ++b) {
     if (vertical != nullptr) ByteLanes<32>::AddDiff(vertical + 32 * b, acc[b], ByteLanes<32>::Load(c + 32 * b));
@@ -316,8 +355,11 @@ template <int kPlaneStride>
 
 // kPlaneStride > 0: the planes' stride as a constant (rows up to kPlaneStride - kPlanePadding
 // wide), so the 16 plane offsets are displacements of one address rather than 16 registers
-// (which the compiler spilled); 0: width + kPlanePadding.
-template <int kPlaneStride>
+// (which the compiler spilled); 0: width + kPlanePadding. kFullBlocks > 0: num_disparities is
+// 32 * kFullBlocks, so away from the left border a pixel is that many whole blocks and nothing
+// else (no per-pixel block count, tail or null checks); 0: any num_disparities. kUpdate:
+// `vertical` is given.
+template <int kPlaneStride, int kFullBlocks, bool kUpdate>
 void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
                         int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical) {
   const int plane_stride = kPlaneStride > 0 ? kPlaneStride : width + kPlanePadding;
@@ -330,12 +372,20 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
   for (int x0 = 0; x0 < width; x0 += kChunk) {
     const int count = std::min(kChunk, width - x0);
     NibbleBroadcasts(left + x0, count, broadcasts);
+    // Pixels x >= num_disparities - 1 have a right pixel for every disparity.
+    const int first_full = std::clamp(num_disparities - 1 - x0, 0, count);
     for (int i = 0; i < count; ++i) {
       const int x = x0 + i;
       uint8_t* c = costs + static_cast<size_t>(x) * stride;
-      uint16_t* v = vertical == nullptr ? nullptr : vertical + static_cast<size_t>(x) * stride;
+      uint16_t* v = kUpdate ? vertical + static_cast<size_t>(x) * stride : nullptr;
       const uint8_t* r = planes + (width - 1 - x);  // r[d] = the entry of right pixel x - d
       const uint32_t* nibbles = broadcasts + kNibbles * i;
+      if constexpr (kFullBlocks > 0) {
+        if (i >= first_full) {
+          HammingFullBlocks<kFullBlocks, kPlaneStride>(r, plane_stride, nibbles, c, v);
+          continue;
+        }
+      }
       const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
       int d0 = 0;
       if (valid == num_disparities) {
@@ -357,16 +407,39 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
   }
 }
 
+// HammingCostRowAvx2 with the plane stride and, for 32, 64, 96 or 128 disparities, the block
+// count as constants.
+template <int kPlaneStride, bool kUpdate>
+void HammingCostRowAvx2Blocks(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
+                              int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical) {
+  const auto row = [&](auto blocks) {
+    HammingCostRowAvx2<kPlaneStride, decltype(blocks)::value, kUpdate>(left, right_reversed, width, num_disparities,
+                                                                       stride, invalid_cost, costs, vertical);
+  };
+  switch (num_disparities % 32 == 0 ? num_disparities / 32 : 0) {
+    case 1: return row(std::integral_constant<int, 1>{});
+    case 2: return row(std::integral_constant<int, 2>{});
+    case 3: return row(std::integral_constant<int, 3>{});
+    case 4: return row(std::integral_constant<int, 4>{});
+    default: return row(std::integral_constant<int, 0>{});
+  }
+}
+
 constexpr int kFixedPlaneStride = 1024 + kPlanePadding;
 
 void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
                         int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical = nullptr) {
-  if (width + kPlanePadding <= kFixedPlaneStride) {
-    HammingCostRowAvx2<kFixedPlaneStride>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs,
-                                          vertical);
-  } else {
-    HammingCostRowAvx2<0>(left, right_reversed, width, num_disparities, stride, invalid_cost, costs, vertical);
+  const bool fixed = width + kPlanePadding <= kFixedPlaneStride;
+  if (vertical != nullptr) {
+    return fixed ? HammingCostRowAvx2Blocks<kFixedPlaneStride, true>(left, right_reversed, width, num_disparities,
+                                                                     stride, invalid_cost, costs, vertical)
+                 : HammingCostRowAvx2Blocks<0, true>(left, right_reversed, width, num_disparities, stride,
+                                                     invalid_cost, costs, vertical);
   }
+  return fixed ? HammingCostRowAvx2Blocks<kFixedPlaneStride, false>(left, right_reversed, width, num_disparities,
+                                                                    stride, invalid_cost, costs, nullptr)
+               : HammingCostRowAvx2Blocks<0, false>(left, right_reversed, width, num_disparities, stride, invalid_cost,
+                                                    costs, nullptr);
 }
 #endif
 
@@ -778,9 +851,9 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
 // right pixel's disparities in increasing order, so ties keep the smaller d, as the packed
 // minimum does); lane n - 1 is final and a shift by one lane moves the window on to x + 1.
 // Costs must be below 0xFFFF (box sums of census costs are at most 15 * 15 * 64).
-template <int kBlocks>
-void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool left_right, uint16_t* box,
-                       uint16_t* left_best, uint32_t* right_best) {
+template <int kBlocks, bool kLeftRight>
+void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16_t* box, uint16_t* left_best,
+                       uint32_t* right_best) {
   constexpr int kStride = 16 * kBlocks;
   const __m256i never = _mm256_set1_epi16(-1);
   alignas(32) static constexpr auto kIndex = [] {
@@ -793,7 +866,7 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
   // Lanes at or beyond n (all in the last block) are never candidates: all ones there, or-ed
   // into the costs.
   const __m256i padding = _mm256_cmpgt_epi16(index(kBlocks - 1), _mm256_set1_epi16(static_cast<int16_t>(n - 1)));
-  const int emit_block = (n - 1) / 16;
+  // Lane n - 1 is in the last block (the caller checks n > 16 * (kBlocks - 1)).
   const __m256i emit_pair = _mm256_set1_epi32((n - 1) % 16 / 2);  // the 32-bit lane holding lane n - 1
   const int emit_shift = 16 * ((n - 1) % 2);
   auto column = [&](int x) { return vertical + static_cast<size_t>(std::clamp(x, 0, width - 1)) * kStride; };
@@ -807,9 +880,11 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
     return (pair >> emit_shift) & 0xFFFFu;
   };
 
+  // The box of x = -1 (columns -r - 1 .. r - 1, clamped), so every pixel's box is the previous
+  // one plus the column entering minus the one leaving (uint16 arithmetic wraps exactly).
   __m256i sum[kBlocks];
   for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_setzero_si256();
-  for (int k = -r; k <= r; ++k) {
+  for (int k = -r - 1; k < r; ++k) {
     for (int q = 0; q < kBlocks; ++q) sum[q] = _mm256_add_epi16(sum[q], load(column(k) + 16 * q));
   }
   __m256i window_cost[kBlocks];
@@ -818,18 +893,19 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
     window_cost[q] = never;
     window_d[q] = _mm256_setzero_si256();
   }
-  for (int x = 0; x < width; ++x) {
-    if (x > 0) {
-      const uint16_t* add = column(x + r);
-      const uint16_t* sub = column(x - r - 1);
-      for (int q = 0; q < kBlocks; ++q) {
-        sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
-      }
+  // One left pixel; kBorder: x < n - 1, where only d <= x has a right pixel and no right pixel
+  // is final yet. The two phases are separate loops, without per-pixel branches.
+  auto pixel = [&](int x, auto border) {
+    constexpr bool kBorder = decltype(border)::value;
+    const uint16_t* add = vertical + static_cast<size_t>(std::min(x + r, width - 1)) * kStride;
+    const uint16_t* sub = vertical + static_cast<size_t>(std::max(x - r - 1, 0)) * kStride;
+    for (int q = 0; q < kBlocks; ++q) {
+      sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
     }
     uint16_t* out = box + static_cast<size_t>(x) * kStride;
     for (int q = 0; q < kBlocks; ++q) _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + 16 * q), sum[q]);
     __m256i candidate[kBlocks];
-    if (x + 1 < n) {  // left border: only d <= x has a right pixel
+    if constexpr (kBorder) {
       const __m256i limit = _mm256_set1_epi16(static_cast<int16_t>(x));
       for (int q = 0; q < kBlocks; ++q) candidate[q] = _mm256_or_si256(sum[q], _mm256_cmpgt_epi16(index(q), limit));
     } else {
@@ -853,44 +929,42 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, bool l
       best = hits != 0 ? 16 * q + std::countr_zero(hits) / 2 : best;
     }
     left_best[x] = static_cast<uint16_t>(best);
-    if (!left_right) continue;
-    for (int q = 0; q < kBlocks; ++q) {
-      const __m256i kept = _mm256_min_epu16(window_cost[q], candidate[q]);
-      const __m256i unchanged = _mm256_cmpeq_epi16(kept, window_cost[q]);
-      window_d[q] = _mm256_blendv_epi8(index(q), window_d[q], unchanged);
-      window_cost[q] = kept;
-    }
-    if (x >= n - 1) {
-      __m256i cost = window_cost[0];
-      __m256i d = window_d[0];
-      for (int q = 1; q < kBlocks; ++q) {
-        if (q == emit_block) {
-          cost = window_cost[q];
-          d = window_d[q];
-        }
+    if constexpr (kLeftRight) {
+      for (int q = 0; q < kBlocks; ++q) {
+        const __m256i kept = _mm256_min_epu16(window_cost[q], candidate[q]);
+        const __m256i unchanged = _mm256_cmpeq_epi16(kept, window_cost[q]);
+        window_d[q] = _mm256_blendv_epi8(index(q), window_d[q], unchanged);
+        window_cost[q] = kept;
       }
-      right_best[width - 1 - (x - n + 1)] = lane(cost) << kDisparityBits | lane(d);
+      if constexpr (!kBorder) {
+        right_best[width - 1 - (x - n + 1)] = lane(window_cost[kBlocks - 1]) << kDisparityBits | lane(window_d[kBlocks - 1]);
+      }
+      for (int q = kBlocks - 1; q > 0; --q) {
+        window_cost[q] = shift(window_cost[q], window_cost[q - 1]);
+        window_d[q] = shift(window_d[q], window_d[q - 1]);
+      }
+      window_cost[0] = shift(window_cost[0], never);
+      window_d[0] = shift(window_d[0], _mm256_setzero_si256());
     }
-    for (int q = kBlocks - 1; q > 0; --q) {
-      window_cost[q] = shift(window_cost[q], window_cost[q - 1]);
-      window_d[q] = shift(window_d[q], window_d[q - 1]);
+  };
+  const int border_end = std::min(n - 1, width);
+  int x = 0;
+  for (; x < border_end; ++x) pixel(x, std::true_type{});
+  for (; x < width; ++x) pixel(x, std::false_type{});
+  if constexpr (kLeftRight) {
+    // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
+    // shift, lane j + 1).
+    alignas(32) uint16_t costs[kStride];
+    alignas(32) uint16_t ds[kStride];
+    for (int q = 0; q < kBlocks; ++q) {
+      _mm256_store_si256(reinterpret_cast<__m256i*>(costs + 16 * q), window_cost[q]);
+      _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
     }
-    window_cost[0] = shift(window_cost[0], never);
-    window_d[0] = shift(window_d[0], _mm256_setzero_si256());
-  }
-  if (!left_right) return;
-  // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
-  // shift, lane j + 1).
-  alignas(32) uint16_t costs[kStride];
-  alignas(32) uint16_t ds[kStride];
-  for (int q = 0; q < kBlocks; ++q) {
-    _mm256_store_si256(reinterpret_cast<__m256i*>(costs + 16 * q), window_cost[q]);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
-  }
-  for (int j = 0; j < n - 1; ++j) {
-    const int xr = width - 1 - j;
-    if (xr >= 0 && xr > width - n) {
-      right_best[width - 1 - xr] = static_cast<uint32_t>(costs[j + 1]) << kDisparityBits | ds[j + 1];
+    for (int j = 0; j < n - 1; ++j) {
+      const int xr = width - 1 - j;
+      if (xr >= 0 && xr > width - n) {
+        right_best[width - 1 - xr] = static_cast<uint32_t>(costs[j + 1]) << kDisparityBits | ds[j + 1];
+      }
     }
   }
 }
@@ -904,7 +978,8 @@ template <int kBlocks = 1>
 void BoxAndWinnersAvx2Blocks(int blocks, const uint16_t* vertical, int width, int n, int r, bool left_right,
                              uint16_t* box, uint16_t* left_best, uint32_t* right_best) {
   if (blocks == kBlocks) {
-    return BoxAndWinnersAvx2<kBlocks>(vertical, width, n, r, left_right, box, left_best, right_best);
+    if (left_right) return BoxAndWinnersAvx2<kBlocks, true>(vertical, width, n, r, box, left_best, right_best);
+    return BoxAndWinnersAvx2<kBlocks, false>(vertical, width, n, r, box, left_best, right_best);
   }
   if constexpr (kBlocks < kMaxAvx2BoxBlocks) {
     BoxAndWinnersAvx2Blocks<kBlocks + 1>(blocks, vertical, width, n, r, left_right, box, left_best, right_best);
@@ -931,7 +1006,8 @@ void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int r
     }
   }
 #elif defined(__AVX2__)
-  if (vectorised && stride % 16 == 0 && stride <= 16 * kMaxAvx2BoxBlocks) {
+  // (Lane n - 1 in the last block: the stride is n rounded up to 16, as CostStride gives.)
+  if (vectorised && stride % 16 == 0 && stride <= 16 * kMaxAvx2BoxBlocks && n > stride - 16) {
     return BoxAndWinnersAvx2Blocks(stride / 16, vertical, width, n, radius, left_right, box, left_best, right_best);
   }
 #endif
