@@ -51,15 +51,37 @@ inline int16_t PathStep(const uint8_t* __restrict c, const int16_t* __restrict p
   return m;
 }
 
+// A row of path costs holds width + 2 pixel slots: x = -1 and x = width are all zeros with
+// minimum 0 (a predecessor outside the image: the step then gives L = C whatever P1, P2 >= 0
+// are), so the vector kernels' diagonal paths need no test at the row's ends.
 void InitPathRow(SgmPathRow& row, int width, int lstride, int offset) {
   row.lstride = lstride;
   row.offset = offset;
-  row.values.assign(static_cast<size_t>(width) * lstride, kInfinity);
-  row.minima.assign(static_cast<size_t>(width), 0);
+  row.values.assign(static_cast<size_t>(width + 2) * lstride, kInfinity);
+  std::fill(row.values.begin(), row.values.begin() + lstride, int16_t{0});
+  std::fill(row.values.end() - lstride, row.values.end(), int16_t{0});
+  row.minima.assign(static_cast<size_t>(width + 2), 0);
 }
 
 inline int16_t* PathAt(SgmPathRow& row, int x) {
-  return row.values.data() + static_cast<size_t>(x) * row.lstride + row.offset;
+  return row.values.data() + static_cast<ptrdiff_t>(x + 1) * row.lstride + row.offset;
+}
+
+inline int16_t* MinAt(SgmPathRow& row, int x) { return row.minima.data() + (x + 1); }
+
+// The vector kernels' row of the three paths from the previous row: per pixel a slot of three
+// padded vectors of `lstride` (vertical, x - 1 diagonal, x + 1 diagonal; each starting at
+// `offset`) and four minima (the fourth unused); slots x = -1 and x = width all zeros.
+constexpr int kAcrossPaths = 3;
+constexpr int kAcrossMinima = 4;
+void InitAcrossRow(SgmPathRow& row, int width, int lstride, int offset) {
+  const size_t slot = static_cast<size_t>(kAcrossPaths) * lstride;
+  row.lstride = lstride;
+  row.offset = offset;
+  row.values.assign((width + 2) * slot, kInfinity);
+  std::fill(row.values.begin(), row.values.begin() + slot, int16_t{0});
+  std::fill(row.values.end() - slot, row.values.end(), int16_t{0});
+  row.minima.assign(static_cast<size_t>(width + 2) * kAcrossMinima, 0);
 }
 
 #if (defined(__AVX512F__) && defined(__AVX512BW__)) || defined(__AVX2__)
@@ -80,10 +102,13 @@ struct Reg256 {
   static V Sub(V a, V b) { return _mm256_sub_epi16(a, b); }
   static V Min(V a, V b) { return _mm256_min_epi16(a, b); }
   static V MinU(V a, V b) { return _mm256_min_epu16(a, b); }
-  static int16_t MinLane(V m) {
-    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
-    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  // The minimum of the lanes (all in 0 .. kInfinity) in lane 0 of the result.
+  static __m128i MinLanes(V m) {
+    return _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
   }
+  // Lane 0 of q in every lane (stays in the vector unit: no round trip through a scalar register).
+  static V Broadcast(__m128i q) { return _mm256_broadcastw_epi16(q); }
+  static V Broadcast(const int16_t* p) { return _mm256_set1_epi16(*p); }
 };
 
 #endif
@@ -110,12 +135,13 @@ struct Zmm {
   static V MinU(V a, V b) { return _mm512_min_epu16(a, b); }
   static V Blend(Mask m, V a, V b) { return _mm512_mask_blend_epi16(m, a, b); }
   static V Permute(V a, V index, V b) { return _mm512_permutex2var_epi16(a, index, b); }
-  // Minimum of the lanes (all in 0 .. kInfinity), as a scalar.
-  static int16_t MinLane(V m) {
-    const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_castsi512_si256(_mm512_shuffle_i64x2(m, m, 0xEE)));
-    const __m128i q = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
-    return static_cast<int16_t>(_mm_cvtsi128_si32(q));
+  // The minimum of the lanes (all in 0 .. kInfinity) in lane 0 of the result.
+  static __m128i MinLanes(V m) {
+    const __m256i h = _mm256_min_epu16(_mm512_castsi512_si256(m), _mm512_extracti64x4_epi64(m, 1));
+    return _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(h), _mm256_extracti128_si256(h, 1)));
   }
+  static V Broadcast(__m128i q) { return _mm512_broadcastw_epi16(q); }
+  static V Broadcast(const int16_t* p) { return _mm512_set1_epi16(*p); }
 };
 
 struct Ymm : Reg256 {
@@ -151,8 +177,12 @@ struct Avx2 : Reg256 {
 
 // Vector version for up to S::kLanes * kBlocks disparities: S::kLanes path costs per register,
 // the along-the-row path kept in registers (reloading it would stall on store forwarding every
-// pixel), lanes beyond n held at infinity so the disparity range stays exact.
-template <typename S, int kBlocks>
+// pixel), lanes beyond n held at infinity so the disparity range stays exact (kPartial: n is
+// not a multiple of S::kLanes, so the last block has such lanes; otherwise nothing to hold).
+// The minima stay vectors: each path's minimum is reduced to lane 0 by minpos and broadcast
+// back (or stored as 16 bits for the next row and broadcast from memory there), never moved
+// through a scalar register, and the jump term min + P2 is a vector add.
+template <typename S, int kBlocks, bool kPartial>
 class SimdRow {
  public:
   using V = typename S::V;
@@ -180,39 +210,49 @@ class SimdRow {
     const V t = S::Add(S::Min(l, r), p1_);
     const V best = S::Min(S::Min(p, jump), t);
     const V v = S::Add(S::Sub(best, prev_min), c);
-    return block == kBlocks - 1 ? S::Blend(tail_, inf_, v) : v;
+    if constexpr (kPartial) {
+      return block == kBlocks - 1 ? S::Blend(tail_, inf_, v) : v;
+    } else {
+      return v;
+    }
   }
 
-  // A path whose predecessor is in memory (previous row): writes cur, adds into sums.
-  int16_t FromMemory(const V* c, const int16_t* prev, int16_t prev_min_scalar, int16_t p2, int16_t* cur, V* sums) const {
-    const V prev_min = S::Set1(prev_min_scalar);
-    const V jump = S::Set1(static_cast<int16_t>(prev_min_scalar + p2));
+  // A path whose predecessor is in memory (previous row; its minimum at *prev_min_at, the
+  // step's P2 at *p2_at): writes cur, adds into sums, stores min(cur) at *min_at.
+  void FromMemory(const V* c, const int16_t* prev, const int16_t* prev_min_at, const int16_t* p2_at, int16_t* cur,
+                  int16_t* min_at, V* sums) const {
+    const V prev_min = S::Broadcast(prev_min_at);
+    const V jump = S::Add(prev_min, S::Broadcast(p2_at));  // 16-bit wrap-around, as the scalar sum
     V m = inf_;
+#pragma GCC unroll 20
     for (int b = 0; b < kBlocks; ++b) {
       const int16_t* q = prev + kLanes * b;
       const V v = Step(c[b], S::Load(q), S::Load(q - 1), S::Load(q + 1), prev_min, jump, b);
       S::Store(cur + kLanes * b, v);
       sums[b] = S::Add(sums[b], v);
-      m = S::MinU(m, v);
+      m = b == 0 ? v : S::MinU(m, v);
     }
-    return S::MinLane(m);
+    *min_at = static_cast<int16_t>(_mm_extract_epi16(S::MinLanes(m), 0));
   }
 
-  // The along-the-row path: h holds the previous pixel's costs and becomes this pixel's.
-  int16_t InRegisters(const V* c, V* h, int16_t prev_min_scalar, int16_t p2, V* sums) const {
-    const V prev_min = S::Set1(prev_min_scalar);
-    const V jump = S::Set1(static_cast<int16_t>(prev_min_scalar + p2));
+  // The along-the-row path: h and h_min (broadcast) hold the previous pixel's costs and
+  // minimum and become this pixel's; p2 = this step's P2 (broadcast).
+  void InRegisters(const V* c, V* h, V& h_min, V p2, V* sums) const {
+    const V prev_min = h_min;
+    const V jump = S::Add(prev_min, p2);
     V next[kBlocks];
     V m = inf_;
+#pragma GCC unroll 20
     for (int b = 0; b < kBlocks; ++b) {
       const V l = ShiftLeft(h[b], b == 0 ? inf_ : h[b - 1]);
       const V r = ShiftRight(h[b], b == kBlocks - 1 ? inf_ : h[b + 1]);
       next[b] = Step(c[b], h[b], l, r, prev_min, jump, b);
       sums[b] = next[b];  // the first path of the pixel
-      m = S::MinU(m, next[b]);
+      m = b == 0 ? next[b] : S::MinU(m, next[b]);
     }
+#pragma GCC unroll 20
     for (int b = 0; b < kBlocks; ++b) h[b] = next[b];
-    return S::MinLane(m);
+    h_min = S::Broadcast(S::MinLanes(m));
   }
 
  private:
@@ -255,17 +295,27 @@ class SgmPass {
     const bool vector_layout = kHaveSimdSgm && blocks_ <= kMaxSimdBlocks && !params.portable;
     const int lstride = vector_layout ? lanes_ * (blocks_ + 1) : RoundUp(n + 2, 16);
     const int offset = vector_layout ? lanes_ / 2 : 1;
-    b_.zero.assign(static_cast<size_t>(lstride), 0);
-    InitPathRow(b_.horizontal[0], 1, lstride, offset);
-    InitPathRow(b_.horizontal[1], 1, lstride, offset);
-    for (int k = 0; k < 2; ++k) {
-      InitPathRow(b_.vertical[k], width, lstride, offset);
-      if (params.paths == 8) {
-        InitPathRow(b_.diagonal_minus[k], width, lstride, offset);
-        InitPathRow(b_.diagonal_plus[k], width, lstride, offset);
+    if (vector_layout) {
+      // The first row's predecessors: zero slots around the one its pixels all read (step 0).
+      const int slot = kAcrossPaths * lstride;
+      b_.zero.assign(static_cast<size_t>(4) * slot, 0);
+      zero_offset_ = slot + offset;
+      for (int k = 0; k < 2; ++k) InitAcrossRow(b_.across[k], width, lstride, offset);
+      b_.step_index.assign(static_cast<size_t>(4) * width, 0);
+      b_.step_p2.assign(static_cast<size_t>(kAcrossMinima) * width, 0);
+    } else {
+      b_.zero.assign(static_cast<size_t>(lstride), 0);
+      zero_offset_ = offset;
+      InitPathRow(b_.horizontal[0], 1, lstride, offset);
+      InitPathRow(b_.horizontal[1], 1, lstride, offset);
+      for (int k = 0; k < 2; ++k) {
+        InitPathRow(b_.vertical[k], width, lstride, offset);
+        if (params.paths == 8) {
+          InitPathRow(b_.diagonal_minus[k], width, lstride, offset);
+          InitPathRow(b_.diagonal_plus[k], width, lstride, offset);
+        }
       }
     }
-    zero_offset_ = offset;
     for (int g = 0; g < 256; ++g) {
       const double scale = params.p2_intensity_scale;
       const int p2 = scale > 0 && params.gray != nullptr ? static_cast<int>(std::lround(params.p2 / (1.0 + g / scale)))
@@ -279,7 +329,7 @@ class SgmPass {
   void ProcessRow(int y, const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     SetIntensityRows(y);
 #if defined(__AVX512F__) && defined(__AVX512BW__)
-    if (!params_.portable && lanes_ == 16) return ProcessRowSimd<Ymm, 1>(costs, sums, add);
+    if (!params_.portable && lanes_ == 16) return Dispatch<Ymm, 1>(params_.num_disparities != 16, costs, sums, add);
     if (!params_.portable && ProcessRowSimdBlocks<Zmm>(kSimdBlockCounts, costs, sums, add)) return;
 #elif defined(__AVX2__)
     if (!params_.portable && ProcessRowSimdBlocks<Avx2>(kSimdBlockCounts, costs, sums, add)) return;
@@ -327,22 +377,22 @@ class SgmPass {
       SgmPathRow& h_prev = b_.horizontal[i % 2];
       SgmPathRow& h_cur = b_.horizontal[1 - i % 2];
       const int x_before = forward_ ? x - 1 : x + 1;
-      h_cur.minima[0] = PathStep<true>(c, i == 0 ? zero : PathAt(h_prev, 0), i == 0 ? 0 : h_prev.minima[0], n,
+      *MinAt(h_cur, 0) = PathStep<true>(c, i == 0 ? zero : PathAt(h_prev, 0), i == 0 ? 0 : *MinAt(h_prev, 0), n,
                                        p1, i == 0 ? 0 : P2(gray_row_, x_before, gray_row_, x), PathAt(h_cur, 0), s);
       // Across rows: from the same column of the previous row.
-      vertical[cur].minima[x] =
-          PathStep<false>(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : vertical[prev].minima[x],
+      *MinAt(vertical[cur], x) =
+          PathStep<false>(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : *MinAt(vertical[prev], x),
                           n, p1, P2(gray_prev_, x, gray_row_, x), PathAt(vertical[cur], x), s);
       if (eight) {
         const bool has_minus = !first_row && x > 0;
         const bool has_plus = !first_row && x + 1 < w;
-        dminus[cur].minima[x] =
+        *MinAt(dminus[cur], x) =
             PathStep<false>(c, has_minus ? PathAt(dminus[prev], x - 1) : zero,
-                            has_minus ? dminus[prev].minima[x - 1] : 0, n, p1,
+                            has_minus ? *MinAt(dminus[prev], x - 1) : 0, n, p1,
                             has_minus ? P2(gray_prev_, x - 1, gray_row_, x) : 0, PathAt(dminus[cur], x), s);
-        dplus[cur].minima[x] =
+        *MinAt(dplus[cur], x) =
             PathStep<false>(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
-                            has_plus ? dplus[prev].minima[x + 1] : 0, n, p1,
+                            has_plus ? *MinAt(dplus[prev], x + 1) : 0, n, p1,
                             has_plus ? P2(gray_prev_, x + 1, gray_row_, x) : 0, PathAt(dplus[cur], x), s);
       }
       if (add != nullptr) {
@@ -361,53 +411,124 @@ class SgmPass {
   template <typename S, int... kB>
   bool ProcessRowSimdBlocks(std::integer_sequence<int, kB...>, const uint8_t* costs, uint16_t* sums,
                             const uint16_t* add) {
-    return ((blocks_ == kB + 1 && (ProcessRowSimd<S, kB + 1>(costs, sums, add), true)) || ...);
+    const bool partial = params_.num_disparities % S::kLanes != 0;
+    return ((blocks_ == kB + 1 && (Dispatch<S, kB + 1>(partial, costs, sums, add), true)) || ...);
   }
 
   template <typename S, int kBlocks>
+  void Dispatch(bool partial, const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
+    if (partial) {
+      ProcessRowSimd<S, kBlocks, true>(costs, sums, add);
+    } else {
+      ProcessRowSimd<S, kBlocks, false>(costs, sums, add);
+    }
+  }
+
+  // The P2 of every pixel's steps in this row, for the vector kernels (as the portable loop's
+  // P2() calls; 0 where the predecessor is outside the image): step_p2[4 * x + k] for the
+  // along-the-row (k = 0), vertical (1), x - 1 diagonal (2) and x + 1 diagonal (3) steps.
+  // With a constant P2 the rows after the first are all alike and filled once.
+  void FillStepPenalties() {
+    const int w = width_;
+    const bool first_row = row_count_ == 0;
+    if (gray_row_ == nullptr && row_count_ >= 2) return;
+    // First the grey-level steps |a - b| (the look-up's index; loops the compiler vectorises),
+    // then the look-up, interleaving the four paths, then the steps from outside the image.
+    int16_t* along = b_.step_index.data();
+    int16_t* vertical = along + w;
+    int16_t* minus = vertical + w;
+    int16_t* plus = minus + w;
+    if (gray_row_ == nullptr) {
+      std::fill(along, along + 4 * w, int16_t{0});  // P2() gives p2_lut_[0] without an image
+    } else {
+      const uint8_t* __restrict g = gray_row_;
+      const uint8_t* __restrict gp = gray_prev_;
+      auto step = [](uint8_t a, uint8_t b) { return static_cast<int16_t>(a > b ? a - b : b - a); };
+      const int o = forward_ ? -1 : 1;  // the previous pixel along the row
+      for (int x = std::max(0, -o); x < w - std::max(0, o); ++x) along[x] = step(g[x + o], g[x]);
+      for (int x = 0; x < w; ++x) vertical[x] = step(gp[x], g[x]);
+      for (int x = 1; x < w; ++x) minus[x] = step(gp[x - 1], g[x]);
+      for (int x = 0; x + 1 < w; ++x) plus[x] = step(gp[x + 1], g[x]);
+      along[forward_ ? 0 : w - 1] = 0;  // indices for now; these steps' P2 is set to 0 below
+      minus[0] = 0;
+      plus[w - 1] = 0;
+    }
+    const int16_t* lut = p2_lut_;
+    int16_t* __restrict out = b_.step_p2.data();
+#pragma GCC unroll 4
+    for (int x = 0; x < w; ++x) {
+      out[4 * x + 0] = lut[static_cast<uint16_t>(along[x])];
+      out[4 * x + 1] = lut[static_cast<uint16_t>(vertical[x])];
+      out[4 * x + 2] = lut[static_cast<uint16_t>(minus[x])];
+      out[4 * x + 3] = lut[static_cast<uint16_t>(plus[x])];
+    }
+    out[4 * (forward_ ? 0 : w - 1)] = 0;
+    if (first_row) {
+      for (int x = 0; x < w; ++x) out[4 * x + 2] = out[4 * x + 3] = 0;
+    } else {
+      out[2] = 0;
+      out[4 * (w - 1) + 3] = 0;
+    }
+  }
+
+  // Pointers hoisted out of the pixel loop (every buffer a local, no reloads through `this`),
+  // the three paths from the previous row at constant offsets from one slot pointer; the
+  // predecessors of the first row, and of the diagonals outside the image, are zero vectors
+  // with minimum 0 (a step of 0 pixels on `zero` for the first row, the rows' outer zero slots
+  // for the diagonals).
+  template <typename S, int kBlocks, bool kPartial>
   void ProcessRowSimd(const uint8_t* costs, uint16_t* sums, const uint16_t* add) {
     using V = typename S::V;
     constexpr int kLanes = S::kLanes;
-    const SimdRow<S, kBlocks> k(params_.num_disparities, params_.p1);
+    constexpr ptrdiff_t kL = kLanes * (kBlocks + 1);  // one path's vector, padded
+    constexpr ptrdiff_t kSlot = kAcrossPaths * kL;     // one pixel's three paths
+    constexpr ptrdiff_t kM = kAcrossMinima;
+    constexpr ptrdiff_t kOffset = kLanes / 2;
+    FillStepPenalties();
+    const SimdRow<S, kBlocks, kPartial> k(params_.num_disparities, params_.p1);
     const int w = width_;
     const int prev = row_count_ % 2;
     const int cur = 1 - prev;
     const bool first_row = row_count_ == 0;
-    const int16_t* zero = b_.zero.data() + zero_offset_;
     const bool eight = params_.paths == 8;
-    SgmPathRow* vertical = b_.vertical;
-    SgmPathRow* dminus = b_.diagonal_minus;
-    SgmPathRow* dplus = b_.diagonal_plus;
+    const ptrdiff_t stride = stride_;
+    const int16_t* const prev_row =
+        first_row ? b_.zero.data() + zero_offset_ : b_.across[prev].values.data() + kSlot + kOffset;
+    const int16_t* const prev_min = first_row ? b_.zero.data() + kM : b_.across[prev].minima.data() + kM;
+    const ptrdiff_t pstep = first_row ? 0 : kSlot;  // per pixel, in the previous row
+    const ptrdiff_t mstep = first_row ? 0 : kM;
+    int16_t* const cur_row = b_.across[cur].values.data() + kSlot + kOffset;
+    int16_t* const cur_min = b_.across[cur].minima.data() + kM;
+    const int16_t* const p2 = b_.step_p2.data();
     V h[kBlocks];
     for (int b = 0; b < kBlocks; ++b) h[b] = S::Zero();  // before the first pixel: L = C
-    int16_t h_min = 0;
+    V h_min = S::Zero();
 
     for (int i = 0; i < w; ++i) {
-      const int x = forward_ ? i : w - 1 - i;
-      const uint8_t* cp = costs + static_cast<size_t>(x) * stride_;
+      const ptrdiff_t x = forward_ ? i : w - 1 - i;
+      const uint8_t* cp = costs + x * stride;
       V c[kBlocks];
       V s[kBlocks];
+#pragma GCC unroll 20
       for (int b = 0; b < kBlocks; ++b) c[b] = S::LoadCosts(cp + kLanes * b);
-      const int x_before = forward_ ? x - 1 : x + 1;
-      h_min = k.InRegisters(c, h, h_min, i == 0 ? 0 : P2(gray_row_, x_before, gray_row_, x), s);
-      vertical[cur].minima[x] =
-          k.FromMemory(c, first_row ? zero : PathAt(vertical[prev], x), first_row ? 0 : vertical[prev].minima[x],
-                       P2(gray_prev_, x, gray_row_, x), PathAt(vertical[cur], x), s);
+      const int16_t* pp = prev_row + x * pstep;
+      const int16_t* pm = prev_min + x * mstep;
+      int16_t* cq = cur_row + x * kSlot;
+      int16_t* cm = cur_min + x * kM;
+      const int16_t* q2 = p2 + x * kM;
+      k.InRegisters(c, h, h_min, S::Broadcast(q2), s);
+      k.FromMemory(c, pp, pm, q2 + 1, cq, cm, s);  // vertical
       if (eight) {
-        const bool has_minus = !first_row && x > 0;
-        const bool has_plus = !first_row && x + 1 < w;
-        dminus[cur].minima[x] = k.FromMemory(c, has_minus ? PathAt(dminus[prev], x - 1) : zero,
-                                             has_minus ? dminus[prev].minima[x - 1] : 0,
-                                             has_minus ? P2(gray_prev_, x - 1, gray_row_, x) : 0, PathAt(dminus[cur], x), s);
-        dplus[cur].minima[x] = k.FromMemory(c, has_plus ? PathAt(dplus[prev], x + 1) : zero,
-                                            has_plus ? dplus[prev].minima[x + 1] : 0,
-                                            has_plus ? P2(gray_prev_, x + 1, gray_row_, x) : 0, PathAt(dplus[cur], x), s);
+        k.FromMemory(c, pp - kSlot + kL, pm - kM + 1, q2 + 2, cq + kL, cm + 1, s);          // from x - 1
+        k.FromMemory(c, pp + kSlot + 2 * kL, pm + kM + 2, q2 + 3, cq + 2 * kL, cm + 2, s);  // from x + 1
       }
-      uint16_t* out = sums + static_cast<size_t>(x) * stride_;
+      uint16_t* out = sums + x * stride;
       if (add != nullptr) {
-        const uint16_t* o = add + static_cast<size_t>(x) * stride_;
+        const uint16_t* o = add + x * stride;
+#pragma GCC unroll 20
         for (int b = 0; b < kBlocks; ++b) s[b] = S::Add(s[b], S::Load(o + kLanes * b));
       }
+#pragma GCC unroll 20
       for (int b = 0; b < kBlocks; ++b) S::Store(out + kLanes * b, s[b]);
     }
     ++row_count_;
