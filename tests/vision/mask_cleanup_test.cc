@@ -129,6 +129,25 @@ TEST(AddTouchingComponents, AddsOnlyComponentsThatTouch) {
   EXPECT_EQ(cv::countNonZero(out), 100 + 25);
 }
 
+// The definition KeepComponentsContaining must meet: label the mask's 8-connected components and
+// keep (as 255) those with a marker pixel.
+cv::Mat ComponentsWithAMarkerByDefinition(const cv::Mat& mask, const cv::Mat& marker) {
+  cv::Mat labels;
+  const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+  std::vector<uint8_t> keep(n, 0);
+  for (int y = 0; y < mask.rows; ++y) {
+    for (int x = 0; x < mask.cols; ++x) {
+      if (marker.at<uint8_t>(y, x) != 0) keep[labels.at<int>(y, x)] = 1;
+    }
+  }
+  keep[0] = 0;
+  cv::Mat expected = cv::Mat::zeros(mask.size(), CV_8UC1);
+  for (int y = 0; y < mask.rows; ++y) {
+    for (int x = 0; x < mask.cols; ++x) expected.at<uint8_t>(y, x) = keep[labels.at<int>(y, x)] != 0 ? 255 : 0;
+  }
+  return expected;
+}
+
 // Sparse markers and masks of any non-zero value (1 and 2 do not share a bit): the runs skipped
 // eight pixels at a time must still find every pixel set in both.
 TEST(KeepComponentsContaining, FindsSparseMarkersWhateverTheMaskValues) {
@@ -142,25 +161,10 @@ TEST(KeepComponentsContaining, FindsSparseMarkersWhateverTheMaskValues) {
     rng.fill(marker_noise, cv::RNG::UNIFORM, 0, 1000);
     cv::Mat marker = cv::Mat::zeros(mask.size(), CV_8UC1);
     marker.setTo(2, marker_noise < 4);
-    cv::Mat labels;
-    const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-    std::vector<uint8_t> keep(n, 0);
-    for (int y = 0; y < mask.rows; ++y) {
-      for (int x = 0; x < mask.cols; ++x) {
-        if (marker.at<uint8_t>(y, x) != 0) keep[labels.at<int>(y, x)] = 1;
-      }
-    }
-    keep[0] = 0;
-    int kept = 0;
+    const cv::Mat expected = ComponentsWithAMarkerByDefinition(mask, marker);
     const cv::Mat out = KeepComponentsContaining(mask, marker);
-    for (int y = 0; y < mask.rows; ++y) {
-      for (int x = 0; x < mask.cols; ++x) {
-        const bool expected = keep[labels.at<int>(y, x)] != 0;
-        ASSERT_EQ(out.at<uint8_t>(y, x) != 0, expected) << "trial " << trial << " at " << x << "," << y;
-        kept += expected ? 1 : 0;
-      }
-    }
-    EXPECT_GT(kept, 0) << "trial " << trial;
+    EXPECT_EQ(cv::countNonZero(out != expected), 0) << "trial " << trial;
+    EXPECT_GT(cv::countNonZero(expected), 0) << "trial " << trial;
   }
 }
 
@@ -175,19 +179,7 @@ TEST(KeepComponentsContaining, KeepsExactlyTheEightConnectedComponentsWithAMarke
     cv::Mat marker(mask.size(), CV_8UC1);
     rng.fill(marker, cv::RNG::UNIFORM, 0, 100);
     marker = marker < 3;
-    cv::Mat labels;
-    const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
-    std::vector<uint8_t> keep(n, 0);
-    for (int y = 0; y < mask.rows; ++y) {
-      for (int x = 0; x < mask.cols; ++x) {
-        if (marker.at<uint8_t>(y, x) != 0) keep[labels.at<int>(y, x)] = 1;
-      }
-    }
-    keep[0] = 0;
-    cv::Mat expected = cv::Mat::zeros(mask.size(), CV_8UC1);
-    for (int y = 0; y < mask.rows; ++y) {
-      for (int x = 0; x < mask.cols; ++x) expected.at<uint8_t>(y, x) = keep[labels.at<int>(y, x)] != 0 ? 255 : 0;
-    }
+    const cv::Mat expected = ComponentsWithAMarkerByDefinition(mask, marker);
     const cv::Mat out = KeepComponentsContaining(mask, marker);
     ASSERT_EQ(out.type(), CV_8UC1);
     EXPECT_EQ(cv::countNonZero(out != expected), 0) << "trial " << trial;
