@@ -7,6 +7,7 @@ set(VISION_COMMON_SOURCES
 
 # 2D flower vision (issue 2): segmentation, FCM, key points, ellipse, orientation, detector.
 set(VISION_2D_SOURCES
+  colour_split.cc
   detection_matching.cc
   detector.cc
   fcm.cc

@@ -149,51 +149,71 @@ Expected<std::vector<FlowerPart>> SplitRegion(const cv::Mat& image_bgr, FlowerRe
                                               const DetectorOptions& options, int depth) {
   std::vector<FlowerPart> flowers;
   const double max_iou = stamens ? options.split.max_stamen_ellipse_iou : options.split.max_ellipse_iou;
-  if (!(whole_iou < max_iou || max_iou >= 1.0)) return flowers;
-  std::vector<PistilResult> candidates;
-  if (!stamens) {
-    auto found = SeedCandidates(image_bgr, region, region_mask, options);
-    if (!found.ok()) return found.error();
-    candidates = std::move(*found);
-  }
-  auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, candidates);
-  if (!seeds.ok()) return seeds.error();
-  if (options.split.distance_peaks && seeds->points.size() < 2) {
-    auto peaks = FindDistancePeaks(region_mask, options.split.peaks);
-    if (peaks.size() >= 2) *seeds = SplitSeedSet{std::move(peaks), {}};
-  }
-  bool loose = false;
-  if (!stamens && seeds->points.size() < 2 && options.split.loose_pistil_seeds) {
-    seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, candidates, true);
-    if (!seeds.ok()) return seeds.error();
-    loose = true;
-  }
-  if (seeds->points.size() < 2) return flowers;
-  const std::vector<cv::Mat> parts = seeds->radii.empty() ? SplitBySeeds(region_mask, seeds->points)
-                                                          : SplitBySizedSeeds(region_mask, seeds->points, seeds->radii);
+  const bool by_seeds = whole_iou < max_iou || max_iou >= 1.0;
+  const bool by_colour = !stamens && options.split.colour_split && whole_iou < options.split.colour_max_ellipse_iou;
+  if (!by_seeds && !by_colour) return flowers;
   const bool again = !stamens && depth + 1 < options.split.max_split_depth;
-  std::vector<double> ious;  // the parts' ellipse IoUs, when the loose check or a next level needs them
-  for (const auto& part : parts) {
-    FlowerRegion sub;
-    if (cv::countNonZero(part) < options.regions.min_area_px) continue;
-    if (!DescribeRegion(part, region.bbox.tl(), region.label, &sub)) continue;
-    const cv::Rect local = sub.bbox - region.bbox.tl();
-    cv::Mat sub_mask = part(local).clone();
-    if (loose || again) {
-      auto e = FitPetalEllipse(sub.contour, options.ellipse_points);
-      ious.push_back(e.ok() ? EllipseRegionIoU(*e, sub_mask, sub.bbox) : 0.0);
+  std::vector<double> ious;  // the parts' ellipse IoUs, when a check or a next level needs them
+  // The parts as flowers; checked: kept only when they are flower-shaped (loose seeds may be a
+  // shadow on one flower, colour clusters a flower's own shading): their area-weighted ellipse
+  // IoU at least the whole region's + min_gain.
+  auto as_flowers = [&](const std::vector<cv::Mat>& parts, bool checked, double min_gain) {
+    flowers.clear();
+    ious.clear();
+    for (const auto& part : parts) {
+      FlowerRegion sub;
+      if (cv::countNonZero(part) < options.regions.min_area_px) continue;
+      if (!DescribeRegion(part, region.bbox.tl(), region.label, &sub)) continue;
+      const cv::Rect local = sub.bbox - region.bbox.tl();
+      cv::Mat sub_mask = part(local).clone();
+      if (checked || again) {
+        auto e = FitPetalEllipse(sub.contour, options.ellipse_points);
+        ious.push_back(e.ok() ? EllipseRegionIoU(*e, sub_mask, sub.bbox) : 0.0);
+      }
+      flowers.emplace_back(std::move(sub), std::move(sub_mask));
     }
-    flowers.emplace_back(std::move(sub), std::move(sub_mask));
+    if (checked && !flowers.empty()) {
+      double weighted = 0.0;
+      double total_area = 0.0;
+      for (size_t i = 0; i < flowers.size(); ++i) {
+        weighted += ious[i] * flowers[i].first.area_px;
+        total_area += flowers[i].first.area_px;
+      }
+      if (weighted < (whole_iou + min_gain) * total_area) {
+        flowers.clear();
+        ious.clear();
+      }
+    }
+  };
+  if (by_seeds) {
+    std::vector<PistilResult> candidates;
+    if (!stamens) {
+      auto found = SeedCandidates(image_bgr, region, region_mask, options);
+      if (!found.ok()) return found.error();
+      candidates = std::move(*found);
+    }
+    auto seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, candidates);
+    if (!seeds.ok()) return seeds.error();
+    if (options.split.distance_peaks && seeds->points.size() < 2) {
+      auto peaks = FindDistancePeaks(region_mask, options.split.peaks);
+      if (peaks.size() >= 2) *seeds = SplitSeedSet{std::move(peaks), {}};
+    }
+    bool loose = false;
+    if (!stamens && seeds->points.size() < 2 && options.split.loose_pistil_seeds) {
+      seeds = SplitSeeds(image_bgr, region, region_mask, stamens, options, candidates, true);
+      if (!seeds.ok()) return seeds.error();
+      loose = true;
+    }
+    if (seeds->points.size() >= 2) {
+      as_flowers(seeds->radii.empty() ? SplitBySeeds(region_mask, seeds->points)
+                                      : SplitBySizedSeeds(region_mask, seeds->points, seeds->radii),
+                 loose, options.split.loose_min_iou_gain);
+    }
   }
-  // Loose seeds may be a shadow on one flower: their cut must leave flower-shaped parts.
-  if (loose && !flowers.empty()) {
-    double weighted = 0.0;
-    double total_area = 0.0;
-    for (size_t i = 0; i < flowers.size(); ++i) {
-      weighted += ious[i] * flowers[i].first.area_px;
-      total_area += flowers[i].first.area_px;
-    }
-    if (weighted < (whole_iou + options.split.loose_min_iou_gain) * total_area) flowers.clear();
+  // Cantaloupe (session 9): no seeds, or the loose seeds' cut was not flower-shaped: the colours.
+  if (flowers.empty() && by_colour) {
+    const ColourSplit colour = SplitByColour(image_bgr, region_mask, region.bbox, options.split.colour);
+    if (!colour.parts.empty()) as_flowers(colour.parts, true, options.split.colour_min_iou_gain);
   }
   if (!again) return flowers;
   std::vector<FlowerPart> out;
@@ -315,13 +335,16 @@ Status SplitOptions::Validate() const {
                   std::isfinite(loose_seed_offset_fraction) && loose_seed_offset_fraction > 0.0 &&
                   loose_seed_offset_fraction <= 10.0 &&
                   std::isfinite(loose_min_iou_gain) && loose_min_iou_gain >= -1.0 && loose_min_iou_gain <= 1.0 &&
-                  max_split_depth >= 1 && max_split_depth <= 4;
+                  max_split_depth >= 1 && max_split_depth <= 4 && std::isfinite(colour_min_iou_gain) &&
+                  colour_min_iou_gain >= -1.0 && colour_min_iou_gain <= 1.0 && std::isfinite(colour_max_ellipse_iou) &&
+                  colour_max_ellipse_iou >= 0.0 && colour_max_ellipse_iou <= 1.0;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "split options out of range (IoU, circularity, contrast, area ratio, peak ratio and rise "
                      "fraction in [0, 1], separation, peak depth and rise >= 0, loose seed offset in (0, 10], "
-                     "loose IoU gain in [-1, 1], split depth 1-4)");
+                     "loose and colour IoU gain in [-1, 1], colour IoU limit in [0, 1], split depth 1-4)");
   }
+  ANTHESIS_RETURN_IF_ERROR(colour.Validate());
   return Status::Ok();
 }
 

@@ -10,6 +10,7 @@
 
 #include "calibration/base/expected.h"
 #include "calibration/camera_model.h"
+#include "vision/colour_split.h"
 #include "vision/flower_regions.h"
 #include "vision/growth_axis.h"
 #include "vision/keypoints.h"
@@ -72,6 +73,21 @@ struct SplitOptions {
   // same rules) up to this many levels in all, for three or more fused flowers; 1 = one split
   // (sessions 1-7). At most 4.
   int max_split_depth = 2;
+  // Cantaloupe (session 9): when no seeds split the region (or the loose seeds' split was not
+  // kept), its petal pixels are split by colour (SplitByColour: two well separated colour
+  // clusters, side by side). The split is kept only when its parts fit their AMS ellipses at
+  // least as well as the whole region does (area-weighted IoU >= the region's +
+  // colour_min_iou_gain). Tried on regions whose whole-region ellipse IoU is below
+  // colour_max_ellipse_iou (at least max_ellipse_iou's regions; above it, only the colour split
+  // is tried). false = sessions 1-8. Dev seeds 2001+/3001+ (100 scenes each; scratch count of
+  // flowers undetected or A > 5 px off / extra detections): off 23 + 27 / 29 + 46; on with gain
+  // 0 and limit 0.85: 19 + 24 / 32 + 49; limit 0.9: 18 + 24 / 32 + 49; gain -0.05: 17 + 21 /
+  // 33 + 49 (an occluded part is cut straight, its ellipse fits it less well); gain -0.1: no
+  // better, more extra; with ColourSplitOptions' min_share 0.1: 15 + 21 / 35 + 49.
+  bool colour_split = true;
+  ColourSplitOptions colour;
+  double colour_min_iou_gain = -0.05;   // [-1, 1]
+  double colour_max_ellipse_iou = 0.9;  // [0, 1]
 
   Status Validate() const;
 };

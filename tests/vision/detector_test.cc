@@ -337,6 +337,105 @@ TEST(TouchingFlowers, ALooseSeedSplitsWhenThePartsAreFlowerShaped) {
   EXPECT_EQ(demanding->flowers.size(), 1u);
 }
 
+// Session 9, cantaloupe: a pale flower behind a saturated one, its pistil hidden and no neck
+// between them (no pistil seed, no distance peak, no loose seed): only the petal colours tell
+// them apart, and the colour split cuts the region along the colour boundary.
+cv::Mat PaleBehindSaturated(const SyntheticFlower& behind, const SyntheticFlower& front) {
+  cv::Mat img(220, 240, CV_8UC3, testing::kLeafGreen());
+  const cv::Scalar pale(110, 212, 235);  // HSV saturation ~0.53 (the renderer's pale flowers: 0.45-0.62)
+  testing::FillEllipse(img, behind.centre, behind.semi_major, behind.semi_minor, 0, pale);
+  testing::FillEllipse(img, front.centre, front.semi_major, front.semi_minor, 0, testing::kPetalYellow());
+  testing::FillEllipse(img, front.centre + front.pistil_offset, front.pistil_radius, front.pistil_radius, 0,
+                       testing::kPistilDark());
+  cv::Mat noise(img.size(), CV_16SC3);
+  cv::RNG rng(11);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 5);
+  cv::Mat img16;
+  img.convertTo(img16, CV_16SC3);
+  img16 += noise;
+  img16.convertTo(img, CV_8UC3);
+  return img;
+}
+
+TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundary) {
+  SyntheticFlower behind;
+  behind.centre = {160, 110};
+  behind.semi_major = 40;
+  behind.semi_minor = 38;
+  SyntheticFlower front;
+  front.centre = {100, 110};
+  front.semi_major = 44;
+  front.semi_minor = 42;
+  front.pistil_offset = {-2, 1};
+  front.pistil_radius = 6;
+  const cv::Mat img = PaleBehindSaturated(behind, front);
+  DetectorOptions options;
+  options.split.colour_split = false;
+  const auto without = DetectFlowers(img, options);
+  ASSERT_TRUE(without.ok()) << without.error().message;
+  ASSERT_EQ(without->flowers.size(), 1u) << "no seed splits the region without the colours";
+  options.split.colour_split = true;
+  const auto with = DetectFlowers(img, options);
+  ASSERT_TRUE(with.ok()) << with.error().message;
+  ASSERT_EQ(with->flowers.size(), 2u);
+  // The larger part is the front flower with its pistil; the pale one keeps its own outline.
+  EXPECT_LT(cv::norm(with->flowers[0].pistil - (front.centre + front.pistil_offset)), 1.5);
+  EXPECT_LT(cv::norm(with->flowers[1].ellipse.centre - behind.centre), 6.0);
+  // The cut follows the colours: the pale part holds the pale petals, not the front's.
+  const cv::Rect box = with->flowers[1].bbox;
+  EXPECT_GT(box.x, front.centre.x + front.semi_major - 8) << "the pale part reaches into the front flower";
+  // Demanding a gain of fit no split reaches keeps the region whole.
+  options.split.colour_min_iou_gain = 0.5;
+  const auto demanding = DetectFlowers(img, options);
+  ASSERT_TRUE(demanding.ok());
+  EXPECT_EQ(demanding->flowers.size(), 1u);
+}
+
+TEST(SplitByColour, OneColourOrARingAroundADeeperCentreIsNotSplit) {
+  SyntheticFlower behind;
+  behind.centre = {160, 110};
+  behind.semi_major = 40;
+  behind.semi_minor = 38;
+  SyntheticFlower front;
+  front.centre = {100, 110};
+  front.semi_major = 44;
+  front.semi_minor = 42;
+  const cv::Mat two = PaleBehindSaturated(behind, front);
+  cv::Mat mask = cv::Mat::zeros(two.size(), CV_8UC1);
+  testing::FillEllipse(mask, behind.centre, behind.semi_major, behind.semi_minor, 0, cv::Scalar(255));
+  testing::FillEllipse(mask, front.centre, front.semi_major, front.semi_minor, 0, cv::Scalar(255));
+  const cv::Rect roi = cv::boundingRect(mask);
+  ColourSplitOptions options;
+  const ColourSplit split = SplitByColour(two, mask(roi).clone(), roi, options);
+  ASSERT_EQ(split.parts.size(), 2u);
+  EXPECT_GT(split.separation, options.min_separation);
+  // One colour: the same region in the saturated yellow alone has no two clusters.
+  cv::Mat one = two.clone();
+  one.setTo(testing::kPetalYellow(), mask);
+  cv::Mat noise(one.size(), CV_16SC3);
+  cv::RNG rng(5);
+  rng.fill(noise, cv::RNG::NORMAL, 0, 5);
+  cv::Mat one16;
+  one.convertTo(one16, CV_16SC3);
+  one16 += noise;
+  one16.convertTo(one, CV_8UC3);
+  const ColourSplit single = SplitByColour(one, mask(roi).clone(), roi, options);
+  EXPECT_TRUE(single.parts.empty());
+  EXPECT_LT(single.separation, options.min_separation);
+  // A pale flower with a saturated centre: two clusters, but one encloses the other.
+  cv::Mat ring = two.clone();
+  cv::Mat flower = cv::Mat::zeros(two.size(), CV_8UC1);
+  testing::FillEllipse(flower, front.centre, front.semi_major, front.semi_minor, 0, cv::Scalar(255));
+  ring.setTo(cv::Scalar(110, 212, 235), flower);
+  testing::FillEllipse(ring, front.centre, 22, 21, 0, testing::kPetalYellow());
+  const cv::Rect box = cv::boundingRect(flower);
+  const ColourSplit nested = SplitByColour(ring, flower(box).clone(), box, options);
+  EXPECT_GT(nested.separation, options.min_separation) << "the ring and the centre differ in colour";
+  EXPECT_TRUE(nested.parts.empty()) << "but a ring around a centre is one flower";
+  options.max_nested = 1.0;
+  EXPECT_EQ(SplitByColour(ring, flower(box).clone(), box, options).parts.size(), 2u);
+}
+
 TEST(DetectorOptions, NewSplitAndStigmaSphereLimitsAreChecked) {
   DetectorOptions options;
   EXPECT_TRUE(options.Validate().ok());
@@ -356,6 +455,18 @@ TEST(DetectorOptions, NewSplitAndStigmaSphereLimitsAreChecked) {
   EXPECT_FALSE(options.Validate().ok());
   options = {};
   options.stigma_sphere.min_gain = -1.0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.split.colour.min_share = 0.0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.split.colour.min_value = 300;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.split.colour_max_ellipse_iou = 1.5;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.split.colour_min_iou_gain = std::nan("");
   EXPECT_FALSE(options.Validate().ok());
 }
 
