@@ -380,10 +380,19 @@ TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundar
   ASSERT_EQ(with->flowers.size(), 2u);
   // The larger part is the front flower with its pistil; the pale one keeps its own outline.
   EXPECT_LT(cv::norm(with->flowers[0].pistil - (front.centre + front.pistil_offset)), 1.5);
-  EXPECT_LT(cv::norm(with->flowers[1].ellipse.centre - behind.centre), 6.0);
-  // The cut follows the colours: the pale part holds the pale petals, not the front's.
-  const cv::Rect box = with->flowers[1].bbox;
-  EXPECT_GT(box.x, front.centre.x + front.semi_major - 8) << "the pale part reaches into the front flower";
+  EXPECT_LT(cv::norm(with->flowers[1].ellipse.centre - behind.centre), 8.0);  // a crescent's fit
+  // The cut follows the colours: the pale part is the pale flower's visible crescent.
+  cv::Mat pale_truth = cv::Mat::zeros(img.size(), CV_8UC1);
+  cv::Mat front_truth = cv::Mat::zeros(img.size(), CV_8UC1);
+  testing::FillEllipse(pale_truth, behind.centre, behind.semi_major, behind.semi_minor, 0, cv::Scalar(255));
+  testing::FillEllipse(front_truth, front.centre, front.semi_major, front.semi_minor, 0, cv::Scalar(255));
+  pale_truth &= ~front_truth;
+  cv::Mat pale_part = cv::Mat::zeros(img.size(), CV_8UC1);
+  cv::drawContours(pale_part, std::vector<std::vector<cv::Point>>{with->flowers[1].contour}, 0, cv::Scalar(255),
+                   cv::FILLED);
+  const double iou = cv::countNonZero(pale_part & pale_truth) / double(cv::countNonZero(pale_part | pale_truth));
+  EXPECT_GT(iou, 0.85) << "the pale part is not the pale flower's crescent";
+  EXPECT_LT(cv::countNonZero(pale_part & front_truth), 0.05 * cv::countNonZero(pale_truth));
   // Demanding a gain of fit no split reaches keeps the region whole.
   options.split.colour_min_iou_gain = 0.5;
   const auto demanding = DetectFlowers(img, options);
