@@ -343,6 +343,17 @@ TEST(TouchingFlowers, ALooseSeedSplitsWhenThePartsAreFlowerShaped) {
   EXPECT_EQ(demanding->flowers.size(), 1u);
 }
 
+// Zero-mean Gaussian noise of `sigma` grey levels on every channel, saturated to 8 bits.
+void AddGaussianNoise(cv::Mat& img, uint64_t seed, double sigma) {
+  cv::Mat noise(img.size(), CV_16SC3);
+  cv::RNG rng(seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0, sigma);
+  cv::Mat img16;
+  img.convertTo(img16, CV_16SC3);
+  img16 += noise;
+  img16.convertTo(img, CV_8UC3);
+}
+
 // Session 9, cantaloupe: a pale flower behind a saturated one, its pistil hidden and no neck
 // between them (no pistil seed, no distance peak, no loose seed): only the petal colours tell
 // them apart, and the colour split cuts the region along the colour boundary.
@@ -353,17 +364,12 @@ cv::Mat PaleBehindSaturated(const SyntheticFlower& behind, const SyntheticFlower
   testing::FillEllipse(img, front.centre, front.semi_major, front.semi_minor, 0, testing::kPetalYellow());
   testing::FillEllipse(img, front.centre + front.pistil_offset, front.pistil_radius, front.pistil_radius, 0,
                        testing::kPistilDark());
-  cv::Mat noise(img.size(), CV_16SC3);
-  cv::RNG rng(11);
-  rng.fill(noise, cv::RNG::NORMAL, 0, 5);
-  cv::Mat img16;
-  img.convertTo(img16, CV_16SC3);
-  img16 += noise;
-  img16.convertTo(img, CV_8UC3);
+  AddGaussianNoise(img, 11, 5.0);
   return img;
 }
 
-TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundary) {
+// The pair both colour-split tests use: a pale flower partly behind a saturated one.
+std::pair<SyntheticFlower, SyntheticFlower> PaleAndSaturatedPair() {
   SyntheticFlower behind;
   behind.centre = {160, 110};
   behind.semi_major = 40;
@@ -372,6 +378,11 @@ TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundar
   front.centre = {100, 110};
   front.semi_major = 44;
   front.semi_minor = 42;
+  return {behind, front};
+}
+
+TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundary) {
+  auto [behind, front] = PaleAndSaturatedPair();
   front.pistil_offset = {-2, 1};
   front.pistil_radius = 6;
   const cv::Mat img = PaleBehindSaturated(behind, front);
@@ -407,14 +418,7 @@ TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundar
 }
 
 TEST(SplitByColour, OneColourOrARingAroundADeeperCentreIsNotSplit) {
-  SyntheticFlower behind;
-  behind.centre = {160, 110};
-  behind.semi_major = 40;
-  behind.semi_minor = 38;
-  SyntheticFlower front;
-  front.centre = {100, 110};
-  front.semi_major = 44;
-  front.semi_minor = 42;
+  const auto [behind, front] = PaleAndSaturatedPair();
   const cv::Mat two = PaleBehindSaturated(behind, front);
   cv::Mat mask = cv::Mat::zeros(two.size(), CV_8UC1);
   testing::FillEllipse(mask, behind.centre, behind.semi_major, behind.semi_minor, 0, cv::Scalar(255));
@@ -427,13 +431,7 @@ TEST(SplitByColour, OneColourOrARingAroundADeeperCentreIsNotSplit) {
   // One colour: the same region in the saturated yellow alone has no two clusters.
   cv::Mat one = two.clone();
   one.setTo(testing::kPetalYellow(), mask);
-  cv::Mat noise(one.size(), CV_16SC3);
-  cv::RNG rng(5);
-  rng.fill(noise, cv::RNG::NORMAL, 0, 5);
-  cv::Mat one16;
-  one.convertTo(one16, CV_16SC3);
-  one16 += noise;
-  one16.convertTo(one, CV_8UC3);
+  AddGaussianNoise(one, 5, 5.0);
   const ColourSplit single = SplitByColour(one, mask(roi).clone(), roi, options);
   EXPECT_TRUE(single.parts.empty());
   EXPECT_LT(single.separation, options.min_separation);
