@@ -329,6 +329,12 @@ TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat)
     const double deadline_us = last_beat + profile_.jog.heartbeat_timeout_ms * 1000.0;
     heartbeat_latency_ms.push_back((emulator_->Snapshot().last_jog_cancel_s * 1e6 - deadline_us) / 1000.0);
     heartbeat_sent_ms.push_back((client_->Snapshot().last_jog_cancel_sent_us - deadline_us) / 1000.0);
+    if (heartbeat_sent_ms.back() < -1.0) {  // a cancel before the deadline: say which one
+      std::string log;
+      for (const auto& m : client_->Snapshot().messages) log += "\n  " + m;
+      ADD_FAILURE() << "trial " << trial << ": a jog cancel went out " << -heartbeat_sent_ms.back()
+                    << " ms before the heartbeat deadline; the client's recent messages:" << log;
+    }
 
     ASSERT_TRUE(client_->WaitIdle(5000).ok());
   }
