@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "vision/image_checks.h"
+#include "vision/internal/byte_words.h"
 #include "vision/internal/components.h"
 
 namespace anthesis::vision {
@@ -217,15 +218,7 @@ cv::Mat AddTouchingComponents(const cv::Mat& primary, const cv::Mat& secondary) 
   return primary | KeepComponentsContaining(secondary, near_primary);
 }
 
-namespace {
-
-// The high bit of each byte of v set where that byte is non-zero, the other bits clear.
-inline uint64_t NonZeroBytes(uint64_t v) {
-  constexpr uint64_t kLow7 = 0x7F7F7F7F7F7F7F7FULL;
-  return (((v & kLow7) + kLow7) | v) & ~kLow7;
-}
-
-}  // namespace
+using internal::NonZeroBytesAt;
 
 cv::Mat KeepComponentsContaining(const cv::Mat& mask, const cv::Mat& marker) {
   // A flood (8-connected) from each marker pixel in the mask, rather than labelling every
@@ -242,11 +235,7 @@ cv::Mat KeepComponentsContaining(const cv::Mat& mask, const cv::Mat& marker) {
     for (int x = 0; x < cols; ++x) {
       // Runs where the mask or the marker is empty (most of an image) skipped 8 pixels at a time.
       while (x + 8 <= cols) {
-        uint64_t mw;
-        uint64_t kw;
-        std::memcpy(&mw, m + x, sizeof mw);
-        std::memcpy(&kw, k + x, sizeof kw);
-        if ((NonZeroBytes(mw) & NonZeroBytes(kw)) != 0) break;  // some pixel set in both
+        if ((NonZeroBytesAt(m + x) & NonZeroBytesAt(k + x)) != 0) break;  // some pixel set in both
         x += 8;
       }
       if (x >= cols) break;

@@ -12,6 +12,7 @@
 #include "calibration/base/timing.h"
 #include "vision/grey_transform.h"
 #include "vision/image_checks.h"
+#include "vision/internal/byte_words.h"
 #include "vision/internal/components.h"
 #include "vision/thresholds.h"
 
@@ -19,11 +20,7 @@ namespace anthesis::vision {
 
 namespace {
 
-// The high bit of each byte of v set where that byte is non-zero, the other bits clear.
-inline uint64_t NonZeroBytes(uint64_t v) {
-  constexpr uint64_t kLow7 = 0x7F7F7F7F7F7F7F7FULL;
-  return (((v & kLow7) + kLow7) | v) & ~kLow7;
-}
+using internal::NonZeroBytesAt;
 
 // `yellow` & (`within` dilated by `kernel`, anchor at its centre, OpenCV's neutral border), in
 // place: the same pixels as cv::dilate then the masks' AND, but the dilation looked up only at
@@ -68,11 +65,7 @@ bool KeepYellowNearWithin(cv::Mat& yellow, const cv::Mat& within, const cv::Mat&
     for (int x = 0; x < cols; ++x) {
       // Runs without a yellow pixel outside the mask (most of an image) skipped 8 at a time.
       while (x + 8 <= cols) {
-        uint64_t mw;
-        uint64_t ww;
-        std::memcpy(&mw, m + x, sizeof mw);
-        std::memcpy(&ww, w + x, sizeof ww);
-        if ((NonZeroBytes(mw) & ~NonZeroBytes(ww)) != 0) break;
+        if ((NonZeroBytesAt(m + x) & ~NonZeroBytesAt(w + x)) != 0) break;
         x += 8;
       }
       if (x >= cols) break;
