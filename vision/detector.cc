@@ -301,8 +301,11 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
     flower.orientation_deg = o.orientation_deg;
     flower.orientation_sigma_deg = o.sigma_deg;
     if (options.growth_axis) {
+      // The anchored outline model is tuned on cantaloupes (five broad petals round a stigma).
+      GrowthAxisOptions growth = options.growth;
+      if (options.species != Species::kCantaloupe) growth.anchored_above_asymmetry = std::numeric_limits<double>::infinity();
       flower.growth = EstimateGrowthAxis(region.contour, flower.pistil, flower.centre,
-                                         options.camera ? &*options.camera : nullptr, options.growth);
+                                         options.camera ? &*options.camera : nullptr, growth);
       if (flower.growth.valid && std::isfinite(flower.growth.orientation_deg)) {
         flower.orientation_deg = flower.growth.orientation_deg;
         flower.orientation_sigma_deg = flower.growth.sigma_deg;

@@ -146,18 +146,175 @@ double Wrap360(double deg) {
 
 double SignedDiffDeg(double a, double b) { return std::remainder(a - b, 360.0); }
 
+// Mean capped loss of one hypothesis of the anchored outline model (see AnchoredOutlineOptions),
+// with R refined twice from the points within the cap (R starts at `radius`, is updated in place).
+struct AnchoredPoints {
+  std::vector<double> dx, dy, w;  // offsets from the anchor, vertex weights
+  double total = 0.0;             // sum of w
+};
+
+double AnchoredCost(const AnchoredPoints& p, double psi, double theta, double c, double cap, double* radius,
+                    double* inlier_weight) {
+  const double ce = std::cos(psi);
+  const double se = std::sin(psi);
+  const double inv_ct = 1.0 / std::cos(theta);
+  const double shift = c * std::sin(theta);
+  const double cap2 = cap * cap;
+  double cost = 0.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    const double r0 = *radius;
+    const double inv_r0 = 1.0 / r0;
+    const double offset = shift * r0;
+    double in_w = 0.0;
+    double in_wr = 0.0;
+    cost = 0.0;
+    for (size_t i = 0; i < p.w.size(); ++i) {
+      const double along = (p.dx[i] * ce + p.dy[i] * se - offset) * inv_ct;
+      const double across = p.dy[i] * ce - p.dx[i] * se;
+      const double r = std::sqrt(along * along + across * across);
+      const double e = r * inv_r0 - 1.0;
+      if (std::abs(e) < cap) {
+        in_w += p.w[i];
+        in_wr += p.w[i] * r;
+        cost += p.w[i] * e * e;
+      } else {
+        cost += p.w[i] * cap2;
+      }
+    }
+    if (inlier_weight != nullptr) *inlier_weight = in_w;
+    if (in_w > 0.0) *radius = in_wr / in_w;
+  }
+  return cost / p.total;
+}
+
+struct AnchoredHypothesis {
+  double psi = 0.0, theta = 0.0, c = 0.0, radius = 0.0, cost = std::numeric_limits<double>::infinity();
+};
+
+// Pattern search about `h`: a 3 x 3 x 3 grid of direction, tilt and offset steps, moved to its
+// best point, the steps halved each round.
+AnchoredHypothesis RefineAnchored(const AnchoredPoints& p, AnchoredHypothesis h, double step, double c_step,
+                                  const AnchoredOutlineOptions& o) {
+  const double max_theta = o.max_tilt_deg / kDeg;
+  for (int round = 0; round < 4; ++round) {
+    AnchoredHypothesis best = h;
+    for (int i = -1; i <= 1; ++i) {
+      for (int j = -1; j <= 1; ++j) {
+        for (int k = -1; k <= 1; ++k) {
+          if (i == 0 && j == 0 && k == 0) continue;
+          AnchoredHypothesis q = h;
+          q.psi = h.psi + i * step;
+          q.theta = std::clamp(h.theta + j * step, 0.0, max_theta);
+          q.c = std::clamp(h.c + k * c_step, 0.0, o.max_centre_offset);
+          q.cost = AnchoredCost(p, q.psi, q.theta, q.c, o.residual_cap, &q.radius, nullptr);
+          if (q.cost < best.cost) best = q;
+        }
+      }
+    }
+    h = best;
+    step *= 0.5;
+    c_step *= 0.5;
+  }
+  return h;
+}
+
 }  // namespace
+
+Status AnchoredOutlineOptions::Validate() const {
+  const bool ok = std::isfinite(residual_cap) && residual_cap > 0.0 && residual_cap <= 1.0 &&
+                  std::isfinite(max_tilt_deg) && max_tilt_deg > 0.0 && max_tilt_deg <= 85.0 &&
+                  std::isfinite(max_centre_offset) && max_centre_offset >= 0.0 && max_centre_offset <= 2.0 &&
+                  std::isfinite(coarse_step_deg) && coarse_step_deg >= 0.5 && coarse_step_deg <= 45.0 &&
+                  std::isfinite(max_vertex_weight_px) && max_vertex_weight_px > 0.0;
+  if (!ok) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "anchored outline options out of range (cap 0..1, tilt 0..85 deg, offset 0..2, step 0.5..45 deg, "
+                     "positive vertex weight)");
+  }
+  return Status::Ok();
+}
+
+AnchoredOutline FitAnchoredOutline(const std::vector<cv::Point2d>& outline, const cv::Point2d& anchor,
+                                   const AnchoredOutlineOptions& options) {
+  AnchoredOutline out;
+  const size_t n = outline.size();
+  if (n < 5) return out;
+  AnchoredPoints p;
+  p.dx.resize(n);
+  p.dy.resize(n);
+  p.w.resize(n);
+  double mean_r = 0.0;
+  for (size_t i = 0; i < n; ++i) {
+    const cv::Point2d& q = outline[i];
+    const double l0 = cv::norm(q - outline[(i + n - 1) % n]);
+    const double l1 = cv::norm(outline[(i + 1) % n] - q);
+    p.dx[i] = q.x - anchor.x;
+    p.dy[i] = q.y - anchor.y;
+    p.w[i] = std::min(options.max_vertex_weight_px, 0.5 * (l0 + l1));
+    p.total += p.w[i];
+    mean_r += p.w[i] * std::hypot(p.dx[i], p.dy[i]);
+  }
+  if (!(p.total > 0.0) || !(mean_r > 0.0) || !std::isfinite(mean_r)) return out;
+  mean_r /= p.total;
+
+  // Coarse search: every direction, tilts from 0, two ring offsets.
+  const double step = options.coarse_step_deg / kDeg;
+  const int n_psi = std::max(4, static_cast<int>(std::lround(360.0 / options.coarse_step_deg)));
+  const int n_theta = static_cast<int>(std::floor(options.max_tilt_deg / options.coarse_step_deg)) + 1;
+  const double offsets[2] = {0.25 * options.max_centre_offset, 0.75 * options.max_centre_offset};
+  std::vector<AnchoredHypothesis> coarse;
+  coarse.reserve(static_cast<size_t>(n_psi) * n_theta * 2);
+  AnchoredHypothesis best;
+  for (int i = 0; i < n_psi; ++i) {
+    for (int j = 0; j < n_theta; ++j) {
+      for (double c : offsets) {
+        AnchoredHypothesis h;
+        h.psi = 2.0 * kPi * i / n_psi;
+        h.theta = j * step;
+        h.c = c;
+        h.radius = mean_r;
+        h.cost = AnchoredCost(p, h.psi, h.theta, h.c, options.residual_cap, &h.radius, nullptr);
+        coarse.push_back(h);
+        if (h.cost < best.cost) best = h;
+      }
+    }
+  }
+  if (!std::isfinite(best.cost)) return out;
+  // The best hypothesis on the other side of the axis (direction more than 90 deg away).
+  AnchoredHypothesis opposite;
+  for (const auto& h : coarse) {
+    if (std::abs(std::remainder(h.psi - best.psi, 2.0 * kPi)) > 0.5 * kPi && h.cost < opposite.cost) opposite = h;
+  }
+  const double c_step = 0.25 * options.max_centre_offset;
+  best = RefineAnchored(p, best, 0.5 * step, c_step, options);
+  if (std::isfinite(opposite.cost)) opposite = RefineAnchored(p, opposite, 0.5 * step, c_step, options);
+  double inlier_weight = 0.0;
+  double radius = best.radius;
+  AnchoredCost(p, best.psi, best.theta, best.c, options.residual_cap, &radius, &inlier_weight);
+  out.valid = true;
+  out.direction_deg = Wrap360(best.psi * kDeg);
+  out.tilt_deg = best.theta * kDeg;
+  out.radius_px = best.radius;
+  out.centre_offset = best.c;
+  out.cost = best.cost;
+  out.opposite_cost = std::isfinite(opposite.cost) ? opposite.cost : best.cost;
+  out.inlier_share = inlier_weight / p.total;
+  return out;
+}
 
 Status GrowthAxisOptions::Validate() const {
   const bool ok = std::isfinite(edge_offset_px) && edge_offset_px >= 0.0 && edge_offset_px <= 2.0 &&
                   std::isfinite(axis_noise) && axis_noise > 0.0 && std::isfinite(asymmetry_gain) &&
                   asymmetry_gain >= 0.0 && std::isfinite(keypoint_sigma_px) && keypoint_sigma_px > 0.0 &&
-                  std::isfinite(sign_sigma_px) && sign_sigma_px > 0.0;
+                  std::isfinite(sign_sigma_px) && sign_sigma_px > 0.0 && !std::isnan(anchored_above_asymmetry) &&
+                  anchored_above_asymmetry >= 0.0 && std::isfinite(anchored_sigma_deg) && anchored_sigma_deg > 0.0 &&
+                  std::isfinite(anchored_max_cost) && anchored_max_cost > 0.0 && std::isfinite(anchored_min_side_margin);
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
-                     "growth axis options out of range (edge offset 0..2 px, positive noise and sigmas, gain >= 0)");
+                     "growth axis options out of range (edge offset 0..2 px, positive noise and sigmas, gain >= 0, "
+                     "anchored asymmetry >= 0 or infinity)");
   }
-  return Status::Ok();
+  return anchored.Validate();
 }
 
 GrowthAxis EstimateGrowthAxis(const std::vector<cv::Point>& contour, const cv::Point2d& pistil,
@@ -246,6 +403,22 @@ GrowthAxis EstimateGrowthAxis(const std::vector<cv::Point>& contour, const cv::P
       dir_deg = Wrap360(arrow_deg + d * wx / (wa + wx));
       sigma_deg = 1.0 / std::sqrt(wa + wx);
       out.source = wx < 0.1 * wa ? "arrow" : (wa < 0.1 * wx ? "axis" : "fused");
+    }
+  }
+  // A bitten or merged outline: the anchored outline model's direction (and tilt) instead.
+  out.anchored_deg = kNaN;
+  if (out.asymmetry > options.anchored_above_asymmetry) {
+    out.anchored = FitAnchoredOutline(outline, cv::Point2d(0.0, 0.0), options.anchored);
+    if (out.anchored.valid) out.anchored_deg = view.ImageAngleDeg(out.anchored.direction_deg);
+    if (out.anchored.valid && out.anchored.cost < options.anchored_max_cost &&
+        out.anchored.opposite_cost - out.anchored.cost > options.anchored_min_side_margin) {
+      dir_deg = out.anchored.direction_deg;
+      sigma_deg = options.anchored_sigma_deg;
+      out.source = "anchored";
+      if (options.anchored_tilt) {
+        out.tilt_deg = out.anchored.tilt_deg;
+        out.axis_ratio = std::cos(out.anchored.tilt_deg / kDeg);
+      }
     }
   }
   out.orientation_deg = view.ImageAngleDeg(dir_deg);

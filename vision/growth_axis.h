@@ -16,8 +16,14 @@
 // a direction (low tilt), the arrow A -> B takes over, each weighted by its expected error.
 // Occluded or merged outlines break the symmetry; the leftover 3rd/4th harmonics of the
 // whitened outline measure that and lower the axis's weight.
+// An outline that asymmetric (a leaf or a neighbour has bitten it, or it holds a second flower)
+// moves the moments, the ellipse and the petal tips alike, so then the direction comes from an
+// outline model anchored at A instead (FitAnchoredOutline): the pistil is the one key point
+// those leave in place, and the ring lies round it with its centre a little beyond A along the
+// axis, so the intact arc alone fixes the model.
 #pragma once
 
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -27,6 +33,44 @@
 #include "calibration/camera_model.h"
 
 namespace anthesis::vision {
+
+// The outline model of FitAnchoredOutline, in the frame of its points: an ellipse of semi-axes
+// R (across the axis) and R cos(tilt) (along it) centred at anchor + c R sin(tilt) e, with e the
+// growth direction: a petal ring of radius R round the axis through the pistil, its centre
+// beyond the pistil by c R along the axis (the cup), seen tilted. Fitted with a capped loss so
+// the arc an occluder hides (or a second flower's outline) does not pull it.
+struct AnchoredOutlineOptions {
+  // Cap of the loss of a point's radial residual |r / R - 1| (points farther off count this
+  // much: bitten chords, a neighbour's petals, notches between petals).
+  double residual_cap = 0.10;
+  // Largest tilt searched, degrees (beyond ~75 deg the ring is a sliver).
+  double max_tilt_deg = 72.0;
+  // Largest ring-centre offset c searched, share of R (the ring stands 0.2-0.45 R above the
+  // stigma in the rendered and paper C flowers).
+  double max_centre_offset = 0.4;
+  // Steps of the coarse search over direction and tilt, degrees; then refined by halving.
+  double coarse_step_deg = 6.0;
+  // Polygon vertices are weighted by half their two edges' lengths, at most this many px, so a
+  // long chord of the hull (a bite bridged) gives its two ends no extra weight.
+  double max_vertex_weight_px = 3.0;
+
+  Status Validate() const;
+};
+
+struct AnchoredOutline {
+  bool valid = false;               // false: fewer than 5 points or no spread round the anchor
+  double direction_deg = 0.0;       // growth direction in the points' frame, [0, 360)
+  double tilt_deg = 0.0;            // [0, max_tilt_deg]
+  double radius_px = 0.0;           // R
+  double centre_offset = 0.0;       // c, [0, max_centre_offset]
+  double cost = 0.0;                // mean capped loss per unit weight, [0, cap^2]
+  double opposite_cost = 0.0;       // the best cost with the direction on the other side of the axis
+  double inlier_share = 0.0;        // weight share of the points within the cap
+};
+
+// outline: a closed polygon (e.g. a convex hull), any frame; anchor: the pistil A in that frame.
+AnchoredOutline FitAnchoredOutline(const std::vector<cv::Point2d>& outline, const cv::Point2d& anchor,
+                                   const AnchoredOutlineOptions& options);
 
 struct GrowthAxisOptions {
   // Moments of the contour's convex hull (default) or of the contour itself. The hull bridges
@@ -51,6 +95,22 @@ struct GrowthAxisOptions {
   double keypoint_sigma_px = 2.0;
   // Expected error of the centroid's offset from A along the axis, px (the side's evidence).
   double sign_sigma_px = 0.8;
+  // When the outline's asymmetry is above this, the direction is the anchored outline model's
+  // (FitAnchoredOutline on the hull in the pistil-facing view) instead of the moments fused with
+  // the arrow. Infinity = never (the detector uses it for cantaloupes only).
+  double anchored_above_asymmetry = 0.15;
+  AnchoredOutlineOptions anchored;  // that fit
+  // ... used only when the points lie on the model (mean capped loss below this; a whole
+  // flower's hull gives ~0.001, one the model cannot explain the cap's 0.01) and the other side
+  // of the axis fits worse by more than anchored_min_side_margin (else the moments and arrow
+  // decide as before). Dev seeds 2001-2100, 3001-3100: mean error 25.8 deg without the model,
+  // 23.7 with it on every asymmetric outline, 21.4 with these two checks.
+  double anchored_max_cost = 0.004;
+  double anchored_min_side_margin = 0.0;
+  // Expected error of the anchored model's direction, degrees (its sigma_deg).
+  double anchored_sigma_deg = 25.0;
+  // The anchored model's tilt also replaces the moments' (tilt_deg, axis_ratio, axis_in_camera).
+  bool anchored_tilt = true;
 
   Status Validate() const;
 };
@@ -71,9 +131,15 @@ struct GrowthAxis {
   // Unit growth axis A -> B in the camera frame (x right, y down, z forward), from the
   // orientation and tilt; only with a camera model (perspective = true).
   std::optional<cv::Vec3d> axis_in_camera;
+  // The anchored outline model (run when the asymmetry is above anchored_above_asymmetry;
+  // anchored.valid = false otherwise), its direction as an image angle at A, [0, 360), NaN when
+  // not run. It gives orientation_deg (source "anchored") only when it passes the two checks.
+  AnchoredOutline anchored;
+  double anchored_deg = std::numeric_limits<double>::quiet_NaN();
   // How orientation_deg was obtained: "axis" (the minor axis, side from the centroid),
   // "fused" (axis and arrow combined), "arrow" (A -> B alone: the outline is too round or
-  // too asymmetric, or the two disagree).
+  // too asymmetric, or the two disagree), "anchored" (the anchored outline model: the outline
+  // is too asymmetric for the moments).
   const char* source = "arrow";
 };
 

@@ -17,6 +17,22 @@ json TimingsJson(const vision::StageTimings& timings, double total_ms) {
   return j;
 }
 
+namespace {
+
+// The anchored outline model of a growth estimate (null when it did not run).
+json AnchoredJson(const vision::GrowthAxis& g) {
+  if (!g.anchored.valid) return nullptr;
+  return {{"orientation_deg", NumberOrNull(g.anchored_deg)},
+          {"tilt_deg", g.anchored.tilt_deg},
+          {"radius_px", g.anchored.radius_px},
+          {"centre_offset", g.anchored.centre_offset},
+          {"cost", g.anchored.cost},
+          {"opposite_cost", g.anchored.opposite_cost},
+          {"inlier_share", g.anchored.inlier_share}};
+}
+
+}  // namespace
+
 json GrowthJson(const vision::GrowthAxis& g) {
   if (!g.valid) return nullptr;
   json axis = nullptr;
@@ -31,7 +47,8 @@ json GrowthJson(const vision::GrowthAxis& g) {
           {"sign_confidence", g.sign_confidence},
           {"asymmetry", g.asymmetry},
           {"perspective", g.perspective},
-          {"axis_in_camera", axis}};
+          {"axis_in_camera", axis},
+          {"anchored", AnchoredJson(g)}};
 }
 
 json FlowerJson(const vision::FlowerDetection& f, bool with_contour) {

@@ -1,6 +1,8 @@
 #include "vision/growth_axis.h"
 
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -13,7 +15,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-// A planar 5-lobed flower (radius r(phi) = 14 mm (1 + 0.2 cos(5 phi))) whose ring centre lies
+// A planar 5-lobed flower (radius r(phi) = 14 mm (1 + lobe_depth cos(5 phi)), depth 0.2 unless
+// said) whose ring centre lies
 // 4 mm from the pistil A along the growth axis, drawn through `camera` into a 0/255 mask.
 struct DrawnFlower {
   cv::Mat mask;
@@ -27,7 +30,7 @@ struct DrawnFlower {
 // pistil: A in the camera frame (mm). tilt_deg: angle between the axis and the direction
 // from A to the camera; turn_deg: which way it leans, about that direction.
 DrawnFlower DrawFlower(const calibration::CameraModel& camera, const Eigen::Vector3d& pistil, double tilt_deg,
-                       double turn_deg, double lobe_phase_deg = 10.0) {
+                       double turn_deg, double lobe_phase_deg = 10.0, double lobe_depth = 0.2) {
   const Eigen::Vector3d to_camera = -pistil.normalized();
   Eigen::Vector3d e1 = to_camera.cross(Eigen::Vector3d::UnitY()).normalized();
   Eigen::Vector3d e2 = to_camera.cross(e1).normalized();
@@ -42,7 +45,7 @@ DrawnFlower DrawFlower(const calibration::CameraModel& camera, const Eigen::Vect
   constexpr int kShift = 4;  // fillPoly with 1/16 px vertices
   for (int i = 0; i < 720; ++i) {
     const double phi = 2.0 * kPi * i / 720.0;
-    const double r = 14.0 * (1.0 + 0.2 * std::cos(5.0 * (phi - lobe_phase_deg * kPi / 180.0)));
+    const double r = 14.0 * (1.0 + lobe_depth * std::cos(5.0 * (phi - lobe_phase_deg * kPi / 180.0)));
     const Eigen::Vector2d px = camera.Project(centre + r * (std::cos(phi) * u + std::sin(phi) * v));
     polygon.emplace_back(static_cast<int>(std::lround(px.x() * (1 << kShift))),
                          static_cast<int>(std::lround(px.y() * (1 << kShift))));
@@ -137,6 +140,98 @@ TEST(EstimateGrowthAxis, DegenerateInputIsInvalid) {
   bad.axis_noise = -1.0;
   EXPECT_FALSE(bad.Validate().ok());
   EXPECT_TRUE(GrowthAxisOptions{}.Validate().ok());
+}
+
+
+// The drawn flower with everything beyond a straight leaf edge removed: the pixels whose offset
+// from A along the image direction `edge_deg` exceeds `depth_px`.
+DrawnFlower BiteOff(DrawnFlower f, double edge_deg, double depth_px) {
+  const cv::Point2d n(std::cos(edge_deg * kPi / 180.0), std::sin(edge_deg * kPi / 180.0));
+  for (int y = 0; y < f.mask.rows; ++y) {
+    for (int x = 0; x < f.mask.cols; ++x) {
+      if ((cv::Point2d(x, y) - f.pistil_px).dot(n) > depth_px) f.mask.at<uint8_t>(y, x) = 0;
+    }
+  }
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(f.mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  f.contour = contours.empty() ? std::vector<cv::Point>{} : contours[0];
+  return f;
+}
+
+std::vector<cv::Point2d> HullOf(const std::vector<cv::Point>& contour) {
+  std::vector<cv::Point> hull;
+  cv::convexHull(contour, hull);
+  return {hull.begin(), hull.end()};
+}
+
+TEST(FitAnchoredOutline, FindsTheDirectionTiltAndSideOfAWholeRing) {
+  // On the optical axis (no perspective to speak of): the image is the model's frame. Lobes
+  // 10 % deep, as the rendered cantaloupes' broad petals (five deep lobes leave the hull only
+  // five clusters of points, which bias the fit by up to 25 deg at some phases).
+  const auto camera = calibration::CameraModel::Ideal(640, 480, 600.0, 320.0, 240.0);
+  for (const double turn : {60.0, 240.0}) {
+    const DrawnFlower f = DrawFlower(camera, {0.0, 0.0, 250.0}, 35.0, turn, 10.0, 0.1);
+    const AnchoredOutline fit = FitAnchoredOutline(HullOf(f.contour), f.pistil_px, AnchoredOutlineOptions{});
+    ASSERT_TRUE(fit.valid);
+    EXPECT_LT(AngleDifferenceDeg(fit.direction_deg, f.orientation_deg), 3.0) << turn;
+    EXPECT_NEAR(fit.tilt_deg, 35.0, 4.0);
+    EXPECT_NEAR(fit.radius_px, 600.0 * 14.0 * 1.1 / 250.0, 2.0);  // the hull runs over the lobes' tips
+    EXPECT_LT(fit.cost, 0.002);
+    EXPECT_GT(fit.opposite_cost, fit.cost + 0.001);  // the side is clear
+    EXPECT_GT(fit.inlier_share, 0.9);
+  }
+}
+
+TEST(FitAnchoredOutline, TooFewPointsOrBadOptions) {
+  EXPECT_FALSE(FitAnchoredOutline({{0, 0}, {1, 0}, {1, 1}, {0, 1}}, {0.5, 0.5}, AnchoredOutlineOptions{}).valid);
+  EXPECT_FALSE(FitAnchoredOutline(std::vector<cv::Point2d>(6, cv::Point2d(2.0, 3.0)), {2.0, 3.0},
+                                  AnchoredOutlineOptions{})
+                   .valid);
+  EXPECT_TRUE(AnchoredOutlineOptions{}.Validate().ok());
+  AnchoredOutlineOptions bad;
+  bad.residual_cap = 0.0;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = AnchoredOutlineOptions{};
+  bad.max_tilt_deg = 90.0;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad = AnchoredOutlineOptions{};
+  bad.coarse_step_deg = 0.0;
+  EXPECT_FALSE(bad.Validate().ok());
+  GrowthAxisOptions growth;
+  growth.anchored_above_asymmetry = std::nan("");
+  EXPECT_FALSE(growth.Validate().ok());
+  growth = GrowthAxisOptions{};
+  growth.anchored_above_asymmetry = std::numeric_limits<double>::infinity();  // never: allowed
+  EXPECT_TRUE(growth.Validate().ok());
+  growth.anchored.residual_cap = -1.0;  // the nested options are checked too
+  EXPECT_FALSE(growth.Validate().ok());
+}
+
+TEST(EstimateGrowthAxis, AnOutlineBittenByALeafTakesTheAnchoredModel) {
+  const auto camera = calibration::CameraModel::Ideal(640, 480, 600.0, 320.0, 240.0);
+  const DrawnFlower whole = DrawFlower(camera, {20.0, -10.0, 250.0}, 35.0, 60.0, 10.0, 0.1);
+  // A leaf edge across the flower, 12 px beyond A on the side 60 deg round from the growth
+  // direction (about a third of the flower gone): the silhouette's centroid, moments and ellipse
+  // all move off the axis.
+  const DrawnFlower f = BiteOff(whole, whole.orientation_deg + 60.0, 12.0);
+  ASSERT_GT(f.contour.size(), 50u);
+  const GrowthAxis with = EstimateGrowthAxis(f.contour, f.pistil_px, kNoArrow, &camera, GrowthAxisOptions{});
+  GrowthAxisOptions never;
+  never.anchored_above_asymmetry = std::numeric_limits<double>::infinity();
+  const GrowthAxis without = EstimateGrowthAxis(f.contour, f.pistil_px, kNoArrow, &camera, never);
+  ASSERT_TRUE(with.valid && without.valid);
+  EXPECT_GT(with.asymmetry, GrowthAxisOptions{}.anchored_above_asymmetry);
+  EXPECT_STREQ(with.source, "anchored");
+  ASSERT_TRUE(with.anchored.valid);
+  EXPECT_LT(AngleDifferenceDeg(with.orientation_deg, f.orientation_deg), 8.0) << with.orientation_deg;  // 3.3
+  EXPECT_NEAR(with.tilt_deg, 35.0, 12.0);  // the model's tilt (anchored_tilt): 26.6
+  EXPECT_LT(with.anchored.cost, GrowthAxisOptions{}.anchored_max_cost);
+  ASSERT_TRUE(with.axis_in_camera.has_value());
+  EXPECT_LT(AngleBetween(*with.axis_in_camera, f.axis), 12.0);
+  // The moments of the bitten outline alone are far off (132 deg: the side flips too).
+  EXPECT_FALSE(without.anchored.valid);
+  EXPECT_TRUE(std::isnan(without.anchored_deg));
+  EXPECT_GT(AngleDifferenceDeg(without.orientation_deg, f.orientation_deg), 45.0) << without.orientation_deg;
 }
 
 }  // namespace
