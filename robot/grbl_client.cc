@@ -20,6 +20,18 @@ constexpr uint64_t kJogOwner = ~uint64_t{0};       // continuous-jog increments
 constexpr uint64_t kInternalOwner = ~uint64_t{0} - 1;  // the client's own queries ($I)
 constexpr size_t kMaxMessages = 100;
 constexpr int64_t kUs = 1000;
+constexpr int kJogDecimals = 4;  // jog distances as sent (0.1 um)
+
+// Where a jog along one axis may end, going from `from` towards `target`: inside the soft limits
+// by `margin`, and never backwards (a start already within the margin, e.g. after a move to the
+// limit itself, is not pushed back: the jog just holds there).
+double ClampJogTarget(double from, double target, const AxisProfile& axis, double margin) {
+  return std::clamp(target, std::min(axis.min + margin, from), std::max(axis.max - margin, from));
+}
+
+// The distance GRBL reads from FormatNumber(step, kJogDecimals): the client adds up these, not
+// the unrounded steps, so its idea of where the jog ends does not drift from the machine's.
+double AsSent(double step) { return std::strtod(grbl::FormatNumber(step, kJogDecimals).c_str(), nullptr); }
 
 std::string Trim(const std::string& s, size_t n = 60) {
   std::string out = s.substr(0, n);
@@ -119,6 +131,9 @@ Status GrblClientOptions::Validate() const {
   }
   if (jog_queue_depth < 2 || jog_queue_depth > 15) {
     return MakeError(ErrorCode::kInvalidArgument, "jog queue depth must be in 2..15");
+  }
+  if (!(jog_limit_margin >= 0.0 && jog_limit_margin <= 1.0)) {
+    return MakeError(ErrorCode::kInvalidArgument, "jog limit margin must be in [0, 1] axis units");
   }
   if (poll_interval_ms < 1 || poll_interval_ms > 20) {
     return MakeError(ErrorCode::kInvalidArgument, "poll interval must be in 1..20 ms");
@@ -522,10 +537,12 @@ CommandFuture GrblClient::JogStep(const std::map<char, double>& delta, double fe
       if (!std::isfinite(d)) return Refuse(ErrorCode::kInvalidArgument, "jog distance is not a number");
       const int i = GrblAxisIndex(letter);
       double target = from[i] + d;
-      if (options_.soft_limits) target = std::clamp(target, axis->min, axis->max);  // clamp, don't refuse
-      const double step = target - from[i];
+      if (options_.soft_limits) {
+        target = ClampJogTarget(from[i], target, *axis, options_.jog_limit_margin);  // clamp, don't refuse
+      }
+      const double step = AsSent(target - from[i]);
       if (std::fabs(step) < 1e-4) continue;
-      line += letter + grbl::FormatNumber(step, 3);
+      line += letter + grbl::FormatNumber(step, kJogDecimals);
       any = true;
     }
     if (!any) return Refuse(ErrorCode::kUnreachable, "jog refused: already at the soft limit in that direction");
@@ -1021,11 +1038,11 @@ void GrblClient::PumpJog(int64_t now) {
       }
       const int i = GrblAxisIndex(letter);
       double target = jog_planned_[i] + u * s;
-      if (options_.soft_limits) target = std::clamp(target, axis->min, axis->max);
-      const double step = target - jog_planned_[i];
+      if (options_.soft_limits) target = ClampJogTarget(jog_planned_[i], target, *axis, options_.jog_limit_margin);
+      const double step = AsSent(target - jog_planned_[i]);
       if (std::fabs(step) < 1e-4) continue;
-      line += letter + grbl::FormatNumber(step, 4);
-      jog_planned_[i] = target;
+      line += letter + grbl::FormatNumber(step, kJogDecimals);
+      jog_planned_[i] += step;
       any = true;
     }
     if (!any) return;  // at the soft limit: hold position until released

@@ -57,6 +57,11 @@ struct GrblClientOptions {
   int homing_timeout_ms = 120000;
   JogProfile jog;
   int jog_queue_depth = 3;           // continuous-jog increments kept in the planner
+  // Jogs clamped to a soft limit stop this far inside it (axis units). The client knows where
+  // a jog starts only from the last status report, rounded to 3 decimals (up to 0.0005 off),
+  // and GRBL refuses a jog that passes a limit by any amount (error:15); a refused increment
+  // stops the jog. 0.001 covers the rounding plus the increments' 4-decimal formatting.
+  double jog_limit_margin = 0.001;
   int poll_interval_ms = 2;          // the I/O loop's longest sleep (real-time latency bound)
 
   // From a rig profile's controller; an empty port keeps the profile's.

@@ -289,6 +289,12 @@ TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat)
   StartEmulator(5.0);
   Connect();
   HomeMachine();
+  // The trials wander (each jog's length depends on how the threads are scheduled), and from the
+  // home position (X=-2, 2 mm from the X+ limit) a slow trial once reached the limit, where a
+  // heartbeat trial starts at it and measures no running jog. From mid-travel 10 trials stay
+  // hundreds of mm away from both limits; jogs at a limit have their own tests below.
+  ASSERT_TRUE(Await(client_->MoveTo({{'X', -300.0}})).ok);
+  ASSERT_TRUE(client_->WaitIdle(10000).ok());
   SchedulerProbe probe;
   PtyProbe pty_probe;
   std::vector<double> release_latency_ms, release_sent_ms;      // at the emulator / leaving the client
@@ -380,14 +386,103 @@ TEST_F(GrblIntegration, ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat)
   }
 }
 
+// Puts the carriage at `x` (machine mm) and lets the client learn it from a status report, as
+// after any jog: the report has 3 decimals, so the client's position is rounded (-0.0006 reads
+// -0.001), which is all a client can know of a real GRBL's position too.
+void MoveAndResyncX(GrblClient& client, double x) {
+  char line[64];
+  std::snprintf(line, sizeof(line), "G53 G1 X%.4f F1000", x);
+  auto id = client.StreamProgram({line});
+  ASSERT_TRUE(id.ok()) << id.error().ToString();
+  ASSERT_TRUE(client.WaitIdle(5000).ok());
+  ASSERT_TRUE(client.CancelProgram(*id).ok());  // nothing left to cancel; the position resyncs
+  ASSERT_TRUE(WaitFor([&] { return !client.Snapshot().position_settling; }, 5000));
+}
+
+bool AnyMessageHas(const MachineSnapshot& s, const std::string& text) {
+  return std::any_of(s.messages.begin(), s.messages.end(),
+                     [&](const std::string& m) { return m.find(text) != std::string::npos; });
+}
+
+// The root cause of the dead-man test's "never early" failure: a continuous jog started 0.6 um
+// inside the X+ soft limit, where the client believed -0.001 (the report's rounding), sent
+// X+0.001, GRBL refused it (error:15, past the travel by 0.4 um) and the refused-increment rule
+// stopped the jog 4 ms after it started. The jog must hold at the limit instead, until released.
+TEST_F(GrblIntegration, ContinuousJogStartedAtASoftLimitHoldsThereUntilReleased) {
+  StartEmulator(40.0);
+  Connect();
+  HomeMachine();
+  ASSERT_NO_FATAL_FAILURE(MoveAndResyncX(*client_, -0.0006));
+  ASSERT_NEAR(client_->Snapshot().mpos[0], -0.001, 1e-9);  // as reported; the machine is at -0.0006
+  const uint64_t cancels = client_->Snapshot().jog_cancels_sent;
+  const uint64_t lines = emulator_->Snapshot().counters.lines_received;
+  ASSERT_TRUE(client_->JogStart({{'X', 1.0}}).ok());
+  const int64_t start = NowUs();
+  while (NowUs() - start < 300000) {  // twice the heartbeat timeout, with heartbeats
+    client_->JogHeartbeat();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const MachineSnapshot s = client_->Snapshot();
+  std::string log;
+  for (const auto& m : s.messages) log += "\n  " + m;
+  EXPECT_TRUE(s.jogging) << "the jog stopped by itself:" << log;
+  EXPECT_EQ(s.jog_cancels_sent, cancels) << log;
+  EXPECT_FALSE(AnyMessageHas(s, "error:15")) << log;
+  EXPECT_EQ(emulator_->Snapshot().counters.lines_received, lines) << "nothing to send at the limit";
+  EXPECT_LE(emulator_->Snapshot().machine_position[0], 0.0);
+  client_->JogStop();
+  ASSERT_TRUE(client_->WaitIdle(5000).ok());
+  ASSERT_TRUE(WaitFor([&] { return !client_->Snapshot().position_settling; }, 5000));
+  // The same for a step jog: clamped (to nothing here), never refused by the controller.
+  const CommandResult step = Await(client_->JogStep({{'X', 5.0}}));
+  EXPECT_EQ(step.error_code, 0) << step.Describe();
+  EXPECT_EQ(step.failure.code, ErrorCode::kUnreachable) << step.Describe();
+  // Away from the limit still works.
+  ASSERT_TRUE(Await(client_->JogStep({{'X', -5.0}})).ok);
+  ASSERT_TRUE(client_->WaitIdle(5000).ok());
+  EXPECT_NEAR(emulator_->Snapshot().machine_position[0], -5.0006, 1e-3);
+}
+
+// A long continuous jog into a limit ends inside it: the client adds up the increments as sent
+// (4 decimals), not as computed. At 1000 mm/min each increment is 0.416667 mm, sent as 0.4167:
+// over 48 increments the unrounded sum would fall 1.6 um behind the machine, and the last
+// increment, clamped to the limit, would pass it (error:15: the jog stops with an error at the limit).
+TEST_F(GrblIntegration, ContinuousJogIntoASoftLimitStopsInsideItWithoutARefusal) {
+  StartEmulator(20.0);
+  Connect();
+  HomeMachine();
+  ASSERT_NO_FATAL_FAILURE(MoveAndResyncX(*client_, -20.0));
+  ASSERT_TRUE(client_->JogStart({{'X', 1.0}}, 1000.0).ok());
+  const int64_t start = NowUs();
+  bool at_limit = false;
+  while (NowUs() - start < 10000000 && !at_limit) {
+    client_->JogHeartbeat();
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const auto e = emulator_->Snapshot();
+    at_limit = e.state == MachineState::kIdle && e.machine_position[0] > -0.01;
+  }
+  const MachineSnapshot s = client_->Snapshot();
+  std::string log;
+  for (const auto& m : s.messages) log += "\n  " + m;
+  ASSERT_TRUE(at_limit) << "the jog did not reach the limit: X " << emulator_->Snapshot().machine_position[0] << log;
+  EXPECT_TRUE(s.jogging) << "the jog stopped by itself:" << log;
+  EXPECT_FALSE(AnyMessageHas(s, "error:15")) << log;
+  const double x = emulator_->Snapshot().machine_position[0];
+  EXPECT_LE(x, 0.0);
+  EXPECT_GE(x, -0.002);
+  client_->JogStop();
+  ASSERT_TRUE(client_->WaitIdle(5000).ok());
+}
+
 TEST_F(GrblIntegration, StepJogIsClampedToTheSoftLimits) {
   StartEmulator(40.0);
   Connect();
   HomeMachine();
-  // From X=-2, +100 would leave the travel [-1200, 0]: the client sends +2 instead.
+  // From X=-2, +100 would leave the travel [-1200, 0]: the client sends +1.999 instead (to
+  // 1 um inside the limit: GrblClientOptions::jog_limit_margin).
   const CommandResult jog = Await(client_->JogStep({{'X', 100.0}}));
   ASSERT_TRUE(jog.ok) << jog.Describe();
-  EXPECT_NE(jog.sent.find("X2F"), std::string::npos) << jog.sent;
+  EXPECT_NE(jog.sent.find("X1.999F"), std::string::npos) << jog.sent;
   ASSERT_TRUE(client_->WaitIdle(5000).ok());
   EXPECT_NEAR(client_->Snapshot().mpos[0], 0.0, 1e-3);
   EXPECT_EQ(client_->Snapshot().state, MachineState::kIdle);  // no hard limit tripped
