@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -174,16 +175,16 @@ TEST_F(GrblClientFake, CountsCharactersAgainstTheRxBuffer) {
   Connect();
   std::vector<CommandFuture> futures;
   for (int i = 0; i < 20; ++i) futures.push_back(client_->Send("G1 X-100.000 Y-20.000 F3000"));
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  const std::string first = Written("\n");
-  size_t lines = 0;
-  for (char ch : first) lines += ch == '\n';
-  // "G1X-100.000Y-20.000F3000\n" is 25 bytes: 5 fit in GRBL's 127, a 6th would not.
+  // "G1X-100.000Y-20.000F3000\n" is 25 bytes: 5 fit in GRBL's 127, a 6th would not. The client
+  // may write the five in more than one go (its thread can run between the Send calls), so wait
+  // for five lines, not for the first write, and then for a sixth that must not come.
+  const std::string first = WrittenLines(5);
   EXPECT_EQ(first.size(), 125u);
-  EXPECT_EQ(lines, 5u);
+  EXPECT_EQ(std::count(first.begin(), first.end(), '\n'), 5) << first;
+  EXPECT_EQ(Written("\n", 100), "") << "a sixth line without room for it";
   MemoryTransport::Send(*pipe_, "ok\r\n");
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  EXPECT_EQ(Written("\n").size(), 25u);  // exactly one more line
+  EXPECT_EQ(WrittenLines(1).size(), 25u);  // one more line
+  EXPECT_EQ(Written("\n", 100), "") << "only one more line";
   EXPECT_EQ(client_->Snapshot().bytes_in_flight, 125u);
   // Answer every line as it arrives, as GRBL does, until all 20 are done.
   size_t answered = 1;
@@ -205,7 +206,9 @@ TEST_F(GrblClientFake, CountsCharactersAgainstTheRxBuffer) {
 TEST_F(GrblClientFake, RealTimeBytesJumpTheQueue) {
   Connect();
   for (int i = 0; i < 20; ++i) (void)client_->Send("G1 X-100.000 Y-20.000 F3000");
-  Written("\n");  // the buffer is full now; no `ok` comes
+  // The buffer is full once five lines are out (in one write or several); no `ok` comes.
+  const std::string full = WrittenLines(5);
+  ASSERT_EQ(std::count(full.begin(), full.end(), '\n'), 5) << full;
   client_->FeedHold();
   const std::string w = MemoryTransport::WaitWritten(*pipe_, "!", 500);
   EXPECT_NE(w.find('!'), std::string::npos);
@@ -257,15 +260,15 @@ TEST_F(GrblClientFake, ADisconnectAccountsForEveryLine) {
   ASSERT_TRUE(id.ok()) << id.error().ToString();
   Written("\n");
   MemoryTransport::Send(*pipe_, "ok\r\nok\r\n");
-  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  // Unplug once the client has read both answers (not after a fixed sleep: under load its
+  // thread can be late, and a write failing first would lose the link before the `ok`s are read).
+  auto wait_for = [](const std::function<bool()>& done) {
+    for (int i = 0; i < 1000 && !done(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    return done();
+  };
+  ASSERT_TRUE(wait_for([&] { return client_->GetProgram(*id)->answered == 2; }));
   MemoryTransport::Disconnect(*pipe_);
-  ASSERT_TRUE([&] {
-    for (int i = 0; i < 100; ++i) {
-      if (client_->Snapshot().link == LinkState::kLost) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return false;
-  }());
+  ASSERT_TRUE(wait_for([&] { return client_->Snapshot().link == LinkState::kLost; }));
   const ProgramStatus p = *client_->GetProgram(*id);
   EXPECT_EQ(p.state, ProgramState::kInterrupted);
   EXPECT_EQ(p.outcomes[0], LineOutcome::kOk);
