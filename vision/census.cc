@@ -70,9 +70,17 @@ void CensusPrepare(const cv::Mat& gray, const CensusOptions& options, cv::Mat& p
 }
 
 void CensusRows(const cv::Mat& padded, const CensusOptions& options, CensusImage& result, int y_begin, int y_end) {
+  CensusRowsInto(padded, options, result.width, y_begin, y_end,
+                 result.bits.data() + static_cast<size_t>(y_begin) * result.width);
+}
+
+namespace {
+
+template <bool kReversed>
+void CensusRowsOf(const cv::Mat& padded, const CensusOptions& options, int width, int y_begin, int y_end,
+                  uint64_t* out_rows) {
   const int rx = options.window_width / 2;
   const int ry = options.window_height / 2;
-  const int width = result.width;
 
   // Neighbour offsets in row-major window order without the centre (at most 64: Validate).
   std::array<cv::Point, 64> offset_storage;
@@ -108,7 +116,7 @@ void CensusRows(const cv::Mat& padded, const CensusOptions& options, CensusImage
         CompareGroup(centre, n, mask, width, planes.data() + static_cast<size_t>(g) * width);
       }
       // Interleave the byte planes: plane g holds bits 8g .. 8g+7 of every descriptor.
-      uint64_t* out = result.bits.data() + static_cast<size_t>(y) * width;
+      uint64_t* out = out_rows + static_cast<size_t>(y - y_begin) * width;
       const uint8_t* p[8];
       for (int g = 0; g < 8; ++g) p[g] = planes.data() + static_cast<size_t>(g) * width;
       int x = 0;
@@ -129,21 +137,40 @@ void CensusRows(const cv::Mat& padded, const CensusOptions& options, CensusImage
           const __m128i low_hi = _mm_unpackhi_epi16(pairs[half], pairs[2 + half]);
           const __m128i high_lo = _mm_unpacklo_epi16(pairs[4 + half], pairs[6 + half]);
           const __m128i high_hi = _mm_unpackhi_epi16(pairs[4 + half], pairs[6 + half]);
-          __m128i* o = reinterpret_cast<__m128i*>(out + x + 8 * half);
-          _mm_storeu_si128(o, _mm_unpacklo_epi32(low_lo, high_lo));
-          _mm_storeu_si128(o + 1, _mm_unpackhi_epi32(low_lo, high_lo));
-          _mm_storeu_si128(o + 2, _mm_unpacklo_epi32(low_hi, high_hi));
-          _mm_storeu_si128(o + 3, _mm_unpackhi_epi32(low_hi, high_hi));
+          // Descriptors c and c + 1; reversed, they go to width - 1 - c and width - 2 - c.
+          auto put = [&](int c, __m128i two) {
+            if constexpr (kReversed) {
+              _mm_storeu_si128(reinterpret_cast<__m128i*>(out + width - 2 - c), _mm_shuffle_epi32(two, 0x4E));
+            } else {
+              _mm_storeu_si128(reinterpret_cast<__m128i*>(out + c), two);
+            }
+          };
+          const int c = x + 8 * half;
+          put(c, _mm_unpacklo_epi32(low_lo, high_lo));
+          put(c + 2, _mm_unpackhi_epi32(low_lo, high_lo));
+          put(c + 4, _mm_unpacklo_epi32(low_hi, high_hi));
+          put(c + 6, _mm_unpackhi_epi32(low_hi, high_hi));
         }
       }
 #endif
       for (; x < width; ++x) {
-        out[x] = static_cast<uint64_t>(p[0][x]) | static_cast<uint64_t>(p[1][x]) << 8 |
+        out[kReversed ? width - 1 - x : x] = static_cast<uint64_t>(p[0][x]) | static_cast<uint64_t>(p[1][x]) << 8 |
                  static_cast<uint64_t>(p[2][x]) << 16 | static_cast<uint64_t>(p[3][x]) << 24 |
                  static_cast<uint64_t>(p[4][x]) << 32 | static_cast<uint64_t>(p[5][x]) << 40 |
                  static_cast<uint64_t>(p[6][x]) << 48 | static_cast<uint64_t>(p[7][x]) << 56;
       }
     }
+  }
+}
+
+}  // namespace
+
+void CensusRowsInto(const cv::Mat& padded, const CensusOptions& options, int width, int y_begin, int y_end,
+                    uint64_t* out, bool reversed) {
+  if (reversed) {
+    CensusRowsOf<true>(padded, options, width, y_begin, y_end, out);
+  } else {
+    CensusRowsOf<false>(padded, options, width, y_begin, y_end, out);
   }
 }
 

@@ -89,6 +89,18 @@ Status DisparityOptions::Validate() const {
   return Status::Ok();
 }
 
+namespace {
+
+// Finite entries of d[0 .. width - 1]: the exponent bits not all set (as std::isfinite),
+// counted branch-free so the loop vectorises.
+uint32_t FiniteCount(const float* d, int width) {
+  uint32_t valid = 0;
+  for (int x = 0; x < width; ++x) valid += (std::bit_cast<uint32_t>(d[x]) & 0x7F800000u) != 0x7F800000u ? 1u : 0u;
+  return valid;
+}
+
+}  // namespace
+
 double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
   if (disparity.empty() || disparity.type() != CV_32FC1) return 0.0;
   size_t valid = 0;
@@ -100,9 +112,7 @@ double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
     // loops vectorise (this scan of the whole map was a serial part of a 2-core disparity).
     uint32_t row_valid = 0;
     if (m == nullptr) {
-      for (int x = 0; x < disparity.cols; ++x) {
-        row_valid += (std::bit_cast<uint32_t>(d[x]) & 0x7F800000u) != 0x7F800000u ? 1u : 0u;
-      }
+      row_valid = FiniteCount(d, disparity.cols);
       total += static_cast<size_t>(disparity.cols);
     } else {
       uint32_t row_total = 0;
@@ -165,18 +175,20 @@ internal::WinnerOptions WinnerFrom(const DisparityOptions& o, int num_disparitie
 
 namespace internal {
 
-// Scratch of the local method for one band of rows: the band's own census rows (its rows and
-// the halo its windows need), the cost window, and its raw disparity rows before the median.
+// Scratch of the local method for one band of rows, all of it rings of the few rows in flight
+// (so a band's memory stays in its core's cache: whole-band census images were ~4 MB a band,
+// written and read once per call): the grey rows of each census chunk with the census window's
+// border, the descriptor rows between the census and the cost window, the cost window, and
+// the raw disparity rows between the winners and the median.
 struct LocalBandBuffers {
-  cv::Mat padded_left;  // the band's census rows of each image with the census window's border
+  cv::Mat padded_left;  // the grey rows of one census chunk of each image, with the border
   cv::Mat padded_right;
-  CensusImage census_left;   // the census rows the band reads (BandRows::census_begin on)
-  CensusImage census_right;
-  std::vector<uint64_t> right_reversed;  // census_right's rows, each reversed
+  std::vector<uint64_t> left_ring;            // descriptor rows of the left image, row y at y % ring rows
+  std::vector<uint64_t> right_reversed_ring;  // those of the right image, each reversed
   CostWindow window;  // the cost rows inside the vertical window and their sums
   std::vector<uint16_t> box;
   WinnerScratch winner;
-  cv::Mat raw;  // the band's disparity rows (and one more on each inner side) before the median
+  cv::Mat raw;  // ring of the band's disparity rows before the median, row j at j % its rows
 };
 
 // All the memory one disparity computation needs, kept between calls.
@@ -275,6 +287,7 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
   result.disparity.create(left.size(), CV_32FC1);
   const int bands = internal::WorkerCount(threads, std::min(h, 2));
   double stage_ms[2][3] = {};
+  size_t valid[2] = {};  // finite pixels of each band's rows
 
   internal::ParallelJobs(bands, bands, [&](int band) {
     internal::LocalBandBuffers& b = ws.bands[band];
@@ -283,41 +296,56 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
     const BandRows rows = RowsOfBand(y_begin, y_end, h, r, options.median_filter);
     Stopwatch stage;
 
-    // Census rows census_begin .. census_end - 1, as a census image of their own, from the
-    // band's own padded rows. Padded as CensusPrepare pads the whole image: a ROI of a bigger
-    // image (a crop, and these rows of it) takes its border from the pixels around it where
-    // there are some (OpenCV's copyMakeBorder), so the rows above and below are the image's
-    // own and only the image's edges are replicated.
+    // Census rows census_begin .. census_end - 1 (local rows 0 .. census_rows - 1), made a chunk
+    // at a time a few rows ahead of the cost window that reads them, into rings that hold the
+    // rows made but not yet read. A chunk's grey rows are padded as CensusPrepare pads the whole
+    // image: a ROI of a bigger image (a crop, and these rows of it) takes its border from the
+    // pixels around it where there are some (OpenCV's copyMakeBorder), so the rows above and
+    // below are the image's own and only the image's edges are replicated.
     const int census_rows = rows.census_end - rows.census_begin;
-    for (auto [gray, padded, image] :
-         {std::tuple{&left, &b.padded_left, &b.census_left}, std::tuple{&right, &b.padded_right, &b.census_right}}) {
-      cv::copyMakeBorder(gray->rowRange(rows.census_begin, rows.census_end), *padded, ry, ry, rx, rx,
-                         cv::BORDER_REPLICATE);
-      image->width = w;
-      image->height = census_rows;
-      image->bit_count = census.BitCount();
-      image->bits.resize(static_cast<size_t>(w) * census_rows);
-    }
-    b.right_reversed.resize(b.census_right.bits.size());
-    // The descriptors are made a few rows ahead of the cost window that reads them (rather than
-    // all of the band's first), so they are still in the core's cache when it does.
+    // The window first reads local rows 0 .. first + r (at most 2r + 2), then one new row per
+    // step, which the chunk made at most kCensusRowsAhead rows before: nothing in the ring is
+    // overwritten before it is read.
+    const int ring_rows = std::min(2 * r + 2 + kCensusRowsAhead, census_rows);
+    b.left_ring.resize(static_cast<size_t>(w) * ring_rows);
+    b.right_reversed_ring.resize(static_cast<size_t>(w) * ring_rows);
     int census_done = 0;
     auto census_up_to = [&](int row) {  // rows 0 .. row (local, clamped) are made
       const int end = std::min(row + 1, census_rows);
       if (end <= census_done) return;
       const int next = std::min(std::max(end, census_done + kCensusRowsAhead), census_rows);
-      internal::CensusRows(b.padded_left, census, b.census_left, census_done, next);
-      internal::CensusRows(b.padded_right, census, b.census_right, census_done, next);
-      ReverseRows(b.census_right, b.right_reversed, census_done, next);
+      const cv::Range grey_rows(rows.census_begin + census_done, rows.census_begin + next);
+      cv::copyMakeBorder(left.rowRange(grey_rows), b.padded_left, ry, ry, rx, rx, cv::BORDER_REPLICATE);
+      cv::copyMakeBorder(right.rowRange(grey_rows), b.padded_right, ry, ry, rx, rx, cv::BORDER_REPLICATE);
+      // The chunk's rows in runs of consecutive ring slots (a run ends where the ring wraps).
+      for (int y = census_done; y < next;) {
+        const int slot = y % ring_rows;
+        const int run = std::min(next - y, ring_rows - slot);
+        const int k = y - census_done;  // the run's first row among the chunk's
+        const size_t offset = static_cast<size_t>(slot) * w;
+        internal::CensusRowsInto(b.padded_left, census, w, k, k + run, b.left_ring.data() + offset);
+        internal::CensusRowsInto(b.padded_right, census, w, k, k + run, b.right_reversed_ring.data() + offset, true);
+        y += run;
+      }
       census_done = next;
     };
-    // The raw rows go to the band's own rows when a median follows, else straight to the map.
+    internal::CensusRowSource source;
+    source.left = b.left_ring.data();
+    source.right_reversed = b.right_reversed_ring.data();
+    source.width = w;
+    source.height = census_rows;
+    source.ring_rows = ring_rows;
+    source.bit_count = census.BitCount();
+    // The raw rows go to the band's ring when a median follows, else straight to the map. The
+    // median of row j reads raw rows j - 1 .. j + 1 and runs at most kCensusRowsAhead rows
+    // behind the winners, so the ring holds kCensusRowsAhead + 4 rows.
     const int raw_rows = rows.disparity_end - rows.disparity_begin;
-    cv::Mat raw = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
-    if (options.median_filter) {
-      b.raw.create(raw_rows, w, CV_32FC1);
-      raw = b.raw;
-    }
+    const int raw_ring_rows = std::min(kCensusRowsAhead + 4, raw_rows);
+    if (options.median_filter) b.raw.create(raw_ring_rows, w, CV_32FC1);
+    auto raw_row = [&](int j) {
+      return options.median_filter ? b.raw.ptr<float>(j % raw_ring_rows)
+                                   : result.disparity.ptr<float>(rows.disparity_begin + j);
+    };
     cv::Mat out = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
     const int out_begin = y_begin - rows.disparity_begin;  // the band's rows among the raw ones
     const int out_end = y_end - rows.disparity_begin;
@@ -328,25 +356,32 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
       end = std::min(end, out_end);
       if (end <= finished) return;
       Stopwatch post;
-      // The raw rows are replicated where they end, which is only at the image's borders.
-      if (options.median_filter) internal::Median3x3Rows(b.raw, out, finished, end);
+      if (options.median_filter) {
+        // The raw rows are replicated where they end, which is only at the image's borders.
+        for (int j = finished; j < end; ++j) {
+          internal::Median3x3Row(raw_row(std::max(j - 1, 0)), raw_row(j), raw_row(std::min(j + 1, raw_rows - 1)), w,
+                                 out.ptr<float>(j));
+        }
+      }
       if (options.fill_invalid) {
         cv::Mat rows_done = out.rowRange(finished, end);
         FillInvalid(rows_done);
       }
+      // The density's count, while the rows are in the cache (a scan of the whole map after
+      // the region was a serial step that read the other core's half).
+      for (int j = finished; j < end; ++j) valid[band] += FiniteCount(out.ptr<float>(j), w);
       finished = end;
       stage_ms[band][2] += post.ElapsedMs();
     };
     const int first = rows.disparity_begin - rows.census_begin;  // the first raw row's census row
     census_up_to(first + r);
     stage_ms[band][0] += stage.ElapsedMs();
-    b.window.Start(b.census_left, b.right_reversed, num_disparities, r, first, 1);
+    b.window.Start(source, num_disparities, r, first, 1);
     b.box.resize(row_size);
     for (int i = 0; i < raw_rows; ++i) {
       // Horizontal box over the vertical sums (borders replicated) and the winners, fused.
-      internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(),
-                                      raw.ptr<float>(i));
-      ShiftRow(raw.ptr<float>(i), w, options.min_disparity, x_offset);
+      internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(), raw_row(i));
+      ShiftRow(raw_row(i), w, options.min_disparity, x_offset);
       // Row j's median reads raw rows j - 1 .. j + 1: rows below i are ready (with the median).
       const int ready = options.median_filter ? i : i + 1;
       if (ready - finished >= kCensusRowsAhead) finish_below(ready);
@@ -362,6 +397,9 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
     finish_below(raw_rows);
     stage_ms[band][1] = stage.ElapsedMs() - stage_ms[band][0] - stage_ms[band][2];
   });
+  // As DisparityDensity(result.disparity) counts it.
+  const size_t total = static_cast<size_t>(w) * static_cast<size_t>(h);
+  result.density = total == 0 ? 0.0 : static_cast<double>(valid[0] + valid[1]) / static_cast<double>(total);
   // Each stage's time: the longer band's.
   result.timings.census_ms = std::max(stage_ms[0][0], stage_ms[1][0]);
   result.timings.matching_ms = std::max(stage_ms[0][1], stage_ms[1][1]);
@@ -395,7 +433,8 @@ void Sgm(internal::DisparityWorkspace& ws, const cv::Mat& gray, const DisparityO
 // closer than d to the left border simply have fewer candidates).
 // `right` is the right image shifted by options.min_disparity columns (see ComputeRange) and
 // x_offset the left crop's column in the full image: the result is shifted back and pixels
-// whose match falls left of the right image are invalid, before the median and filling.
+// whose match falls left of the right image are invalid, before the median and filling. The
+// census mode also sets the result's density (of the whole map); the SGM mode leaves it 0.
 DisparityResult ComputeOnGray(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
                               const DisparityOptions& options, int threads, int x_offset) {
   DisparityResult result;
@@ -530,7 +569,8 @@ Expected<DisparityResult> StereoMatcher::Compute(const cv::Mat& left, const cv::
     const cv::Mat& gl = Gray(left, ws.gray_left);
     const cv::Mat& gr = Gray(right, ws.gray_right);
     DisparityResult result = ComputeRange(ws, gl, gr, cv::Rect(0, 0, gl.cols, gl.rows), options_, options_.threads);
-    result.density = DisparityDensity(result.disparity);
+    // The census mode counted it in its bands.
+    if (options_.method != DisparityMethod::kCensus) result.density = DisparityDensity(result.disparity);
     result.timings.total_ms = total.ElapsedMs();
     return result;
   } catch (const cv::Exception& e) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "vision/internal/stereo_kernels.h"
+
 namespace anthesis::vision {
 namespace {
 
@@ -68,6 +70,33 @@ TEST(Census, MatchesADirectComputationOnRandomImages) {
       }
     }
   }
+  }
+}
+
+TEST(Census, RowsIntoTheCallersMemoryAreTheTransformsRowsReversedOrNot) {
+  for (int cols : {1, 2, 15, 23, 53}) {  // the vectorised interleave's blocks of 16 and a scalar tail
+    cv::Mat image(17, cols, CV_8UC1);
+    cv::RNG rng(5 + cols);
+    rng.fill(image, cv::RNG::UNIFORM, 0, 8);
+    const CensusOptions options{9, 7, 1};
+    const auto census = CensusTransform(image, options);
+    ASSERT_TRUE(census.ok());
+    cv::Mat padded;
+    CensusImage sized;
+    internal::CensusPrepare(image, options, padded, sized);
+    const int y_begin = 3;
+    const int y_end = 9;
+    for (const bool reversed : {false, true}) {
+      std::vector<uint64_t> rows(static_cast<size_t>(cols) * (y_end - y_begin), 0);
+      internal::CensusRowsInto(padded, options, cols, y_begin, y_end, rows.data(), reversed);
+      for (int y = y_begin; y < y_end; ++y) {
+        for (int x = 0; x < cols; ++x) {
+          const int at = reversed ? cols - 1 - x : x;
+          ASSERT_EQ(rows[static_cast<size_t>(y - y_begin) * cols + at], census->At(x, y))
+              << "cols " << cols << ", row " << y << ", column " << x << ", reversed " << reversed;
+        }
+      }
+    }
   }
 }
 

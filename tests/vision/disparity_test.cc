@@ -275,11 +275,12 @@ cv::Mat CensusModeImageWide(const cv::Mat& left, const cv::Mat& right, const Dis
 
 TEST(Disparity, CensusBandsGiveTheImageWideMapForAnyHeightAndWindow) {
   int compared = 0;
-  for (const int height : {1, 2, 3, 4, 5, 8, 31}) {
+  // Heights past the bands' rings of descriptor rows (2r + 10 rows) and of raw rows (12 rows).
+  for (const int height : {1, 2, 3, 4, 5, 8, 31, 57}) {
     const cv::Mat texture = Texture({70, height}, 20 + height);
     const cv::Mat left = To8U(texture);
     const cv::Mat right = To8U(Shifted(texture, 5.3));
-    for (const int aggregation : {1, 3, 5, 9}) {
+    for (const int aggregation : {1, 3, 5, 9, 15}) {
       for (const bool median : {true, false}) {
         DisparityOptions o = Options(DisparityMethod::kCensus, 24);
         o.aggregation_window = aggregation;
@@ -295,12 +296,14 @@ TEST(Disparity, CensusBandsGiveTheImageWideMapForAnyHeightAndWindow) {
           EXPECT_EQ(cv::countNonZero(got->disparity != expected), 0)
               << "height " << height << ", aggregation " << aggregation << ", median " << median << ", threads "
               << threads;
+          // The bands count the density themselves.
+          EXPECT_EQ(got->density, DisparityDensity(got->disparity)) << "height " << height;
           ++compared;
         }
       }
     }
   }
-  EXPECT_EQ(compared, 7 * 4 * 2 * 2);
+  EXPECT_EQ(compared, 8 * 5 * 2 * 2);
 }
 
 TEST(Disparity, CensusBandsOfAViewTakeTheirBorderFromTheImageAroundIt) {
@@ -336,6 +339,7 @@ TEST(Disparity, CensusFillingIsTheSameOnOneAndTwoThreads) {
   const auto two = ComputeDisparity(left, right, o);
   ASSERT_TRUE(one.ok() && two.ok());
   EXPECT_EQ(cv::countNonZero(one->disparity != two->disparity), 0);
+  EXPECT_EQ(two->density, DisparityDensity(two->disparity));
   // The left border's invalid columns were filled.
   EXPECT_TRUE(std::isfinite(two->disparity.at<float>(16, 0)));
 }

@@ -510,25 +510,31 @@ inline float Median9(float p0, float p1, float p2, float p3, float p4, float p5,
 
 }  // namespace
 
+void Median3x3Row(const float* above, const float* row, const float* below, int width, float* out) {
+  const int w = width;
+  const float* __restrict a = above;
+  const float* __restrict b = row;
+  const float* __restrict c = below;
+  float* __restrict o = out;
+  // Replicated columns: the first and last by hand.
+  auto at = [w](const float* r, int x) { return r[std::clamp(x, 0, w - 1)]; };
+  auto border = [&](int x) {
+    return Median9(at(a, x - 1), at(a, x), at(a, x + 1), at(b, x - 1), at(b, x), at(b, x + 1), at(c, x - 1), at(c, x),
+                   at(c, x + 1));
+  };
+  o[0] = border(0);
+  for (int x = 1; x < w - 1; ++x) {
+    o[x] = Median9(a[x - 1], a[x], a[x + 1], b[x - 1], b[x], b[x + 1], c[x - 1], c[x], c[x + 1]);
+  }
+  if (w > 1) o[w - 1] = border(w - 1);
+}
+
 void Median3x3Rows(const cv::Mat& in, cv::Mat& out, int y_begin, int y_end) {
-  const int w = in.cols;
   const int h = in.rows;
   for (int y = y_begin; y < y_end; ++y) {
-    // Replicated borders: the rows above and below clamped, the first and last columns by hand.
-    const float* __restrict a = in.ptr<float>(std::max(y - 1, 0));
-    const float* __restrict b = in.ptr<float>(y);
-    const float* __restrict c = in.ptr<float>(std::min(y + 1, h - 1));
-    float* __restrict o = out.ptr<float>(y);
-    auto at = [w](const float* row, int x) { return row[std::clamp(x, 0, w - 1)]; };
-    auto border = [&](int x) {
-      return Median9(at(a, x - 1), at(a, x), at(a, x + 1), at(b, x - 1), at(b, x), at(b, x + 1), at(c, x - 1), at(c, x),
-                     at(c, x + 1));
-    };
-    o[0] = border(0);
-    for (int x = 1; x < w - 1; ++x) {
-      o[x] = Median9(a[x - 1], a[x], a[x + 1], b[x - 1], b[x], b[x + 1], c[x - 1], c[x], c[x + 1]);
-    }
-    if (w > 1) o[w - 1] = border(w - 1);
+    // Replicated borders: the rows above and below clamped.
+    Median3x3Row(in.ptr<float>(std::max(y - 1, 0)), in.ptr<float>(y), in.ptr<float>(std::min(y + 1, h - 1)), in.cols,
+                 out.ptr<float>(y));
   }
 }
 
@@ -539,27 +545,36 @@ void Median3x3(const cv::Mat& in, cv::Mat& out) {
 
 uint8_t* CostWindow::Slot(int k) const {
   const int window = 2 * radius_ + 1;
-  const size_t row_size = static_cast<size_t>(left_->width) * stride_;
+  const size_t row_size = static_cast<size_t>(rows_.width) * stride_;
   return ring_.data() + row_size * static_cast<size_t>(((k % window) + window) % window);
 }
 
 void CostWindow::Compute(int k) {
-  const int y = std::clamp(k, 0, left_->height - 1);
-  HammingCostRow(left_->Row(y), right_reversed_->data() + static_cast<size_t>(y) * left_->width, left_->width,
-                 n_, stride_, invalid_cost_, Slot(k));
+  const int y = std::clamp(k, 0, rows_.height - 1);
+  HammingCostRow(rows_.Left(y), rows_.RightReversed(y), rows_.width, n_, stride_, invalid_cost_, Slot(k));
 }
 
 void CostWindow::Start(const CensusImage& left, const std::vector<uint64_t>& right_reversed,
                        int num_disparities, int radius, int y, int step) {
-  left_ = &left;
-  right_reversed_ = &right_reversed;
+  CensusRowSource rows;
+  rows.left = left.bits.data();
+  rows.right_reversed = right_reversed.data();
+  rows.width = left.width;
+  rows.height = left.height;
+  rows.ring_rows = std::max(left.height, 1);
+  rows.bit_count = left.bit_count;
+  Start(rows, num_disparities, radius, y, step);
+}
+
+void CostWindow::Start(const CensusRowSource& rows, int num_disparities, int radius, int y, int step) {
+  rows_ = rows;
   n_ = num_disparities;
   stride_ = CostStride(num_disparities);
   radius_ = radius;
   y_ = y;
   step_ = step;
-  invalid_cost_ = static_cast<uint8_t>(left.bit_count);
-  const size_t row_size = static_cast<size_t>(left.width) * stride_;
+  invalid_cost_ = static_cast<uint8_t>(rows.bit_count);
+  const size_t row_size = static_cast<size_t>(rows.width) * stride_;
   ring_.resize(row_size * (2 * radius + 1));
   vertical_.assign(row_size, 0);
   for (int k = y - radius; k <= y + radius; ++k) {
@@ -574,13 +589,13 @@ void CostWindow::Advance() {
   // The leaving row's slot is the one the entering row reuses.
   const int leaving = y_ - step_ * radius_;
   const int entering = y_ + step_ * (radius_ + 1);
-  const size_t row_size = static_cast<size_t>(left_->width) * stride_;
+  const size_t row_size = static_cast<size_t>(rows_.width) * stride_;
   uint16_t* __restrict v = vertical_.data();
   if (radius_ > 0) {
     // The entering row takes the leaving row's slot: one pass replaces it and updates the sum.
-    const int y = std::clamp(entering, 0, left_->height - 1);
-    HammingCostRowUpdate(left_->Row(y), right_reversed_->data() + static_cast<size_t>(y) * left_->width, left_->width,
-                         n_, stride_, invalid_cost_, Slot(leaving), v);
+    const int y = std::clamp(entering, 0, rows_.height - 1);
+    HammingCostRowUpdate(rows_.Left(y), rows_.RightReversed(y), rows_.width, n_, stride_, invalid_cost_,
+                         Slot(leaving), v);
   } else {
     Compute(entering);
     const uint8_t* __restrict in = Slot(entering);

@@ -44,6 +44,12 @@ void CensusRows(const cv::Mat& padded, const CensusOptions& options, CensusImage
 // Census transform into `result` (its memory reused), with `padded` as scratch. Inputs are
 // already validated.
 void CensusInto(const cv::Mat& gray, const CensusOptions& options, cv::Mat& padded, CensusImage& result);
+// CensusRows writing descriptor row y (y_begin <= y < y_end, rows of the image `padded` was
+// padded from) to out + (y - y_begin) * width, for callers that keep rows in their own memory;
+// `reversed`: each row reversed (column x's descriptor at width - 1 - x), as the cost rows read
+// the right image's.
+void CensusRowsInto(const cv::Mat& padded, const CensusOptions& options, int width, int y_begin, int y_end,
+                    uint64_t* out, bool reversed = false);
 
 // costs[x * stride + d] = Hamming(left[x], right[x - d]) for d <= x, `invalid_cost` for d > x
 // (no right pixel), d in [0, num_disparities). `right_reversed[i]` = right[width - 1 - i], so
@@ -56,13 +62,33 @@ void HammingCostRow(const uint64_t* left, const uint64_t* right_reversed, int wi
 void HammingCostRowUpdate(const uint64_t* left, const uint64_t* right_reversed, int width, int num_disparities,
                           int stride, uint8_t invalid_cost, uint8_t* costs, uint16_t* vertical, bool vectorised = true);
 
+// The descriptor rows a cost window reads: image row y (0 <= y < height) of the left image at
+// left + (y % ring_rows) * width and the same row of the right image, reversed, at the same
+// offset from right_reversed. ring_rows = height for whole images; fewer for rings the caller
+// refills ahead of the window (every row the window reads must be there when it reads it).
+struct CensusRowSource {
+  const uint64_t* left = nullptr;
+  const uint64_t* right_reversed = nullptr;
+  int width = 0;
+  int height = 0;
+  int ring_rows = 1;
+  int bit_count = 0;
+
+  const uint64_t* Left(int y) const { return left + static_cast<size_t>(y % ring_rows) * width; }
+  const uint64_t* RightReversed(int y) const {
+    return right_reversed + static_cast<size_t>(y % ring_rows) * width;
+  }
+};
+
 // The Hamming cost rows y - r .. y + r (rows clamped to the image) and their sum, sliding up or
 // down the image one row at a time. Memory is kept between uses.
 class CostWindow {
  public:
-  // Starts at row y; `step` (+1 or -1) is the direction Advance() moves in.
+  // Starts at row y of whole census images; `step` (+1 or -1) is the direction Advance() moves in.
   void Start(const CensusImage& left, const std::vector<uint64_t>& right_reversed, int num_disparities,
              int radius, int y, int step);
+  // The same over any row source (`rows` is copied; the memory it points to is not).
+  void Start(const CensusRowSource& rows, int num_disparities, int radius, int y, int step);
   void Advance();
   int y() const { return y_; }
   const uint8_t* Centre() const { return Slot(y_); }  // the costs of row y
@@ -72,8 +98,7 @@ class CostWindow {
   uint8_t* Slot(int k) const;
   void Compute(int k);
 
-  const CensusImage* left_ = nullptr;
-  const std::vector<uint64_t>* right_reversed_ = nullptr;
+  CensusRowSource rows_;
   int n_ = 0;
   int stride_ = 0;
   int radius_ = 0;
@@ -90,6 +115,10 @@ void Median3x3(const cv::Mat& in, cv::Mat& out);
 // The same for rows y_begin .. y_end - 1 of `out` (already allocated, not `in`), so the rows
 // can be split between threads.
 void Median3x3Rows(const cv::Mat& in, cv::Mat& out, int y_begin, int y_end);
+// One row of it: the median of each pixel's 3x3 neighbourhood in rows `above`, `row` and
+// `below` (the caller replicates rows at the borders; columns are replicated here), `width`
+// floats each, written to `out` (none of the three).
+void Median3x3Row(const float* above, const float* row, const float* below, int width, float* out);
 
 // What the winner-takes-all keeps of the options.
 struct WinnerOptions {
