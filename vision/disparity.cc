@@ -12,6 +12,7 @@
 #include "calibration/base/timing.h"
 #include "vision/census.h"
 #include "vision/image_checks.h"
+#include "vision/internal/census_local.h"
 #include "vision/internal/parallel.h"
 #include "vision/internal/sgm.h"
 #include "vision/internal/stereo_kernels.h"
@@ -209,15 +210,13 @@ struct DisparityWorkspace {
 
 namespace {
 
-// Background filling along rows: an invalid run takes the smaller of the disparities at its
+// Background filling along a row of w pixels: an invalid run takes the smaller of the disparities at its
 // two ends (one end at the border); each end is the median of up to three valid pixels
 // there, since the pixel right at an occlusion edge is often off. Rows with no valid pixel
 // stay invalid.
-void FillInvalid(cv::Mat& disparity) {
+void FillInvalidRow(float* d, int w) {
   const float inf = std::numeric_limits<float>::infinity();
-  for (int y = 0; y < disparity.rows; ++y) {
-    float* d = disparity.ptr<float>(y);
-    const int w = disparity.cols;
+  {
     auto end_value = [&](int from, int step) {
       float v[3];
       int n = 0;
@@ -241,40 +240,68 @@ void FillInvalid(cv::Mat& disparity) {
   }
 }
 
-// Rows of the census mode's band [y_begin, y_end) out of `rows`: the disparity rows it computes
-// (with the median, one more on each inner side, which the median of its edge rows reads) and
-// the census rows their cost windows read (radius r more, clamped to the image, as the window
-// clamps).
-struct BandRows {
-  int disparity_begin = 0;
-  int disparity_end = 0;
-  int census_begin = 0;
-  int census_end = 0;
-};
-
-BandRows RowsOfBand(int y_begin, int y_end, int rows, int r, bool median) {
-  BandRows b;
-  b.disparity_begin = median ? std::max(y_begin - 1, 0) : y_begin;
-  b.disparity_end = median ? std::min(y_end + 1, rows) : y_end;
-  b.census_begin = std::max(b.disparity_begin - r, 0);
-  b.census_end = std::min(b.disparity_end + r, rows);
-  return b;
+// The same for every row of a map.
+void FillInvalid(cv::Mat& disparity) {
+  for (int y = 0; y < disparity.rows; ++y) FillInvalidRow(disparity.ptr<float>(y), disparity.cols);
 }
 
+// Rows [top, bottom) of the census mode's map not yet claimed by either of its two sweeps,
+// packed into one word so a claim is one compare-and-swap.
+class RowClaims {
+ public:
+  // `top_limit`: the top sweep claims no row at or below it (tests; `rows` = no limit).
+  RowClaims(int rows, int top_limit) : free_(Pack(0, rows)), top_limit_(top_limit) {}
+
+  // Claims up to `count` rows from the top (`down`) or the bottom: [begin, end). False when
+  // none are left.
+  bool Claim(bool down, int count, int& begin, int& end) {
+    uint64_t now = free_.load(std::memory_order_relaxed);
+    for (;;) {
+      const int top = static_cast<int>(now >> 32);
+      const int bottom = static_cast<int>(now & 0xFFFFFFFFu);
+      const int k = std::min(count, (down ? std::min(bottom, top_limit_) : bottom) - top);
+      if (k <= 0) return false;
+      const uint64_t next = down ? Pack(top + k, bottom) : Pack(top, bottom - k);
+      if (free_.compare_exchange_weak(now, next, std::memory_order_relaxed)) {
+        begin = down ? top : bottom - k;
+        end = down ? top + k : bottom;
+        return true;
+      }
+    }
+  }
+
+  int Top() const { return static_cast<int>(free_.load(std::memory_order_relaxed) >> 32); }
+
+ private:
+  static uint64_t Pack(int top, int bottom) {
+    return static_cast<uint64_t>(static_cast<uint32_t>(top)) << 32 | static_cast<uint32_t>(bottom);
+  }
+  std::atomic<uint64_t> free_;
+  int top_limit_;
+};
+
+// Rows a sweep of the census mode claims at a time: few, so the sweeps meet within a few
+// rows of work of each other; a claim is one compare-and-swap on a word both cores write.
+constexpr int kRowsPerClaim = 4;
+
 // Local method: box-aggregated Hamming costs, winner-takes-all, then the median and filling,
-// all in one parallel region. The rows are split into bands, one per worker; each band does
-// everything for its rows on its own: the census transform of the rows it needs (its rows and a
-// halo, into its own buffers: the halo rows are computed by both neighbours), the Hamming
-// cost window sliding down the band with the horizontal box and the winners, and the median
-// of its rows from its raw rows (one more on each inner side). No band waits for another, so
-// there is one hand-over to the pool per call (the census, matching and median regions were
-// three) and a worker that wakes late leaves nothing half done; nothing but the allocation of
-// the map is serial. The same maps as the image-wide stages: the halo rows are the same
-// descriptors, each window sum the same rows (clamped at the image's borders, which the bands'
-// census rows reach where the image does), each median the same nine values.
+// all in one parallel region. Two sweeps share the rows: one from the top down, one from the
+// bottom up, each claiming a few rows at a time until they meet, so a worker that wakes late
+// or is preempted leaves its rows to the other instead of making the call wait (fixed halves
+// did). Each sweep does everything for its rows on its own: the census rows its cost window
+// reads (a few rows ahead of it, into rings; the rows past the meeting point, r and a census
+// chunk at most, are made by both), the window sliding over its rows with the horizontal box
+// and the winners, and the median and filling of its rows a few rows behind. The median of the
+// two rows at the meeting point reads raw rows of both sweeps and runs after the region. One
+// hand-over to the pool per call; nothing but the allocation of the map and those two rows is
+// serial. The same maps as the image-wide stages: the same descriptors, each window sum the
+// same rows (clamped at the image's borders), each median the same nine values, whichever
+// sweep makes them.
+// `top_rows` >= 0 (tests): both sweeps run one after the other on the calling thread, the top
+// one claiming at most that many rows.
 void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv::Mat& right,
                  const DisparityOptions& options, int num_disparities, int threads, int x_offset,
-                 DisparityResult& result) {
+                 DisparityResult& result, int top_rows = -1) {
   const int w = left.cols;
   const int h = left.rows;
   const int stride = internal::CostStride(num_disparities);
@@ -284,123 +311,148 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
   const CensusOptions census{options.census_width, options.census_height, 1};
   const int rx = census.window_width / 2;
   const int ry = census.window_height / 2;
+  const bool median = options.median_filter;
   result.disparity.create(left.size(), CV_32FC1);
-  const int bands = internal::WorkerCount(threads, std::min(h, 2));
+  const int sweeps = top_rows >= 0 ? 2 : internal::WorkerCount(threads, std::min(h, 2));
   double stage_ms[2][3] = {};
-  size_t valid[2] = {};  // finite pixels of each band's rows
+  size_t valid[2] = {};  // finite pixels of the rows each sweep finished
+  RowClaims claims(h, top_rows >= 0 ? top_rows : h);
+  // The window first reads rows up to 2r + 1 from where it starts, then one new row per step,
+  // which the census chunk made at most kCensusRowsAhead rows before: nothing in the ring is
+  // overwritten before it is read.
+  const int ring_rows = std::min(2 * r + 2 + kCensusRowsAhead, h);
+  // The median of row j reads raw rows j - 1 .. j + 1 and runs at most kCensusRowsAhead rows
+  // behind the winners; the two rows at the meeting point read the sweeps' last two rows.
+  const int raw_ring_rows = std::min(kCensusRowsAhead + 4, h);
+  // Finished rows: median (when on), filling and the density's count, while they are in the cache.
+  auto finish = [&](int sweep, int y_begin, int y_end, auto&& raw_row) {
+    if (y_end <= y_begin) return;
+    Stopwatch post;
+    for (int y = y_begin; y < y_end; ++y) {
+      float* out = result.disparity.ptr<float>(y);
+      // The raw rows are replicated where they end, which is only at the image's borders.
+      if (median) internal::Median3x3Row(raw_row(std::max(y - 1, 0)), raw_row(y), raw_row(std::min(y + 1, h - 1)), w, out);
+      if (options.fill_invalid) FillInvalidRow(out, w);
+      valid[sweep] += FiniteCount(out, w);
+    }
+    stage_ms[sweep][2] += post.ElapsedMs();
+  };
 
-  internal::ParallelJobs(bands, bands, [&](int band) {
-    internal::LocalBandBuffers& b = ws.bands[band];
-    const int y_begin = static_cast<int>(static_cast<long>(h) * band / bands);
-    const int y_end = static_cast<int>(static_cast<long>(h) * (band + 1) / bands);
-    const BandRows rows = RowsOfBand(y_begin, y_end, h, r, options.median_filter);
+  internal::ParallelJobs(sweeps, top_rows >= 0 ? 1 : sweeps, [&](int sweep) {
+    internal::LocalBandBuffers& b = ws.bands[sweep];
+    const bool down = sweep == 0;
+    const int step = down ? 1 : -1;
     Stopwatch stage;
+    int begin = 0;
+    int end = 0;
+    if (!claims.Claim(down, kRowsPerClaim, begin, end)) return;
 
-    // Census rows census_begin .. census_end - 1 (local rows 0 .. census_rows - 1), made a chunk
-    // at a time a few rows ahead of the cost window that reads them, into rings that hold the
-    // rows made but not yet read. A chunk's grey rows are padded as CensusPrepare pads the whole
-    // image: a ROI of a bigger image (a crop, and these rows of it) takes its border from the
-    // pixels around it where there are some (OpenCV's copyMakeBorder), so the rows above and
-    // below are the image's own and only the image's edges are replicated.
-    const int census_rows = rows.census_end - rows.census_begin;
-    // The window first reads local rows 0 .. first + r (at most 2r + 2), then one new row per
-    // step, which the chunk made at most kCensusRowsAhead rows before: nothing in the ring is
-    // overwritten before it is read.
-    const int ring_rows = std::min(2 * r + 2 + kCensusRowsAhead, census_rows);
+    // Census rows, made a chunk at a time a few rows ahead of the cost window that reads them,
+    // into rings that hold the rows made but not yet read (row y at y % ring_rows). A chunk's
+    // grey rows are padded as CensusPrepare pads the whole image: a ROI of a bigger image (a
+    // crop, and these rows of it) takes its border from the pixels around it where there are
+    // some (OpenCV's copyMakeBorder), so the rows above and below are the image's own and only
+    // the image's edges are replicated.
     b.left_ring.resize(static_cast<size_t>(w) * ring_rows);
     b.right_reversed_ring.resize(static_cast<size_t>(w) * ring_rows);
-    int census_done = 0;
-    auto census_up_to = [&](int row) {  // rows 0 .. row (local, clamped) are made
-      const int end = std::min(row + 1, census_rows);
-      if (end <= census_done) return;
-      const int next = std::min(std::max(end, census_done + kCensusRowsAhead), census_rows);
-      const cv::Range grey_rows(rows.census_begin + census_done, rows.census_begin + next);
+    auto make_census = [&](int first_row, int last_row) {  // rows first_row .. last_row - 1
+      const cv::Range grey_rows(first_row, last_row);
       cv::copyMakeBorder(left.rowRange(grey_rows), b.padded_left, ry, ry, rx, rx, cv::BORDER_REPLICATE);
       cv::copyMakeBorder(right.rowRange(grey_rows), b.padded_right, ry, ry, rx, rx, cv::BORDER_REPLICATE);
-      // The chunk's rows in runs of consecutive ring slots (a run ends where the ring wraps).
-      for (int y = census_done; y < next;) {
+      // In runs of consecutive ring slots (a run ends where the ring wraps).
+      for (int y = first_row; y < last_row;) {
         const int slot = y % ring_rows;
-        const int run = std::min(next - y, ring_rows - slot);
-        const int k = y - census_done;  // the run's first row among the chunk's
+        const int run = std::min(last_row - y, ring_rows - slot);
+        const int k = y - first_row;  // the run's first row among the chunk's
         const size_t offset = static_cast<size_t>(slot) * w;
         internal::CensusRowsInto(b.padded_left, census, w, k, k + run, b.left_ring.data() + offset);
         internal::CensusRowsInto(b.padded_right, census, w, k, k + run, b.right_reversed_ring.data() + offset, true);
         y += run;
       }
-      census_done = next;
+    };
+    // Rows made so far: [made_begin, made_end), growing in the sweep's direction.
+    int made_begin = down ? 0 : h;
+    int made_end = down ? 0 : h;
+    auto census_through = [&](int row) {  // the row (clamped to the image) is made
+      Stopwatch made;
+      row = std::clamp(row, 0, h - 1);
+      if (down && row >= made_end) {
+        const int next = std::min(std::max(row + 1, made_end + kCensusRowsAhead), h);
+        make_census(made_end, next);
+        made_end = next;
+      } else if (!down && row < made_begin) {
+        const int next = std::max(std::min(row, made_begin - kCensusRowsAhead), 0);
+        make_census(next, made_begin);
+        made_begin = next;
+      }
+      stage_ms[sweep][0] += made.ElapsedMs();
     };
     internal::CensusRowSource source;
     source.left = b.left_ring.data();
     source.right_reversed = b.right_reversed_ring.data();
     source.width = w;
-    source.height = census_rows;
+    source.height = h;
     source.ring_rows = ring_rows;
     source.bit_count = census.BitCount();
-    // The raw rows go to the band's ring when a median follows, else straight to the map. The
-    // median of row j reads raw rows j - 1 .. j + 1 and runs at most kCensusRowsAhead rows
-    // behind the winners, so the ring holds kCensusRowsAhead + 4 rows.
-    const int raw_rows = rows.disparity_end - rows.disparity_begin;
-    const int raw_ring_rows = std::min(kCensusRowsAhead + 4, raw_rows);
-    if (options.median_filter) b.raw.create(raw_ring_rows, w, CV_32FC1);
-    auto raw_row = [&](int j) {
-      return options.median_filter ? b.raw.ptr<float>(j % raw_ring_rows)
-                                   : result.disparity.ptr<float>(rows.disparity_begin + j);
+
+    // The raw rows go to the sweep's ring when a median follows, else straight to the map.
+    if (median) b.raw.create(raw_ring_rows, w, CV_32FC1);
+    auto raw_row = [&](int y) {
+      return median ? b.raw.ptr<float>(y % raw_ring_rows) : result.disparity.ptr<float>(y);
     };
-    cv::Mat out = result.disparity.rowRange(rows.disparity_begin, rows.disparity_end);
-    const int out_begin = y_begin - rows.disparity_begin;  // the band's rows among the raw ones
-    const int out_end = y_end - rows.disparity_begin;
-    // Median (when on) and filling of the band's rows below `end` (local) not done yet, a few
-    // at a time while their raw rows are in the cache.
-    int finished = out_begin;
-    auto finish_below = [&](int end) {
-      end = std::min(end, out_end);
-      if (end <= finished) return;
-      Stopwatch post;
-      if (options.median_filter) {
-        // The raw rows are replicated where they end, which is only at the image's borders.
-        for (int j = finished; j < end; ++j) {
-          internal::Median3x3Row(raw_row(std::max(j - 1, 0)), raw_row(j), raw_row(std::min(j + 1, raw_rows - 1)), w,
-                                 out.ptr<float>(j));
-        }
-      }
-      if (options.fill_invalid) {
-        cv::Mat rows_done = out.rowRange(finished, end);
-        FillInvalid(rows_done);
-      }
-      // The density's count, while the rows are in the cache (a scan of the whole map after
-      // the region was a serial step that read the other core's half).
-      for (int j = finished; j < end; ++j) valid[band] += FiniteCount(out.ptr<float>(j), w);
-      finished = end;
-      stage_ms[band][2] += post.ElapsedMs();
-    };
-    const int first = rows.disparity_begin - rows.census_begin;  // the first raw row's census row
-    census_up_to(first + r);
-    stage_ms[band][0] += stage.ElapsedMs();
-    b.window.Start(source, num_disparities, r, first, 1);
+    // Rows whose median needs only this sweep's raw rows are finished in batches; the row next
+    // to the other sweep's rows waits (see below).
+    const int first_row = down ? begin : end - 1;
+    int finished = first_row;  // the next row to finish (down: finished .. ; up: .. finished)
+    int y = first_row;
+    census_through(y + step * r);
+    b.window.Start(source, num_disparities, r, y, step);
     b.box.resize(row_size);
-    for (int i = 0; i < raw_rows; ++i) {
+    for (;;) {
       // Horizontal box over the vertical sums (borders replicated) and the winners, fused.
-      internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(), raw_row(i));
-      ShiftRow(raw_row(i), w, options.min_disparity, x_offset);
-      // Row j's median reads raw rows j - 1 .. j + 1: rows below i are ready (with the median).
-      const int ready = options.median_filter ? i : i + 1;
-      if (ready - finished >= kCensusRowsAhead) finish_below(ready);
-      if (i + 1 < raw_rows) {
-        if (first + i + 1 + r >= census_done) {
-          Stopwatch made;
-          census_up_to(first + i + 1 + r);
-          stage_ms[band][0] += made.ElapsedMs();
-        }
-        b.window.Advance();
+      internal::BoxSelectDisparityRow(b.window.Vertical(), w, stride, r, winner, b.winner, b.box.data(), raw_row(y));
+      ShiftRow(raw_row(y), w, options.min_disparity, x_offset);
+      // With the median, the rows before y (in the sweep's direction) have their raw neighbours.
+      const int ready = median ? y : y + step;  // rows strictly before `ready` can be finished
+      if (down && ready - finished >= kCensusRowsAhead) {
+        finish(sweep, finished, ready, raw_row);
+        finished = ready;
+      } else if (!down && finished - ready >= kCensusRowsAhead) {
+        finish(sweep, ready + 1, finished + 1, raw_row);
+        finished = ready;
       }
+      y += step;
+      if (y == (down ? end : begin - 1)) {
+        if (!claims.Claim(down, kRowsPerClaim, begin, end)) break;
+      }
+      census_through(y + step * r);
+      b.window.Advance();
     }
-    finish_below(raw_rows);
-    stage_ms[band][1] = stage.ElapsedMs() - stage_ms[band][0] - stage_ms[band][2];
+    // The sweep's last row (y - step) is next to the other sweep's first one: without the
+    // median it is finished here, with it after the region.
+    const int last = y - step;
+    if (down) {
+      finish(sweep, finished, median ? last : last + 1, raw_row);
+    } else {
+      finish(sweep, median ? last + 1 : last, finished + 1, raw_row);
+    }
+    stage_ms[sweep][1] = stage.ElapsedMs() - stage_ms[sweep][0] - stage_ms[sweep][2];
   });
+  if (median) {
+    // The rows on both sides of the meeting point m: row m - 1 (the top sweep's last) reads raw
+    // row m of the bottom sweep, row m reads raw row m - 1. Rows above m are in the top sweep's
+    // ring, the rest in the bottom one's (its last two rows are still there).
+    const int m = claims.Top();
+    auto raw_row = [&](int y) {
+      const internal::LocalBandBuffers& b = ws.bands[y < m || sweeps == 1 ? 0 : 1];
+      return b.raw.ptr<float>(y % raw_ring_rows);
+    };
+    finish(0, std::max(m - 1, 0), std::min(m + 1, h), raw_row);
+  }
   // As DisparityDensity(result.disparity) counts it.
   const size_t total = static_cast<size_t>(w) * static_cast<size_t>(h);
   result.density = total == 0 ? 0.0 : static_cast<double>(valid[0] + valid[1]) / static_cast<double>(total);
-  // Each stage's time: the longer band's.
+  // Each stage's time: the longer sweep's.
   result.timings.census_ms = std::max(stage_ms[0][0], stage_ms[1][0]);
   result.timings.matching_ms = std::max(stage_ms[0][1], stage_ms[1][1]);
   result.timings.postprocess_ms = std::max(stage_ms[0][2], stage_ms[1][2]);
@@ -672,6 +724,25 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
   result.timings.total_ms = total.ElapsedMs();
   return result;
 }
+
+namespace internal {
+
+Expected<DisparityResult> CensusSweepsMeetingAt(const cv::Mat& left, const cv::Mat& right,
+                                                const DisparityOptions& options, int top_rows) {
+  ANTHESIS_RETURN_IF_ERROR(options.Validate());
+  ANTHESIS_RETURN_IF_ERROR(CheckPair(left, right));
+  if (left.type() != CV_8UC1 || options.method != DisparityMethod::kCensus || options.min_disparity != 0 ||
+      options.max_disparity >= left.cols || top_rows < 0 || top_rows > left.rows) {
+    return MakeError(ErrorCode::kInvalidArgument, "CensusSweepsMeetingAt: grey images, the census mode, "
+                                                  "min disparity 0, max disparity < width, 0 <= top rows <= height");
+  }
+  DisparityWorkspace ws;
+  DisparityResult result;
+  CensusLocal(ws, left, right, options, options.max_disparity + 1, 2, 0, result, top_rows);
+  return result;
+}
+
+}  // namespace internal
 
 Expected<DisparityResult> ComputeDisparity(const cv::Mat& left, const cv::Mat& right,
                                            const DisparityOptions& options) {

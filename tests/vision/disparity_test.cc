@@ -9,6 +9,7 @@
 #include "tests/support/test_data.h"
 #include "vision/census.h"
 #include "vision/disparity_metrics.h"
+#include "vision/internal/census_local.h"
 #include "vision/internal/stereo_kernels.h"
 
 namespace anthesis::vision {
@@ -275,7 +276,7 @@ cv::Mat CensusModeImageWide(const cv::Mat& left, const cv::Mat& right, const Dis
 
 TEST(Disparity, CensusBandsGiveTheImageWideMapForAnyHeightAndWindow) {
   int compared = 0;
-  // Heights past the bands' rings of descriptor rows (2r + 10 rows) and of raw rows (12 rows).
+  // Heights past the sweeps' rings of descriptor rows (2r + 10 rows) and of raw rows (12 rows).
   for (const int height : {1, 2, 3, 4, 5, 8, 31, 57}) {
     const cv::Mat texture = Texture({70, height}, 20 + height);
     const cv::Mat left = To8U(texture);
@@ -288,7 +289,8 @@ TEST(Disparity, CensusBandsGiveTheImageWideMapForAnyHeightAndWindow) {
         o.census_width = aggregation == 9 ? 5 : 9;
         o.census_height = aggregation == 9 ? 5 : 7;
         const cv::Mat expected = CensusModeImageWide(left, right, o);
-        for (const int threads : {1, 2}) {
+        // Two threads three times: the sweeps meet wherever the threads' timing puts them.
+        for (const int threads : {1, 2, 2, 2}) {
           o.threads = threads;
           const auto got = ComputeDisparity(left, right, o);
           ASSERT_TRUE(got.ok()) << got.error().message;
@@ -303,7 +305,49 @@ TEST(Disparity, CensusBandsGiveTheImageWideMapForAnyHeightAndWindow) {
       }
     }
   }
-  EXPECT_EQ(compared, 8 * 5 * 2 * 2);
+  EXPECT_EQ(compared, 8 * 5 * 2 * 4);
+}
+
+TEST(Disparity, CensusSweepsGiveTheImageWideMapWhereverTheyMeet) {
+  int compared = 0;
+  for (const int height : {1, 2, 3, 6, 31, 57}) {
+    const cv::Mat texture = Texture({70, height}, 40 + height);
+    const cv::Mat left = To8U(texture);
+    const cv::Mat right = To8U(Shifted(texture, 4.6));
+    // Every meeting row for the short images; the ends, the middle and the rings' wrap for the tall ones.
+    std::vector<int> meetings;
+    for (int m = 0; m <= height; ++m) {
+      if (height <= 6 || m <= 3 || m >= height - 3 || m == height / 2 || m == 13 || m == 26) meetings.push_back(m);
+    }
+    for (const int aggregation : {1, 5, 15}) {
+      for (const bool median : {true, false}) {
+        for (const bool fill : {false, true}) {
+          DisparityOptions o = Options(DisparityMethod::kCensus, 24);
+          o.aggregation_window = aggregation;
+          o.median_filter = median;
+          o.fill_invalid = fill;
+          o.threads = 1;
+          // Without the filling the image-wide stages; with it one thread (one sweep, meeting at the bottom).
+          const cv::Mat expected = fill ? ComputeDisparity(left, right, o).value().disparity
+                                        : CensusModeImageWide(left, right, o);
+          for (const int m : meetings) {
+            const auto got = internal::CensusSweepsMeetingAt(left, right, o, m);
+            ASSERT_TRUE(got.ok()) << got.error().message;
+            EXPECT_EQ(cv::countNonZero(got->disparity != expected), 0)
+                << "height " << height << ", meeting at " << m << ", aggregation " << aggregation << ", median "
+                << median << ", fill " << fill;
+            EXPECT_EQ(got->density, DisparityDensity(got->disparity)) << "height " << height << ", meeting at " << m;
+            ++compared;
+          }
+        }
+      }
+    }
+  }
+  EXPECT_GT(compared, 400);
+  // Bad arguments are errors, not a crash.
+  const cv::Mat grey(8, 40, CV_8UC1, cv::Scalar(9));
+  EXPECT_FALSE(internal::CensusSweepsMeetingAt(grey, grey, Options(DisparityMethod::kCensus, 10), 9).ok());
+  EXPECT_FALSE(internal::CensusSweepsMeetingAt(grey, grey, Options(DisparityMethod::kSgm, 10), 4).ok());
 }
 
 TEST(Disparity, CensusBandsOfAViewTakeTheirBorderFromTheImageAroundIt) {
