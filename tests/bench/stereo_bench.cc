@@ -179,6 +179,61 @@ void BM_StereoSgmMiddlebury(benchmark::State& state) {
 }
 BENCHMARK(BM_StereoSgmMiddlebury)->ArgsProduct({{0, 1}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// `anthesis bench stereo`'s speed pair: the first Middlebury pair (tsukuba) resized to 640x480
+// in colour and then made grey, as the bench does; empty without the data.
+const Pair& Tsukuba640x480() {
+  static const Pair pair = [] {
+    const char* root = std::getenv("ANTHESIS_DATA_DIR");
+    const std::filesystem::path dir =
+        std::filesystem::path(root != nullptr ? root : "../shared/data") / "middlebury" / "tsukuba";
+    Pair p;
+    for (const auto& [name, grey] : {std::pair{"im3.png", &p.left}, std::pair{"im4.png", &p.right}}) {
+      const cv::Mat colour = cv::imread((dir / name).string());
+      if (colour.empty()) return Pair{};
+      cv::Mat resized;
+      cv::resize(colour, resized, cv::Size(640, 480), 0, 0, cv::INTER_LINEAR);
+      cv::cvtColor(resized, *grey, cv::COLOR_BGR2GRAY);
+    }
+    return p;
+  }();
+  return pair;
+}
+
+// The census call of `bench stereo`'s 640x480x64 speed line (its options, its pair; arguments:
+// threads, and 1 = between two timed calls the bench's "sgm" matcher runs untimed, as the other
+// methods of the bench run between its census calls and leave the caches cold).
+void BM_StereoCensusWtaTsukuba640x480x64(benchmark::State& state) {
+  const Pair& p = Tsukuba640x480();
+  if (p.left.empty()) {
+    state.SkipWithError("no middlebury data (set ANTHESIS_DATA_DIR)");
+    return;
+  }
+  DisparityOptions o;
+  o.method = DisparityMethod::kCensus;
+  o.max_disparity = 63;
+  o.threads = static_cast<int>(state.range(0));
+  auto matcher = StereoMatcher::Create(o).value();
+  DisparityOptions between;
+  between.max_disparity = 63;
+  between.fill_invalid = true;
+  auto other = StereoMatcher::Create(between).value();
+  const bool cold = state.range(1) != 0;
+  (void)matcher.Compute(p.left, p.right);
+  (void)other.Compute(p.left, p.right);
+  for (auto _ : state) {
+    if (cold) {
+      state.PauseTiming();
+      benchmark::DoNotOptimize(other.Compute(p.left, p.right));
+      state.ResumeTiming();
+    }
+    benchmark::DoNotOptimize(matcher.Compute(p.left, p.right));
+  }
+}
+BENCHMARK(BM_StereoCensusWtaTsukuba640x480x64)
+    ->ArgsProduct({{1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 void BM_StereoOpenCvSgbmMiddlebury(benchmark::State& state) {
   const MiddleburyPair* p = Middlebury(static_cast<int>(state.range(0)));
   if (p == nullptr) {
