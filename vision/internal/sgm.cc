@@ -549,6 +549,12 @@ class SgmPass {
   const uint8_t* gray_prev_ = nullptr;
 };
 
+// Makes `v` hold at least `size` entries, never shrinking it (the entries it keeps are stale).
+template <typename T>
+void GrowTo(std::vector<T>& v, size_t size) {
+  if (v.size() < size) v.resize(size);
+}
+
 }  // namespace
 
 void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_reversed,
@@ -560,9 +566,12 @@ void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_re
   const size_t row_size = static_cast<size_t>(w) * stride;
   const auto invalid_cost = static_cast<uint8_t>(left.bit_count);
   // Half of the rows hold the forward pass's sums, the other half the backward pass's.
-  ws.stored.resize(row_size * h);
-  ws.sums[0].resize(row_size);
-  ws.sums[1].resize(row_size);
+  // The buffers only grow: every entry read is written first in this call, and resizing a
+  // shrunk vector back up zero-filled it again (a locator's workspace alternates between
+  // stamen ROIs of a few kB and whole-range crops of ~10 MB: 4 % of a binocular pair's work).
+  GrowTo(ws.stored, row_size * h);
+  GrowTo(ws.sums[0], row_size);
+  GrowTo(ws.sums[1], row_size);
   SgmPass forward(w, params, true, ws.forward);
   SgmPass backward(w, params, false, ws.backward);
   const int local_radius = std::max(params.local_radius, 0);
@@ -571,8 +580,8 @@ void SgmAggregate(const CensusImage& left, const std::vector<uint64_t>& right_re
   // Every row's costs, computed once by the storing phase (rows before `mid` by the forward
   // pass, the rest by the backward one) and read again by the finishing phase, which used to
   // compute each row's Hamming costs a second time: 1 byte per cost, half the `stored` sums.
-  ws.forward.costs.resize(row_size * std::max(mid, 1));
-  ws.backward.costs.resize(row_size * std::max(h - mid, 1));
+  GrowTo(ws.forward.costs, row_size * std::max(mid, 1));
+  GrowTo(ws.backward.costs, row_size * std::max(h - mid, 1));
   auto row_costs = [&](int y) {
     return y < mid ? ws.forward.costs.data() + row_size * y : ws.backward.costs.data() + row_size * (y - mid);
   };
