@@ -89,6 +89,14 @@ Status DisparityOptions::Validate() const {
   return Status::Ok();
 }
 
+void FillInvalidDisparity(cv::Mat& disparity) {
+  const float invalid = std::numeric_limits<float>::infinity();
+  for (int y = 0; y < disparity.rows; ++y) {
+    float* row = disparity.ptr<float>(y);
+    std::fill(row, row + disparity.cols, invalid);
+  }
+}
+
 double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
   if (disparity.empty() || disparity.type() != CV_32FC1) return 0.0;
   size_t valid = 0;
@@ -549,6 +557,34 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
                                                        const std::vector<DisparityRoi>& rois) {
   Stopwatch total;
   ANTHESIS_RETURN_IF_ERROR(CheckPair(left, right));
+  DisparityResult result;
+  result.disparity.create(left.size(), CV_32FC1);
+  FillInvalidDisparity(result.disparity);
+  auto timings = ComputeInRoisInto(left, right, rois, result.disparity);
+  if (!timings.ok()) return timings.error();
+  result.timings = *timings;
+  // The density over the ROIs' pixels, marked only within their bounding box.
+  const cv::Rect image(0, 0, left.cols, left.rows);
+  cv::Rect bounds;
+  for (const DisparityRoi& roi : rois) {
+    const cv::Rect c = roi.rect & image;
+    bounds = bounds.empty() ? c : (bounds | c);
+  }
+  cv::Mat roi_mask(bounds.size(), CV_8UC1, cv::Scalar(0));
+  for (const DisparityRoi& roi : rois) roi_mask((roi.rect & image) - bounds.tl()).setTo(255);
+  result.density = rois.empty() ? 0.0 : DisparityDensity(result.disparity(bounds), roi_mask);
+  result.timings.total_ms = total.ElapsedMs();
+  return result;
+}
+
+Expected<DisparityTimings> StereoMatcher::ComputeInRoisInto(const cv::Mat& left, const cv::Mat& right,
+                                                            const std::vector<DisparityRoi>& rois,
+                                                            cv::Mat& disparity) {
+  Stopwatch total;
+  ANTHESIS_RETURN_IF_ERROR(CheckPair(left, right));
+  if (disparity.type() != CV_32FC1 || disparity.size() != left.size()) {
+    return MakeError(ErrorCode::kInvalidArgument, "the disparity map to write into must be CV_32FC1 of the left image's size");
+  }
   const cv::Rect image(0, 0, left.cols, left.rows);
   std::vector<cv::Rect> clipped;
   std::vector<DisparityOptions> ranges;
@@ -577,12 +613,7 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
   const int context_x = options_.census_width / 2 + options_.aggregation_window / 2 + 2 + run_in;
   const int context_y = options_.census_height / 2 + options_.aggregation_window / 2 + 2 + run_in;
 
-  DisparityResult result;
-  result.disparity = cv::Mat(left.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::infinity()));
-  // The ROIs' pixels, marked only within their bounding box (the density is counted there).
-  cv::Rect bounds;
-  for (const cv::Rect& c : clipped) bounds = bounds.empty() ? c : (bounds | c);
-  cv::Mat roi_mask(bounds.size(), CV_8UC1, cv::Scalar(0));
+  DisparityTimings timings;
   std::vector<DisparityResult> parts(clipped.size());
   std::vector<cv::Rect> crops(clipped.size());
   for (size_t i = 0; i < clipped.size(); ++i) {
@@ -592,7 +623,6 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
     const int y0 = std::max(0, c.y - context_y);
     const int y1 = std::min(left.rows, c.y + c.height + context_y);
     crops[i] = cv::Rect(x0, y0, x1 - x0, y1 - y0);
-    roi_mask(c - bounds.tl()).setTo(255);
   }
   try {
     // Several ROIs: one ROI at a time per worker; a single ROI: split it between the workers.
@@ -623,14 +653,13 @@ Expected<DisparityResult> StereoMatcher::ComputeInRois(const cv::Mat& left, cons
   for (size_t i = 0; i < clipped.size(); ++i) {
     const cv::Rect& c = clipped[i];
     const cv::Rect local(c.x - crops[i].x, c.y - crops[i].y, c.width, c.height);
-    parts[i].disparity(local).copyTo(result.disparity(c));
-    result.timings.census_ms += parts[i].timings.census_ms;
-    result.timings.matching_ms += parts[i].timings.matching_ms;
-    result.timings.postprocess_ms += parts[i].timings.postprocess_ms;
+    parts[i].disparity(local).copyTo(disparity(c));
+    timings.census_ms += parts[i].timings.census_ms;
+    timings.matching_ms += parts[i].timings.matching_ms;
+    timings.postprocess_ms += parts[i].timings.postprocess_ms;
   }
-  result.density = clipped.empty() ? 0.0 : DisparityDensity(result.disparity(bounds), roi_mask);
-  result.timings.total_ms = total.ElapsedMs();
-  return result;
+  timings.total_ms = total.ElapsedMs();
+  return timings;
 }
 
 Expected<DisparityResult> ComputeDisparity(const cv::Mat& left, const cv::Mat& right,

@@ -117,6 +117,13 @@ class StereoMatcher {
   // The same, each ROI searching its own part of the disparity range.
   Expected<DisparityResult> ComputeInRois(const cv::Mat& left, const cv::Mat& right,
                                           const std::vector<DisparityRoi>& rois);
+  // ComputeInRois writing into the caller's map instead of a new one (the locators gather
+  // several calls' ROIs in one map: a +inf frame per call was a measurable part of their work).
+  // `disparity` must be CV_32FC1 of the left image's size; each (clipped) ROI's values go over
+  // what is there, later ROIs' over earlier ones', and pixels outside the ROIs keep theirs.
+  // Returns the summed stage timings; no density is counted.
+  Expected<DisparityTimings> ComputeInRoisInto(const cv::Mat& left, const cv::Mat& right,
+                                               const std::vector<DisparityRoi>& rois, cv::Mat& disparity);
 
   const DisparityOptions& options() const { return options_; }
 
@@ -136,6 +143,9 @@ Expected<DisparityResult> ComputeDisparityInRois(const cv::Mat& left, const cv::
                                                  const DisparityOptions& options = {});
 
 inline bool IsValidDisparity(float d) { return std::isfinite(d); }
+
+// Sets every value of a CV_32FC1 map to +inf (invalid), faster than setTo for a whole frame.
+void FillInvalidDisparity(cv::Mat& disparity);
 
 // Share of finite values in a CV_32FC1 map (optionally only where mask != 0).
 double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask = cv::Mat());

@@ -258,12 +258,14 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
     if (!half_rois.empty()) {
       std::vector<DisparityRoi> half_ranged;
       for (const cv::Rect& h : half_rois) half_ranged.push_back({h, -1, -1});
-      auto coarse = internal::BalancedRoiDisparity(coarse_matcher_, half_left, half_right, half_ranged);
-      if (!coarse.ok()) return coarse.error();
+      cv::Mat coarse(half_left.size(), CV_32FC1);
+      FillInvalidDisparity(coarse);
+      ANTHESIS_RETURN_IF_ERROR(
+          internal::BalancedRoiDisparityInto(coarse_matcher_, half_left, half_right, half_ranged, coarse));
       for (size_t k = 0; k < half_rois.size(); ++k) {
         const cv::Rect& h = half_rois[k];
         const size_t i = half_of[k];
-        auto region = RobustRegionDisparity((*coarse)(h), half_labels(h) == roi_ids[i], options_.region_depth);
+        auto region = RobustRegionDisparity(coarse(h), half_labels(h) == roi_ids[i], options_.region_depth);
         if (!region.ok()) continue;  // searched over the whole range
         const double d = 2.0 * region->disparity_px;
         // 2 * window disparities (d - window + 1 .. d + window): a multiple of the cost rows'
@@ -274,9 +276,9 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
       }
     }
   }
-  auto fine = internal::BalancedRoiDisparity(matcher_, left, right, rois);
-  if (!fine.ok()) return fine.error();
-  cv::Mat disparity = *fine;
+  cv::Mat disparity(left.size(), CV_32FC1);
+  FillInvalidDisparity(disparity);
+  ANTHESIS_RETURN_IF_ERROR(internal::BalancedRoiDisparityInto(matcher_, left, right, rois, disparity));
 
   // A region whose disparity sits at its window's edge was given the wrong window (the coarse
   // pass saw something else): search it again over the whole range.
@@ -289,11 +291,9 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
     const bool at_high_edge = region.ok() && region->disparity_px > r.max_disparity - 1.0 && r.max_disparity < hi;
     if (!region.ok() || at_low_edge || at_high_edge) again.push_back({r.rect, -1, -1});
   }
-  if (!again.empty()) {
-    auto full = internal::BalancedRoiDisparity(matcher_, left, right, again);
-    if (!full.ok()) return full.error();
-    for (const DisparityRoi& r : again) (*full)(r.rect).copyTo(disparity(r.rect));
-  }
+  // Straight into the map: each pixel of these ROIs takes the last one's value, as before when
+  // they were computed in a map of their own and copied over in order.
+  if (!again.empty()) ANTHESIS_RETURN_IF_ERROR(internal::BalancedRoiDisparityInto(matcher_, left, right, again, disparity));
   return disparity;
 }
 

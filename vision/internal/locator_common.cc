@@ -125,15 +125,15 @@ size_t RoisToRunAlone(const std::vector<double>& sorted_costs) {
   return alone;
 }
 
-Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
-                                       const std::vector<DisparityRoi>& rois) {
+Status BalancedRoiDisparityInto(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
+                                const std::vector<DisparityRoi>& rois, cv::Mat& disparity) {
   const DisparityOptions& o = matcher.options();
   const size_t n = rois.size();
-  if (n < 2 || WorkerCount(o.threads, 2) < 2) {
-    auto all = matcher.ComputeInRois(left, right, rois);
-    if (!all.ok()) return all.error();
-    return all->disparity;
-  }
+  auto all_together = [&]() -> Status {
+    auto all = matcher.ComputeInRoisInto(left, right, rois, disparity);
+    return all.ok() ? Status::Ok() : Status(all.error());
+  };
+  if (n < 2 || WorkerCount(o.threads, 2) < 2) return all_together();
   std::vector<double> cost(n);
   std::vector<size_t> order(n);
   for (size_t i = 0; i < n; ++i) {
@@ -144,44 +144,63 @@ Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& le
   std::vector<double> sorted_costs;
   for (size_t i : order) sorted_costs.push_back(cost[i]);
   const size_t alone = RoisToRunAlone(sorted_costs);
-  if (alone == 0) {
-    auto all = matcher.ComputeInRois(left, right, rois);
-    if (!all.ok()) return all.error();
-    return all->disparity;
-  }
-  std::vector<cv::Mat> maps;
-  std::vector<size_t> map_of(n, 0);
-  for (size_t k = 0; k < alone; ++k) {
-    auto one = matcher.ComputeInRois(left, right, std::vector<DisparityRoi>{rois[order[k]]});
-    if (!one.ok()) return one.error();
-    map_of[order[k]] = maps.size();
-    maps.push_back(one->disparity);
-  }
-  const size_t rest_map = maps.size();
+  if (alone == 0) return all_together();
+  std::vector<bool> is_alone(n, false);
+  for (size_t k = 0; k < alone; ++k) is_alone[order[k]] = true;
   std::vector<DisparityRoi> rest;
-  for (size_t k = alone; k < n; ++k) map_of[order[k]] = rest_map;
   for (size_t i = 0; i < n; ++i) {
-    if (map_of[i] == rest_map) rest.push_back(rois[i]);
+    if (!is_alone[i]) rest.push_back(rois[i]);
   }
-  auto together = matcher.ComputeInRois(left, right, rest);
-  if (!together.ok()) return together.error();
-  maps.push_back(together->disparity);
-  // Each ROI from the map it was computed in, in ROI order (clipped as ComputeInRois clips).
-  // Into the rest's map itself unless a ROI run alone overlaps one of the rest: then into a
-  // copy, so the rest's values are still there to copy back in order.
+  // A ROI run alone that overlaps no other ROI can go straight into the map, in any order.
   const cv::Rect image(0, 0, left.cols, left.rows);
-  bool mixed_overlap = false;
-  for (size_t i = 0; i < n && !mixed_overlap; ++i) {
-    for (size_t j = 0; j < n && !mixed_overlap; ++j) {
-      mixed_overlap = map_of[i] != rest_map && map_of[j] == rest_map && !(rois[i].rect & rois[j].rect & image).empty();
+  bool alone_overlaps = false;
+  for (size_t i = 0; i < n && !alone_overlaps; ++i) {
+    for (size_t j = 0; j < n && !alone_overlaps; ++j) {
+      alone_overlaps = i != j && is_alone[i] && !(rois[i].rect & rois[j].rect & image).empty();
     }
   }
-  cv::Mat disparity = mixed_overlap ? maps[rest_map].clone() : maps[rest_map];
+  if (!alone_overlaps) {
+    for (size_t k = 0; k < alone; ++k) {
+      auto one = matcher.ComputeInRoisInto(left, right, std::vector<DisparityRoi>{rois[order[k]]}, disparity);
+      if (!one.ok()) return one.error();
+    }
+    auto together = matcher.ComputeInRoisInto(left, right, rest, disparity);
+    return together.ok() ? Status::Ok() : Status(together.error());
+  }
+  // Otherwise each ROI from the map it was computed in, copied in ROI order (later over earlier).
+  std::vector<cv::Mat> maps;
+  std::vector<size_t> map_of(n, 0);
+  auto scratch = [&]() {
+    cv::Mat m(left.size(), CV_32FC1);
+    FillInvalidDisparity(m);
+    return m;
+  };
+  for (size_t k = 0; k < alone; ++k) {
+    maps.push_back(scratch());
+    auto one = matcher.ComputeInRoisInto(left, right, std::vector<DisparityRoi>{rois[order[k]]}, maps.back());
+    if (!one.ok()) return one.error();
+    map_of[order[k]] = maps.size() - 1;
+  }
+  const size_t rest_map = maps.size();
+  maps.push_back(scratch());
+  auto together = matcher.ComputeInRoisInto(left, right, rest, maps.back());
+  if (!together.ok()) return together.error();
   for (size_t i = 0; i < n; ++i) {
-    if (map_of[i] == rest_map && !mixed_overlap) continue;
+    if (!is_alone[i]) map_of[i] = rest_map;
+  }
+  for (size_t i = 0; i < n; ++i) {
     const cv::Rect r = rois[i].rect & image;
     maps[map_of[i]](r).copyTo(disparity(r));
   }
+  return Status::Ok();
+}
+
+Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
+                                       const std::vector<DisparityRoi>& rois) {
+  if (left.empty()) return MakeError(ErrorCode::kInvalidArgument, "left image is empty");
+  cv::Mat disparity(left.size(), CV_32FC1);
+  FillInvalidDisparity(disparity);
+  ANTHESIS_RETURN_IF_ERROR(BalancedRoiDisparityInto(matcher, left, right, rois, disparity));
   return disparity;
 }
 

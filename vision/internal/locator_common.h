@@ -58,6 +58,11 @@ LocatedFlower FromDetection(const FlowerDetection& f);
 // together. Each ROI's values come from its own crop either way: the same map.
 Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
                                        const std::vector<DisparityRoi>& rois);
+// The same into the caller's map (CV_32FC1 of the left image's size), as
+// StereoMatcher::ComputeInRoisInto: the ROIs' values, later ROIs' over earlier ones', pixels
+// outside them kept.
+Status BalancedRoiDisparityInto(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
+                                const std::vector<DisparityRoi>& rois, cv::Mat& disparity);
 
 // Work of one ROI for the matcher: its crop (the ROI with the census, aggregation and SGM
 // run-in context, and its disparity range to the left, as StereoMatcher::ComputeInRois cuts
