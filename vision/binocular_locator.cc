@@ -261,20 +261,6 @@ double ColourAgreement(const cv::Mat& reference, const cv::Mat& other, const cv:
 }
 constexpr double kMinColourAgreement = 0.5;  // most of the stamen must agree
 
-// The bounding box of each label's pixels (CV_16UC1 labels), in one scan of the image.
-std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels) {
-  std::map<int, cv::Rect> boxes;
-  for (int y = 0; y < labels.rows; ++y) {
-    const uint16_t* l = labels.ptr<uint16_t>(y);
-    for (int x = 0; x < labels.cols; ++x) {
-      if (l[x] == 0) continue;
-      auto [it, fresh] = boxes.try_emplace(l[x], x, y, 1, 1);
-      if (!fresh) it->second |= cv::Rect(x, y, 1, 1);
-    }
-  }
-  return boxes;
-}
-
 // Whether a stamen box lies within its own size of the image border: a disc or flower cut by the
 // frame, whose edges and centroid are not the disc's, and where a dense refinement has half a window.
 bool NearBorder(const cv::Rect& b, cv::Size image) {
@@ -510,7 +496,7 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
   std::optional<std::map<int, cv::Rect>> right_stamen_boxes;
   auto stamen_boxes = [&](const cv::Mat& labels) -> const std::map<int, cv::Rect>& {
     auto& boxes = &labels == &left_stamens ? left_stamen_boxes : right_stamen_boxes;
-    if (!boxes) boxes = LabelBoxes(labels);
+    if (!boxes) boxes = internal::LabelBoxes(labels);
     return *boxes;
   };
   // Ties of the centroid matcher, broken by the stamen's patch (LocatorOptions::patch_tie_break):

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -83,6 +84,96 @@ TEST(RoiSchedule, TheMergedMapIsTheMatchersOwnWhicheverRoisRunAlone) {
   const auto got = internal::BalancedRoiDisparity(*single, left, right, sets[1]);
   ASSERT_TRUE(expected.ok() && got.ok());
   EXPECT_EQ(cv::countNonZero(*got != expected->disparity), 0);
+}
+
+// ComputeInRoisInto and BalancedRoiDisparityInto against their definition: each ROI computed
+// on its own by ComputeInRois and copied over the map in ROI order; every other pixel keeps the
+// map's value (a sentinel here). The SGM matcher is reused across calls of different sizes,
+// so stale workspace memory (its buffers only grow) would show as a difference.
+TEST(RoiSchedule, WritingIntoAMapIsEachRoiOnItsOwnCopiedInOrder) {
+  const cv::Mat left = Texture({320, 160}, 5);
+  cv::Mat right;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 9, 0, 1, 0);
+  cv::warpAffine(left, right, shift, left.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  DisparityOptions options;
+  options.max_disparity = 60;
+  auto matcher = StereoMatcher::Create(options);
+  ASSERT_TRUE(matcher.ok());
+  constexpr float kSentinel = -7.0f;
+  const std::vector<std::vector<DisparityRoi>> sets = {
+      {{{200, 50, 90, 70}, -1, -1}, {{40, 20, 10, 10}, 0, 15}, {{60, 100, 12, 12}, 0, 15}},     // one alone
+      {{{120, 30, 80, 60}, -1, -1}, {{130, 40, 30, 30}, 0, 15}, {{300, 120, 40, 60}, 0, 15}},   // overlaps
+      {{{10, 10, 30, 30}, 0, 15}},                                                               // one ROI
+      {{{20, 20, 120, 100}, -1, -1}, {{40, 40, 50, 60}, -1, -1}, {{250, 100, 10, 10}, 0, 15},   // two alone
+       {{270, 120, 10, 10}, 0, 15}, {{-5, 150, 30, 30}, 0, 15}},                                 // and a cut one
+  };
+  for (size_t s = 0; s < sets.size(); ++s) {
+    cv::Mat expected(left.size(), CV_32FC1, cv::Scalar(kSentinel));
+    for (const DisparityRoi& roi : sets[s]) {
+      auto fresh = StereoMatcher::Create(options);  // nothing run before
+      const auto one = fresh->ComputeInRois(left, right, std::vector<DisparityRoi>{roi});
+      ASSERT_TRUE(one.ok());
+      const cv::Rect r = roi.rect & cv::Rect(0, 0, left.cols, left.rows);
+      one->disparity(r).copyTo(expected(r));
+    }
+    cv::Mat into(left.size(), CV_32FC1, cv::Scalar(kSentinel));
+    ASSERT_TRUE(matcher->ComputeInRoisInto(left, right, sets[s], into).ok());
+    EXPECT_EQ(cv::countNonZero(into != expected), 0) << "set " << s;
+    cv::Mat balanced(left.size(), CV_32FC1, cv::Scalar(kSentinel));
+    ASSERT_TRUE(internal::BalancedRoiDisparityInto(*matcher, left, right, sets[s], balanced).ok());
+    EXPECT_EQ(cv::countNonZero(balanced != expected), 0) << "set " << s;
+    EXPECT_GT(cv::countNonZero(into == kSentinel), 1000) << "set " << s;  // outside the ROIs: kept
+    EXPECT_GT(cv::countNonZero((into > 0.0f) & (into < 100.0f)), 100) << "set " << s;  // valid disparities
+  }
+  // The map must fit the pair.
+  cv::Mat small(10, 10, CV_32FC1);
+  EXPECT_FALSE(matcher->ComputeInRoisInto(left, right, sets[0], small).ok());
+  cv::Mat wrong_type(left.size(), CV_8UC1);
+  EXPECT_FALSE(matcher->ComputeInRoisInto(left, right, sets[0], wrong_type).ok());
+}
+
+// LabelBoxes (the binocular locator's stamen boxes, scanned by runs) against its definition:
+// the union of each labelled pixel's 1x1 rectangle. Random blobs, labels touching each other,
+// runs at both row ends and of widths 1-9 (the four-pixel zero skip's edges), a frame of 1 px.
+TEST(LabelBoxes, AreTheBoundingBoxesOfEachLabelsPixels) {
+  cv::RNG rng(11);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int cols = trial == 0 ? 1 : rng.uniform(1, 90);
+    const int rows = trial == 0 ? 1 : rng.uniform(1, 40);
+    cv::Mat labels(rows, cols, CV_16UC1, cv::Scalar(0));
+    const int blobs = rng.uniform(0, 8);
+    for (int b = 0; b < blobs; ++b) {
+      const int id = rng.uniform(1, 6) * (b % 2 == 0 ? 1 : 9000);  // small and large ids, repeats
+      const cv::Point centre(rng.uniform(0, cols), rng.uniform(0, rows));
+      if (rng.uniform(0, 2) == 0) {
+        cv::circle(labels, centre, rng.uniform(0, 6), cv::Scalar(id), cv::FILLED);
+      } else {
+        cv::line(labels, cv::Point(0, centre.y), cv::Point(rng.uniform(0, 10), centre.y), cv::Scalar(id));
+        cv::line(labels, cv::Point(cols - 1, centre.y), cv::Point(cols - 1 - rng.uniform(0, 10), centre.y),
+                 cv::Scalar(id + 1));
+      }
+    }
+    for (int k = 0; k < rng.uniform(0, 20); ++k) {  // specks
+      labels.at<uint16_t>(rng.uniform(0, rows), rng.uniform(0, cols)) = static_cast<uint16_t>(rng.uniform(1, 4));
+    }
+    std::map<int, cv::Rect> expected;
+    for (int y = 0; y < rows; ++y) {
+      for (int x = 0; x < cols; ++x) {
+        const int id = labels.at<uint16_t>(y, x);
+        if (id == 0) continue;
+        auto [it, fresh] = expected.try_emplace(id, x, y, 1, 1);
+        if (!fresh) it->second |= cv::Rect(x, y, 1, 1);
+      }
+    }
+    EXPECT_EQ(internal::LabelBoxes(labels), expected) << "trial " << trial;
+  }
+  // A sub-image (rows with a step) reads only its own pixels.
+  cv::Mat frame(20, 40, CV_16UC1, cv::Scalar(7));
+  frame(cv::Rect(10, 5, 20, 10)).setTo(0);
+  frame(cv::Rect(12, 6, 3, 2)).setTo(4);
+  const std::map<int, cv::Rect> inside = internal::LabelBoxes(frame(cv::Rect(10, 5, 20, 10)));
+  ASSERT_EQ(inside.size(), 1u);
+  EXPECT_EQ(inside.at(4), cv::Rect(2, 1, 3, 2));
 }
 
 }  // namespace

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <map>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -202,6 +205,42 @@ Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& le
   FillInvalidDisparity(disparity);
   ANTHESIS_RETURN_IF_ERROR(BalancedRoiDisparityInto(matcher, left, right, rois, disparity));
   return disparity;
+}
+
+std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels) {
+  // One look-up per run of equal labels along a row, zero runs skipped four pixels at a time
+  // (a look-up per labelled pixel over the whole frame was 2 % of a binocular pair's work).
+  struct Bounds {
+    int x0, y0, x1, y1;  // inclusive
+  };
+  std::map<int, Bounds> bounds;
+  const int cols = labels.cols;
+  for (int y = 0; y < labels.rows; ++y) {
+    const uint16_t* l = labels.ptr<uint16_t>(y);
+    int x = 0;
+    while (x < cols) {
+      for (uint64_t four = 0; x + 4 <= cols; x += 4) {
+        std::memcpy(&four, l + x, sizeof four);
+        if (four != 0) break;
+      }
+      while (x < cols && l[x] == 0) ++x;
+      if (x >= cols) break;
+      const uint16_t id = l[x];
+      int end = x + 1;
+      while (end < cols && l[end] == id) ++end;
+      auto [it, fresh] = bounds.try_emplace(id, Bounds{x, y, end - 1, y});
+      if (!fresh) {
+        Bounds& b = it->second;
+        b.x0 = std::min(b.x0, x);
+        b.x1 = std::max(b.x1, end - 1);
+        b.y1 = y;  // rows come in order
+      }
+      x = end;
+    }
+  }
+  std::map<int, cv::Rect> boxes;
+  for (const auto& [id, b] : bounds) boxes.emplace(id, cv::Rect(b.x0, b.y0, b.x1 - b.x0 + 1, b.y1 - b.y0 + 1));
+  return boxes;
 }
 
 }  // namespace anthesis::vision::internal

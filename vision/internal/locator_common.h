@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -36,6 +37,9 @@ Eigen::Matrix3d CovarianceInLeft(const RectifiedStereo& s, Eigen::Vector2d p, do
 // Labels of the detections drawn from their contours (CV_16UC1), so every flower's own pixels
 // are known even where flowers touch.
 cv::Mat LabelImage(const DetectionResult& d, cv::Size size);
+
+// The bounding box of each label's pixels (CV_16UC1 labels, 0 = none), in one scan of the image.
+std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels);
 
 // The detector's monocular growth axis (camera frame) and its expected error (rad): the
 // image direction's error scaled by sin(tilt), and the tilt's from the outline's axis ratio
