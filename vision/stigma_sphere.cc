@@ -22,11 +22,14 @@ Status StigmaSphereOptions::Validate() const {
                   max_radius_fraction <= 1.0 && std::isfinite(reach_fraction) && reach_fraction > 0.0 &&
                   reach_fraction <= 2.0 && std::isfinite(blur_sigma_px) && blur_sigma_px >= 0.0 &&
                   blur_sigma_px <= 10.0 && rays >= 8 && rays <= 360 && candidates >= 1 && candidates <= 100 && std::isfinite(min_gain) && min_gain >= 1.0 &&
-                  std::isfinite(min_move_px) && min_move_px >= 0.0;
+                  std::isfinite(min_move_px) && min_move_px >= 0.0 && std::isfinite(toward_centre_gain) &&
+                  toward_centre_gain >= 1.0 && std::isfinite(toward_centre_fraction) && toward_centre_fraction >= 0.0 &&
+                  toward_centre_fraction <= 1.0;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "stigma sphere options out of range (0 < min radius <= max radius <= 1, reach in (0, 2], "
-                     "blur 0..10 px, 8..360 rays, 1..100 candidates, gain >= 1, move >= 0)");
+                     "blur 0..10 px, 8..360 rays, 1..100 candidates, gains >= 1, move >= 0, toward-centre fraction "
+                     "in [0, 1])");
   }
   return Status::Ok();
 }
@@ -219,7 +222,12 @@ Expected<StigmaSphere> FindStigmaSphere(const cv::Mat& image_bgr, const cv::Mat&
       }
     }
     const bool at_end = best.radius <= r_min + 0.25 || best.radius >= r_max - 0.25;
-    if (best.score > 0.0 && !at_end && best.score >= options.min_gain * out.start_score &&
+    // Towards the ring centre B: the sphere rather than the shadow it casts beside itself.
+    const bool toward_centre =
+        prior && cv::norm(best.centre - prior->centre) <
+                     cv::norm(start - prior->centre) - options.toward_centre_fraction * semi_major_px;
+    const double gain = toward_centre ? std::min(options.min_gain, options.toward_centre_gain) : options.min_gain;
+    if (best.score > 0.0 && !at_end && best.score >= gain * out.start_score &&
         cv::norm(best.centre - start) >= options.min_move_px) {
       out.moved = true;
       out.centre = best.centre;

@@ -37,6 +37,18 @@ struct StigmaSphereOptions {
   // 3001-3100 (docs/vision-2d.md, session 7): lower gains move more good pistils than bad.
   double min_gain = 3.0;
   double min_move_px = 2.0;
+  // With a prior (session 10): a circle whose centre lies closer to the prior's centre B (the
+  // petal-tip centre) than A does, by at least toward_centre_fraction x the semi-major axis,
+  // needs only toward_centre_gain x the start's score. A stigma lit from one side casts its
+  // shadow onto the cup away from the light, and that shadow (or the shaded throat beside the
+  // sphere) is the darkest blob: A lands on it, 10-20 px off the sphere, whose lit outline
+  // scores only 1.3-1.5x the shadow's rim. The sphere sits on the growth axis near B, the
+  // shadow beside it. Dev seeds 2001-2100 / 3001-3100 (scratch count of detected pistils > 5 px
+  // off, 30 in all before): gain 1.2 and 0.03: 26 (4 fixed: 2047 f3, 2099 f5, 3001 f1, 3068 f4;
+  // 5 more moved by 0.7-3 px, none beyond 5 px); fraction 0: 27 (a flower 1.4 -> 8.1 px); 0.05:
+  // 27; gain 1.3: 27. min_gain (or more) = off.
+  double toward_centre_gain = 1.2;
+  double toward_centre_fraction = 0.03;
 
   Status Validate() const;
 };

@@ -54,6 +54,37 @@ TEST(FindStigmaSphere, MovesAFromTheShadowToTheSphereOutlineCentre) {
   EXPECT_GT(sphere->score, sphere->start_score);
 }
 
+// Session 10: with the petal-tip centre B as a prior, a circle nearer B than A needs only
+// toward_centre_gain x the start's score; one farther from B still needs min_gain.
+TEST(FindStigmaSphere, ACircleTowardsTheRingCentreNeedsLessGain) {
+  cv::Mat mask;
+  const cv::Mat img = HalfLitStigma(&mask);
+  const cv::Rect roi(13, 13, 75, 75);
+  const cv::Point2d start(52.0, 58.0);  // in the shadow below the sphere
+  StigmaSphereOptions options;          // min_gain 3: more than this sphere's ~2.3x
+  const auto alone = FindStigmaSphere(img, mask(roi).clone(), roi, start, 36.0, options);
+  ASSERT_TRUE(alone.ok()) << alone.error().message;
+  EXPECT_FALSE(alone->moved) << "without a ring centre the default gain keeps A";
+  const PistilPrior ring_at_sphere{{52.5, 49.0}, 20.0};
+  const auto toward = FindStigmaSphere(img, mask(roi).clone(), roi, start, 36.0, options, ring_at_sphere);
+  ASSERT_TRUE(toward.ok());
+  EXPECT_TRUE(toward->moved);
+  EXPECT_NEAR(toward->centre.x, 52.0, 1.0);
+  EXPECT_NEAR(toward->centre.y, 50.0, 1.0);
+  EXPECT_GE(toward->score, options.toward_centre_gain * toward->start_score);
+  EXPECT_LT(toward->score, options.min_gain * toward->start_score) << "the lower gain decided it";
+  // The ring centre on the shadow's far side: the sphere is farther from it than A, no move.
+  const PistilPrior ring_below{{52.0, 66.0}, 30.0};
+  const auto away = FindStigmaSphere(img, mask(roi).clone(), roi, start, 36.0, options, ring_below);
+  ASSERT_TRUE(away.ok());
+  EXPECT_FALSE(away->moved);
+  // toward_centre_gain = min_gain turns the rule off.
+  options.toward_centre_gain = options.min_gain;
+  const auto off = FindStigmaSphere(img, mask(roi).clone(), roi, start, 36.0, options, ring_at_sphere);
+  ASSERT_TRUE(off.ok());
+  EXPECT_FALSE(off->moved);
+}
+
 TEST(FindStigmaSphere, LeavesAGoodAWhereItIs) {
   cv::Mat mask;
   const cv::Mat img = HalfLitStigma(&mask);
@@ -71,6 +102,12 @@ TEST(FindStigmaSphere, RejectsBadInput) {
   EXPECT_FALSE(FindStigmaSphere(img, mask, cv::Rect(0, 0, 12, 10), {5, 5}, 5.0, {}).ok());      // size mismatch
   StigmaSphereOptions bad;
   bad.max_radius_fraction = 0.05;  // below the minimum
+  EXPECT_FALSE(FindStigmaSphere(img, mask, cv::Rect(0, 0, 10, 10), {5, 5}, 5.0, bad).ok());
+  bad = {};
+  bad.toward_centre_gain = 0.5;  // a gain below 1
+  EXPECT_FALSE(FindStigmaSphere(img, mask, cv::Rect(0, 0, 10, 10), {5, 5}, 5.0, bad).ok());
+  bad = {};
+  bad.toward_centre_fraction = -0.1;
   EXPECT_FALSE(FindStigmaSphere(img, mask, cv::Rect(0, 0, 10, 10), {5, 5}, 5.0, bad).ok());
   // No scale: A is returned unchanged.
   const auto none = FindStigmaSphere(img, mask, cv::Rect(0, 0, 10, 10), {5, 5}, 0.0, {});
