@@ -45,17 +45,114 @@ double NestedShare(const cv::Mat& outer, const cv::Mat& inner) {
   return cv::countNonZero(filled & inner) / static_cast<double>(inner_area);
 }
 
+// 2-means of the samples (saturation, weighted hue), started from the two halves along their
+// principal axis, and the clusters' Fisher separation along the line through their centres.
+struct TwoMeansResult {
+  bool ok = false;          // false: a cluster emptied (not separable)
+  double separation = 0.0;  // (m1 - m0)^2 / (v0 + v1) along the centres' line
+  double smaller = 0.0;     // the smaller cluster's sample count
+};
+
+TwoMeansResult TwoMeans(const std::vector<Sample>& samples, std::vector<uint8_t>* cluster_out) {
+  TwoMeansResult out;
+  if (samples.size() < 2) return out;
+  double ms = 0.0, mh = 0.0;
+  for (const auto& q : samples) {
+    ms += q.s;
+    mh += q.h;
+  }
+  const double n = static_cast<double>(samples.size());
+  ms /= n;
+  mh /= n;
+  double css = 0.0, chh = 0.0, csh = 0.0;
+  for (const auto& q : samples) {
+    css += (q.s - ms) * (q.s - ms);
+    chh += (q.h - mh) * (q.h - mh);
+    csh += (q.s - ms) * (q.h - mh);
+  }
+  const double theta = 0.5 * std::atan2(2.0 * csh, css - chh);
+  std::array<cv::Point2d, 2> centre = {cv::Point2d(ms - std::cos(theta), mh - std::sin(theta)),
+                                       cv::Point2d(ms + std::cos(theta), mh + std::sin(theta))};
+  std::vector<uint8_t>& cluster = *cluster_out;
+  cluster.assign(samples.size(), 0);
+  {
+    std::vector<double> proj(samples.size());
+    for (size_t i = 0; i < samples.size(); ++i) {
+      proj[i] = (samples[i].s - ms) * std::cos(theta) + (samples[i].h - mh) * std::sin(theta);
+    }
+    std::vector<double> sorted = proj;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    for (size_t i = 0; i < samples.size(); ++i) cluster[i] = proj[i] > median ? 1 : 0;
+  }
+  // Each pass assigns the samples to the nearer centre and sums the new clusters for the next
+  // pass's centres (the same sums, in the same order, as a separate pass would make).
+  std::array<double, 2> sum_s = {0.0, 0.0}, sum_h = {0.0, 0.0}, count = {0.0, 0.0};
+  for (size_t i = 0; i < samples.size(); ++i) {
+    sum_s[cluster[i]] += samples[i].s;
+    sum_h[cluster[i]] += samples[i].h;
+    count[cluster[i]] += 1.0;
+  }
+  constexpr int kIterations = 12;
+  for (int it = 0; it < kIterations; ++it) {
+    if (count[0] == 0.0 || count[1] == 0.0) return out;
+    centre = {cv::Point2d(sum_s[0], sum_h[0]) / count[0], cv::Point2d(sum_s[1], sum_h[1]) / count[1]};
+    sum_s = {0.0, 0.0};
+    sum_h = {0.0, 0.0};
+    count = {0.0, 0.0};
+    bool changed = false;
+    for (size_t i = 0; i < samples.size(); ++i) {
+      const double s = samples[i].s;
+      const double h = samples[i].h;
+      const double d0s = s - centre[0].x, d0h = h - centre[0].y;
+      const double d1s = s - centre[1].x, d1h = h - centre[1].y;
+      const uint8_t c = d1s * d1s + d1h * d1h < d0s * d0s + d0h * d0h ? 1 : 0;
+      changed = changed || c != cluster[i];
+      cluster[i] = c;
+      sum_s[c] += s;
+      sum_h[c] += h;
+      count[c] += 1.0;
+    }
+    if (!changed) break;
+  }
+  // Fisher separation along the centres' line.
+  const cv::Point2d axis = centre[1] - centre[0];
+  const double gap = std::hypot(axis.x, axis.y);
+  if (!(gap > 0.0)) return out;
+  const cv::Point2d u = axis / gap;
+  std::array<double, 2> mean = {0.0, 0.0}, square = {0.0, 0.0};
+  count = {0.0, 0.0};
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const double p = samples[i].s * u.x + samples[i].h * u.y;
+    mean[cluster[i]] += p;
+    square[cluster[i]] += p * p;
+    count[cluster[i]] += 1.0;
+  }
+  if (count[0] == 0.0 || count[1] == 0.0) return out;
+  double variance = 0.0;
+  for (int c = 0; c < 2; ++c) {
+    mean[c] /= count[c];
+    variance += std::max(0.0, square[c] / count[c] - mean[c] * mean[c]);
+  }
+  out.ok = true;
+  out.separation = (mean[1] - mean[0]) * (mean[1] - mean[0]) / std::max(variance, 1e-9);
+  out.smaller = std::min(count[0], count[1]);
+  return out;
+}
+
 }  // namespace
 
 Status ColourSplitOptions::Validate() const {
   const bool ok = std::isfinite(hue_weight) && hue_weight >= 0.0 && hue_weight <= 100.0 && min_value >= 0 &&
                   min_value <= 255 && std::isfinite(min_separation) && min_separation >= 0.0 &&
                   std::isfinite(min_share) && min_share > 0.0 && min_share <= 0.5 && open_px >= 0 && open_px <= 10 &&
-                  std::isfinite(max_nested) && max_nested >= 0.0 && max_nested <= 1.0;
+                  std::isfinite(max_nested) && max_nested >= 0.0 && max_nested <= 1.0 && pretest_stride >= 1 &&
+                  pretest_stride <= 64 && std::isfinite(pretest_share) && pretest_share >= 0.0 && pretest_share <= 1.0;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "colour split options out of range (hue weight in [0, 100], min value 0-255, separation >= 0, "
-                     "share in (0, 0.5], opening 0-10 px, nested share in [0, 1])");
+                     "share in (0, 0.5], opening 0-10 px, nested share in [0, 1], pretest stride 1-64, pretest share in "
+                     "[0, 1])");
   }
   return Status::Ok();
 }
@@ -92,76 +189,26 @@ ColourSplit SplitByColour(const cv::Mat& image_bgr, const cv::Mat& region_mask_i
   const double min_part = options.min_share * region_area;
   if (samples.size() < 2 || samples.size() < 2.0 * min_part) return result;
 
-  // Start: the two halves along the samples' principal axis.
-  double ms = 0.0, mh = 0.0;
-  for (const auto& q : samples) {
-    ms += q.s;
-    mh += q.h;
-  }
-  const double n = static_cast<double>(samples.size());
-  ms /= n;
-  mh /= n;
-  double css = 0.0, chh = 0.0, csh = 0.0;
-  for (const auto& q : samples) {
-    css += (q.s - ms) * (q.s - ms);
-    chh += (q.h - mh) * (q.h - mh);
-    csh += (q.s - ms) * (q.h - mh);
-  }
-  const double theta = 0.5 * std::atan2(2.0 * csh, css - chh);
-  std::array<cv::Point2d, 2> centre = {cv::Point2d(ms - std::cos(theta), mh - std::sin(theta)),
-                                       cv::Point2d(ms + std::cos(theta), mh + std::sin(theta))};
-  std::vector<uint8_t> cluster(samples.size(), 0);
-  {
-    std::vector<double> proj(samples.size());
-    for (size_t i = 0; i < samples.size(); ++i) {
-      proj[i] = (samples[i].s - ms) * std::cos(theta) + (samples[i].h - mh) * std::sin(theta);
+  // Cost: most regions are one flower; a subsample that is far from separated ends it here.
+  if (options.pretest_stride > 1) {
+    std::vector<Sample> subsample;
+    subsample.reserve(samples.size() / static_cast<size_t>(options.pretest_stride) + 1);
+    for (size_t i = 0; i < samples.size(); i += static_cast<size_t>(options.pretest_stride)) {
+      subsample.push_back(samples[i]);
     }
-    std::vector<double> sorted = proj;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double median = sorted[sorted.size() / 2];
-    for (size_t i = 0; i < samples.size(); ++i) cluster[i] = proj[i] > median ? 1 : 0;
-  }
-  constexpr int kIterations = 12;
-  for (int it = 0; it < kIterations; ++it) {
-    std::array<cv::Point2d, 2> sum = {cv::Point2d(0, 0), cv::Point2d(0, 0)};
-    std::array<double, 2> count = {0.0, 0.0};
-    for (size_t i = 0; i < samples.size(); ++i) {
-      sum[cluster[i]] += cv::Point2d(samples[i].s, samples[i].h);
-      count[cluster[i]] += 1.0;
+    std::vector<uint8_t> sub_cluster;
+    const TwoMeansResult pretest = TwoMeans(subsample, &sub_cluster);
+    if (!pretest.ok || pretest.separation < options.pretest_share * options.min_separation) {
+      result.separation = pretest.ok ? pretest.separation : 0.0;
+      return result;
     }
-    if (count[0] == 0.0 || count[1] == 0.0) return result;
-    centre = {sum[0] / count[0], sum[1] / count[1]};
-    bool changed = false;
-    for (size_t i = 0; i < samples.size(); ++i) {
-      const cv::Point2d f(samples[i].s, samples[i].h);
-      const cv::Point2d d0 = f - centre[0], d1 = f - centre[1];
-      const uint8_t c = d1.dot(d1) < d0.dot(d0) ? 1 : 0;
-      changed = changed || c != cluster[i];
-      cluster[i] = c;
-    }
-    if (!changed) break;
   }
-  // Fisher separation along the centres' line.
-  const cv::Point2d axis = centre[1] - centre[0];
-  const double gap = std::hypot(axis.x, axis.y);
-  if (!(gap > 0.0)) return result;
-  const cv::Point2d u = axis / gap;
-  std::array<double, 2> mean = {0.0, 0.0}, square = {0.0, 0.0}, count = {0.0, 0.0};
-  for (size_t i = 0; i < samples.size(); ++i) {
-    const double p = samples[i].s * u.x + samples[i].h * u.y;
-    mean[cluster[i]] += p;
-    square[cluster[i]] += p * p;
-    count[cluster[i]] += 1.0;
-  }
-  if (count[0] == 0.0 || count[1] == 0.0) return result;
-  double variance = 0.0;
-  for (int c = 0; c < 2; ++c) {
-    mean[c] /= count[c];
-    variance += std::max(0.0, square[c] / count[c] - mean[c] * mean[c]);
-  }
-  result.separation = (mean[1] - mean[0]) * (mean[1] - mean[0]) / std::max(variance, 1e-9);
-  result.share = std::min(count[0], count[1]) / n;
-  if (result.separation < options.min_separation || std::min(count[0], count[1]) < min_part) return result;
+  std::vector<uint8_t> cluster;
+  const TwoMeansResult clusters = TwoMeans(samples, &cluster);
+  if (!clusters.ok) return result;
+  result.separation = clusters.separation;
+  result.share = clusters.smaller / static_cast<double>(samples.size());
+  if (result.separation < options.min_separation || clusters.smaller < min_part) return result;
 
   // Each cluster's largest core after the opening.
   std::array<cv::Mat, 2> core;

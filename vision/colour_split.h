@@ -34,13 +34,21 @@ struct ColourSplitOptions {
   // A part whose filled outline holds more than this share of the other part is a ring around
   // it (a single flower's throat is more saturated than its petal tips), not a neighbour, [0, 1].
   double max_nested = 0.3;
+  // Cost (session 10): most regions that reach the split are one flower (dev: 58 of 693 were
+  // split), whose unimodal colour spread gives a separation of about 3.5. The 2-means is
+  // first run on every pretest_stride-th sample; a region whose subsample separation is below
+  // pretest_share x min_separation is not split and the full clustering is skipped.
+  // pretest_stride 1 = no pretest (session 9).
+  int pretest_stride = 4;
+  double pretest_share = 0.75;  // [0, 1]
 
   Status Validate() const;
 };
 
 struct ColourSplit {
   std::vector<cv::Mat> parts;  // two 0/255 masks of the region mask's size; empty = not split
-  double separation = 0.0;     // the clusters' Fisher separation (0 when not clustered)
+  double separation = 0.0;     // the clusters' Fisher separation (0 when not clustered; the
+                               // subsample's when the pretest ended it)
   double share = 0.0;          // the smaller cluster's share of the clustered pixels
 };
 
