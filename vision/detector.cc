@@ -218,6 +218,21 @@ Expected<std::vector<FlowerPart>> SplitRegion(const cv::Mat& image_bgr, FlowerRe
   if (flowers.empty() && by_colour) {
     const ColourSplit colour = SplitByColour(image_bgr, region_mask, region.bbox, options.split.colour);
     if (!colour.parts.empty()) as_flowers(colour.parts, true, options.split.colour_min_iou_gain);
+    // Session 10: a part with no pistil candidate at all is a shaded petal or a neighbour's
+    // rim, not a flower: dropped (both dropped: the region stays whole).
+    if (options.split.colour_drop_pistilless && !flowers.empty()) {
+      std::vector<FlowerPart> kept;
+      std::vector<double> kept_ious;
+      for (size_t i = 0; i < flowers.size(); ++i) {
+        auto found = FindPistilCandidates(image_bgr, flowers[i].second, flowers[i].first.bbox, options.pistil);
+        if (!found.ok()) return found.error();
+        if (found->empty()) continue;
+        kept.push_back(std::move(flowers[i]));
+        kept_ious.push_back(ious[i]);
+      }
+      flowers = std::move(kept);
+      ious = std::move(kept_ious);
+    }
   }
   if (!again) return flowers;
   std::vector<FlowerPart> out;

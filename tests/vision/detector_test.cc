@@ -387,6 +387,7 @@ TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundar
   front.pistil_radius = 6;
   const cv::Mat img = PaleBehindSaturated(behind, front);
   DetectorOptions options;
+  options.split.colour_drop_pistilless = false;  // the pale flower's pistil is hidden (see below)
   options.split.colour_split = false;
   const auto without = DetectFlowers(img, options);
   ASSERT_TRUE(without.ok()) << without.error().message;
@@ -410,7 +411,19 @@ TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundar
   const double iou = cv::countNonZero(pale_part & pale_truth) / double(cv::countNonZero(pale_part | pale_truth));
   EXPECT_GT(iou, 0.85) << "the pale part is not the pale flower's crescent";
   EXPECT_LT(cv::countNonZero(pale_part & front_truth), 0.05 * cv::countNonZero(pale_truth));
+  // Session 10 (the default): a part with no pistil candidate is dropped; the front flower
+  // keeps its own outline, without the pale crescent.
+  options.split.colour_drop_pistilless = true;
+  const auto dropped = DetectFlowers(img, options);
+  ASSERT_TRUE(dropped.ok());
+  ASSERT_EQ(dropped->flowers.size(), 1u);
+  EXPECT_LT(cv::norm(dropped->flowers[0].pistil - (front.centre + front.pistil_offset)), 1.5);
+  cv::Mat front_part = cv::Mat::zeros(img.size(), CV_8UC1);
+  cv::drawContours(front_part, std::vector<std::vector<cv::Point>>{dropped->flowers[0].contour}, 0,
+                   cv::Scalar(255), cv::FILLED);
+  EXPECT_LT(cv::countNonZero(front_part & pale_truth), 0.05 * cv::countNonZero(pale_truth));
   // Demanding a gain of fit no split reaches keeps the region whole.
+  options.split.colour_drop_pistilless = false;
   options.split.colour_min_iou_gain = 0.5;
   const auto demanding = DetectFlowers(img, options);
   ASSERT_TRUE(demanding.ok());
@@ -447,6 +460,46 @@ TEST(SplitByColour, OneColourOrARingAroundADeeperCentreIsNotSplit) {
   EXPECT_TRUE(nested.parts.empty()) << "but a ring around a centre is one flower";
   options.max_nested = 1.0;
   EXPECT_EQ(SplitByColour(ring, flower(box).clone(), box, options).parts.size(), 2u);
+}
+
+// Session 10: the pretest on every pretest_stride-th sample ends a one-colour region early
+// and leaves a two-colour one to the whole clustering, which gives the same parts as without it.
+TEST(SplitByColour, ThePretestOnASubsampleEndsOnlyUnseparatedRegions) {
+  const auto [behind, front] = PaleAndSaturatedPair();
+  const cv::Mat two = PaleBehindSaturated(behind, front);
+  cv::Mat mask = cv::Mat::zeros(two.size(), CV_8UC1);
+  testing::FillEllipse(mask, behind.centre, behind.semi_major, behind.semi_minor, 0, cv::Scalar(255));
+  testing::FillEllipse(mask, front.centre, front.semi_major, front.semi_minor, 0, cv::Scalar(255));
+  const cv::Rect roi = cv::boundingRect(mask);
+  ColourSplitOptions pretest;  // stride 4
+  ColourSplitOptions whole;
+  whole.pretest_stride = 1;
+  ASSERT_GT(pretest.pretest_stride, 1);
+  const ColourSplit a = SplitByColour(two, mask(roi).clone(), roi, pretest);
+  const ColourSplit b = SplitByColour(two, mask(roi).clone(), roi, whole);
+  ASSERT_EQ(a.parts.size(), 2u);
+  ASSERT_EQ(b.parts.size(), 2u);
+  EXPECT_EQ(a.separation, b.separation);
+  for (size_t i = 0; i < 2; ++i) EXPECT_EQ(cv::countNonZero(a.parts[i] != b.parts[i]), 0);
+  // One colour: the subsample's separation ends it, below pretest_share x min_separation.
+  cv::Mat one = two.clone();
+  one.setTo(testing::kPetalYellow(), mask);
+  AddGaussianNoise(one, 5, 5.0);
+  const ColourSplit early = SplitByColour(one, mask(roi).clone(), roi, pretest);
+  EXPECT_TRUE(early.parts.empty());
+  EXPECT_GT(early.separation, 0.0);
+  EXPECT_LT(early.separation, pretest.pretest_share * pretest.min_separation);
+  const ColourSplit full = SplitByColour(one, mask(roi).clone(), roi, whole);
+  EXPECT_TRUE(full.parts.empty());
+  EXPECT_NE(full.separation, early.separation) << "the whole clustering ran";
+  // A pretest share of 0 lets every region through to the whole clustering.
+  pretest.pretest_share = 0.0;
+  EXPECT_EQ(SplitByColour(one, mask(roi).clone(), roi, pretest).separation, full.separation);
+  whole.pretest_stride = 0;
+  EXPECT_FALSE(whole.Validate().ok());
+  whole.pretest_stride = 4;
+  whole.pretest_share = 1.5;
+  EXPECT_FALSE(whole.Validate().ok());
 }
 
 TEST(DetectorOptions, NewSplitAndStigmaSphereLimitsAreChecked) {
