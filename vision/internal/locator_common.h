@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -37,6 +38,9 @@ Eigen::Matrix3d CovarianceInLeft(const RectifiedStereo& s, Eigen::Vector2d p, do
 // are known even where flowers touch.
 cv::Mat LabelImage(const DetectionResult& d, cv::Size size);
 
+// The bounding box of each label's pixels (CV_16UC1 labels, 0 = none), in one scan of the image.
+std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels);
+
 // The detector's monocular growth axis (camera frame) and its expected error (rad): the
 // image direction's error scaled by sin(tilt), and the tilt's from the outline's axis ratio
 // (its noise grows with the outline's asymmetry; d tilt = d(b/a) / sin(tilt)).
@@ -58,6 +62,11 @@ LocatedFlower FromDetection(const FlowerDetection& f);
 // together. Each ROI's values come from its own crop either way: the same map.
 Expected<cv::Mat> BalancedRoiDisparity(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
                                        const std::vector<DisparityRoi>& rois);
+// The same into the caller's map (CV_32FC1 of the left image's size), as
+// StereoMatcher::ComputeInRoisInto: the ROIs' values, later ROIs' over earlier ones', pixels
+// outside them kept.
+Status BalancedRoiDisparityInto(StereoMatcher& matcher, const cv::Mat& left, const cv::Mat& right,
+                                const std::vector<DisparityRoi>& rois, cv::Mat& disparity);
 
 // Work of one ROI for the matcher: its crop (the ROI with the census, aggregation and SGM
 // run-in context, and its disparity range to the left, as StereoMatcher::ComputeInRois cuts
