@@ -594,6 +594,10 @@ void GrblClient::JogStop() {
   const bool written = WriteUrgent(grbl::realtime::kJogCancel);
   std::lock_guard lock(mutex_);
   if (!written) realtime_.push_front(grbl::realtime::kJogCancel);
+  EndJog();
+}
+
+void GrblClient::EndJog() {
   if (!jog_active_) return;
   jog_active_ = false;
   jog_cancelling_ = true;
@@ -622,9 +626,16 @@ void GrblClient::UrgentRealtime(uint8_t byte) {
 }
 
 void GrblClient::FeedHold() {
-  if (WriteUrgent(grbl::realtime::kFeedHold)) return;
+  const bool written = WriteUrgent(grbl::realtime::kFeedHold);
   std::lock_guard lock(mutex_);
-  realtime_.push_front(grbl::realtime::kFeedHold);
+  if (!written) realtime_.push_front(grbl::realtime::kFeedHold);
+  // GRBL cancels a jog on a feed hold (it flushes the jog motion; there is nothing to resume).
+  // The continuous jog ends here too, or its next increments, sent while the heartbeats go on,
+  // would start the machine again right after the hold.
+  if (jog_active_) {
+    EndJog();
+    AddMessage("jog stopped: feed hold");
+  }
 }
 
 void GrblClient::CycleStart() {
@@ -654,6 +665,11 @@ void GrblClient::SendRealtime(uint8_t byte) {
   if (!override_byte) return;
   std::lock_guard lock(mutex_);
   realtime_.push_back(byte);
+  if (byte == grbl::realtime::kSafetyDoor && jog_active_) {
+    // A door opened during a jog cancels it in GRBL, as a feed hold does: no new increments.
+    EndJog();
+    AddMessage("jog stopped: safety door");
+  }
 }
 
 void GrblClient::TrustPosition() {

@@ -212,11 +212,11 @@ class GrblClient {
   void JogStop();
 
   // Real-time commands (sent ahead of every queued line).
-  void FeedHold();
+  void FeedHold();  // `!`; also ends a continuous jog (GRBL cancels a jog on a hold)
   void CycleStart();
   void SoftReset();
   void JogCancel();
-  void SendRealtime(uint8_t byte);  // overrides (0x90-0xA1); refused bytes are ignored
+  void SendRealtime(uint8_t byte);  // overrides (0x90-0xA1), safety door (ends a jog); others ignored
 
   // Programs: every line is validated first (all targets inside the soft limits), then streamed.
   Expected<uint64_t> StreamProgram(const std::vector<std::string>& lines, StreamOptions options = {});
@@ -255,6 +255,9 @@ class GrblClient {
   void PumpJog(int64_t now_us);
   void WatchJog();
   bool StopJogOnMissedHeartbeat(int64_t now_us);  // with mutex_ held; true when it stopped the jog
+  // Ends a continuous jog (with mutex_ held; its stop byte is the caller's): no more increments,
+  // queued ones dropped, and a re-cancel once the last one sent is answered.
+  void EndJog();
   void CheckLiveness(int64_t now_us);
   void SyncPlanned();
   void AddMessage(const std::string& text);

@@ -474,6 +474,57 @@ TEST_F(GrblIntegration, ContinuousJogIntoASoftLimitStopsInsideItWithoutARefusal)
   ASSERT_TRUE(client_->WaitIdle(5000).ok());
 }
 
+// A feed hold during a continuous jog is a jog cancel in GRBL; the client must end its jog too.
+// It used to keep streaming increments while the operator's key (the heartbeat) stayed down, so
+// the carriage ran on right after the hold (135 mm in the next second here).
+TEST_F(GrblIntegration, FeedHoldDuringAContinuousJogStopsItForGood) {
+  StartEmulator(5.0);
+  Connect();
+  HomeMachine();
+  ASSERT_TRUE(Await(client_->MoveTo({{'X', -300.0}})).ok);
+  ASSERT_TRUE(client_->WaitIdle(10000).ok());
+  ASSERT_TRUE(WaitFor([&] { return client_->JogStart({{'X', -1.0}}).ok(); }, 5000));
+  auto beat_for = [&](int64_t us) {
+    const int64_t start = NowUs();
+    while (NowUs() - start < us) {
+      client_->JogHeartbeat();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  };
+  beat_for(200000);
+  ASSERT_LT(emulator_->Snapshot().machine_position[0], -301.0) << "the jog did not move";
+  client_->FeedHold();
+  const double at_hold = emulator_->Snapshot().machine_position[0];
+  EXPECT_FALSE(client_->Snapshot().jogging);
+  EXPECT_TRUE(AnyMessageHas(client_->Snapshot(), "jog stopped: feed hold"));
+  // The key is still held, so the heartbeats go on (no WaitIdle here: without heartbeats the
+  // dead-man would stop the jog and hide the bug): the machine comes to rest and stays there.
+  const int64_t held = NowUs();
+  bool at_rest = false;
+  while (!at_rest && NowUs() - held < 2000000) {
+    beat_for(20000);
+    at_rest = !client_->Snapshot().jog_stopping && emulator_->Snapshot().state == MachineState::kIdle;
+  }
+  ASSERT_TRUE(at_rest) << emulator_->Snapshot().state_text;
+  const double stopped_at = emulator_->Snapshot().machine_position[0];
+  // Braking (3.5 mm at 2500 mm/min) plus the increments still in GRBL's RX buffer at the hold,
+  // which run after it until the client's re-cancel (at most jog_queue_depth = 3 of 2.08 mm).
+  EXPECT_GT(stopped_at, at_hold - 20.0) << "the jog ran on after the hold";
+  beat_for(500000);
+  std::string log;
+  for (const auto& m : client_->Snapshot().messages) log += "\n  " + m;
+  EXPECT_DOUBLE_EQ(emulator_->Snapshot().machine_position[0], stopped_at) << "the jog started again:" << log;
+  EXPECT_EQ(emulator_->Snapshot().state, MachineState::kIdle);
+  ASSERT_TRUE(client_->WaitIdle(5000).ok());
+  client_->JogStop();  // the key comes up: nothing to stop
+  // A new jog after the hold works as before.
+  ASSERT_TRUE(WaitFor([&] { return client_->JogStart({{'X', 1.0}}).ok(); }, 5000));
+  beat_for(100000);
+  client_->JogStop();
+  ASSERT_TRUE(client_->WaitIdle(5000).ok());
+  EXPECT_GT(emulator_->Snapshot().machine_position[0], stopped_at);
+}
+
 TEST_F(GrblIntegration, StepJogIsClampedToTheSoftLimits) {
   StartEmulator(40.0);
   Connect();
