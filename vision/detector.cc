@@ -143,7 +143,13 @@ Expected<SplitSeedSet> SplitSeeds(const cv::Mat& image_bgr, const FlowerRegion& 
   return set;
 }
 
-using FlowerPart = std::pair<FlowerRegion, cv::Mat>;
+// One flower of a split region: its region, its mask (cropped to region.bbox) and whether the
+// colour split cut it (SplitOptions::colour_drop_pistilless).
+struct FlowerPart {
+  FlowerRegion region;
+  cv::Mat mask;
+  bool by_colour = false;
+};
 
 // The parts of a region whose ellipse fits it badly, cut by its seeds (SplitSeeds, else the
 // distance peaks, else for cantaloupe the loose pistil seeds); empty when it stays whole.
@@ -174,14 +180,14 @@ Expected<std::vector<FlowerPart>> SplitRegion(const cv::Mat& image_bgr, FlowerRe
         auto e = FitPetalEllipse(sub.contour, options.ellipse_points);
         ious.push_back(e.ok() ? EllipseRegionIoU(*e, sub_mask, sub.bbox) : 0.0);
       }
-      flowers.emplace_back(std::move(sub), std::move(sub_mask));
+      flowers.push_back({std::move(sub), std::move(sub_mask)});
     }
     if (checked && !flowers.empty()) {
       double weighted = 0.0;
       double total_area = 0.0;
       for (size_t i = 0; i < flowers.size(); ++i) {
-        weighted += ious[i] * flowers[i].first.area_px;
-        total_area += flowers[i].first.area_px;
+        weighted += ious[i] * flowers[i].region.area_px;
+        total_area += flowers[i].region.area_px;
       }
       if (weighted < (whole_iou + min_gain) * total_area) {
         flowers.clear();
@@ -218,26 +224,12 @@ Expected<std::vector<FlowerPart>> SplitRegion(const cv::Mat& image_bgr, FlowerRe
   if (flowers.empty() && by_colour) {
     const ColourSplit colour = SplitByColour(image_bgr, region_mask, region.bbox, options.split.colour);
     if (!colour.parts.empty()) as_flowers(colour.parts, true, options.split.colour_min_iou_gain);
-    // Session 10: a part with no pistil candidate at all is a shaded petal or a neighbour's
-    // rim, not a flower: dropped (both dropped: the region stays whole).
-    if (options.split.colour_drop_pistilless && !flowers.empty()) {
-      std::vector<FlowerPart> kept;
-      std::vector<double> kept_ious;
-      for (size_t i = 0; i < flowers.size(); ++i) {
-        auto found = FindPistilCandidates(image_bgr, flowers[i].second, flowers[i].first.bbox, options.pistil);
-        if (!found.ok()) return found.error();
-        if (found->empty()) continue;
-        kept.push_back(std::move(flowers[i]));
-        kept_ious.push_back(ious[i]);
-      }
-      flowers = std::move(kept);
-      ious = std::move(kept_ious);
-    }
+    for (auto& f : flowers) f.by_colour = true;
   }
   if (!again) return flowers;
   std::vector<FlowerPart> out;
   for (size_t i = 0; i < flowers.size(); ++i) {
-    auto parts_of_part = SplitRegion(image_bgr, flowers[i].first, flowers[i].second, ious[i], stamens, options, depth + 1);
+    auto parts_of_part = SplitRegion(image_bgr, flowers[i].region, flowers[i].mask, ious[i], stamens, options, depth + 1);
     if (!parts_of_part.ok()) return parts_of_part.error();
     if (parts_of_part->empty()) {
       out.push_back(std::move(flowers[i]));
@@ -447,7 +439,7 @@ Expected<std::vector<FlowerDetection>> DetectRegionFlowers(const cv::Mat& image_
     FlowerRegion& region = start.regions.regions[index];
     const std::optional<StamenResult>& stamens = start.stamens;
     const cv::Mat region_mask = RegionMask(start.regions, region.label, region.bbox);
-    std::vector<std::pair<FlowerRegion, cv::Mat>> flowers;
+    std::vector<FlowerPart> flowers;
     std::optional<std::pair<EllipseFit, double>> whole_fit;
     if (auto ellipse = FitPetalEllipse(region.contour, options.ellipse_points); ellipse.ok()) {
       whole_fit = std::make_pair(*ellipse, EllipseRegionIoU(*ellipse, region_mask, region.bbox));
@@ -458,10 +450,24 @@ Expected<std::vector<FlowerDetection>> DetectRegionFlowers(const cv::Mat& image_
       flowers = std::move(*parts);
     }
     const bool whole = flowers.empty();
-    if (whole) flowers.emplace_back(std::move(region), region_mask);
-    for (auto& [flower_region, flower_mask] : flowers) {
-      auto flower = DescribeFlower(image_bgr, flower_region, flower_mask, stamens, options,
+    if (whole) flowers.push_back({std::move(region), region_mask});
+    // Session 10: a colour-split part in which no pistil is found is a shaded petal or a
+    // neighbour's rim, not a flower: dropped (when every part would be dropped, the region is
+    // described whole).
+    bool dropped = false;
+    for (auto& part : flowers) {
+      auto flower = DescribeFlower(image_bgr, part.region, part.mask, stamens, options,
                                    whole ? whole_fit : std::nullopt);
+      if (!flower.ok()) return flower.error();
+      if (!flower->has_value()) continue;
+      if (options.split.colour_drop_pistilless && part.by_colour && !(*flower)->pistil_found) {
+        dropped = true;
+        continue;
+      }
+      found.push_back(std::move(**flower));
+    }
+    if (dropped && found.empty()) {
+      auto flower = DescribeFlower(image_bgr, region, region_mask, stamens, options, whole_fit);
       if (!flower.ok()) return flower.error();
       if (flower->has_value()) found.push_back(std::move(**flower));
     }

@@ -88,10 +88,10 @@ struct SplitOptions {
   ColourSplitOptions colour;
   double colour_min_iou_gain = -0.05;   // [-1, 1]
   double colour_max_ellipse_iou = 0.9;  // [0, 1]
-  // Cantaloupe (session 10): a part of a colour split in which no pistil candidate is found
-  // (FindPistilCandidates with the detector's pistil options) is dropped: a shaded petal or
-  // a rim of the flower beside it, not a flower of its own (dev seeds 2001+/3001+: 5 of the
-  // colour split's 12 unmatched parts; 1 matched part lost). The other part stays a flower.
+  // Cantaloupe (session 10): a part of a colour split in which the detector finds no pistil
+  // (FlowerDetection::pistil_found false) is dropped: a shaded petal or a rim of the flower
+  // beside it, not a flower of its own (every part dropped: the region is described whole).
+  // Dev (bench vision, seeds 2001 / 3001): precision 376/417 -> 376/414, 373/431 -> 372/428.
   bool colour_drop_pistilless = true;
 
   Status Validate() const;
