@@ -271,6 +271,11 @@ class RowClaims {
   }
 
   int Top() const { return static_cast<int>(free_.load(std::memory_order_relaxed) >> 32); }
+  // Rows not claimed yet.
+  int Free() const {
+    const uint64_t now = free_.load(std::memory_order_relaxed);
+    return std::max(static_cast<int>(now & 0xFFFFFFFFu) - static_cast<int>(now >> 32), 0);
+  }
 
  private:
   static uint64_t Pack(int top, int bottom) {
@@ -345,6 +350,12 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
     Stopwatch stage;
     int begin = 0;
     int end = 0;
+    // A sweep that starts late, when the other one has nearly finished, leaves the rest to it:
+    // starting costs the census and cost rows of a window (2r + 1 rows and a census chunk), more
+    // than the other takes for a few more rows. (The other one has claimed rows, so it goes on
+    // until none are left; when tests stop the top sweep early the bottom one must go on.)
+    const int free = claims.Free();
+    if (top_rows < 0 && free < h && free < 2 * r + 2 * kCensusRowsAhead) return;
     if (!claims.Claim(down, kRowsPerClaim, begin, end)) return;
 
     // Census rows, made a chunk at a time a few rows ahead of the cost window that reads them,
