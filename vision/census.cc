@@ -35,9 +35,11 @@ Status CensusOptions::Validate() const {
 namespace {
 
 // Eight comparisons of the centre row against eight neighbour rows, one bit each, for a row
-// of pixels: written so the compiler vectorises it over x (64 pixels per AVX-512 op).
-void CompareGroup(const uint8_t* centre, const std::array<const uint8_t*, 8>& n, uint8_t mask,
-                  int width, uint8_t* out) {
+// of pixels: written so the compiler vectorises it over x (64 pixels per AVX-512 op). Forced
+// inline: GCC called it from the two CensusRowsOf instantiations (+0.4 M instructions per
+// 640x480 pair).
+[[gnu::always_inline]] inline void CompareGroup(const uint8_t* centre, const std::array<const uint8_t*, 8>& n,
+                                                uint8_t mask, int width, uint8_t* out) {
   const uint8_t* n0 = n[0];
   const uint8_t* n1 = n[1];
   const uint8_t* n2 = n[2];
