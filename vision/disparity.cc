@@ -176,8 +176,8 @@ internal::WinnerOptions WinnerFrom(const DisparityOptions& o, int num_disparitie
 
 namespace internal {
 
-// Scratch of the local method for one band of rows, all of it rings of the few rows in flight
-// (so a band's memory stays in its core's cache: whole-band census images were ~4 MB a band,
+// Scratch of one sweep of the local method, all of it rings of the few rows in flight (so a
+// sweep's memory stays in its core's cache: the whole-band census images were ~4 MB a band,
 // written and read once per call): the grey rows of each census chunk with the census window's
 // border, the descriptor rows between the census and the cost window, the cost window, and
 // the raw disparity rows between the winners and the median.
@@ -201,7 +201,7 @@ struct DisparityWorkspace {
   CensusImage census_left;
   CensusImage census_right;
   std::vector<uint64_t> right_reversed;
-  LocalBandBuffers bands[2];  // the census mode's bands (one per worker)
+  LocalBandBuffers bands[2];  // the census mode's two sweeps (top down, bottom up)
   SgmWorkspace sgm;
   WinnerScratch sgm_winner[2];
 };
@@ -249,7 +249,7 @@ void FillInvalid(cv::Mat& disparity) {
 // packed into one word so a claim is one compare-and-swap.
 class RowClaims {
  public:
-  // `top_limit`: the top sweep claims no row at or below it (tests; `rows` = no limit).
+  // `top_limit`: the top sweep claims only rows above it (tests; `rows` = no limit).
   RowClaims(int rows, int top_limit) : free_(Pack(0, rows)), top_limit_(top_limit) {}
 
   // Claims up to `count` rows from the top (`down`) or the bottom: [begin, end). False when
