@@ -184,8 +184,8 @@ internal::WinnerOptions WinnerFrom(const DisparityOptions& o, int num_disparitie
 
 namespace internal {
 
-// Scratch of the local method for one band of rows, all of it rings of the few rows in flight
-// (so a band's memory stays in its core's cache: whole-band census images were ~4 MB a band,
+// Scratch of one sweep of the local method, all of it rings of the few rows in flight (so a
+// sweep's memory stays in its core's cache: the whole-band census images were ~4 MB a band,
 // written and read once per call): the grey rows of each census chunk with the census window's
 // border, the descriptor rows between the census and the cost window, the cost window, and
 // the raw disparity rows between the winners and the median.
@@ -209,7 +209,7 @@ struct DisparityWorkspace {
   CensusImage census_left;
   CensusImage census_right;
   std::vector<uint64_t> right_reversed;
-  LocalBandBuffers bands[2];  // the census mode's bands (one per worker)
+  LocalBandBuffers bands[2];  // the census mode's two sweeps (top down, bottom up)
   SgmWorkspace sgm;
   WinnerScratch sgm_winner[2];
 };
@@ -257,7 +257,7 @@ void FillInvalid(cv::Mat& disparity) {
 // packed into one word so a claim is one compare-and-swap.
 class RowClaims {
  public:
-  // `top_limit`: the top sweep claims no row at or below it (tests; `rows` = no limit).
+  // `top_limit`: the top sweep claims only rows above it (tests; `rows` = no limit).
   RowClaims(int rows, int top_limit) : free_(Pack(0, rows)), top_limit_(top_limit) {}
 
   // Claims up to `count` rows from the top (`down`) or the bottom: [begin, end). False when
@@ -279,6 +279,11 @@ class RowClaims {
   }
 
   int Top() const { return static_cast<int>(free_.load(std::memory_order_relaxed) >> 32); }
+  // Rows not claimed yet.
+  int Free() const {
+    const uint64_t now = free_.load(std::memory_order_relaxed);
+    return std::max(static_cast<int>(now & 0xFFFFFFFFu) - static_cast<int>(now >> 32), 0);
+  }
 
  private:
   static uint64_t Pack(int top, int bottom) {
@@ -353,6 +358,12 @@ void CensusLocal(internal::DisparityWorkspace& ws, const cv::Mat& left, const cv
     Stopwatch stage;
     int begin = 0;
     int end = 0;
+    // A sweep that starts late, when the other one has nearly finished, leaves the rest to it:
+    // starting costs the census and cost rows of a window (2r + 1 rows and a census chunk), more
+    // than the other takes for a few more rows. (The other one has claimed rows, so it goes on
+    // until none are left; when tests stop the top sweep early the bottom one must go on.)
+    const int free = claims.Free();
+    if (top_rows < 0 && free < h && free < 2 * r + 2 * kCensusRowsAhead) return;
     if (!claims.Claim(down, kRowsPerClaim, begin, end)) return;
 
     // Census rows, made a chunk at a time a few rows ahead of the cost window that reads them,
