@@ -381,6 +381,14 @@ std::pair<SyntheticFlower, SyntheticFlower> PaleAndSaturatedPair() {
   return {behind, front};
 }
 
+// The two flowers' union as a region mask (255 inside), as segmentation would give it.
+cv::Mat PairMask(const SyntheticFlower& behind, const SyntheticFlower& front, cv::Size size) {
+  cv::Mat mask = cv::Mat::zeros(size, CV_8UC1);
+  testing::FillEllipse(mask, behind.centre, behind.semi_major, behind.semi_minor, 0, cv::Scalar(255));
+  testing::FillEllipse(mask, front.centre, front.semi_major, front.semi_minor, 0, cv::Scalar(255));
+  return mask;
+}
+
 TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundary) {
   auto [behind, front] = PaleAndSaturatedPair();
   front.pistil_offset = {-2, 1};
@@ -433,9 +441,7 @@ TEST(TouchingFlowers, APaleFlowerBesideASaturatedOneIsSplitAlongTheColourBoundar
 TEST(SplitByColour, OneColourOrARingAroundADeeperCentreIsNotSplit) {
   const auto [behind, front] = PaleAndSaturatedPair();
   const cv::Mat two = PaleBehindSaturated(behind, front);
-  cv::Mat mask = cv::Mat::zeros(two.size(), CV_8UC1);
-  testing::FillEllipse(mask, behind.centre, behind.semi_major, behind.semi_minor, 0, cv::Scalar(255));
-  testing::FillEllipse(mask, front.centre, front.semi_major, front.semi_minor, 0, cv::Scalar(255));
+  const cv::Mat mask = PairMask(behind, front, two.size());
   const cv::Rect roi = cv::boundingRect(mask);
   ColourSplitOptions options;
   const ColourSplit split = SplitByColour(two, mask(roi).clone(), roi, options);
@@ -467,9 +473,7 @@ TEST(SplitByColour, OneColourOrARingAroundADeeperCentreIsNotSplit) {
 TEST(SplitByColour, ThePretestOnASubsampleEndsOnlyUnseparatedRegions) {
   const auto [behind, front] = PaleAndSaturatedPair();
   const cv::Mat two = PaleBehindSaturated(behind, front);
-  cv::Mat mask = cv::Mat::zeros(two.size(), CV_8UC1);
-  testing::FillEllipse(mask, behind.centre, behind.semi_major, behind.semi_minor, 0, cv::Scalar(255));
-  testing::FillEllipse(mask, front.centre, front.semi_major, front.semi_minor, 0, cv::Scalar(255));
+  const cv::Mat mask = PairMask(behind, front, two.size());
   const cv::Rect roi = cv::boundingRect(mask);
   ColourSplitOptions pretest;  // stride 4
   ColourSplitOptions whole;

@@ -26,6 +26,14 @@ cv::Mat Texture(cv::Size size, uint64_t seed) {
   return out;
 }
 
+// The second view of a fronto-parallel texture `disparity` px away: the left image shifted right.
+cv::Mat ShiftedLeft(const cv::Mat& left, double disparity) {
+  cv::Mat right;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, disparity, 0, 1, 0);
+  cv::warpAffine(left, right, shift, left.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  return right;
+}
+
 TEST(RoiSchedule, RunsAloneOnlyTheRoisThatWouldKeepOneCoreBusyAlone) {
   EXPECT_EQ(internal::RoisToRunAlone({}), 0u);
   EXPECT_EQ(internal::RoisToRunAlone({5e6}), 0u);                // one ROI: the matcher splits it
@@ -41,9 +49,7 @@ TEST(RoiSchedule, TheMergedMapIsTheMatchersOwnWhicheverRoisRunAlone) {
   // A textured pair 7 px apart; ROI sets that run all together, one alone, two alone, with
   // overlaps between ROIs run alone and ROIs run together, and ROIs cut by the image border.
   const cv::Mat left = Texture({320, 160}, 3);
-  cv::Mat right;
-  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 7, 0, 1, 0);
-  cv::warpAffine(left, right, shift, left.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  const cv::Mat right = ShiftedLeft(left, 7);
   DisparityOptions options;
   options.max_disparity = 60;
   auto matcher = StereoMatcher::Create(options);
@@ -92,9 +98,7 @@ TEST(RoiSchedule, TheMergedMapIsTheMatchersOwnWhicheverRoisRunAlone) {
 // so stale workspace memory (its buffers only grow) would show as a difference.
 TEST(RoiSchedule, WritingIntoAMapIsEachRoiOnItsOwnCopiedInOrder) {
   const cv::Mat left = Texture({320, 160}, 5);
-  cv::Mat right;
-  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 9, 0, 1, 0);
-  cv::warpAffine(left, right, shift, left.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  const cv::Mat right = ShiftedLeft(left, 9);
   DisparityOptions options;
   options.max_disparity = 60;
   auto matcher = StereoMatcher::Create(options);
