@@ -92,11 +92,14 @@ Status DisparityOptions::Validate() const {
 
 namespace {
 
-// Finite entries of d[0 .. width - 1]: the exponent bits not all set (as std::isfinite),
-// counted branch-free so the loop vectorises.
+// 1 for a finite value: the exponent bits not all set (as std::isfinite), branch-free so the
+// counting loops vectorise.
+inline uint32_t FiniteBit(float v) { return (std::bit_cast<uint32_t>(v) & 0x7F800000u) != 0x7F800000u ? 1u : 0u; }
+
+// Finite entries of d[0 .. width - 1].
 uint32_t FiniteCount(const float* d, int width) {
   uint32_t valid = 0;
-  for (int x = 0; x < width; ++x) valid += (std::bit_cast<uint32_t>(d[x]) & 0x7F800000u) != 0x7F800000u ? 1u : 0u;
+  for (int x = 0; x < width; ++x) valid += FiniteBit(d[x]);
   return valid;
 }
 
@@ -117,8 +120,7 @@ double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
   for (int y = 0; y < disparity.rows; ++y) {
     const float* d = disparity.ptr<float>(y);
     const uint8_t* m = mask.empty() ? nullptr : mask.ptr<uint8_t>(y);
-    // Finite: the exponent bits not all set (as std::isfinite), counted branch-free so the
-    // loops vectorise (this scan of the whole map was a serial part of a 2-core disparity).
+    // Counted branch-free (this scan of the whole map was a serial part of a 2-core disparity).
     uint32_t row_valid = 0;
     if (m == nullptr) {
       row_valid = FiniteCount(d, disparity.cols);
@@ -128,7 +130,7 @@ double DisparityDensity(const cv::Mat& disparity, const cv::Mat& mask) {
       for (int x = 0; x < disparity.cols; ++x) {
         const uint32_t inside = m[x] != 0 ? 1u : 0u;
         row_total += inside;
-        row_valid += inside & ((std::bit_cast<uint32_t>(d[x]) & 0x7F800000u) != 0x7F800000u ? 1u : 0u);
+        row_valid += inside & FiniteBit(d[x]);
       }
       total += row_total;
     }
