@@ -153,24 +153,38 @@ struct AnchoredPoints {
   double total = 0.0;             // sum of w
 };
 
-double AnchoredCost(const AnchoredPoints& p, double psi, double theta, double c, double cap, double* radius,
-                    double* inlier_weight) {
-  const double ce = std::cos(psi);
-  const double se = std::sin(psi);
-  const double inv_ct = 1.0 / std::cos(theta);
-  const double shift = c * std::sin(theta);
+// The trigonometry of one hypothesis (direction psi, tilt theta, ring offset c), computed once
+// per grid point: the coarse grid shares each direction's and each tilt's sines and cosines.
+struct AnchoredPose {
+  double ce = 1.0, se = 0.0;  // cos, sin of the direction
+  double inv_ct = 1.0;        // 1 / cos(tilt)
+  double shift = 0.0;         // c sin(tilt): the ring centre's offset from A along the axis, share of R
+};
+
+AnchoredPose MakePose(double psi, double theta, double c) {
+  return {std::cos(psi), std::sin(psi), 1.0 / std::cos(theta), c * std::sin(theta)};
+}
+
+// `bound`: the caller keeps the hypothesis only if its cost is below this, so the final pass
+// stops (returns infinity) once its partial sum, which only grows, reaches bound x total (with
+// a 1e-12 margin for the rounding of that product). The sum runs in the same order either way,
+// so a hypothesis that is kept has the same cost as without the bound.
+double AnchoredCost(const AnchoredPoints& p, const AnchoredPose& pose, double cap, double* radius,
+                    double* inlier_weight, double bound = std::numeric_limits<double>::infinity()) {
   const double cap2 = cap * cap;
+  const double stop = bound * p.total * (1.0 + 1e-12);
+  const size_t n = p.w.size();
   double cost = 0.0;
   for (int pass = 0; pass < 2; ++pass) {
     const double r0 = *radius;
     const double inv_r0 = 1.0 / r0;
-    const double offset = shift * r0;
+    const double offset = pose.shift * r0;
     double in_w = 0.0;
     double in_wr = 0.0;
     cost = 0.0;
-    for (size_t i = 0; i < p.w.size(); ++i) {
-      const double along = (p.dx[i] * ce + p.dy[i] * se - offset) * inv_ct;
-      const double across = p.dy[i] * ce - p.dx[i] * se;
+    for (size_t i = 0; i < n; ++i) {
+      const double along = (p.dx[i] * pose.ce + p.dy[i] * pose.se - offset) * pose.inv_ct;
+      const double across = p.dy[i] * pose.ce - p.dx[i] * pose.se;
       const double r = std::sqrt(along * along + across * across);
       const double e = r * inv_r0 - 1.0;
       if (std::abs(e) < cap) {
@@ -180,11 +194,14 @@ double AnchoredCost(const AnchoredPoints& p, double psi, double theta, double c,
       } else {
         cost += p.w[i] * cap2;
       }
+      // Checked every 8 points of the final pass (the check costs about as much as a point).
+      if (pass == 1 && (i & 7) == 7 && cost >= stop) return std::numeric_limits<double>::infinity();
     }
     if (inlier_weight != nullptr) *inlier_weight = in_w;
     if (in_w > 0.0) *radius = in_wr / in_w;
   }
-  return cost / p.total;
+  const double mean = cost / p.total;
+  return mean < bound ? mean : std::numeric_limits<double>::infinity();
 }
 
 struct AnchoredHypothesis {
@@ -192,11 +209,11 @@ struct AnchoredHypothesis {
 };
 
 // Pattern search about `h`: a 3 x 3 x 3 grid of direction, tilt and offset steps, moved to its
-// best point, the steps halved each round.
+// best point, the steps halved each round (until the direction step is below fine_step).
 AnchoredHypothesis RefineAnchored(const AnchoredPoints& p, AnchoredHypothesis h, double step, double c_step,
-                                  const AnchoredOutlineOptions& o) {
+                                  double fine_step, const AnchoredOutlineOptions& o) {
   const double max_theta = o.max_tilt_deg / kDeg;
-  for (int round = 0; round < 4; ++round) {
+  for (int round = 0; round < 12 && step > 0.99 * fine_step; ++round) {
     AnchoredHypothesis best = h;
     for (int i = -1; i <= 1; ++i) {
       for (int j = -1; j <= 1; ++j) {
@@ -206,7 +223,7 @@ AnchoredHypothesis RefineAnchored(const AnchoredPoints& p, AnchoredHypothesis h,
           q.psi = h.psi + i * step;
           q.theta = std::clamp(h.theta + j * step, 0.0, max_theta);
           q.c = std::clamp(h.c + k * c_step, 0.0, o.max_centre_offset);
-          q.cost = AnchoredCost(p, q.psi, q.theta, q.c, o.residual_cap, &q.radius, nullptr);
+          q.cost = AnchoredCost(p, MakePose(q.psi, q.theta, q.c), o.residual_cap, &q.radius, nullptr, best.cost);
           if (q.cost < best.cost) best = q;
         }
       }
@@ -225,11 +242,12 @@ Status AnchoredOutlineOptions::Validate() const {
                   std::isfinite(max_tilt_deg) && max_tilt_deg > 0.0 && max_tilt_deg <= 85.0 &&
                   std::isfinite(max_centre_offset) && max_centre_offset >= 0.0 && max_centre_offset <= 2.0 &&
                   std::isfinite(coarse_step_deg) && coarse_step_deg >= 0.5 && coarse_step_deg <= 45.0 &&
+                  std::isfinite(fine_step_deg) && fine_step_deg >= 0.01 && fine_step_deg <= coarse_step_deg &&
                   std::isfinite(max_vertex_weight_px) && max_vertex_weight_px > 0.0;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "anchored outline options out of range (cap 0..1, tilt 0..85 deg, offset 0..2, step 0.5..45 deg, "
-                     "positive vertex weight)");
+                     "fine step 0.01 deg..step, positive vertex weight)");
   }
   return Status::Ok();
 }
@@ -257,40 +275,55 @@ AnchoredOutline FitAnchoredOutline(const std::vector<cv::Point2d>& outline, cons
   if (!(p.total > 0.0) || !(mean_r > 0.0) || !std::isfinite(mean_r)) return out;
   mean_r /= p.total;
 
-  // Coarse search: every direction, tilts from 0, two ring offsets.
+  // Coarse search: every direction, tilts from 0, two ring offsets. Only the best hypothesis of
+  // each direction can be the best or the opposite side's best, so a hypothesis stops as soon
+  // as it cannot beat its direction's best so far.
   const double step = options.coarse_step_deg / kDeg;
   const int n_psi = std::max(4, static_cast<int>(std::lround(360.0 / options.coarse_step_deg)));
   const int n_theta = static_cast<int>(std::floor(options.max_tilt_deg / options.coarse_step_deg)) + 1;
   const double offsets[2] = {0.25 * options.max_centre_offset, 0.75 * options.max_centre_offset};
-  std::vector<AnchoredHypothesis> coarse;
-  coarse.reserve(static_cast<size_t>(n_psi) * n_theta * 2);
+  std::vector<double> cos_t(n_theta), sin_t(n_theta);
+  for (int j = 0; j < n_theta; ++j) {
+    cos_t[j] = std::cos(j * step);
+    sin_t[j] = std::sin(j * step);
+  }
+  std::vector<AnchoredHypothesis> per_direction(static_cast<size_t>(n_psi));  // each direction's best
   AnchoredHypothesis best;
   for (int i = 0; i < n_psi; ++i) {
+    const double psi = 2.0 * kPi * i / n_psi;
+    AnchoredPose pose;
+    pose.ce = std::cos(psi);
+    pose.se = std::sin(psi);
+    AnchoredHypothesis& dir_best = per_direction[static_cast<size_t>(i)];
     for (int j = 0; j < n_theta; ++j) {
+      pose.inv_ct = 1.0 / cos_t[j];
       for (double c : offsets) {
         AnchoredHypothesis h;
-        h.psi = 2.0 * kPi * i / n_psi;
+        h.psi = psi;
         h.theta = j * step;
         h.c = c;
         h.radius = mean_r;
-        h.cost = AnchoredCost(p, h.psi, h.theta, h.c, options.residual_cap, &h.radius, nullptr);
-        coarse.push_back(h);
-        if (h.cost < best.cost) best = h;
+        pose.shift = c * sin_t[j];
+        h.cost = AnchoredCost(p, pose, options.residual_cap, &h.radius, nullptr, dir_best.cost);
+        if (h.cost < dir_best.cost) dir_best = h;
       }
     }
+    if (dir_best.cost < best.cost) best = dir_best;
   }
   if (!std::isfinite(best.cost)) return out;
   // The best hypothesis on the other side of the axis (direction more than 90 deg away).
   AnchoredHypothesis opposite;
-  for (const auto& h : coarse) {
+  for (const auto& h : per_direction) {
     if (std::abs(std::remainder(h.psi - best.psi, 2.0 * kPi)) > 0.5 * kPi && h.cost < opposite.cost) opposite = h;
   }
   const double c_step = 0.25 * options.max_centre_offset;
-  best = RefineAnchored(p, best, 0.5 * step, c_step, options);
-  if (std::isfinite(opposite.cost)) opposite = RefineAnchored(p, opposite, 0.5 * step, c_step, options);
+  // Refined from half the coarse step down to the fine step.
+  const double fine_step = options.fine_step_deg / kDeg;
+  best = RefineAnchored(p, best, 0.5 * step, c_step, fine_step, options);
+  if (std::isfinite(opposite.cost)) opposite = RefineAnchored(p, opposite, 0.5 * step, c_step, fine_step, options);
   double inlier_weight = 0.0;
   double radius = best.radius;
-  AnchoredCost(p, best.psi, best.theta, best.c, options.residual_cap, &radius, &inlier_weight);
+  AnchoredCost(p, MakePose(best.psi, best.theta, best.c), options.residual_cap, &radius, &inlier_weight);
   out.valid = true;
   out.direction_deg = Wrap360(best.psi * kDeg);
   out.tilt_deg = best.theta * kDeg;

@@ -48,8 +48,15 @@ struct AnchoredOutlineOptions {
   // Largest ring-centre offset c searched, share of R (the ring stands 0.2-0.45 R above the
   // stigma in the rendered and paper C flowers).
   double max_centre_offset = 0.4;
-  // Steps of the coarse search over direction and tilt, degrees; then refined by halving.
-  double coarse_step_deg = 6.0;
+  // Step of the coarse search over direction and tilt, degrees; the best point of each side of
+  // the axis is then refined by a halving pattern search down to fine_step_deg. 12 deg (session
+  // 11; 6 before) evaluates 420 instead of 1,560 grid points: dev seeds 2001-2100 + 3001-3100
+  // mean error 20.78 -> 19.98 deg, within 5 deg 47.8 -> 47.4 %, the fit's instructions -73 %
+  // together with the early exit of hypotheses that cannot win.
+  double coarse_step_deg = 12.0;
+  // Direction (and tilt) step of the last refinement round, degrees (each round halves the step,
+  // starting from half the coarse step: 6, 3, 1.5, 0.75, 0.375).
+  double fine_step_deg = 0.375;
   // Polygon vertices are weighted by half their two edges' lengths, at most this many px, so a
   // long chord of the hull (a bite bridged) gives its two ends no extra weight.
   double max_vertex_weight_px = 3.0;

@@ -197,6 +197,11 @@ TEST(FitAnchoredOutline, TooFewPointsOrBadOptions) {
   bad = AnchoredOutlineOptions{};
   bad.coarse_step_deg = 0.0;
   EXPECT_FALSE(bad.Validate().ok());
+  bad = AnchoredOutlineOptions{};
+  bad.fine_step_deg = 0.0;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad.fine_step_deg = 20.0;  // coarser than the coarse grid
+  EXPECT_FALSE(bad.Validate().ok());
   GrowthAxisOptions growth;
   growth.anchored_above_asymmetry = std::nan("");
   EXPECT_FALSE(growth.Validate().ok());
@@ -205,6 +210,41 @@ TEST(FitAnchoredOutline, TooFewPointsOrBadOptions) {
   EXPECT_TRUE(growth.Validate().ok());
   growth.anchored.residual_cap = -1.0;  // the nested options are checked too
   EXPECT_FALSE(growth.Validate().ok());
+}
+
+TEST(FitAnchoredOutline, TheCoarse12DegGridFindsWhatThe6DegGridFinds) {
+  // The default coarse grid (12 deg, refined down to 0.375 deg) against session 10's grid
+  // (6 deg, the same final step), both sides of the axis. On a whole ring both reach the same
+  // minimum; on a bitten ring (a third cut off by a straight leaf edge) the pattern search can
+  // end in different local minima, and the 12 deg grid's is the lower one here (direction
+  // 0.4 / 16.1 deg off vs 6.4 / 17.3 deg for the 6 deg grid).
+  const auto camera = calibration::CameraModel::Ideal(640, 480, 600.0, 320.0, 240.0);
+  AnchoredOutlineOptions fine_grid;
+  fine_grid.coarse_step_deg = 6.0;
+  ASSERT_TRUE(fine_grid.Validate().ok());
+  ASSERT_EQ(AnchoredOutlineOptions{}.coarse_step_deg, 12.0);
+  for (const double turn : {60.0, 240.0}) {
+    const DrawnFlower whole = DrawFlower(camera, {0.0, 0.0, 250.0}, 35.0, turn, 10.0, 0.1);
+    const AnchoredOutline a = FitAnchoredOutline(HullOf(whole.contour), whole.pistil_px, AnchoredOutlineOptions{});
+    const AnchoredOutline b = FitAnchoredOutline(HullOf(whole.contour), whole.pistil_px, fine_grid);
+    ASSERT_TRUE(a.valid && b.valid);
+    EXPECT_LT(AngleDifferenceDeg(a.direction_deg, whole.orientation_deg), 2.0) << turn;  // 0.4
+    EXPECT_LT(AngleDifferenceDeg(a.direction_deg, b.direction_deg), 1.0) << turn;
+    EXPECT_NEAR(a.tilt_deg, b.tilt_deg, 1.0);
+    EXPECT_NEAR(a.radius_px, b.radius_px, 0.5);
+    EXPECT_NEAR(a.cost, b.cost, 5e-5);
+    EXPECT_GT(a.opposite_cost, a.cost + 0.002);
+
+    const DrawnFlower bitten = BiteOff(whole, whole.orientation_deg + 60.0, 12.0);
+    const AnchoredOutline c = FitAnchoredOutline(HullOf(bitten.contour), bitten.pistil_px, AnchoredOutlineOptions{});
+    const AnchoredOutline d = FitAnchoredOutline(HullOf(bitten.contour), bitten.pistil_px, fine_grid);
+    ASSERT_TRUE(c.valid && d.valid);
+    EXPECT_LE(c.cost, d.cost + 1e-5) << turn;
+    EXPECT_LT(AngleDifferenceDeg(c.direction_deg, bitten.orientation_deg), 20.0) << turn;
+    EXPECT_LT(AngleDifferenceDeg(d.direction_deg, bitten.orientation_deg), 20.0) << turn;
+    EXPECT_GT(c.opposite_cost, c.cost + 0.001);  // the side is right and clear in both
+    EXPECT_GT(d.opposite_cost, d.cost + 0.001);
+  }
 }
 
 TEST(EstimateGrowthAxis, AnOutlineBittenByALeafTakesTheAnchoredModel) {
