@@ -23,11 +23,13 @@ TEST(VisionOnRenderedScenes, CantaloupeFloors) {
   EXPECT_LE(Median(s.pistil_errors), 0.3);  // 0.18 px
   // Regression floors for the orientation (below the 95 % target; see docs/vision-2d.md).
   // Measured on these 12 scenes (session 6): growth axis 42.1 % within 5 deg, median 6.3 deg;
-  // paper C's arrow 28.9 %, median 17.6 deg; monocular 3D axis median 6.0 deg.
-  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.40);
-  EXPECT_LE(Median(s.orientation_errors), 7.0);
+  // paper C's arrow 28.9 %, median 17.6 deg; monocular 3D axis median 6.0 deg. Session 11
+  // (main 9e2952f and the 12 deg anchored grid alike): 43.6 %, median 5.76 deg; paper C 28.2 %;
+  // 3D axis median 5.02 (main) / 5.10 deg.
+  EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), 0.42);
+  EXPECT_LE(Median(s.orientation_errors), 6.0);
   EXPECT_GE(ShareWithin(s.orientation_errors, 5.0), ShareWithin(s.paper_orientation_errors, 5.0) + 0.1);
-  EXPECT_LE(Median(s.axis_3d_errors), 7.0);
+  EXPECT_LE(Median(s.axis_3d_errors), 5.5);
 }
 
 TEST(VisionOnRenderedScenes, ChrysanthemumFloors) {
