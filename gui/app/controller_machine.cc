@@ -344,6 +344,14 @@ void Controller::UpdateMachine() {
       continue;
     }
     const robot::MachineSnapshot snap = client->Snapshot();
+    if (jogs_held_.count(view.name) && !snap.jogging) {
+      // The client ended a jog the operator still holds (a feed hold, a missed heartbeat after a
+      // stall, an increment the controller refused, an alarm, a lost link): say so once, with
+      // the controller's newest message, and stop confirming a jog that no longer runs.
+      jogs_held_.erase(view.name);
+      state_.Notify(Severity::kWarning, view.name + " jog stopped while held" +
+                                            (snap.messages.empty() ? std::string() : ": " + snap.messages.back()));
+    }
     if (jogs_held_.count(view.name)) client->JogHeartbeat();
     view.connected = snap.link == robot::LinkState::kReady;
     view.connecting = snap.link == robot::LinkState::kConnecting;

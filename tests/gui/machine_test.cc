@@ -1,5 +1,10 @@
 // The Machine panel off-screen on the simulated rig: connect, alarm, home, jog, dead-man, STOP,
 // asserted on state dumps (machine positions and states from the real driver) and pixels.
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -22,9 +27,39 @@ double RedShare(const cv::Mat& region) {
   return static_cast<double>(cv::countNonZero(red)) / static_cast<double>(region.total());
 }
 
+// Replaces every `from` in `text` by `to`; returns how many there were.
+int ReplaceAll(std::string& text, const std::string& from, const std::string& to) {
+  int count = 0;
+  for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+    ++count;
+  }
+  return count;
+}
+
+// The simulated pollinator rig with a 1 s jog heartbeat timeout. The station confirms a held jog
+// once per rendered frame, and off-screen (llvmpipe) frames on a loaded 2-core CI machine can
+// take longer than the real rig's 150 ms: the client's dead-man would then end the jog, rightly,
+// before the release, focus loss or feed hold this test is about. The dead-man's own timing is
+// checked against the emulator in GrblIntegration.ContinuousJogStopsWithin50msOfReleaseAndMissedHeartbeat.
+std::filesystem::path PollinatorWithSlowFrames() {
+  std::ifstream in(SourceDir() / "resources" / "rigs" / "pollinator.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const int timeouts = ReplaceAll(text, "heartbeat_timeout_ms: 150", "heartbeat_timeout_ms: 1000");
+  const int arms = ReplaceAll(text, "profile: ../arms/",
+                              "profile: " + (SourceDir() / "resources" / "arms").string() + "/");
+  EXPECT_EQ(timeouts, 2) << "pollinator.yaml changed: update this test rig";
+  EXPECT_EQ(arms, 1) << "pollinator.yaml changed: update this test rig";
+  const std::filesystem::path rig = MakeTempDir("gui-machine-rig") / "pollinator_slow_frames.yaml";
+  std::ofstream(rig) << text;
+  return rig;
+}
+
 TEST(GuiMachine, ConnectHomeJogDeadManAndStopOnTheEmulatedGantry) {
   ANTHESIS_REQUIRE_XVFB();
-  const StationRun run = RunOffscreen(GuiScript("machine.script"), "machine", "--sim-speed 20");
+  const std::filesystem::path rig = PollinatorWithSlowFrames();
+  const StationRun run =
+      RunOffscreen(GuiScript("machine.script"), "machine", "--sim-speed 20 --rig '" + rig.string() + "'");
   ASSERT_EQ(run.exit_code, 0) << run.output;
 
   // Connected through the emulator's pty; the alarm lock is shown in red with its way out.
@@ -80,6 +115,19 @@ TEST(GuiMachine, ConnectHomeJogDeadManAndStopOnTheEmulatedGantry) {
   bool warned = false;
   for (const auto& n : focus["log"]) warned = warned || n["text"] == "jog stopped: the window lost the focus";
   EXPECT_TRUE(warned);
+
+  // A feed hold ended a held -X jog for good (no increments after it), and said so.
+  const auto hold = ReadJson(run.out_dir / "after_hold.json");
+  EXPECT_LT(GantryX(hold), GantryX(focus));
+  EXPECT_FALSE(hold["rig"]["gantry"]["jogging"].get<bool>());
+  EXPECT_EQ(hold["rig"]["gantry"]["state"], "Idle") << "the jog must not start again after the hold";
+  bool held_warning = false;
+  for (const auto& n : hold["log"]) {
+    const std::string text = n["text"].get<std::string>();
+    held_warning = held_warning || (text.rfind("gantry jog stopped while held", 0) == 0 &&
+                                    text.find("feed hold") != std::string::npos);
+  }
+  EXPECT_TRUE(held_warning) << hold["log"].dump();
 
   // STOP held the jog and blocks motion until resumed.
   const auto stopped = ReadJson(run.out_dir / "stopped.json");
