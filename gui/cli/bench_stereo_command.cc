@@ -203,7 +203,7 @@ SgbmParams DefaultSgbm() {
 }
 
 struct Timing {
-  std::vector<double> samples_ms;
+  std::vector<double> samples_ms;  // wall time of each timed round, in round order
 };
 
 // Runs every runner once untimed (its output is returned), then `repeat` timed rounds with the
@@ -351,7 +351,8 @@ void Run(const BenchArgs& a) {
                                {"rms_error_px", score.rms_error_px},
                                {"scored_pixels", score.scored_pixels},
                                {"median_ms", median[i]},
-                               {"min_ms", *std::min_element(timings[i].samples_ms.begin(), timings[i].samples_ms.end())}});
+                               {"min_ms", *std::min_element(timings[i].samples_ms.begin(), timings[i].samples_ms.end())},
+                               {"rounds_ms", timings[i].samples_ms}});
       bad2_group.values.push_back(100.0 * score.bad2);
       time_group.values.push_back(median[i]);
       if (!a.images.empty()) {
@@ -394,7 +395,8 @@ void Run(const BenchArgs& a) {
       median[i] = Median(timings[i].samples_ms);
       speed["results"].push_back({{"method", methods[i].id},
                                   {"median_ms", median[i]},
-                                  {"min_ms", *std::min_element(timings[i].samples_ms.begin(), timings[i].samples_ms.end())}});
+                                  {"min_ms", *std::min_element(timings[i].samples_ms.begin(), timings[i].samples_ms.end())},
+                                  {"rounds_ms", timings[i].samples_ms}});
     }
     out["speed_640x480"] = speed;
     const int census_i = index_of("census");

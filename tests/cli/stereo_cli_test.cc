@@ -147,6 +147,8 @@ TEST(CliBenchStereo, ScoresAFolderOfPairsAgainstOpenCv) {
         EXPECT_LT(r["bad2"].get<double>(), 0.05) << s["name"];
       }
       EXPECT_GE(r["median_ms"].get<double>(), 0.0);
+      ASSERT_EQ(r["rounds_ms"].size(), 1u);  // --repeat 1
+      EXPECT_EQ(r["rounds_ms"][0].get<double>(), r["median_ms"].get<double>());
     }
     EXPECT_TRUE(saw_sgm);
   }
