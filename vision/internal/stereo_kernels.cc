@@ -309,46 +309,52 @@ inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nib
 
 // kBlocks whole blocks of 32 disparities (all below n, all with a right pixel) at once, so each
 // left nibble's broadcast is loaded once for all of them rather than once per block (a third
-// fewer loads). Forced inline: as a call per pixel it measured about a tenth slower.
-template <int kBlocks, int kPlaneStride>
+// fewer loads). Forced inline: as a call per pixel it measured about a tenth slower. kUpdate:
+// `vertical` is given (a constant, so the row kernel's pixel loop carries no null test).
+template <int kBlocks, int kPlaneStride, bool kUpdate>
 [[gnu::always_inline]] inline void HammingFullBlocks(const uint8_t* r, int plane_stride, const uint32_t* nibbles,
                                                      uint8_t* c, uint16_t* vertical) {
   const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
   const __m256i lut = NibbleBitsLut();
-  __m256i acc[kBlocks];
-  for (int b = 0; b < kBlocks; ++b) acc[b] = _mm256_setzero_si256();
-#pragma GCC unroll 16
-  for (int k = 0; k < kNibbles; ++k) {
+  // Nibble k's 32 look-ups of block b.
+  auto look_up = [&](int k, int b) {
     const __m256i l = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
-    const uint8_t* p = r + static_cast<size_t>(k) * ps;
+    const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(r + static_cast<size_t>(k) * ps + 32 * b));
+    return _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, l));
+  };
+  __m256i acc[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) acc[b] = look_up(0, b);  // the sums start at nibble 0's
+#pragma GCC unroll 16
+  for (int k = 1; k < kNibbles; ++k) {
     for (int b = 0; b < kBlocks; ++b) {
-      const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * b));
-      acc[b] = _mm256_add_epi8(acc[b], _mm256_shuffle_epi8(lut, _mm256_xor_si256(a, l)));
+      const __m256i looked_up = look_up(k, b);
+      // The sums stay running sums in registers, added in place: left to GCC, it regrouped
+      // the 16 adds of a block and spilled its 15 looked-up vectors to the stack, and with an
+      // empty asm statement holding each sum it copied the sums between registers (a sixth of
+      // the kernel's instructions). (AVX2 here, so the VEX form.)
+      __asm__("vpaddb %1, %0, %0" : "+x"(acc[b]) : "x"(looked_up));
     }
-    // The sums stay running sums in registers: left free, GCC regrouped the 16 adds of a
-    // block and spilled its 15 looked-up vectors to the stack.
-    for (int b = 0; b < kBlocks; ++b) __asm__("" : "+x"(acc[b]));
   }
   for (int b = 0; b < kBlocks; ++b) {
-    if (vertical != nullptr) ByteLanes<32>::AddDiff(vertical + 32 * b, acc[b], ByteLanes<32>::Load(c + 32 * b));
+    if constexpr (kUpdate) ByteLanes<32>::AddDiff(vertical + 32 * b, acc[b], ByteLanes<32>::Load(c + 32 * b));
     ByteLanes<32>::Store(c + 32 * b, acc[b]);
   }
 }
 
 // The first `blocks` whole blocks of 32 disparities, up to four at a time.
-template <int kPlaneStride>
+template <int kPlaneStride, bool kUpdate>
 [[gnu::always_inline]] inline void HammingFullBlocks(int blocks, const uint8_t* r, int plane_stride,
                                                      const uint32_t* nibbles, uint8_t* c, uint16_t* vertical) {
   int b = 0;
   for (; b + 4 <= blocks; b += 4) {
-    HammingFullBlocks<4, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b,
-                                       vertical == nullptr ? nullptr : vertical + 32 * b);
+    HammingFullBlocks<4, kPlaneStride, kUpdate>(r + 32 * b, plane_stride, nibbles, c + 32 * b,
+                                                kUpdate ? vertical + 32 * b : nullptr);
   }
-  uint16_t* v = vertical == nullptr ? nullptr : vertical + 32 * b;
+  uint16_t* v = kUpdate ? vertical + 32 * b : nullptr;
   switch (blocks - b) {
-    case 1: return HammingFullBlocks<1, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
-    case 2: return HammingFullBlocks<2, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
-    case 3: return HammingFullBlocks<3, kPlaneStride>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    case 1: return HammingFullBlocks<1, kPlaneStride, kUpdate>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    case 2: return HammingFullBlocks<2, kPlaneStride, kUpdate>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
+    case 3: return HammingFullBlocks<3, kPlaneStride, kUpdate>(r + 32 * b, plane_stride, nibbles, c + 32 * b, v);
     default: return;
   }
 }
@@ -382,7 +388,7 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
       const uint32_t* nibbles = broadcasts + kNibbles * i;
       if constexpr (kFullBlocks > 0) {
         if (i >= first_full) {
-          HammingFullBlocks<kFullBlocks, kPlaneStride>(r, plane_stride, nibbles, c, v);
+          HammingFullBlocks<kFullBlocks, kPlaneStride, kUpdate>(r, plane_stride, nibbles, c, v);
           continue;
         }
       }
@@ -391,7 +397,7 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
       if (valid == num_disparities) {
         // Away from the left border: the whole blocks together.
         const int blocks = num_disparities / 32;
-        HammingFullBlocks<kPlaneStride>(blocks, r, plane_stride, nibbles, c, v);
+        HammingFullBlocks<kPlaneStride, kUpdate>(blocks, r, plane_stride, nibbles, c, v);
         d0 = 32 * blocks;
       }
       // The rest: 32 lanes while they stay inside the pixel's stride (a multiple of 16), then 16.
@@ -909,11 +915,14 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16
     window_d[q] = _mm256_setzero_si256();
   }
   // One left pixel; kBorder: x < n - 1, where only d <= x has a right pixel and no right pixel
-  // is final yet. The two phases are separate loops, without per-pixel branches.
-  auto pixel = [&](int x, auto border) {
+  // is final yet; kClamp: the box's entering or leaving column may lie outside the row
+  // (x + r > width - 1 or x - r - 1 < 0). The phases are separate loops, without per-pixel
+  // branches (the clamps were a tenth of the interior's instructions).
+  auto pixel = [&](int x, auto border, auto clamp) {
     constexpr bool kBorder = decltype(border)::value;
-    const uint16_t* add = vertical + static_cast<size_t>(std::min(x + r, width - 1)) * kStride;
-    const uint16_t* sub = vertical + static_cast<size_t>(std::max(x - r - 1, 0)) * kStride;
+    constexpr bool kClamp = decltype(clamp)::value;
+    const uint16_t* add = vertical + static_cast<size_t>(kClamp ? std::min(x + r, width - 1) : x + r) * kStride;
+    const uint16_t* sub = vertical + static_cast<size_t>(kClamp ? std::max(x - r - 1, 0) : x - r - 1) * kStride;
     for (int q = 0; q < kBlocks; ++q) {
       sum[q] = _mm256_sub_epi16(_mm256_add_epi16(sum[q], load(add + 16 * q)), load(sub + 16 * q));
     }
@@ -932,16 +941,22 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16
     const __m128i h = _mm_minpos_epu16(_mm_min_epu16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1)));
     const __m256i target = _mm256_broadcastw_epi16(h);
     // The first lane holding it, without a branch per block (which block wins is random, and
-    // the mispredictions cost more than the search): two bits per lane, two blocks per word,
-    // the last pair first so the first hit is kept.
+    // the mispredictions cost more than the search): one bit per lane, the equality masks of
+    // two blocks narrowed to bytes (vpacksswb packs within 128-bit halves, vpermq puts the
+    // quarters back in lane order), four blocks per 64-bit word, the last word first so the
+    // first hit is kept. The last word is taken untested: when it has no hit, a word before it
+    // holds the minimum and replaces it (so with up to four blocks there is no test at all).
+    const __m256i zero = _mm256_setzero_si256();
+    auto pair_hits = [&](int q) {  // bit j: lane j of blocks q, q + 1 (zero past the last block)
+      const __m256i a = _mm256_cmpeq_epi16(candidate[q], target);
+      const __m256i b = q + 1 < kBlocks ? _mm256_cmpeq_epi16(candidate[q + 1], target) : zero;
+      const __m256i bytes = _mm256_permute4x64_epi64(_mm256_packs_epi16(a, b), 0xD8);
+      return static_cast<uint64_t>(static_cast<uint32_t>(_mm256_movemask_epi8(bytes)));
+    };
     int best = 0;
-    for (int q = (kBlocks - 1) / 2 * 2; q >= 0; q -= 2) {
-      uint64_t hits = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q], target)));
-      if (q + 1 < kBlocks) {
-        const auto next = static_cast<uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi16(candidate[q + 1], target)));
-        hits |= static_cast<uint64_t>(next) << 32;
-      }
-      best = hits != 0 ? 16 * q + std::countr_zero(hits) / 2 : best;
+    for (int q = (kBlocks - 1) / 4 * 4; q >= 0; q -= 4) {
+      const uint64_t hits = q + 2 < kBlocks ? pair_hits(q) | pair_hits(q + 2) << 32 : pair_hits(q);
+      best = q + 4 >= kBlocks || hits != 0 ? 16 * q + std::countr_zero(hits) : best;
     }
     left_best[x] = static_cast<uint16_t>(best);
     if constexpr (kLeftRight) {
@@ -963,9 +978,13 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16
     }
   };
   const int border_end = std::min(n - 1, width);
+  const std::true_type yes;
+  const std::false_type no;
   int x = 0;
-  for (; x < border_end; ++x) pixel(x, std::true_type{});
-  for (; x < width; ++x) pixel(x, std::false_type{});
+  for (; x < border_end; ++x) pixel(x, yes, yes);
+  for (; x < std::min(r + 1, width); ++x) pixel(x, no, yes);  // the leaving column before the row
+  for (; x < width - r; ++x) pixel(x, no, no);                 // both columns inside the row
+  for (; x < width; ++x) pixel(x, no, yes);                    // the entering column past the row
   if constexpr (kLeftRight) {
     // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
     // shift, lane j + 1).
