@@ -110,7 +110,10 @@ TEST(StereoKernels, FusedBoxAndWinnersMatchTheSeparatePassesAndTheDefinition) {
           for (int d = 0; d < n && xr + d < width; ++d) {
             best = std::min(best, static_cast<uint32_t>(box_fast[(xr + d) * stride + d]) << kDisparityBits | d);
           }
-          ASSERT_EQ(right_fast[width - 1 - xr], best) << where << " xr " << xr;
+          // The fused pass's entries: the disparity, and the cost or 0 above it (AVX2).
+          const uint32_t fast = right_fast[width - 1 - xr];
+          ASSERT_EQ(fast & (kMaxDisparities - 1), best & (kMaxDisparities - 1)) << where << " xr " << xr;
+          ASSERT_TRUE(fast >> kDisparityBits == 0 || fast == best) << where << " xr " << xr;
           ASSERT_EQ(right_portable[width - 1 - xr], best) << where << " xr " << xr;
         }
       }

@@ -871,6 +871,7 @@ void BoxAndWinnersAvx512(const uint16_t* vertical, int width, int n, int r, bool
 // so far of right pixel x - d; a strictly smaller candidate replaces it (the window sees its
 // right pixel's disparities in increasing order, so ties keep the smaller d, as the packed
 // minimum does); lane n - 1 is final and a shift by one lane moves the window on to x + 1.
+// right_best gets the winners' disparities only (the cost bits 0).
 // Costs must be below 0xFFFF (box sums of census costs are at most 15 * 15 * 64).
 template <int kBlocks, bool kLeftRight>
 void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16_t* box, uint16_t* left_best,
@@ -967,7 +968,9 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16
         window_cost[q] = kept;
       }
       if constexpr (!kBorder) {
-        right_best[width - 1 - (x - n + 1)] = lane(window_cost[kBlocks - 1]) << kDisparityBits | lane(window_d[kBlocks - 1]);
+        // Only the disparity, which the left-right check reads (extracting the cost too was a
+        // twentieth of the pass's instructions).
+        right_best[width - 1 - (x - n + 1)] = lane(window_d[kBlocks - 1]);
       }
       for (int q = kBlocks - 1; q > 0; --q) {
         window_cost[q] = shift(window_cost[q], window_cost[q - 1]);
@@ -988,17 +991,11 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16
   if constexpr (kLeftRight) {
     // The right pixels the last left pixels still saw: width - 1 - j in lane j (after the last
     // shift, lane j + 1).
-    alignas(32) uint16_t costs[kStride];
     alignas(32) uint16_t ds[kStride];
-    for (int q = 0; q < kBlocks; ++q) {
-      _mm256_store_si256(reinterpret_cast<__m256i*>(costs + 16 * q), window_cost[q]);
-      _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
-    }
+    for (int q = 0; q < kBlocks; ++q) _mm256_store_si256(reinterpret_cast<__m256i*>(ds + 16 * q), window_d[q]);
     for (int j = 0; j < n - 1; ++j) {
       const int xr = width - 1 - j;
-      if (xr >= 0 && xr > width - n) {
-        right_best[width - 1 - xr] = static_cast<uint32_t>(costs[j + 1]) << kDisparityBits | ds[j + 1];
-      }
+      if (xr >= 0 && xr > width - n) right_best[width - 1 - xr] = ds[j + 1];
     }
   }
 }

@@ -131,7 +131,7 @@ struct WinnerOptions {
 
 // Per-thread scratch for SelectDisparityRow.
 struct WinnerScratch {
-  std::vector<uint32_t> right_best;    // packed (cost << kDisparityBits | d) per right pixel, reversed
+  std::vector<uint32_t> right_best;    // per right pixel, reversed: d in the low kDisparityBits bits (see BoxAndWinners)
   std::vector<uint16_t> left_best;     // integer disparity per left pixel
   std::vector<float> fit[3];           // costs at d - 1, d, d + 1 of each left pixel's winner
   std::vector<uint8_t> fit_ok;         // 1 where d - 1 and d + 1 exist
@@ -156,7 +156,9 @@ void BoxSelectDisparityRow(const uint16_t* vertical, int width, int stride, int 
 // The box and winners of BoxSelectDisparityRow, fused (`vectorised`, when the build and the
 // stride allow) or as the box followed by LeftWinners and RightWinners; exposed for tests.
 // right_best: width + stride entries, the right winners of every right pixel (when
-// `left_right`; untouched otherwise).
+// `left_right`; untouched otherwise): the disparity in the low kDisparityBits bits (all the
+// left-right check reads); above them the winner's cost in the separate passes and the AVX-512
+// pass, 0 in the AVX2 pass (which saves extracting it per pixel).
 void BoxAndWinners(const uint16_t* vertical, int width, int stride, int n, int radius, bool left_right,
                    bool vectorised, uint16_t* box, uint16_t* left_best, uint32_t* right_best);
 
