@@ -14,6 +14,7 @@
 #include "calibration/base/timing.h"
 #include "vision/flower_locator.h"
 #include "vision/grey_transform.h"
+#include "vision/internal/components.h"
 #include "vision/internal/detection_steps.h"
 #include "vision/internal/locator_common.h"
 #include "vision/internal/parallel.h"
@@ -23,7 +24,6 @@ namespace anthesis::vision {
 using internal::CovarianceInLeft;
 using internal::FromDetection;
 using internal::kPi;
-using internal::LabelImage;
 using internal::MonocularAxis;
 using internal::MonocularAxisOf;
 using internal::NearestOnAxis;
@@ -78,36 +78,35 @@ Expected<std::vector<std::optional<NearbyStamen>>> StamensNearStamenless(const c
         cv::morphologyEx(mask, mask, cv::MORPH_OPEN,
                          cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)));
       }
+      // The fast labelling (internal::LabelComponents: OpenCV's with-stats call is ~10x slower);
+      // the same labels, areas, boxes and centroids.
       cv::Mat labels;
-      cv::Mat stats;
-      cv::Mat centroids;
-      const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+      const std::vector<internal::ComponentStats> stats = internal::LabelComponents(mask, 8, labels);
+      const int n = static_cast<int>(stats.size());
       int best = 0;
       double best_distance = 0.0;
       for (int c = 1; c < n; ++c) {
-        const int area = stats.at<int>(c, cv::CC_STAT_AREA);
-        const int w = stats.at<int>(c, cv::CC_STAT_WIDTH);
-        const int h = stats.at<int>(c, cv::CC_STAT_HEIGHT);
-        if (area < kMinNearbyStamenPx || area < kMinNearbyStamenFill * w * h) continue;
-        if (std::max(w, h) > kMaxNearbyStamenAspect * std::min(w, h)) continue;
-        const cv::Point2f centre(static_cast<float>(centroids.at<double>(c, 0) + window.x),
-                                 static_cast<float>(centroids.at<double>(c, 1) + window.y));
+        const int area = stats[c].area;
+        const cv::Rect box = stats[c].bbox();
+        if (area < kMinNearbyStamenPx || area < kMinNearbyStamenFill * box.width * box.height) continue;
+        if (std::max(box.width, box.height) > kMaxNearbyStamenAspect * std::min(box.width, box.height)) continue;
+        const cv::Point2d centroid = stats[c].centroid();
+        const cv::Point2f centre(static_cast<float>(centroid.x + window.x), static_cast<float>(centroid.y + window.y));
         const double outside = std::max(0.0, -cv::pointPolygonTest(f.contour, centre, true));
         if (outside > kNearbyStamenReachRadii * std::sqrt(area / kPi) + 2.0) continue;
-        if (best == 0 || outside < best_distance ||
-            (outside == best_distance && area > stats.at<int>(best, cv::CC_STAT_AREA))) {
+        if (best == 0 || outside < best_distance || (outside == best_distance && area > stats[best].area)) {
           best = c;
           best_distance = outside;
         }
       }
       if (best == 0) continue;
       NearbyStamen s;
-      s.area_px = stats.at<int>(best, cv::CC_STAT_AREA);
-      const cv::Rect local(stats.at<int>(best, cv::CC_STAT_LEFT), stats.at<int>(best, cv::CC_STAT_TOP),
-                           stats.at<int>(best, cv::CC_STAT_WIDTH), stats.at<int>(best, cv::CC_STAT_HEIGHT));
+      s.area_px = stats[best].area;
+      const cv::Rect local = stats[best].bbox();
       s.box = local + window.tl();
       s.pixels = labels(local) == best;
-      s.centroid = cv::Point2d(centroids.at<double>(best, 0) + window.x, centroids.at<double>(best, 1) + window.y);
+      const cv::Point2d centroid = stats[best].centroid();
+      s.centroid = cv::Point2d(centroid.x + window.x, centroid.y + window.y);
       found[i] = std::move(s);
       distance_of[i] = best_distance;
     }
@@ -151,7 +150,6 @@ cv::Mat StamenLabels(const DetectionResult& d, cv::Size size,
 // Stamen pixels labelled by flower (CV_16UC1): the detector's stamen mask inside each flower's
 // outline, or a small disc around the feature point when there is no mask.
 cv::Mat StamenLabels(const DetectionResult& d, cv::Size size) {
-  cv::Mat labels = LabelImage(d, size);
   if (d.stamen_mask.empty() || d.stamen_mask.size() != size) {
     cv::Mat discs(size, CV_16UC1, cv::Scalar(0));
     for (const FlowerDetection& f : d.flowers) {
@@ -162,8 +160,7 @@ cv::Mat StamenLabels(const DetectionResult& d, cv::Size size) {
     }
     return discs;
   }
-  labels.setTo(0, d.stamen_mask == 0);
-  return labels;
+  return internal::MaskedLabelImage(d, size, d.stamen_mask);
 }
 
 // The label most common in a (2r+1)^2 neighbourhood of p (0 = none).
@@ -365,8 +362,14 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
       used = &copy;
       return Status::Ok();
     };
-    ANTHESIS_RETURN_IF_ERROR(with_nearby(left, left_found, left_nearby, left_with_nearby, left_used));
-    ANTHESIS_RETURN_IF_ERROR(with_nearby(right, right_found, right_nearby, right_with_nearby, right_used));
+    // The two views on the two cores (each job writes its own view's variables only).
+    Status status[2] = {Status::Ok(), Status::Ok()};
+    internal::ParallelJobs(2, internal::WorkerCount(options_.disparity.threads, 2), [&](int view) {
+      status[view] = view == 0 ? with_nearby(left, left_found, left_nearby, left_with_nearby, left_used)
+                               : with_nearby(right, right_found, right_nearby, right_with_nearby, right_used);
+    });
+    ANTHESIS_RETURN_IF_ERROR(status[0]);
+    ANTHESIS_RETURN_IF_ERROR(status[1]);
   }
   const DetectionResult& left_detections = *left_used;
   const DetectionResult& right_detections = *right_used;
@@ -448,8 +451,14 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
     } else {
       ANTHESIS_RETURN_IF_ERROR(stereo_.Rectify(left, right, left_rect, right_rect));
     }
-    left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size(), left_nearby));
-    right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size(), right_nearby));
+    // Both views' labels on the two cores.
+    internal::ParallelJobs(2, internal::WorkerCount(options_.disparity.threads, 2), [&](int view) {
+      if (view == 0) {
+        left_stamens = stereo_.RectifyLeftMask(StamenLabels(left_detections, left.size(), left_nearby));
+      } else {
+        right_stamens = stereo_.RectifyRightMask(StamenLabels(right_detections, right.size(), right_nearby));
+      }
+    });
     return Status::Ok();
   };
   // The rectified pair in grey, for the matcher passes (made beside the detections, or here once).

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "vision/detector.h"
 #include "vision/disparity.h"
 #include "vision/internal/locator_common.h"
 
@@ -178,6 +179,48 @@ TEST(LabelBoxes, AreTheBoundingBoxesOfEachLabelsPixels) {
   const std::map<int, cv::Rect> inside = internal::LabelBoxes(frame(cv::Rect(10, 5, 20, 10)));
   ASSERT_EQ(inside.size(), 1u);
   EXPECT_EQ(inside.at(4), cv::Rect(2, 1, 3, 2));
+}
+
+// MaskedLabelImage (the binocular locator's stamen labels, each outline filled only within the
+// box of the masked pixels under it) against its definition: LabelImage's whole-outline fills,
+// cleared where the mask is not set. Random overlapping outlines (convex and concave, some
+// reaching past the frame, degenerate ones of 1-2 points), masks of blobs and specks (some
+// outlines with none under them), and a mask with nothing set.
+TEST(LabelImage, MaskedIsTheWholeFillClearedOutsideTheMask) {
+  cv::RNG rng(23);
+  for (int trial = 0; trial < 80; ++trial) {
+    const cv::Size size(rng.uniform(8, 160), rng.uniform(8, 120));
+    DetectionResult d;
+    const int flowers = rng.uniform(0, 7);
+    for (int i = 0; i < flowers; ++i) {
+      FlowerDetection f;
+      f.id = i + 1;
+      const cv::Point2d c(rng.uniform(-10, size.width + 10), rng.uniform(-10, size.height + 10));
+      const double r = rng.uniform(2.0, 40.0);
+      const int points = i == 0 && trial % 5 == 0 ? rng.uniform(1, 3) : rng.uniform(3, 30);
+      for (int k = 0; k < points; ++k) {
+        const double angle = 2.0 * internal::kPi * k / points;
+        const double radius = r * rng.uniform(0.3, 1.0);  // concave where it dips
+        f.contour.emplace_back(static_cast<int>(std::lround(c.x + radius * std::cos(angle))),
+                               static_cast<int>(std::lround(c.y + radius * std::sin(angle))));
+      }
+      d.flowers.push_back(std::move(f));
+    }
+    cv::Mat mask(size, CV_8UC1, cv::Scalar(0));
+    if (trial % 7 != 0) {
+      for (int b = 0; b < rng.uniform(0, 9); ++b) {
+        cv::circle(mask, cv::Point(rng.uniform(0, size.width), rng.uniform(0, size.height)), rng.uniform(0, 9),
+                   cv::Scalar(255), cv::FILLED);
+      }
+      for (int k = 0; k < rng.uniform(0, 30); ++k) mask.at<uint8_t>(rng.uniform(0, size.height), rng.uniform(0, size.width)) = 255;
+    }
+    cv::Mat expected = internal::LabelImage(d, size);
+    expected.setTo(0, mask == 0);
+    const cv::Mat masked = internal::MaskedLabelImage(d, size, mask);
+    ASSERT_EQ(masked.type(), CV_16UC1);
+    ASSERT_EQ(masked.size(), size);
+    EXPECT_EQ(cv::countNonZero(masked != expected), 0) << "trial " << trial;
+  }
 }
 
 }  // namespace

@@ -58,6 +58,26 @@ cv::Mat LabelImage(const DetectionResult& d, cv::Size size) {
   return labels;
 }
 
+cv::Mat MaskedLabelImage(const DetectionResult& d, cv::Size size, const cv::Mat& mask) {
+  CV_Assert(mask.type() == CV_8UC1 && mask.size() == size);
+  cv::Mat labels(size, CV_16UC1, cv::Scalar(0));
+  const cv::Rect frame(0, 0, size.width, size.height);
+  // Each outline filled in order (later flowers over earlier ones), whole: OpenCV clips an
+  // outline's edges at the image's border, so a fill into a smaller image differs along them.
+  // An outline with no masked pixel in its box is skipped (all it would draw is cleared), and
+  // only the boxes are cleared (a fill stays within its outline's box).
+  std::vector<cv::Rect> drawn;
+  for (const FlowerDetection& f : d.flowers) {
+    if (f.contour.size() < 3) continue;
+    const cv::Rect box = cv::boundingRect(f.contour) & frame;
+    if (box.empty() || cv::countNonZero(mask(box)) == 0) continue;
+    cv::drawContours(labels, std::vector<std::vector<cv::Point>>{f.contour}, 0, cv::Scalar(f.id), cv::FILLED);
+    drawn.push_back(box);
+  }
+  for (const cv::Rect& box : drawn) labels(box).setTo(0, mask(box) == 0);
+  return labels;
+}
+
 // The detector's monocular growth axis (camera frame) and its expected error (rad): the
 // image direction's error scaled by sin(tilt), and the tilt's from the outline's axis ratio
 // (its noise grows with the outline's asymmetry; d tilt = d(b/a) / sin(tilt)).

@@ -38,6 +38,10 @@ Eigen::Matrix3d CovarianceInLeft(const RectifiedStereo& s, Eigen::Vector2d p, do
 // are known even where flowers touch.
 cv::Mat LabelImage(const DetectionResult& d, cv::Size size);
 
+// LabelImage(d, size) where `mask` (CV_8UC1 of that size) is set and 0 elsewhere, without the
+// outlines that have no masked pixel in their box and clearing only the outlines' boxes.
+cv::Mat MaskedLabelImage(const DetectionResult& d, cv::Size size, const cv::Mat& mask);
+
 // The bounding box of each label's pixels (CV_16UC1 labels, 0 = none), in one scan of the image.
 std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels);
 
