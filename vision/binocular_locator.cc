@@ -738,7 +738,10 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
     std::map<int, int> right_feature_of_id;
     for (size_t j = 0; j < rf_of.size(); ++j) right_feature_of_id[right_detections.flowers[rf_of[j]].id] = static_cast<int>(j);
     std::vector<int> landed_feature(lf.size(), -1);
-    // The unmatched left features' patch searches first (on the cores), then their decisions in order.
+    // The unmatched left features' patch searches first (on the cores), then their decisions in
+    // order. In the same batch (so the cores share one list, not two short ones) the searches of
+    // every right feature still free that the right-only pass below may need: those a left
+    // guided match lands on are searched in vain, the rest are the right-only pass's own.
     std::vector<size_t> searched;
     std::vector<PatchSearch> left_searches;
     for (size_t k = 0; k < lf.size(); ++k) {
@@ -749,6 +752,12 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
       }
       searched.push_back(k);
       left_searches.push_back({true, lf[k].centroid_px, radius_of(left_detections.flowers[lf_of[k]], lf[k].area_px), lo, hi});
+    }
+    std::vector<int> right_search_of(rf.size(), -1);  // right feature -> its search in the batch
+    for (size_t j = 0; j < rf.size(); ++j) {
+      if (right_taken[j] || (rf[j].area_px > 0.0 && rf[j].area_px < kMinGuidedStamenPx)) continue;
+      right_search_of[j] = static_cast<int>(left_searches.size());
+      left_searches.push_back({false, rf[j].centroid_px, radius_of(right_detections.flowers[rf_of[j]], rf[j].area_px), lo, hi});
     }
     auto left_patches = search_patches(left_searches);
     if (!left_patches.ok()) return left_patches.error();
@@ -781,16 +790,9 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
     }
     // Their patches first; the dense disparity only for those the patch did not find.
     std::vector<std::optional<GuidedMatch>> right_patch(rf.size());
-    std::vector<int> right_searched;
-    std::vector<PatchSearch> right_searches;
     for (int j : right_open) {
-      if (rf[j].area_px > 0.0 && rf[j].area_px < kMinGuidedStamenPx) continue;
-      right_searched.push_back(j);
-      right_searches.push_back({false, rf[j].centroid_px, radius_of(right_detections.flowers[rf_of[j]], rf[j].area_px), lo, hi});
+      if (right_search_of[j] >= 0) right_patch[j] = std::move((*left_patches)[right_search_of[j]]);
     }
-    auto right_patches = search_patches(right_searches);
-    if (!right_patches.ok()) return right_patches.error();
-    for (size_t t = 0; t < right_searched.size(); ++t) right_patch[right_searched[t]] = std::move((*right_patches)[t]);
     std::vector<int> right_dense_wanted;
     for (int j : right_open) {
       if (right_patch[j] && right_patch[j]->status == MatchStatus::kUnmatched) right_dense_wanted.push_back(j);
@@ -802,13 +804,36 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
       cv::Mat mirrored_labels;
       auto pair_grey = grey_once();
       if (!pair_grey.ok()) return pair_grey.error();
+      // Only the rows the matcher reads are mirrored (the rest left 0): each stamen's search
+      // window (rows +-60 around its centroid) and beyond it the crops' context, fine (census,
+      // aggregation, SGM run-in) and coarse (at half size, doubled, and the 2x2 downsizing).
+      const DisparityOptions& fine = options_.disparity;
+      const DisparityOptions& coarse = coarse_matcher_.options();
+      const int margin = std::max(fine.census_height / 2 + fine.aggregation_window / 2 + 2 + 16,
+                                  2 * (coarse.census_height / 2 + coarse.aggregation_window / 2 + 2) + 2) + 2;
+      int band_top = right_rect.rows;
+      int band_bottom = 0;
+      for (int j : right_dense_wanted) {
+        const int y = static_cast<int>(std::lround(rf[j].centroid_px.y()));
+        band_top = std::min(band_top, y - 60 - margin);
+        band_bottom = std::max(band_bottom, y + 61 + margin);
+      }
+      band_top = std::clamp(band_top, 0, right_rect.rows);
+      band_bottom = std::clamp(band_bottom, band_top, right_rect.rows);
       try {
-        cv::flip((*pair_grey)->right, mirrored_left, 1);
-        cv::flip((*pair_grey)->left, mirrored_right, 1);
+        auto mirror = [&](const cv::Mat& from, cv::Mat& to) {
+          to.create(from.size(), from.type());
+          to.rowRange(0, band_top).setTo(0);
+          to.rowRange(band_bottom, to.rows).setTo(0);
+          cv::Mat band = to.rowRange(band_top, band_bottom);
+          if (band_bottom > band_top) cv::flip(from.rowRange(band_top, band_bottom), band, 1);
+        };
+        mirror((*pair_grey)->right, mirrored_left);
+        mirror((*pair_grey)->left, mirrored_right);
+        mirror(right_stamens, mirrored_labels);
       } catch (const cv::Exception& e) {
         return MakeError(ErrorCode::kInternal, std::string("mirroring the pair failed: ") + e.what());
       }
-      cv::flip(right_stamens, mirrored_labels, 1);
       const int w = right_rect.cols;
       const cv::Rect frame(0, 0, w, right_rect.rows);
       std::vector<DisparityRoi> rois;
