@@ -82,6 +82,9 @@ Status DisparityOptions::Validate() const {
       (sgm_subpixel_window > 0 && sgm_subpixel_window % 2 == 0)) {
     return bad("SGM subpixel window must be 0 or odd in 1..15 (got " + std::to_string(sgm_subpixel_window) + ")");
   }
+  if (sgm_run_in_px < 0 || sgm_run_in_px > 64) {
+    return bad("SGM run-in must be in 0..64 px (got " + std::to_string(sgm_run_in_px) + ")");
+  }
   if (sgm_p1 < 0 || sgm_p2 < sgm_p1 || sgm_p2 > 1000) {
     return bad("SGM penalties must satisfy 0 <= P1 <= P2 <= 1000 (got P1 " + std::to_string(sgm_p1) +
                ", P2 " + std::to_string(sgm_p2) + ")");
@@ -714,7 +717,7 @@ Expected<DisparityTimings> StereoMatcher::ComputeInRoisInto(const cv::Mat& left,
   }
   // Context around each ROI: the census and aggregation windows, a run-in for SGM paths, and
   // the disparity range to the left (where the right-image matches are).
-  const int run_in = options_.method == DisparityMethod::kSgm ? 16 : 0;
+  const int run_in = options_.method == DisparityMethod::kSgm ? options_.sgm_run_in_px : 0;
   const int context_x = options_.census_width / 2 + options_.aggregation_window / 2 + 2 + run_in;
   const int context_y = options_.census_height / 2 + options_.aggregation_window / 2 + 2 + run_in;
 

@@ -56,6 +56,9 @@ struct DisparityOptions {
   int sgm_subpixel_window = 5;  // SGM: fit the subpixel offset to box sums of the raw Hamming
                                 // costs over this odd window (SGM's own sums are flattened near
                                 // their minimum by P1 and bias the fit); 0 = fit the SGM sums
+  int sgm_run_in_px = 16;      // SGM in ROIs (ComputeInRois*): columns and rows beyond the
+                               // windows' context on each side of a ROI, where the paths start
+                               // and settle before they reach it; 0..64
   bool median_filter = true;   // 3x3 median of the final map (removes isolated outliers)
   bool fill_invalid = false;   // then fill invalid pixels from the farther (smaller-disparity)
                                // of the nearest valid pixels left and right on the same row:

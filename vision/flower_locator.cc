@@ -86,6 +86,7 @@ Status LocatorOptions::Validate() const {
   if (coarse_window_px < 0 || (coarse_window_px > 0 && coarse_window_px < 2)) {
     return bad("coarse disparity window must be 0 (off) or >= 2 px");
   }
+  if (two_view_run_in_px < 0 || two_view_run_in_px > 64) return bad("two-view SGM run-in must be in 0..64 px");
   return Status::Ok();
 }
 
@@ -159,11 +160,12 @@ Expected<PlaneFit> FitPlaneRobust(const std::vector<Eigen::Vector3d>& points) {
 }
 
 FlowerLocator::FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher,
-                             StereoMatcher coarse_matcher)
+                             StereoMatcher coarse_matcher, StereoMatcher two_view_matcher)
     : stereo_(stereo),
       options_(options),
       matcher_(std::move(matcher)),
-      coarse_matcher_(std::move(coarse_matcher)) {}
+      coarse_matcher_(std::move(coarse_matcher)),
+      two_view_matcher_(std::move(two_view_matcher)) {}
 
 Expected<FlowerLocator> FlowerLocator::Create(const RectifiedStereo& stereo, const LocatorOptions& options) {
   ANTHESIS_RETURN_IF_ERROR(options.Validate());
@@ -188,12 +190,16 @@ Expected<FlowerLocator> FlowerLocator::Create(const RectifiedStereo& stereo, con
   coarse.min_disparity = std::clamp(o.disparity.min_disparity / 2 - 1, 0, coarse.max_disparity - 1);
   auto coarse_matcher = StereoMatcher::Create(coarse);
   if (!coarse_matcher.ok()) return coarse_matcher.error();
+  DisparityOptions two_view = o.disparity;
+  two_view.sgm_run_in_px = o.two_view_run_in_px;
+  auto two_view_matcher = StereoMatcher::Create(two_view);
+  if (!two_view_matcher.ok()) return two_view_matcher.error();
   DetectorOptions right_detector = o.detector;
   if (!o.detector.camera) {
     o.detector.camera = stereo.left_camera();
     right_detector.camera = stereo.right_camera();
   }
-  FlowerLocator locator(stereo, o, std::move(*matcher), std::move(*coarse_matcher));
+  FlowerLocator locator(stereo, o, std::move(*matcher), std::move(*coarse_matcher), std::move(*two_view_matcher));
   locator.right_detector_ = right_detector;
   return locator;
 }
@@ -216,7 +222,8 @@ Status FlowerLocator::MakeGreyPair(const cv::Mat& left, const cv::Mat& right, bo
 
 Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const cv::Mat& right_image, const cv::Mat& labels,
                                               std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids,
-                                              const GreyPair* grey) {
+                                              const GreyPair* grey, StereoMatcher* fine) {
+  StereoMatcher& full_size = fine != nullptr ? *fine : matcher_;
   // Grey once for the (up to three) matcher passes, and a third of the pixels to downsize.
   GreyPair own_grey;
   if (grey == nullptr) {
@@ -278,7 +285,7 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
   }
   cv::Mat disparity(left.size(), CV_32FC1);
   FillInvalidDisparity(disparity);
-  ANTHESIS_RETURN_IF_ERROR(internal::BalancedRoiDisparityInto(matcher_, left, right, rois, disparity));
+  ANTHESIS_RETURN_IF_ERROR(internal::BalancedRoiDisparityInto(full_size, left, right, rois, disparity));
 
   // A region whose disparity sits at its window's edge was given the wrong window (the coarse
   // pass saw something else): search it again over the whole range.
@@ -293,7 +300,7 @@ Expected<cv::Mat> FlowerLocator::RoiDisparity(const cv::Mat& left_image, const c
   }
   // Straight into the map: each pixel of these ROIs takes the last one's value, as before when
   // they were computed in a map of their own and copied over in order.
-  if (!again.empty()) ANTHESIS_RETURN_IF_ERROR(internal::BalancedRoiDisparityInto(matcher_, left, right, again, disparity));
+  if (!again.empty()) ANTHESIS_RETURN_IF_ERROR(internal::BalancedRoiDisparityInto(full_size, left, right, again, disparity));
   return disparity;
 }
 

@@ -84,6 +84,9 @@ struct LocatorOptions {
   // whose disparity lands on the window's edge is searched again over the whole range.
   // 0: one full-range pass.
   int coarse_window_px = 16;
+  // Two-view: the full-size SGM passes' run-in around each flower ROI (DisparityOptions::
+  // sgm_run_in_px; the binocular matcher keeps disparity.sgm_run_in_px).
+  int two_view_run_in_px = 8;
   RegionDepthOptions region_depth;   // the robust pistil depth
   double pistil_radius_fraction = 0.25;  // pistil region: a disc of this share of the ellipse's
                                          // semi-minor axis (kept within 3..15 px)
@@ -217,7 +220,7 @@ class FlowerLocator {
 
  private:
   FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher,
-                StereoMatcher coarse_matcher);
+                StereoMatcher coarse_matcher, StereoMatcher two_view_matcher);
 
   // The rectified pair as the matcher passes read it: grey, and grey at half size.
   struct GreyPair {
@@ -228,10 +231,11 @@ class FlowerLocator {
 
   // The full-size disparity of the rectified pair in each ROI (+inf elsewhere); ROIs without a
   // disparity range get one from the coarse pass over the pixels labelled with their id.
-  // `grey`: the pair already in grey (and at half size), else converted here.
+  // `grey`: the pair already in grey (and at half size), else converted here. `fine`: the
+  // full-size matcher (nullptr: matcher_).
   Expected<cv::Mat> RoiDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& labels,
                                  std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids,
-                                 const GreyPair* grey = nullptr);
+                                 const GreyPair* grey = nullptr, StereoMatcher* fine = nullptr);
   // LocateTwoView on detections made; `rectified`: the whole pair rectified already (with its
   // grey versions), else only the ROIs' surroundings are rectified here.
   struct RectifiedPair {
@@ -250,6 +254,7 @@ class FlowerLocator {
   LocatorOptions options_;
   StereoMatcher matcher_;
   StereoMatcher coarse_matcher_;  // half-size census WTA over the whole range
+  StereoMatcher two_view_matcher_;  // matcher_'s options with two_view_run_in_px
   DetectorOptions right_detector_;
 };
 

@@ -33,8 +33,8 @@ using internal::TiltDeg;
 namespace {
 
 // Context rectified around a flower ROI beyond its disparity range: the census (9x7), SGM
-// run-in (16 px) and aggregation windows of the full-size pass, and those of the half-size
-// coarse pass (at twice the scale).
+// run-in (LocatorOptions::two_view_run_in_px, at most 16 px) and aggregation windows of the
+// full-size pass, and those of the half-size coarse pass (at twice the scale).
 constexpr int kRectifyMarginPx = 40;
 
 // How the mask's pixels with a valid disparity compare with the second rectified view at
@@ -190,7 +190,8 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
     }
     std::vector<DisparityRoi> open;
     for (const cv::Rect& r : rois) open.push_back({r, -1, -1});
-    auto d = RoiDisparity(left, right, labels, open, roi_ids, rectified != nullptr ? &rectified->grey : nullptr);
+    auto d = RoiDisparity(left, right, labels, open, roi_ids, rectified != nullptr ? &rectified->grey : nullptr,
+                          &two_view_matcher_);
     if (!d.ok()) return d.error();
     result.rectified_disparity = *d;
   } else {

@@ -41,6 +41,7 @@ struct BenchArgs {
   bool no_noise = false;
   int threads = 0;
   int coarse_window_px = vision::LocatorOptions{}.coarse_window_px;
+  int two_view_run_in_px = vision::LocatorOptions{}.two_view_run_in_px;
   std::string axis_mode = "fused";
   bool no_guided = false;
   std::string stamens = "yellowness";  // chrysanthemum stamen source: yellowness or fcm (paper H)
@@ -202,6 +203,7 @@ Expected<SpeciesOutcome> RunSpecies(vision::Species species, const BenchArgs& a,
   o.sensor_effects = !a.no_noise;
   o.threads = a.threads;
   o.locator.coarse_window_px = a.coarse_window_px;
+  o.locator.two_view_run_in_px = a.two_view_run_in_px;
   o.locator.guided_matching = !a.no_guided;
   o.locator.detector.stamen.source =
       a.stamens == "fcm" ? vision::StamenSource::kFcm : vision::StamenSource::kYellowness;
@@ -530,6 +532,9 @@ void RegisterBenchLocateCommand(CLI::App& bench) {
   cmd->add_option("--coarse-window", args->coarse_window_px,
                   "Two-view and unmatched stamens: search +- this many px around the half-size disparity (0: the "
                   "whole working range)")
+      ->capture_default_str();
+  cmd->add_option("--two-view-run-in", args->two_view_run_in_px,
+                  "Two-view: SGM run-in (px) around each flower ROI of the full-size passes (binocular: 16)")
       ->capture_default_str();
   cmd->add_option("--axis-mode", args->axis_mode,
                   "Growth axis: stereo (petal plane, ellipse without it), fused (petal plane and the detector's "

@@ -32,6 +32,7 @@ struct LocateArgs {
   double min_depth_mm = 0.0;
   double max_depth_mm = 0.0;
   int coarse_window_px = vision::LocatorOptions{}.coarse_window_px;
+  int two_view_run_in_px = vision::LocatorOptions{}.two_view_run_in_px;
   bool json = false;
 };
 
@@ -115,6 +116,7 @@ void Run(const LocateArgs& a) {
   options.min_depth_mm = a.min_depth_mm > 0.0 ? a.min_depth_mm : (binocular ? 120.0 : 150.0);
   options.max_depth_mm = a.max_depth_mm > 0.0 ? a.max_depth_mm : (binocular ? 700.0 : 450.0);
   options.coarse_window_px = a.coarse_window_px;
+  options.two_view_run_in_px = a.two_view_run_in_px;
   auto locator = OrFail(kCommand, vision::FlowerLocator::Create(*stereo, options));
   const vision::LocateResult result =
       OrFail(kCommand, binocular ? locator.LocateBinocular(left, right) : locator.LocateTwoView(left, right));
@@ -230,6 +232,9 @@ void RegisterLocateCommand(CLI::App& app) {
   cmd->add_option("--max-depth", args->max_depth_mm, "Farthest flower depth to search, mm");
   cmd->add_option("--coarse-window", args->coarse_window_px,
                   "Search +- this many px around each flower's half-size disparity (0: the whole working range)")
+      ->capture_default_str();
+  cmd->add_option("--two-view-run-in", args->two_view_run_in_px,
+                  "Two-view: SGM run-in (px) around each flower ROI of the full-size passes")
       ->capture_default_str();
   cmd->add_option("--overlay", args->overlay, "Write the left image with the located flowers drawn on it");
   cmd->add_flag("--json", args->json, "Print the result as JSON");

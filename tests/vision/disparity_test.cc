@@ -406,6 +406,55 @@ TEST(Disparity, PaperCensusIsPixelWiseIntegerWinnerTakesAll) {
   EXPECT_GT(exact, 100 * 120 * 0.95);
 }
 
+// An SGM ROI is matched on the ROI with the windows' context and sgm_run_in_px more on each
+// side (and the disparity range to its left): Compute on that crop gives its values.
+TEST(Disparity, SgmRoisRunInAsManyPixelsAsAsked) {
+  // The right half of the right view is another texture: no true match there, so what the
+  // paths bring from farther away decides, and a longer run-in brings more.
+  const cv::Mat left = To8U(Texture({260, 140}, 9, 0.8));
+  cv::Mat right;
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 7, 0, 1, 0);
+  cv::warpAffine(left, right, shift, left.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REFLECT);
+  To8U(Texture({260, 140}, 10, 0.8))(cv::Rect(130, 0, 130, 140)).copyTo(right(cv::Rect(130, 0, 130, 140)));
+  const cv::Rect roi(120, 50, 40, 30);
+  cv::Mat previous;
+  for (int run_in : {0, 4, 8, 16}) {
+    DisparityOptions options;
+    options.max_disparity = 24;
+    options.sgm_run_in_px = run_in;
+    auto matcher = StereoMatcher::Create(options);
+    ASSERT_TRUE(matcher.ok());
+    const auto part = matcher->ComputeInRois(left, right, std::vector<cv::Rect>{roi});
+    ASSERT_TRUE(part.ok()) << part.error().message;
+    const int cx = options.census_width / 2 + options.aggregation_window / 2 + 2 + run_in;
+    const int cy = options.census_height / 2 + options.aggregation_window / 2 + 2 + run_in;
+    const cv::Rect crop(roi.x - options.max_disparity - cx, roi.y - cy, roi.width + options.max_disparity + 2 * cx,
+                        roi.height + 2 * cy);
+    // (Views into the pair: the census window's border comes from the pixels around the crop.)
+    const auto alone = matcher->Compute(left(crop), right(crop));
+    ASSERT_TRUE(alone.ok());
+    const cv::Mat inside = part->disparity(roi);
+    const cv::Mat expected = alone->disparity(cv::Rect(roi.tl() - crop.tl(), roi.size()));
+    for (int y = 0; y < roi.height; ++y) {
+      for (int x = 0; x < roi.width; ++x) {
+        const float a = inside.at<float>(y, x);
+        const float e = expected.at<float>(y, x);
+        ASSERT_TRUE(a == e || (!std::isfinite(a) && !std::isfinite(e))) << "run-in " << run_in << " at " << x << "," << y;
+      }
+    }
+    // The run-in changes what the paths bring into the ROI.
+    if (!previous.empty()) {
+      EXPECT_GT(cv::countNonZero(previous != inside), 0) << "run-in " << run_in;
+    }
+    previous = inside.clone();
+  }
+  DisparityOptions bad;
+  bad.sgm_run_in_px = -1;
+  EXPECT_FALSE(bad.Validate().ok());
+  bad.sgm_run_in_px = 65;
+  EXPECT_FALSE(bad.Validate().ok());
+}
+
 TEST(Disparity, BadInputsGiveClearErrors) {
   const cv::Mat a(60, 80, CV_8UC1, cv::Scalar(10));
   const cv::Mat b(60, 81, CV_8UC1, cv::Scalar(10));
