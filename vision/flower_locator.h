@@ -170,8 +170,9 @@ struct LocatedFlower {
 struct LocateTimings {
   double detect_ms = 0.0;     // 2D detection (both views for binocular)
   double rectify_ms = 0.0;    // rectification of the pair (two-view with detection in the same
-                              // call: of the whole pair, on the other core during detection, so
-                              // total_ms is less than the stages' sum)
+                              // call: of the second view on the other core during detection,
+                              // so total_ms is less than the stages' sum, and of the first
+                              // view's flower surroundings after it)
   double disparity_ms = 0.0;  // two-view: ROI disparity; binocular: matching
   double locate_ms = 0.0;     // depths, planes, triangulation, axes
   double total_ms = 0.0;
@@ -194,8 +195,9 @@ class FlowerLocator {
   static Expected<FlowerLocator> Create(const RectifiedStereo& stereo, const LocatorOptions& options);
 
   // Paper C: first / second view of the moved camera (CV_8UC3 BGR, the cameras' size). The
-  // first view's detection runs on one core while the other rectifies the pair; the
-  // detections are stored in `detections` when it is given.
+  // first view's detection runs on one core while the other rectifies the second view; then
+  // the first view is rectified only around the flowers found. The detections are stored in
+  // `detections` when it is given.
   Expected<LocateResult> LocateTwoView(const cv::Mat& first, const cv::Mat& second,
                                        DetectionResult* detections = nullptr);
   // The same with the first view's detections already made.
@@ -236,8 +238,9 @@ class FlowerLocator {
   Expected<cv::Mat> RoiDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& labels,
                                  std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids,
                                  const GreyPair* grey = nullptr, StereoMatcher* fine = nullptr);
-  // LocateTwoView on detections made; `rectified`: the whole pair rectified already (with its
-  // grey versions), else only the ROIs' surroundings are rectified here.
+  // LocateTwoView on detections made; `rectified`: the second view rectified already (whole,
+  // with its grey versions: right, grey.right, grey.half_right), else it is rectified here,
+  // only around the ROIs; the first view is always rectified here, only around the ROIs.
   struct RectifiedPair {
     cv::Mat left, right;
     GreyPair grey;

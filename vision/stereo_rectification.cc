@@ -195,14 +195,11 @@ Status RectifiedStereo::Rectify(const cv::Mat& left, const cv::Mat& right, cv::M
   return Status::Ok();
 }
 
-namespace {
-
-// The regions clipped to the frame, overlapping ones replaced by their bounding box until none
-// overlap (each pixel is then remapped once).
-std::vector<cv::Rect> MergedRegions(const std::vector<cv::Rect>& regions, cv::Size size) {
+// Each pixel is then remapped once.
+std::vector<cv::Rect> RectifiedStereo::MergedRegions(const std::vector<cv::Rect>& regions) const {
   std::vector<cv::Rect> out;
   for (const cv::Rect& r : regions) {
-    const cv::Rect c = r & cv::Rect(0, 0, size.width, size.height);
+    const cv::Rect c = r & cv::Rect(0, 0, size_.width, size_.height);
     if (!c.empty()) out.push_back(c);
   }
   for (bool merged = true; merged;) {
@@ -219,7 +216,34 @@ std::vector<cv::Rect> MergedRegions(const std::vector<cv::Rect>& regions, cv::Si
   return out;
 }
 
-}  // namespace
+Status RectifiedStereo::RectifyRegionInto(bool right_view, const cv::Mat& image, const cv::Rect& region,
+                                          cv::Mat& rectified) const {
+  if (image.empty()) return MakeError(ErrorCode::kInvalidArgument, "cannot rectify an empty image");
+  const calibration::CameraModel& camera = right_view ? right_ : left_;
+  if (image.cols != camera.width || image.rows != camera.height) {
+    return MakeError(ErrorCode::kInvalidArgument, "image is " + std::to_string(image.cols) + "x" +
+                                                      std::to_string(image.rows) + ", the camera " +
+                                                      std::to_string(camera.width) + "x" + std::to_string(camera.height));
+  }
+  if (rectified.size() != size_ || rectified.type() != image.type()) {
+    return MakeError(ErrorCode::kInvalidArgument, "the rectified image must have the rectified size and the image's type");
+  }
+  const cv::Rect r = region & cv::Rect(0, 0, size_.width, size_.height);
+  if (r.empty()) return Status::Ok();
+  try {
+    cv::Mat part = rectified(r);
+    if (identity_) {
+      image(r).copyTo(part);
+    } else {
+      const cv::Mat& map_x = right_view ? right_map_x_ : left_map_x_;
+      const cv::Mat& map_y = right_view ? right_map_y_ : left_map_y_;
+      cv::remap(image, part, map_x(r), map_y(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    }
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
+  }
+  return Status::Ok();
+}
 
 Status RectifiedStereo::RectifyRegions(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Rect>& regions,
                                        cv::Mat& left_rectified, cv::Mat& right_rectified) const {
@@ -234,7 +258,7 @@ Status RectifiedStereo::RectifyRegions(const cv::Mat& left, const cv::Mat& right
     right_rectified.create(size_, right.type());
     left_rectified.setTo(cv::Scalar::all(0));
     right_rectified.setTo(cv::Scalar::all(0));
-    for (const cv::Rect& r : MergedRegions(regions, size_)) {
+    for (const cv::Rect& r : MergedRegions(regions)) {
       cv::Mat left_part = left_rectified(r);
       cv::Mat right_part = right_rectified(r);
       cv::remap(left, left_part, left_map_x_(r), left_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
@@ -249,7 +273,7 @@ Status RectifiedStereo::RectifyRegions(const cv::Mat& left, const cv::Mat& right
 cv::Mat RectifiedStereo::RectifyLeftMaskRegions(const cv::Mat& mask, const std::vector<cv::Rect>& regions) const {
   if (identity_ || mask.empty()) return mask;
   cv::Mat out(size_, mask.type(), cv::Scalar::all(0));
-  for (const cv::Rect& r : MergedRegions(regions, size_)) {
+  for (const cv::Rect& r : MergedRegions(regions)) {
     cv::Mat part = out(r);
     cv::remap(mask, part, left_map_x_(r), cv::Mat(), cv::INTER_NEAREST, cv::BORDER_CONSTANT);
   }

@@ -55,6 +55,13 @@ class RectifiedStereo {
   // cost of whole frames. Errors as Rectify.
   Status RectifyRegions(const cv::Mat& left, const cv::Mat& right, const std::vector<cv::Rect>& regions,
                         cv::Mat& left_rectified, cv::Mat& right_rectified) const;
+  // The regions RectifyRegions remaps: clipped to the rectified frame, overlapping ones
+  // replaced by their bounding box until none overlap (empty ones dropped).
+  std::vector<cv::Rect> MergedRegions(const std::vector<cv::Rect>& regions) const;
+  // One view (`right_view`: the second) rectified inside `region` only (within the frame),
+  // written into that part of `rectified` (image_size(), the image's type; the rest untouched):
+  // the pixels Rectify gives there. For splitting RectifyRegions' work between threads.
+  Status RectifyRegionInto(bool right_view, const cv::Mat& image, const cv::Rect& region, cv::Mat& rectified) const;
   // A mask (CV_8UC1) of the left image carried into rectified coordinates (nearest neighbour).
   cv::Mat RectifyLeftMask(const cv::Mat& mask) const;
   // The same only inside `regions` (as RectifyRegions), 0 elsewhere.

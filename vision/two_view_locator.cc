@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -32,10 +33,16 @@ using internal::TiltDeg;
 
 namespace {
 
-// Context rectified around a flower ROI beyond its disparity range: the census (9x7), SGM
-// run-in (LocatorOptions::two_view_run_in_px, at most 16 px) and aggregation windows of the
-// full-size pass, and those of the half-size coarse pass (at twice the scale).
-constexpr int kRectifyMarginPx = 40;
+// Context (px) a matcher reads around a ROI beyond its disparity range: the crop of
+// StereoMatcher::ComputeInRoisInto (the census and aggregation windows, 2 px, the SGM run-in)
+// and the census window's border, which comes from the pixels around the crop.
+int RoiContextPx(const DisparityOptions& o) {
+  const int run_in = o.method == DisparityMethod::kSgm ? o.sgm_run_in_px : 0;
+  return 2 * (std::max(o.census_width, o.census_height) / 2) + o.aggregation_window / 2 + 2 + run_in;
+}
+
+// Rectified around each ROI beyond what the matchers read (px): against rounding.
+constexpr int kRectifySlackPx = 4;
 
 // How the mask's pixels with a valid disparity compare with the second rectified view at
 // (x - d, y): their mean colours. Means, not single pixels: a dark pistil core is as dark as a
@@ -101,24 +108,135 @@ Eigen::Vector3d FuseAxes(const Eigen::Vector3d& a, double sigma_a, const Eigen::
   return (wa * a + wb * b).normalized();
 }
 
+// Grey (CV_8UC1) of a BGR or grey image, into `grey` (the image itself when it is grey).
+void ToGrey(const cv::Mat& image, cv::Mat& grey) {
+  if (image.type() == CV_8UC3) {
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  } else {
+    grey = image;
+  }
+}
+
+// The second view rectified whole, in grey and in grey at half size (as FlowerLocator's grey
+// pairs make them).
+Status RectifySecondView(const RectifiedStereo& stereo, const cv::Mat& second, cv::Mat& rectified, cv::Mat& grey,
+                         cv::Mat& half) {
+  try {
+    if (stereo.identity()) {
+      rectified = second;
+    } else {
+      rectified.create(stereo.image_size(), second.type());
+      ANTHESIS_RETURN_IF_ERROR(
+          stereo.RectifyRegionInto(true, second, cv::Rect(cv::Point(0, 0), stereo.image_size()), rectified));
+    }
+    ToGrey(rectified, grey);
+    cv::resize(grey, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("second view rectification failed: ") + e.what());
+  }
+  return Status::Ok();
+}
+
+// Rows per job of RectifyAround: a merged region is remapped in bands of this many rows, so
+// the two cores share even a single region.
+constexpr int kRectifyBandRows = 32;
+
+// The first view (and the second, when `second` is given) rectified only inside the merged
+// `regions` (as RectifiedStereo::RectifyRegions: 0 elsewhere), with its grey version (as
+// cv::cvtColor of the rectified view: 0 outside the regions), on up to `threads` workers in
+// bands of rows; `side` runs as one more job. An identity rig keeps the views themselves.
+Status RectifyAround(const RectifiedStereo& stereo, const cv::Mat& first, const cv::Mat* second,
+                     const std::vector<cv::Rect>& regions, int threads, cv::Mat& left, cv::Mat& left_grey,
+                     cv::Mat& right, cv::Mat& right_grey, const std::function<void()>& side) {
+  try {
+    if (stereo.identity()) {
+      side();
+      left = first;
+      ToGrey(left, left_grey);
+      if (second != nullptr) {
+        right = *second;
+        ToGrey(right, right_grey);
+      }
+      return Status::Ok();
+    }
+    const int views = second != nullptr ? 2 : 1;
+    const cv::Mat* images[2] = {&first, second};
+    cv::Mat* rectified[2] = {&left, &right};
+    cv::Mat* greys[2] = {&left_grey, &right_grey};
+    for (int v = 0; v < views; ++v) {
+      if (images[v]->size() != first.size() || images[v]->type() != first.type() ||
+          (first.type() != CV_8UC3 && first.type() != CV_8UC1)) {
+        return MakeError(ErrorCode::kInvalidArgument, "views to rectify must be BGR or grey images of one size and type");
+      }
+      rectified[v]->create(stereo.image_size(), first.type());
+      rectified[v]->setTo(cv::Scalar::all(0));
+      if (first.type() == CV_8UC3) {
+        greys[v]->create(stereo.image_size(), CV_8UC1);
+        greys[v]->setTo(cv::Scalar::all(0));
+      } else {
+        *greys[v] = *rectified[v];
+      }
+    }
+    struct Band {
+      int view;
+      cv::Rect rect;
+    };
+    std::vector<Band> bands;
+    for (int v = 0; v < views; ++v) {
+      for (const cv::Rect& r : stereo.MergedRegions(regions)) {
+        for (int y = r.y; y < r.br().y; y += kRectifyBandRows) {
+          bands.push_back({v, cv::Rect(r.x, y, r.width, std::min(kRectifyBandRows, r.br().y - y))});
+        }
+      }
+    }
+    // Job 0 is the side step, then the bands, widest first.
+    std::stable_sort(bands.begin(), bands.end(), [](const Band& a, const Band& b) { return a.rect.area() > b.rect.area(); });
+    std::vector<Status> statuses(bands.size() + 1, Status::Ok());
+    std::atomic<size_t> next{0};
+    const int jobs = static_cast<int>(bands.size()) + 1;
+    internal::RunWorkers(internal::WorkerCount(threads, jobs), [&](int) {
+      for (size_t j = next++; j < statuses.size(); j = next++) {
+        try {
+          if (j == 0) {
+            side();
+            continue;
+          }
+          const Band& b = bands[j - 1];
+          statuses[j] = stereo.RectifyRegionInto(b.view == 1, *images[b.view], b.rect, *rectified[b.view]);
+          if (statuses[j].ok() && first.type() == CV_8UC3) {
+            cv::Mat grey_part = (*greys[b.view])(b.rect);
+            cv::cvtColor((*rectified[b.view])(b.rect), grey_part, cv::COLOR_BGR2GRAY);
+          }
+        } catch (const cv::Exception& e) {
+          statuses[j] = MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
+        }
+      }
+    });
+    for (const Status& s : statuses) ANTHESIS_RETURN_IF_ERROR(s);
+  } catch (const cv::Exception& e) {
+    return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second,
                                                     DetectionResult* detections_out) {
   Stopwatch total;
-  // The first view's detection and the rectification of the whole pair, in grey and at half
-  // size too, on the two cores: the rectification beside the detection's frame-wide step, then
-  // the detection's regions on both (internal::DetectFlowersOnCores). The ROIs are not known
-  // before the detection, and inside them the values are those of rectifying only their
-  // surroundings.
+  // The first view's detection and the rectification of the whole second view, in grey and
+  // at half size too, on the two cores: the rectification beside the detection's frame-wide
+  // step (about as long), then the detection's regions on both
+  // (internal::DetectFlowersOnCores). The first view is rectified after the detection, only
+  // around its flowers: inside the ROIs' surroundings the values are those of rectifying the
+  // whole view, and the matchers read nothing beyond.
   RectifiedPair rectified;
   Status rectify_status = Status::Ok();
   double rectify_ms = 0.0;
   Stopwatch detect_watch;
   auto rectify = [&]() {
     Stopwatch watch;
-    rectify_status = stereo_.Rectify(first, second, rectified.left, rectified.right);
-    if (rectify_status.ok()) rectify_status = MakeGreyPair(rectified.left, rectified.right, true, rectified.grey);
+    rectify_status = RectifySecondView(stereo_, second, rectified.right, rectified.grey.right, rectified.grey.half_right);
     rectify_ms = watch.ElapsedMs();
   };
   auto found = internal::DetectFlowersOnCores({first}, {&options_.detector}, 2, {rectify});
@@ -163,23 +281,35 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
     roi_of[i] = static_cast<int>(rois.size());
     rois.push_back(roi);
   }
-  // Only what the matchers read is rectified: each ROI with the context of the census and SGM
-  // windows around it and the whole disparity range to its left, in both views.
+  // Only what the matchers read is rectified: each ROI with the context of the full-size
+  // passes' windows and run-in around it and their whole disparity range to its left, and the
+  // same of the half-size coarse pass at twice its scale (+2 px: the halving's rounding and its
+  // 2x2 blocks), in both views.
+  const DisparityOptions& fine = two_view_matcher_.options();
+  const DisparityOptions& coarse = coarse_matcher_.options();
+  const int margin = std::max(RoiContextPx(fine), 2 * RoiContextPx(coarse) + 2) + kRectifySlackPx;
+  const int reach = std::max(fine.max_disparity + RoiContextPx(fine),
+                             2 * (coarse.max_disparity + RoiContextPx(coarse)) + 2) + kRectifySlackPx;
   std::vector<cv::Rect> needed;
   for (const cv::Rect& r : rois) {
-    needed.push_back(cv::Rect(r.x - options_.disparity.max_disparity - kRectifyMarginPx, r.y - kRectifyMarginPx,
-                              r.width + options_.disparity.max_disparity + 2 * kRectifyMarginPx,
-                              r.height + 2 * kRectifyMarginPx));
+    needed.push_back(cv::Rect(r.x - reach, r.y - margin, r.width + reach + margin, r.height + 2 * margin));
   }
   cv::Mat left;
   cv::Mat right;
+  GreyPair grey;
+  cv::Mat labels;
   if (rectified != nullptr) {
-    left = rectified->left;
     right = rectified->right;
-  } else {
-    ANTHESIS_RETURN_IF_ERROR(stereo_.RectifyRegions(first, second, needed, left, right));
+    grey.right = rectified->grey.right;
+    grey.half_right = rectified->grey.half_right;
   }
-  const cv::Mat labels = stereo_.RectifyLeftMaskRegions(LabelImage(detections, first.size()), rois);
+  // The half-size grey of the first view (and of the second when it is made here): in
+  // RoiDisparity, when the coarse pass needs it.
+  ANTHESIS_RETURN_IF_ERROR(RectifyAround(stereo_, first, rectified == nullptr ? &second : nullptr, needed,
+                                         options_.disparity.threads, left, grey.left, right, grey.right, [&]() {
+                                           labels = stereo_.RectifyLeftMaskRegions(
+                                               LabelImage(detections, first.size()), rois);
+                                         }));
   result.timings.rectify_ms = stage.ElapsedMs();
 
   stage.Restart();
@@ -190,8 +320,7 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
     }
     std::vector<DisparityRoi> open;
     for (const cv::Rect& r : rois) open.push_back({r, -1, -1});
-    auto d = RoiDisparity(left, right, labels, open, roi_ids, rectified != nullptr ? &rectified->grey : nullptr,
-                          &two_view_matcher_);
+    auto d = RoiDisparity(left, right, labels, open, roi_ids, &grey, &two_view_matcher_);
     if (!d.ok()) return d.error();
     result.rectified_disparity = *d;
   } else {

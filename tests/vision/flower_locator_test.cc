@@ -3,10 +3,14 @@
 // with one full-range pass.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include <gtest/gtest.h>
 
 #include "gui/cli/locate_eval.h"
+#include "robot/sim/renderer.h"
+#include "robot/sim/scene_generator.h"
+#include "robot/sim/stereo_views.h"
 #include "vision/flower_locator.h"
 
 namespace anthesis::cli {
@@ -110,6 +114,63 @@ TEST(LocateFloors, ChrysanthemumNearbyDiscsAndPatchTieBreakMatchMoreWithoutMoreF
   session8.locator.patch_tie_break = true;
   // Measured (session 8): 36 -> 37 of 38 correct, false matches 0 -> 0.
   ExpectMoreCorrectMatchesWithoutMoreFalseOnes(session7, session8);
+}
+
+// The two-view call with detection (the second view rectified whole beside the detection, the
+// first only around the flowers found) and the stereo stage on its detections (both views only
+// around the flowers): the same disparity map, bit for bit, and the same flowers; on the bench's
+// distorted camera and on an ideal one moved along x (no remapping).
+TEST(LocateTwoView, OneCallAndStereoStageGiveTheSameDisparitiesAndFlowers) {
+  for (const bool ideal : {false, true}) {
+    const calibration::CameraModel camera =
+        ideal ? calibration::CameraModel::Ideal(640, 480, 833.0, 319.5, 239.5) : calibration::CameraModel::PaperC();
+    robot::sim::SceneOptions scene = robot::sim::SceneOptions::ForSpecies(vision::Species::kCantaloupe);
+    scene.camera = camera;
+    auto renderer = robot::sim::SceneRenderer::Create(camera, robot::sim::RenderOptions{});
+    ASSERT_TRUE(renderer.ok());
+    const Eigen::Vector3d motion(30.0, 0.0, 0.0);
+    auto stereo = vision::RectifiedStereo::FromMotion(camera, motion);
+    ASSERT_TRUE(stereo.ok());
+    ASSERT_EQ(stereo->identity(), ideal);
+    vision::LocatorOptions lo;
+    lo.detector.species = vision::Species::kCantaloupe;
+    lo.min_depth_mm = 0.7 * scene.depth_min_mm;
+    lo.max_depth_mm = 1.3 * scene.depth_max_mm;
+    auto locator = vision::FlowerLocator::Create(*stereo, lo);
+    ASSERT_TRUE(locator.ok());
+    int located = 0;
+    for (uint64_t seed = 2001; seed <= 2003; ++seed) {
+      auto world = robot::sim::GenerateWorld(scene, seed);
+      ASSERT_TRUE(world.ok());
+      const Rigid3 pose = world->framing_camera_from_world;
+      auto pair = robot::sim::RenderGantryPair(*renderer, *world, pose, pose.rotation.inverse() * motion);
+      ASSERT_TRUE(pair.ok());
+      vision::DetectionResult detections;
+      auto one_call = locator->LocateTwoView(pair->first.image, pair->second.image, &detections);
+      auto stage = locator->LocateTwoView(pair->first.image, pair->second.image, detections);
+      ASSERT_TRUE(one_call.ok() && stage.ok());
+      const cv::Mat& a = one_call->rectified_disparity;
+      const cv::Mat& b = stage->rectified_disparity;
+      ASSERT_EQ(a.size(), b.size());
+      ASSERT_EQ(a.type(), CV_32FC1);
+      for (int y = 0; y < a.rows; ++y) {
+        ASSERT_EQ(std::memcmp(a.ptr(y), b.ptr(y), a.cols * sizeof(float)), 0) << "seed " << seed << " row " << y;
+      }
+      ASSERT_EQ(one_call->flowers.size(), stage->flowers.size());
+      for (size_t i = 0; i < stage->flowers.size(); ++i) {
+        const vision::LocatedFlower& p = one_call->flowers[i];
+        const vision::LocatedFlower& q = stage->flowers[i];
+        EXPECT_EQ(p.status, q.status);
+        EXPECT_EQ(p.reason, q.reason);
+        if (q.status != vision::LocateStatus::kLocated) continue;
+        ++located;
+        EXPECT_EQ(p.disparity_px, q.disparity_px);
+        EXPECT_EQ(p.pistil_mm, q.pistil_mm);
+        EXPECT_EQ(p.growth_axis, q.growth_axis);
+      }
+    }
+    EXPECT_GE(located, 5) << (ideal ? "ideal camera" : "distorted camera");
+  }
 }
 
 // Coarse to fine searches a window around each flower's half-size disparity: on rendered pairs

@@ -182,5 +182,90 @@ TEST(Rectification, RejectsForwardAndZeroMotion) {
   EXPECT_FALSE(s->Rectify(cv::Mat(100, 100, CV_8UC1), cv::Mat(100, 100, CV_8UC1), a, b).ok());
 }
 
+// A region of one view rectified on its own (RectifyRegionInto) holds Rectify's pixels there
+// and leaves the rest of the image as it was; RectifyRegions is the merged regions remapped.
+TEST(Rectification, ARegionRectifiedAloneIsTheWholeViewsRemapThere) {
+  const CameraModel camera = CameraModel::PaperC();
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(0.02, Eigen::Vector3d(0.3, 1.0, 0.1).normalized()).toRotationMatrix();
+  for (const Eigen::Vector3d& motion : {Eigen::Vector3d(30.0, 0.0, 0.0), Eigen::Vector3d(18.0, 4.0, 2.5),
+                                        Eigen::Vector3d(-20.0, 1.0, 0.0)}) {
+    const auto s = RectifiedStereo::FromMotion(camera, motion, motion.y() != 0.0 ? turn : Eigen::Matrix3d::Identity());
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    ASSERT_FALSE(s->identity());
+    cv::Mat colour[2];
+    cv::RNG rng(11);
+    for (cv::Mat& c : colour) {
+      c.create(camera.height, camera.width, CV_8UC3);
+      rng.fill(c, cv::RNG::UNIFORM, 0, 256);
+    }
+    cv::Mat whole[2];
+    ASSERT_TRUE(s->Rectify(colour[0], colour[1], whole[0], whole[1]).ok());
+    cv::Mat grey_views[2];
+    for (int v = 0; v < 2; ++v) cv::cvtColor(colour[v], grey_views[v], cv::COLOR_BGR2GRAY);
+    cv::Mat grey_whole[2];
+    ASSERT_TRUE(s->Rectify(grey_views[0], grey_views[1], grey_whole[0], grey_whole[1]).ok());
+    const cv::Size size = s->image_size();
+    const cv::Rect frame(cv::Point(0, 0), size);
+    std::mt19937 pick(5);
+    for (int trial = 0; trial < 40; ++trial) {
+      std::uniform_int_distribution<int> x(-60, size.width + 20);
+      std::uniform_int_distribution<int> y(-60, size.height + 20);
+      std::uniform_int_distribution<int> side(1, 200);
+      const cv::Rect region(x(pick), y(pick), side(pick), side(pick) / 3 + 1);
+      const int view = trial % 2;
+      const bool grey = trial % 4 >= 2;
+      cv::Mat image = colour[view];
+      cv::Mat expected = whole[view];
+      if (grey) {
+        image = grey_views[view];
+        expected = grey_whole[view];
+      }
+      cv::Mat out(size, image.type(), cv::Scalar::all(7));
+      ASSERT_TRUE(s->RectifyRegionInto(view == 1, image, region, out).ok());
+      const cv::Rect inside = region & frame;
+      for (int r = 0; r < size.height; ++r) {
+        for (int c = 0; c < size.width; ++c) {
+          const bool in = inside.contains(cv::Point(c, r));
+          for (int k = 0; k < image.channels(); ++k) {
+            const uint8_t got = out.ptr<uint8_t>(r)[c * image.channels() + k];
+            const uint8_t want = in ? expected.ptr<uint8_t>(r)[c * image.channels() + k] : 7;
+            ASSERT_EQ(got, want) << "trial " << trial << " at " << c << "," << r;
+          }
+        }
+      }
+    }
+    // RectifyRegions: Rectify inside the merged regions, which cover every region's pixels
+    // once; 0 elsewhere.
+    const std::vector<cv::Rect> regions = {{-30, 10, 120, 80}, {60, 50, 90, 90}, {400, 300, 500, 60}, {300, 20, 10, 10}};
+    const std::vector<cv::Rect> merged = s->MergedRegions(regions);
+    for (size_t i = 0; i < merged.size(); ++i) {
+      EXPECT_EQ(merged[i] & frame, merged[i]);
+      for (size_t j = i + 1; j < merged.size(); ++j) EXPECT_TRUE((merged[i] & merged[j]).empty());
+    }
+    cv::Mat covered(size, CV_8UC1, cv::Scalar(0));
+    for (const cv::Rect& m : merged) covered(m).setTo(255);
+    for (const cv::Rect& r : regions) EXPECT_EQ(cv::countNonZero(covered(r & frame) == 0), 0);
+    cv::Mat part[2];
+    ASSERT_TRUE(s->RectifyRegions(colour[0], colour[1], regions, part[0], part[1]).ok());
+    for (int view = 0; view < 2; ++view) {
+      cv::Mat expected(size, CV_8UC3, cv::Scalar::all(0));
+      whole[view].copyTo(expected, covered);
+      EXPECT_EQ(cv::norm(part[view], expected, cv::NORM_INF), 0.0);
+    }
+    cv::Mat bad(size, CV_8UC1);
+    EXPECT_FALSE(s->RectifyRegionInto(false, colour[0], regions[0], bad).ok());
+    EXPECT_FALSE(s->RectifyRegionInto(false, cv::Mat(100, 100, CV_8UC3), regions[0], whole[0]).ok());
+  }
+  // An identity rig copies the region.
+  const auto ideal = RectifiedStereo::FromMotion(CameraModel::Ideal(64, 48, 80.0, 32.0, 24.0), Eigen::Vector3d(20, 0, 0));
+  ASSERT_TRUE(ideal.ok() && ideal->identity());
+  cv::Mat image(48, 64, CV_8UC1);
+  cv::randu(image, 0, 256);
+  cv::Mat out(48, 64, CV_8UC1, cv::Scalar(0));
+  ASSERT_TRUE(ideal->RectifyRegionInto(true, image, cv::Rect(10, 5, 20, 30), out).ok());
+  EXPECT_EQ(cv::norm(out(cv::Rect(10, 5, 20, 30)), image(cv::Rect(10, 5, 20, 30)), cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::countNonZero(out), cv::countNonZero(image(cv::Rect(10, 5, 20, 30))));
+}
+
 }  // namespace
 }  // namespace anthesis::vision
