@@ -108,6 +108,18 @@ Eigen::Vector3d FuseAxes(const Eigen::Vector3d& a, double sigma_a, const Eigen::
   return (wa * a + wb * b).normalized();
 }
 
+// A pair that RectifiedStereo::Rectify refuses (sizes: each other's and the cameras'), with
+// its message, before any work.
+Status CheckPairForRectify(const RectifiedStereo& stereo, const cv::Mat& first, const cv::Mat& second) {
+  const cv::Size camera(stereo.left_camera().width, stereo.left_camera().height);
+  if (first.empty() || second.empty() || first.size() != camera || second.size() != first.size()) {
+    cv::Mat left;
+    cv::Mat right;
+    return stereo.Rectify(first, second, left, right);
+  }
+  return Status::Ok();
+}
+
 // Grey (CV_8UC1) of a BGR or grey image, into `grey` (the image itself when it is grey).
 void ToGrey(const cv::Mat& image, cv::Mat& grey) {
   if (image.type() == CV_8UC3) {
@@ -224,6 +236,7 @@ Status RectifyAround(const RectifiedStereo& stereo, const cv::Mat& first, const 
 Expected<LocateResult> FlowerLocator::LocateTwoView(const cv::Mat& first, const cv::Mat& second,
                                                     DetectionResult* detections_out) {
   Stopwatch total;
+  ANTHESIS_RETURN_IF_ERROR(CheckPairForRectify(stereo_, first, second));
   // The first view's detection and the rectification of the whole second view, in grey and
   // at half size too, on the two cores: the rectification beside the detection's frame-wide
   // step (about as long), then the detection's regions on both
@@ -262,6 +275,7 @@ Expected<LocateResult> FlowerLocator::LocateTwoViewDetected(const cv::Mat& first
                                                             const DetectionResult& detections,
                                                             const RectifiedPair* rectified) {
   Stopwatch total;
+  ANTHESIS_RETURN_IF_ERROR(CheckPairForRectify(stereo_, first, second));
   LocateResult result;
   Stopwatch stage;
   // ROIs: each flower's rectified outline, with room for the pistil disc.
