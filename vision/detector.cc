@@ -280,8 +280,20 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
       prior = PistilPrior{flower.centre,
                           (options.pistil_reach + options.pistil_reach_tilt * sin_tilt) * flower.ellipse.semi_major_px};
     }
-    auto pistil = FindPistil(image_bgr, region_mask, region.bbox, options.pistil, prior);
-    if (pistil.ok() && prior && !pistil->found) pistil = FindPistil(image_bgr, region_mask, region.bbox, options.pistil);
+    // Cantaloupe (session 11): without the petal tips, the flower's centroid is a weaker guide.
+    // Cantaloupe (session 11): a ragged blob's darkest part; without the petal tips, the
+    // flower's centroid is a weaker guide.
+    PistilOptions pistil_options = options.pistil;
+    if (options.species == Species::kCantaloupe) {
+      pistil_options.core_below_circularity = options.pistil_core_below_circularity;
+    }
+    PistilOptions untipped = pistil_options;
+    if (options.species == Species::kCantaloupe) {
+      untipped.closeness_width = options.untipped_pistil_closeness_width;
+      untipped.contrast_power = options.untipped_pistil_contrast_power;
+    }
+    auto pistil = FindPistil(image_bgr, region_mask, region.bbox, prior ? pistil_options : untipped, prior);
+    if (pistil.ok() && prior && !pistil->found) pistil = FindPistil(image_bgr, region_mask, region.bbox, pistil_options);
     if (!pistil.ok()) return pistil.error();
     if (pistil->found) {
       flower.pistil = pistil->point;
@@ -290,7 +302,8 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
       // Cantaloupe (sessions 7-8): A on the stigma sphere's outline centre when the dark blob is
       // not round (a crescent, a cast shadow, the shaded throat) and a circle near it has a
       // clearly stronger outline (stigma_sphere.h).
-      if (options.species == Species::kCantaloupe && pistil->circularity < options.stigma_sphere_below_circularity) {
+      if (options.species == Species::kCantaloupe && pistil->circularity < options.stigma_sphere_below_circularity &&
+          (prior || options.untipped_stigma_sphere)) {
         auto sphere = FindStigmaSphere(image_bgr, region_mask, region.bbox, flower.pistil,
                                        flower.ellipse.semi_major_px, options.stigma_sphere, prior);
         if (!sphere.ok()) return sphere.error();
@@ -375,6 +388,14 @@ Status DetectorOptions::Validate() const {
   if (!(std::isfinite(pistil_reach) && pistil_reach >= 0.0 && pistil_reach <= 2.0 &&
         std::isfinite(pistil_reach_tilt) && pistil_reach_tilt >= 0.0 && pistil_reach_tilt <= 2.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "pistil_reach and pistil_reach_tilt must be in [0, 2]");
+  }
+  if (!(std::isfinite(untipped_pistil_closeness_width) && untipped_pistil_closeness_width > 0.0 &&
+        std::isfinite(untipped_pistil_contrast_power) && untipped_pistil_contrast_power >= 0.0 &&
+        untipped_pistil_contrast_power <= 4.0 && std::isfinite(pistil_core_below_circularity) &&
+        pistil_core_below_circularity >= 0.0 && pistil_core_below_circularity <= 1.0)) {
+    return MakeError(ErrorCode::kInvalidArgument,
+                     "untipped_pistil_closeness_width must be > 0, untipped_pistil_contrast_power in [0, 4] and "
+                     "pistil_core_below_circularity in [0, 1]");
   }
   if (!(std::isfinite(stigma_sphere_below_circularity) && stigma_sphere_below_circularity >= 0.0)) {
     return MakeError(ErrorCode::kInvalidArgument, "stigma_sphere_below_circularity must be finite and >= 0");

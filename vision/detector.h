@@ -109,6 +109,23 @@ struct DetectorOptions {
   // searches). 0 = never, above 1 = every flower (session 7's tag canta-v7).
   double stigma_sphere_below_circularity = 0.85;
   StigmaSphereOptions stigma_sphere;  // the search
+  // Cantaloupe (session 11): whether the sphere search also runs for flowers without petal
+  // tips (no PistilPrior). Without the ring centre it cannot tell the sphere from a shaded
+  // petal fold or the flower's rim: on dev seeds 2001-2100 / 3001-3100 its moves there were
+  // 1 better (4.5 -> 0.9 px) and 5 worse (one good pistil 4.2 -> 12.0 px, 2025 f2).
+  bool untipped_stigma_sphere = false;
+  // Cantaloupe (session 11): the pistil score of flowers without petal tips
+  // (PistilOptions::closeness_width, contrast_power). These are mostly partly hidden or
+  // bitten flowers whose region centroid lies far off the pistil, where a small faint fold
+  // near the centroid outscored the stigma (2057 f1, 3033 f5). Dev seeds 2001-2100 /
+  // 3001-3100, scratch count of detected pistils > 8 px off (about 3 mm): 22 -> 20 with
+  // 0.5 / 2, no pistil made worse; 0.18 / 1 = the whole-flower score.
+  double untipped_pistil_closeness_width = 0.5;  // > 0
+  double untipped_pistil_contrast_power = 2.0;   // [0, 4]
+  // Cantaloupe (session 11): PistilOptions::core_below_circularity of the pistil search (A
+  // from the darkest part of a ragged blob: the stigma merged with the shaded throat or a
+  // shaded petal, 3011 f3, 3091 f2); 0 = the whole blob's inscribed disc (sessions 1-10).
+  double pistil_core_below_circularity = 0.5;  // [0, 1]
   // Chrysanthemum stamens: yellowness (session 7; dev seeds 3001-3060: binocular matching
   // 93.0 -> 95.6 %, false matches 12 -> 4): the S-channel FCM's top class of paper H also takes
   // in shaded, saturated petal pixels, so a "stamen" grows over the petals and its centroid

@@ -139,6 +139,35 @@ bool FitStigmaCircle(const cv::Mat& grey_f, const cv::Mat& allowed, const cv::Po
   return true;
 }
 
+// The darkest part of a blob (CV_8UC1 0/255, grey_f's size): its pixels at or below the
+// quantile of their grey levels, opened by a 3x3 disc, the largest 8-connected piece. The
+// blob is left as it is when nothing survives the opening.
+void DarkestCore(const cv::Mat& grey_f, double quantile, cv::Mat* blob) {
+  std::vector<float> levels;
+  for (int y = 0; y < blob->rows; ++y) {
+    const uint8_t* b = blob->ptr<uint8_t>(y);
+    const float* g = grey_f.ptr<float>(y);
+    for (int x = 0; x < blob->cols; ++x) {
+      if (b[x] != 0) levels.push_back(g[x]);
+    }
+  }
+  if (levels.empty()) return;
+  const size_t k = std::min(levels.size() - 1, static_cast<size_t>(quantile * static_cast<double>(levels.size())));
+  std::nth_element(levels.begin(), levels.begin() + static_cast<std::ptrdiff_t>(k), levels.end());
+  cv::Mat core = *blob & (grey_f <= levels[k]);
+  cv::morphologyEx(core, core, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+  cv::Mat labels;
+  cv::Mat stats;
+  cv::Mat centroids;
+  const int n = cv::connectedComponentsWithStats(core, labels, stats, centroids, 8, CV_32S);
+  int best = 0;
+  for (int i = 1; i < n; ++i) {
+    if (best == 0 || stats.at<int>(i, cv::CC_STAT_AREA) > stats.at<int>(best, cv::CC_STAT_AREA)) best = i;
+  }
+  if (best == 0) return;
+  *blob = labels == best;
+}
+
 double Circularity(const std::vector<cv::Point>& contour, double area) {
   const double perimeter = cv::arcLength(contour, true);
   if (perimeter <= 0.0) return 0.0;
@@ -157,12 +186,17 @@ Status PistilOptions::Validate() const {
                   max_area_fraction > 0.0 && max_area_fraction <= 1.0 &&
                   std::isfinite(max_offset_fraction) && max_offset_fraction > 0.0 &&
                   std::isfinite(max_stigma_radius_fraction) && max_stigma_radius_fraction > 0.0 &&
-                  max_stigma_radius_fraction <= 2.0;
+                  max_stigma_radius_fraction <= 2.0 && std::isfinite(closeness_width) && closeness_width > 0.0 &&
+                  std::isfinite(contrast_power) && contrast_power >= 0.0 && contrast_power <= 4.0 &&
+                  std::isfinite(core_below_circularity) && core_below_circularity >= 0.0 &&
+                  core_below_circularity <= 1.0 && std::isfinite(core_quantile) && core_quantile > 0.0 &&
+                  core_quantile < 1.0;
   if (!ok) {
     return MakeError(ErrorCode::kInvalidArgument,
                      "pistil options out of range (blur sigma 0..20 px, window fraction 0..5, "
                      "darker_by 0..255, boundary 0..50 px, open radius 0..20 px, min area >= 1, "
-                     "max area fraction 0..1, max offset fraction > 0; no NaN)");
+                     "max area fraction 0..1, max offset fraction > 0, closeness width > 0, contrast power "
+                     "0..4, core circularity 0..1, core quantile in (0, 1); no NaN)");
   }
   return Status::Ok();
 }
@@ -254,12 +288,23 @@ Expected<std::vector<PistilResult>> FindPistilCandidates(const cv::Mat& image_bg
       const double around_mean = cv::mean(local_mean, blob)[0];
       result.contrast = around_mean > 0.0 ? std::clamp(1.0 - blob_mean / around_mean, 0.0, 1.0) : 0.0;
       const double offset = cv::norm(centre - region_centre) / radius;
-      result.score = result.circularity * result.contrast * std::exp(-offset * offset / 0.18);
+      result.score = result.circularity * std::pow(result.contrast, options.contrast_power) *
+                     std::exp(-offset * offset / options.closeness_width);
       // A blob that is not round is the stigma merged with a shadow or a dark fold: the
       // stigma is its thickest part, the centre of the largest inscribed disc.
       cv::Point2d seed = centre;
       double seed_radius = std::sqrt(std::max(contour_area, 1.0) / kPi);
       if (result.circularity < options.inscribed_below_circularity) {
+        // Session 11: a ragged blob's darkest part (DarkestCore) instead of the whole blob.
+        if (result.circularity < options.core_below_circularity) {
+          DarkestCore(grey_f, options.core_quantile, &blob);
+          const cv::Moments c = cv::moments(blob, true);
+          if (c.m00 > 0.0) {  // a thin core: its centroid
+            seed = {c.m10 / c.m00, c.m01 / c.m00};
+            seed_radius = std::sqrt(c.m00 / kPi);
+            result.point = seed + cv::Point2d(roi.x, roi.y);
+          }
+        }
         cv::Mat dist;
         cv::distanceTransform(blob, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
         double top = 0.0;

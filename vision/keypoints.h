@@ -33,6 +33,12 @@ struct PistilOptions {
   // score = circularity x contrast x closeness to the flower centre (a shadow on a far petal
   // can be round too, but it is off-centre and faint).
   bool most_circular = false;
+  // The score's terms: contrast^contrast_power x exp(-offset^2 / closeness_width), offset in
+  // flower radii from the flower centroid (or the prior's centre). Session 11: the detector
+  // uses a wider closeness and a stronger contrast for cantaloupe flowers without petal tips
+  // (DetectorOptions::untipped_pistil_*), whose centroid is off their pistil.
+  double closeness_width = 0.18;  // > 0
+  double contrast_power = 1.0;    // [0, 4]
   // Refine A to the centre of a circle fitted to the stigma's outline (the strongest dark-to-
   // bright step along rays from the blob), so a stigma lit on one side is not located by its
   // shaded half only.
@@ -43,6 +49,14 @@ struct PistilOptions {
   // Blobs less circular than this are a stigma merged with a shadow or a dark fold: A starts
   // from the centre of the blob's largest inscribed disc instead of its centroid (0 = never).
   double inscribed_below_circularity = 0.8;
+  // Session 11: blobs less circular than this are the stigma merged with the shaded throat or
+  // a shaded petal (a large, ragged blob whose inscribed disc lies in the shade): A starts from
+  // the blob's darkest part instead, its pixels at or below the core_quantile of the blob's
+  // grey levels, opened, the largest piece's inscribed disc (the stigma's shaded half is the
+  // darkest thing in the flower). 0 = never (paper C; the detector sets it for cantaloupes,
+  // DetectorOptions::pistil_core_below_circularity).
+  double core_below_circularity = 0.0;  // [0, 1]
+  double core_quantile = 0.25;          // (0, 1)
 
   Status Validate() const;
 };

@@ -538,6 +538,19 @@ TEST(DetectorOptions, NewSplitAndStigmaSphereLimitsAreChecked) {
   options = {};
   options.split.colour_min_iou_gain = std::nan("");
   EXPECT_FALSE(options.Validate().ok());
+  // Session 11.
+  options = {};
+  options.untipped_pistil_closeness_width = 0.0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.untipped_pistil_contrast_power = -1.0;
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.pistil_core_below_circularity = std::nan("");
+  EXPECT_FALSE(options.Validate().ok());
+  options = {};
+  options.pistil.core_quantile = 0.0;
+  EXPECT_FALSE(options.Validate().ok());
 }
 
 // Bit for bit, NaN equal to NaN.

@@ -156,6 +156,70 @@ TEST(FindPistil, APriorAtTheRingCentreCutsTheStigmaFromAShadedPetal) {
   EXPECT_FALSE(FindPistil(img, mask(roi).clone(), roi, PistilOptions{}, PistilPrior{{50.0, 54.0}, 0.0}).ok());
 }
 
+TEST(FindPistil, ARaggedBlobIsLocatedAtItsDarkestCore) {
+  // Session 11: a dark stigma (r = 6 px at (42, 50)) merged with a larger, paler shaded patch
+  // (graded, about 12 x 8 px round (60, 50), with an arm up its far side): the blob is ragged
+  // (circularity ~0.3) and its largest inscribed disc lies in the shade. Its darkest quarter is
+  // the stigma.
+  cv::Mat img(100, 100, CV_8UC3, testing::kLeafGreen());
+  FillEllipse(img, {50, 50}, 36, 36, 0, testing::kPetalYellow());
+  for (int k = 0; k < 12; ++k) {
+    FillEllipse(img, {66.0 - k, 50}, 12 - 0.5 * k, 8 - 0.3 * k, 0, cv::Scalar(36 + 0.3 * k, 170 - 1.5 * k, 205 - 2 * k));
+  }
+  cv::rectangle(img, cv::Point(66, 26), cv::Point(70, 50), cv::Scalar(36, 165, 200), cv::FILLED);
+  FillEllipse(img, {42, 50}, 6, 6, 0, testing::kPistilDark());
+  cv::Mat mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  FillEllipse(mask, {50, 50}, 36, 36, 0, cv::Scalar(255));
+  const cv::Rect roi(13, 13, 75, 75);
+  const auto whole = FindPistil(img, mask(roi).clone(), roi, PistilOptions{});  // core off by default
+  ASSERT_TRUE(whole.ok() && whole->found);
+  EXPECT_LT(whole->circularity, 0.5);
+  EXPECT_GT(whole->point.x, 55.0);  // in the shade
+  PistilOptions core;
+  core.core_below_circularity = 0.5;
+  const auto cored = FindPistil(img, mask(roi).clone(), roi, core);
+  ASSERT_TRUE(cored.ok() && cored->found);
+  EXPECT_NEAR(cored->point.x, 42.0, 1.0);
+  EXPECT_NEAR(cored->point.y, 50.0, 1.0);
+  // Only the point moves: the blob and its measures are the same.
+  EXPECT_EQ(cored->area_px, whole->area_px);
+  EXPECT_EQ(cored->circularity, whole->circularity);
+  EXPECT_EQ(cored->score, whole->score);
+  // A limit below the blob's circularity leaves it as it was.
+  core.core_below_circularity = whole->circularity - 0.01;
+  const auto below = FindPistil(img, mask(roi).clone(), roi, core);
+  ASSERT_TRUE(below.ok() && below->found);
+  EXPECT_EQ(below->point, whole->point);
+}
+
+TEST(FindPistilCandidates, AWiderClosenessAndStrongerContrastPreferADarkStigmaOffCentre) {
+  // Session 11: a faint round fold at the flower's centroid and the dark stigma 0.6 radii off
+  // it (a partly hidden flower's centroid is off its pistil). Paper C's score (closeness width
+  // 0.18, contrast^1) takes the fold; width 0.5 and contrast^2 take the stigma.
+  cv::Mat img(100, 100, CV_8UC3, testing::kLeafGreen());
+  FillEllipse(img, {50, 50}, 36, 36, 0, testing::kPetalYellow());
+  FillEllipse(img, {52, 50}, 3, 3, 0, cv::Scalar(35, 175, 205));
+  FillEllipse(img, {50, 72}, 5, 5, 0, testing::kPistilDark());
+  cv::Mat mask = cv::Mat::zeros(100, 100, CV_8UC1);
+  FillEllipse(mask, {50, 50}, 36, 36, 0, cv::Scalar(255));
+  const cv::Rect roi(13, 13, 75, 75);
+  const auto paper = FindPistilCandidates(img, mask(roi).clone(), roi, PistilOptions{});
+  ASSERT_TRUE(paper.ok());
+  ASSERT_EQ(paper->size(), 2u);
+  EXPECT_NEAR(paper->front().point.y, 50.0, 1.0);
+  EXPECT_LT(paper->front().contrast, 0.5 * paper->back().contrast);
+  PistilOptions wide;
+  wide.closeness_width = 0.5;
+  wide.contrast_power = 2.0;
+  const auto untipped = FindPistilCandidates(img, mask(roi).clone(), roi, wide);
+  ASSERT_TRUE(untipped.ok());
+  ASSERT_EQ(untipped->size(), 2u);
+  EXPECT_NEAR(untipped->front().point.x, 50.0, 1.0);
+  EXPECT_NEAR(untipped->front().point.y, 72.0, 1.0);
+  // The same blobs, only their order changed.
+  EXPECT_EQ(untipped->back().point, paper->front().point);
+}
+
 TEST(FindPistil, RejectsBadInput) {
   cv::Mat img(50, 50, CV_8UC3, cv::Scalar(1, 2, 3));
   cv::Mat mask(10, 10, CV_8UC1, cv::Scalar(255));
@@ -165,6 +229,13 @@ TEST(FindPistil, RejectsBadInput) {
   PistilOptions bad;
   bad.darker_by = std::nan("");
   EXPECT_FALSE(FindPistil(img, mask, cv::Rect(0, 0, 10, 10), bad).ok());
+  for (auto set : {+[](PistilOptions& o) { o.closeness_width = 0.0; }, +[](PistilOptions& o) { o.contrast_power = 5.0; },
+                   +[](PistilOptions& o) { o.core_below_circularity = 1.5; },
+                   +[](PistilOptions& o) { o.core_quantile = 1.0; }, +[](PistilOptions& o) { o.core_quantile = 0.0; }}) {
+    PistilOptions o;
+    set(o);
+    EXPECT_FALSE(FindPistil(img, mask, cv::Rect(0, 0, 10, 10), o).ok());
+  }
 }
 
 }  // namespace
