@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "tests/vision/synthetic_flowers.h"
 #include "vision/internal/detection_steps.h"
@@ -504,6 +505,46 @@ TEST(SplitByColour, ThePretestOnASubsampleEndsOnlyUnseparatedRegions) {
   whole.pretest_stride = 4;
   whole.pretest_share = 1.5;
   EXPECT_FALSE(whole.Validate().ok());
+}
+
+// Session 11: without the petal-tip prior (here petal_tips = 0) the stigma-sphere search runs
+// only when asked for (untipped_stigma_sphere). A half-lit stigma sphere (r = 7 px at (82, 80))
+// above its soft cast shadow: the dark blob takes A into the shadow; the sphere's outline is
+// centred on the sphere. (This crisp synthetic shadow scores close to the sphere, so the gain
+// asked is 1.05 here, 3 by default.)
+TEST(DetectFlowers, WithoutThePetalTipsTheSphereSearchRunsOnlyWhenAskedFor) {
+  cv::Mat img(160, 160, CV_8UC3, testing::kLeafGreen());
+  testing::FillEllipse(img, {80, 80}, 36, 30, 0, testing::kPetalYellow());
+  cv::Mat shadow = img.clone();
+  testing::FillEllipse(shadow, {82, 88}, 13, 5, 0, cv::Scalar(35, 150, 175));
+  cv::GaussianBlur(shadow, img, cv::Size(), 1.5);
+  cv::Mat sphere = cv::Mat::zeros(img.size(), CV_8UC1);
+  testing::FillEllipse(sphere, {82, 80}, 7, 7, 0, cv::Scalar(255));
+  const cv::Scalar lit(150, 235, 250);
+  const cv::Scalar dark = testing::kPistilDark();
+  for (int y = 0; y < img.rows; ++y) {
+    for (int x = 0; x < img.cols; ++x) {
+      if (sphere.at<uint8_t>(y, x) == 0) continue;
+      const cv::Scalar& c = y < 80 ? lit : dark;
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uint8_t>(c[0]), static_cast<uint8_t>(c[1]),
+                                          static_cast<uint8_t>(c[2]));
+    }
+  }
+  DetectorOptions options;
+  options.petal_tips = 0;
+  options.stigma_sphere.min_gain = 1.05;
+  const auto plain = DetectFlowers(img, options);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  ASSERT_EQ(plain->flowers.size(), 1u);
+  ASSERT_TRUE(plain->flowers[0].pistil_found);
+  EXPECT_FALSE(plain->flowers[0].centre_from_tips);
+  EXPECT_GT(plain->flowers[0].pistil.y, 84.0);  // in the shadow
+  options.untipped_stigma_sphere = true;
+  const auto searched = DetectFlowers(img, options);
+  ASSERT_TRUE(searched.ok());
+  ASSERT_EQ(searched->flowers.size(), 1u);
+  EXPECT_NEAR(searched->flowers[0].pistil.x, 82.0, 1.0);
+  EXPECT_NEAR(searched->flowers[0].pistil.y, 80.0, 1.0);
 }
 
 TEST(DetectorOptions, NewSplitAndStigmaSphereLimitsAreChecked) {
