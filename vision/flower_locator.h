@@ -84,6 +84,9 @@ struct LocatorOptions {
   // whose disparity lands on the window's edge is searched again over the whole range.
   // 0: one full-range pass.
   int coarse_window_px = 16;
+  // Two-view: the full-size SGM passes' run-in around each flower ROI (DisparityOptions::
+  // sgm_run_in_px; the binocular matcher keeps disparity.sgm_run_in_px).
+  int two_view_run_in_px = 8;
   RegionDepthOptions region_depth;   // the robust pistil depth
   double pistil_radius_fraction = 0.25;  // pistil region: a disc of this share of the ellipse's
                                          // semi-minor axis (kept within 3..15 px)
@@ -167,8 +170,9 @@ struct LocatedFlower {
 struct LocateTimings {
   double detect_ms = 0.0;     // 2D detection (both views for binocular)
   double rectify_ms = 0.0;    // rectification of the pair (two-view with detection in the same
-                              // call: of the whole pair, on the other core during detection, so
-                              // total_ms is less than the stages' sum)
+                              // call: of the second view on the other core during detection,
+                              // so total_ms is less than the stages' sum, and of the first
+                              // view's flower surroundings after it)
   double disparity_ms = 0.0;  // two-view: ROI disparity; binocular: matching
   double locate_ms = 0.0;     // depths, planes, triangulation, axes
   double total_ms = 0.0;
@@ -191,8 +195,9 @@ class FlowerLocator {
   static Expected<FlowerLocator> Create(const RectifiedStereo& stereo, const LocatorOptions& options);
 
   // Paper C: first / second view of the moved camera (CV_8UC3 BGR, the cameras' size). The
-  // first view's detection runs on one core while the other rectifies the pair; the
-  // detections are stored in `detections` when it is given.
+  // first view's detection runs on one core while the other rectifies the second view; then
+  // the first view is rectified only around the flowers found. The detections are stored in
+  // `detections` when it is given.
   Expected<LocateResult> LocateTwoView(const cv::Mat& first, const cv::Mat& second,
                                        DetectionResult* detections = nullptr);
   // The same with the first view's detections already made.
@@ -217,7 +222,7 @@ class FlowerLocator {
 
  private:
   FlowerLocator(const RectifiedStereo& stereo, const LocatorOptions& options, StereoMatcher matcher,
-                StereoMatcher coarse_matcher);
+                StereoMatcher coarse_matcher, StereoMatcher two_view_matcher);
 
   // The rectified pair as the matcher passes read it: grey, and grey at half size.
   struct GreyPair {
@@ -228,12 +233,14 @@ class FlowerLocator {
 
   // The full-size disparity of the rectified pair in each ROI (+inf elsewhere); ROIs without a
   // disparity range get one from the coarse pass over the pixels labelled with their id.
-  // `grey`: the pair already in grey (and at half size), else converted here.
+  // `grey`: the pair already in grey (and at half size), else converted here. `fine`: the
+  // full-size matcher (nullptr: matcher_).
   Expected<cv::Mat> RoiDisparity(const cv::Mat& left, const cv::Mat& right, const cv::Mat& labels,
                                  std::vector<DisparityRoi> rois, const std::vector<int>& roi_ids,
-                                 const GreyPair* grey = nullptr);
-  // LocateTwoView on detections made; `rectified`: the whole pair rectified already (with its
-  // grey versions), else only the ROIs' surroundings are rectified here.
+                                 const GreyPair* grey = nullptr, StereoMatcher* fine = nullptr);
+  // LocateTwoView on detections made; `rectified`: the second view rectified already (whole,
+  // with its grey versions: right, grey.right, grey.half_right), else it is rectified here,
+  // only around the ROIs; the first view is always rectified here, only around the ROIs.
   struct RectifiedPair {
     cv::Mat left, right;
     GreyPair grey;
@@ -250,6 +257,7 @@ class FlowerLocator {
   LocatorOptions options_;
   StereoMatcher matcher_;
   StereoMatcher coarse_matcher_;  // half-size census WTA over the whole range
+  StereoMatcher two_view_matcher_;  // matcher_'s options with two_view_run_in_px
   DetectorOptions right_detector_;
 };
 
