@@ -280,15 +280,13 @@ Expected<std::optional<FlowerDetection>> DescribeFlower(const cv::Mat& image_bgr
       prior = PistilPrior{flower.centre,
                           (options.pistil_reach + options.pistil_reach_tilt * sin_tilt) * flower.ellipse.semi_major_px};
     }
-    // Cantaloupe (session 11): without the petal tips, the flower's centroid is a weaker guide.
     // Cantaloupe (session 11): a ragged blob's darkest part; without the petal tips, the
     // flower's centroid is a weaker guide.
     PistilOptions pistil_options = options.pistil;
+    PistilOptions untipped = options.pistil;
     if (options.species == Species::kCantaloupe) {
       pistil_options.core_below_circularity = options.pistil_core_below_circularity;
-    }
-    PistilOptions untipped = pistil_options;
-    if (options.species == Species::kCantaloupe) {
+      untipped = pistil_options;
       untipped.closeness_width = options.untipped_pistil_closeness_width;
       untipped.contrast_power = options.untipped_pistil_contrast_power;
     }
