@@ -128,7 +128,9 @@ TEST(StereoKernels, VectorisedHammingCostsMatchThePortableOnesAndTheDefinition) 
   // beyond the AVX2 kernel's fixed plane stride (1024 + padding).
   // (32, 64, 96 and 128: the kernel's whole-block row; widths 300 and 1100 reach past its
   // left border for all of them.)
-  for (int n : {1, 7, 8, 9, 16, 17, 31, 32, 33, 40, 48, 63, 64, 65, 96, 100, 128, 129, 270}) {
+  // (70 and 134: the locators' coarse census ranges; 144 and 145: the last stride of the
+  // one-pass pixel kernel and the first beyond it.)
+  for (int n : {1, 7, 8, 9, 16, 17, 31, 32, 33, 40, 48, 63, 64, 65, 70, 96, 100, 128, 129, 134, 144, 145, 270}) {
     for (int width : {1, 5, 31, 33, 64, 101, 300, 1100}) {
       if (width == 1100 && n != 64 && n != 17 && n != 128) continue;  // the wide row for three strides only
       const int stride = CostStride(n);

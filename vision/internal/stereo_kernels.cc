@@ -278,33 +278,46 @@ struct ByteLanes<16> {
   }
 };
 
-// One block of kLanes disparities d0 .. d0 + kLanes - 1 of one pixel (valid and n counted from
-// d0): lanes below `valid` get their distance, lanes from there to n the invalid cost, lanes
-// from n on keep what `c` holds. With `vertical`: vertical += new - old over the block (the
-// entries below n of `c` hold a row's costs, <= 64, so new - old fits a signed byte; the kept
-// lanes add 0).
-template <int kLanes, int kPlaneStride>
-inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nibbles, int valid, int n,
-                         uint8_t invalid_cost, uint8_t* c, uint16_t* vertical) {
+// One block's distances `fresh` of kLanes disparities d0 .. d0 + kLanes - 1 of one pixel put
+// into its costs `c` (valid and n counted from d0): lanes below `valid` get their distance,
+// lanes from there to n the invalid cost, lanes from n on keep what `c` holds. kUpdate:
+// vertical += new - old over the block (the entries below n of `c` hold a row's costs, <= 64,
+// so new - old fits a signed byte; the kept lanes add 0).
+template <int kLanes, bool kUpdate>
+[[gnu::always_inline]] inline void MergeBlock(typename ByteLanes<kLanes>::V fresh, int valid, int n,
+                                              uint8_t invalid_cost, uint8_t* c, uint16_t* vertical) {
   using B = ByteLanes<kLanes>;
   using V = typename B::V;
-  const V invalid = B::Set1(invalid_cost);
-  // A block wholly left of the right image (d0 > x) is all invalid: nothing to look up (its
-  // planes' entries would lie beyond the padding).
-  V fresh = valid > 0 ? B::template Hamming<kPlaneStride>(r, plane_stride, nibbles) : invalid;
   const bool full = valid >= kLanes;  // then n >= kLanes too
-  if (full && vertical == nullptr) {
+  if (full && !kUpdate) {
     B::Store(c, fresh);
     return;
   }
   const V old = B::Load(c);
   if (!full) {
     const V iota = B::Iota();
-    fresh = B::Select(B::Less(iota, B::Set1(std::clamp(valid, 0, kLanes))), fresh, invalid);
+    fresh = B::Select(B::Less(iota, B::Set1(std::clamp(valid, 0, kLanes))), fresh, B::Set1(invalid_cost));
     fresh = B::Select(B::Less(iota, B::Set1(std::min(n, kLanes))), fresh, old);
   }
-  if (vertical != nullptr) B::AddDiff(vertical, fresh, old);
+  if constexpr (kUpdate) B::AddDiff(vertical, fresh, old);
   B::Store(c, fresh);
+}
+
+// One block of kLanes disparities of one pixel, looked up and merged (MergeBlock; with
+// `vertical` the update).
+template <int kLanes, int kPlaneStride>
+inline void HammingBlock(const uint8_t* r, int plane_stride, const uint32_t* nibbles, int valid, int n,
+                         uint8_t invalid_cost, uint8_t* c, uint16_t* vertical) {
+  using B = ByteLanes<kLanes>;
+  using V = typename B::V;
+  // A block wholly left of the right image (d0 > x) is all invalid: nothing to look up (its
+  // planes' entries would lie beyond the padding).
+  const V fresh = valid > 0 ? B::template Hamming<kPlaneStride>(r, plane_stride, nibbles) : B::Set1(invalid_cost);
+  if (vertical != nullptr) {
+    MergeBlock<kLanes, true>(fresh, valid, n, invalid_cost, c, vertical);
+  } else {
+    MergeBlock<kLanes, false>(fresh, valid, n, invalid_cost, c, nullptr);
+  }
 }
 
 // kBlocks whole blocks of 32 disparities (all below n, all with a right pixel) at once, so each
@@ -359,6 +372,87 @@ template <int kPlaneStride, bool kUpdate>
   }
 }
 
+// One pixel of a row laid out as blocks32 blocks of 32 lanes and, when tail16, one of 16 (a
+// stride of 16 * (2 blocks32 + tail16)): the look-ups of the first kLooked 32-lane blocks and
+// (kTail) of the 16-lane one in one pass over the nibbles, each left nibble's broadcast loaded
+// once for all of them (as HammingFullBlocks; per block, as HammingBlock does it, the loads
+// and broadcasts were most of a left-border pixel's instructions), then every block merged
+// (MergeBlock): the blocks not looked up lie wholly left of the right image (invalid).
+template <int kLooked, bool kTail, int kPlaneStride, bool kUpdate>
+[[gnu::always_inline]] inline void HammingPixelBlocks(const uint8_t* r, int plane_stride, const uint32_t* nibbles,
+                                                      int blocks32, bool tail16, int valid, int n,
+                                                      uint8_t invalid_cost, uint8_t* c, uint16_t* vertical) {
+  const int ps = kPlaneStride > 0 ? kPlaneStride : plane_stride;
+  const __m256i lut = NibbleBitsLut();
+  __m256i acc[kLooked > 0 ? kLooked : 1];
+  __m128i tail = _mm_setzero_si128();
+  if constexpr (kLooked > 0 || kTail) {
+    // Nibble k's look-ups (its broadcast l): 32 lanes of block b (b < kLooked), 16 of the tail.
+    auto look_up = [&](__m256i l, int k, int b) {
+      const uint8_t* p = r + static_cast<size_t>(k) * ps + 32 * b;
+      return _mm256_shuffle_epi8(lut, _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p)), l));
+    };
+    auto look_up_tail = [&](__m256i l, int k) {
+      const uint8_t* p = r + static_cast<size_t>(k) * ps + 32 * kLooked;
+      return _mm_shuffle_epi8(_mm256_castsi256_si128(lut), _mm_xor_si128(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)),
+                                                                         _mm256_castsi256_si128(l)));
+    };
+    const __m256i first = _mm256_set1_epi32(static_cast<int>(nibbles[0]));
+    for (int b = 0; b < kLooked; ++b) acc[b] = look_up(first, 0, b);
+    if constexpr (kTail) tail = look_up_tail(first, 0);
+#pragma GCC unroll 16
+    for (int k = 1; k < kNibbles; ++k) {
+      const __m256i l = _mm256_set1_epi32(static_cast<int>(nibbles[k]));
+      for (int b = 0; b < kLooked; ++b) {
+        const __m256i looked_up = look_up(l, k, b);
+        __asm__("vpaddb %1, %0, %0" : "+x"(acc[b]) : "x"(looked_up));  // in place (HammingFullBlocks)
+      }
+      if constexpr (kTail) {
+        const __m128i looked_up = look_up_tail(l, k);
+        __asm__("vpaddb %1, %0, %0" : "+x"(tail) : "x"(looked_up));
+      }
+    }
+  }
+  for (int b = 0; b < kLooked; ++b) {
+    MergeBlock<32, kUpdate>(acc[b], valid - 32 * b, n - 32 * b, invalid_cost, c + 32 * b,
+                            kUpdate ? vertical + 32 * b : nullptr);
+  }
+  for (int b = kLooked; b < blocks32; ++b) {
+    MergeBlock<32, kUpdate>(_mm256_set1_epi8(static_cast<char>(invalid_cost)), valid - 32 * b, n - 32 * b,
+                            invalid_cost, c + 32 * b, kUpdate ? vertical + 32 * b : nullptr);
+  }
+  if (tail16) {
+    const int d0 = 32 * blocks32;
+    MergeBlock<16, kUpdate>(kTail ? tail : _mm_set1_epi8(static_cast<char>(invalid_cost)), valid - d0, n - d0,
+                            invalid_cost, c + d0, kUpdate ? vertical + d0 : nullptr);
+  }
+}
+
+// HammingPixelBlocks for the pixel's blocks with a right pixel (d0 < valid); blocks32 <= 4.
+template <int kPlaneStride, bool kUpdate>
+[[gnu::always_inline]] inline void HammingPixel(const uint8_t* r, int plane_stride, const uint32_t* nibbles,
+                                                int blocks32, bool tail16, int valid, int n, uint8_t invalid_cost,
+                                                uint8_t* c, uint16_t* vertical) {
+  const int looked = std::min(blocks32, (valid + 31) / 32);
+  const bool tail_looked = tail16 && valid > 32 * blocks32;  // then looked == blocks32
+#define ANTHESIS_HAMMING_PIXEL(looked_blocks, with_tail)                                                      \
+  return HammingPixelBlocks<looked_blocks, with_tail, kPlaneStride, kUpdate>(r, plane_stride, nibbles, blocks32, \
+                                                                             tail16, valid, n, invalid_cost, c, vertical)
+  switch (tail_looked ? 5 + looked : looked) {
+    case 0: ANTHESIS_HAMMING_PIXEL(0, false);
+    case 1: ANTHESIS_HAMMING_PIXEL(1, false);
+    case 2: ANTHESIS_HAMMING_PIXEL(2, false);
+    case 3: ANTHESIS_HAMMING_PIXEL(3, false);
+    case 4: ANTHESIS_HAMMING_PIXEL(4, false);
+    case 5: ANTHESIS_HAMMING_PIXEL(0, true);
+    case 6: ANTHESIS_HAMMING_PIXEL(1, true);
+    case 7: ANTHESIS_HAMMING_PIXEL(2, true);
+    case 8: ANTHESIS_HAMMING_PIXEL(3, true);
+    default: ANTHESIS_HAMMING_PIXEL(4, true);
+  }
+#undef ANTHESIS_HAMMING_PIXEL
+}
+
 // kPlaneStride > 0: the planes' stride as a constant (rows up to kPlaneStride - kPlanePadding
 // wide), so the 16 plane offsets are displacements of one address rather than 16 registers
 // (which the compiler spilled); 0: width + kPlanePadding. kFullBlocks > 0: num_disparities is
@@ -374,6 +468,11 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
   uint8_t* planes = planes_storage.data();
   NibblePlanes(right_reversed, width, plane_stride, planes);
   constexpr int kChunk = 64;  // left pixels whose broadcasts are prepared at a time
+  // The pixels' blocks, as the loops below lay them out: 32 lanes while they stay inside the
+  // stride, then 16 for what is left below n (CostStride rounds n up to 16). Up to four 32-lane
+  // blocks (n <= 144) take HammingPixel.
+  const int blocks32 = std::min((num_disparities + 31) / 32, stride / 32);
+  const bool tail16 = 32 * blocks32 < num_disparities;
   alignas(32) uint32_t broadcasts[kChunk * kNibbles];
   for (int x0 = 0; x0 < width; x0 += kChunk) {
     const int count = std::min(kChunk, width - x0);
@@ -393,6 +492,11 @@ void HammingCostRowAvx2(const uint64_t* left, const uint64_t* right_reversed, in
         }
       }
       const int valid = std::min(x + 1, num_disparities);  // d > x: no right pixel (left border)
+      if (blocks32 <= 4) {
+        HammingPixel<kPlaneStride, kUpdate>(r, plane_stride, nibbles, blocks32, tail16, valid, num_disparities,
+                                            invalid_cost, c, v);
+        continue;
+      }
       int d0 = 0;
       if (valid == num_disparities) {
         // Away from the left border: the whole blocks together.
@@ -1002,7 +1106,7 @@ void BoxAndWinnersAvx2(const uint16_t* vertical, int width, int n, int r, uint16
 #endif
 
 #if defined(__AVX2__) && !(defined(__AVX512F__) && defined(__AVX512BW__))
-constexpr int kMaxAvx2BoxBlocks = 8;  // fused AVX2 pass for strides up to 8 x 16 (128 disparities)
+constexpr int kMaxAvx2BoxBlocks = 16;  // fused AVX2 pass for strides up to 16 x 16 (256 disparities)
 
 // BoxAndWinnersAvx2<kBlocks> for the stride's block count, chosen at compile time.
 template <int kBlocks = 1>
