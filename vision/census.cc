@@ -11,6 +11,9 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include "vision/image_checks.h"
 #include "vision/internal/parallel.h"
@@ -48,6 +51,29 @@ namespace {
   const uint8_t* n5 = n[5];
   const uint8_t* n6 = n[6];
   const uint8_t* n7 = n[7];
+#if defined(__AVX2__)
+  if (width >= 32) {
+    // 32 pixels at a time, the last block overlapping the one before it where the row is not
+    // a multiple of 32 (the same bytes written again): the compiler's loop finished such rows
+    // one pixel at a time, most of a locator crop's census (rows of 60-190 pixels).
+    // c <= v as min(c, v) == c.
+    const __m256i keep = _mm256_set1_epi8(static_cast<char>(mask));
+    auto block = [&](int x) {
+      const __m256i c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(centre + x));
+      __m256i b = _mm256_setzero_si256();
+      for (int j = 0; j < 8; ++j) {
+        const __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(n[j] + x));
+        const __m256i le = _mm256_cmpeq_epi8(_mm256_min_epu8(c, v), c);
+        b = _mm256_or_si256(b, _mm256_and_si256(le, _mm256_set1_epi8(static_cast<char>(1u << j))));
+      }
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + x), _mm256_and_si256(b, keep));
+    };
+    int x = 0;
+    for (; x + 32 <= width; x += 32) block(x);
+    if (x < width) block(width - 32);
+    return;
+  }
+#endif
   for (int x = 0; x < width; ++x) {
     const uint8_t c = centre[x];
     const uint8_t b = static_cast<uint8_t>((c <= n0[x]) | (c <= n1[x]) << 1 | (c <= n2[x]) << 2 |
@@ -124,8 +150,10 @@ void CensusRowsOf(const cv::Mat& padded, const CensusOptions& options, int width
       int x = 0;
 #if defined(__SSE2__)
       // 16 descriptors at a time by three rounds of byte, 16-bit and 32-bit interleaves (the
-      // compiler widened every plane byte to 64 bits and shifted it into place instead).
-      for (; x + 16 <= width; x += 16) {
+      // compiler widened every plane byte to 64 bits and shifted it into place instead); the
+      // last block overlaps the one before it where the row is not a multiple of 16 (the same
+      // descriptors written again) instead of a pixel-by-pixel tail.
+      auto block = [&](int x) {
         __m128i v[8];
         for (int g = 0; g < 8; ++g) v[g] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p[g] + x));
         __m128i pairs[8];  // bytes 2k, 2k + 1 of descriptors 0-7 (even entries) and 8-15 (odd ones)
@@ -153,6 +181,11 @@ void CensusRowsOf(const cv::Mat& padded, const CensusOptions& options, int width
           put(c + 4, _mm_unpacklo_epi32(low_hi, high_hi));
           put(c + 6, _mm_unpackhi_epi32(low_hi, high_hi));
         }
+      };
+      for (; x + 16 <= width; x += 16) block(x);
+      if (x < width && width >= 16) {
+        block(width - 16);
+        x = width;
       }
 #endif
       for (; x < width; ++x) {

@@ -46,7 +46,9 @@ TEST(Census, NineBySevenUsesSixtyTwoBitsAndLeavesTheRestZero) {
 }
 
 TEST(Census, MatchesADirectComputationOnRandomImages) {
-  for (int cols : {23, 53}) {  // the vectorised interleave's blocks of 16 and a scalar tail
+  // The vectorised comparisons' blocks of 32 and the interleave's of 16, rows below 32 and 16
+  // (a scalar tail) and rows whose last block overlaps the one before it.
+  for (int cols : {15, 23, 32, 53, 100}) {
   cv::Mat image(17, cols, CV_8UC1);
   cv::RNG rng(11);
   rng.fill(image, cv::RNG::UNIFORM, 0, 8);  // few levels: many equal neighbours
@@ -74,7 +76,9 @@ TEST(Census, MatchesADirectComputationOnRandomImages) {
 }
 
 TEST(Census, RowsIntoTheCallersMemoryAreTheTransformsRowsReversedOrNot) {
-  for (int cols : {1, 2, 15, 23, 53}) {  // the vectorised interleave's blocks of 16 and a scalar tail
+  // The vectorised blocks (32 comparisons, 16 interleaved), scalar tails below them and the
+  // overlapping last blocks.
+  for (int cols : {1, 2, 15, 16, 17, 23, 33, 53, 100}) {
     cv::Mat image(17, cols, CV_8UC1);
     cv::RNG rng(5 + cols);
     rng.fill(image, cv::RNG::UNIFORM, 0, 8);

@@ -140,9 +140,10 @@ inline __m256i NibbleBitsLut() {
 void NibblePlanes(const uint64_t* bits, int width, int plane_stride, uint8_t* planes) {
   // 16 descriptors at a time: their 16 x 8 bytes transposed into 8 byte planes by four rounds
   // of interleaves (bytes, bytes, 32- and 64-bit words), then each byte split into its nibbles.
+  // The last block overlaps the one before it where the row is not a multiple of 16 (the same
+  // bytes written again) instead of a descriptor-by-descriptor tail.
   const __m128i low = _mm_set1_epi8(0x0F);
-  int start = 0;
-  for (; start + 16 <= width; start += 16) {
+  auto block = [&](int start) {
     __m128i q[8];  // descriptors start + 2j, start + 2j + 1
     for (int j = 0; j < 8; ++j) q[j] = _mm_loadu_si128(reinterpret_cast<const __m128i*>(bits + start + 2 * j));
     // Bytes 0-3 (a) and 4-7 (b) of descriptors 4p .. 4p + 3, byte by byte in descriptor order.
@@ -171,6 +172,12 @@ void NibblePlanes(const uint64_t* bits, int width, int plane_stride, uint8_t* pl
       _mm_storeu_si128(reinterpret_cast<__m128i*>(lo), _mm_and_si128(bytes[g], low));
       _mm_storeu_si128(reinterpret_cast<__m128i*>(lo + plane_stride), _mm_and_si128(_mm_srli_epi16(bytes[g], 4), low));
     }
+  };
+  int start = 0;
+  for (; start + 16 <= width; start += 16) block(start);
+  if (start < width && width >= 16) {
+    block(width - 16);
+    start = width;
   }
   for (int g = 0; g < kNibbles / 2; ++g) {
     uint8_t* __restrict lo = planes + static_cast<size_t>(2 * g) * plane_stride;
