@@ -7,6 +7,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "vision/internal/locator_common.h"
+
 namespace anthesis::vision {
 
 Status GuidedMatchOptions::Validate() const {
@@ -72,7 +74,9 @@ Expected<GuidedMatch> GuidedEpipolarMatch(const cv::Mat& reference, const cv::Ma
   try {
     const cv::Mat strip = other(cv::Rect(x_first - half, y_first - half, x_last - x_first + 2 * half + 1,
                                          y_last - y_first + 2 * half + 1));
-    cv::matchTemplate(strip, patch, scores, cv::TM_CCOEFF_NORMED);
+    // TM_CCOEFF_NORMED from exact integer sums (a fraction of OpenCV's DFT work for these
+    // small patches and short bands; the same scores up to OpenCV's float rounding).
+    internal::ZeroMeanNcc(strip, patch, scores);
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("guided matching failed: ") + e.what());
   }

@@ -223,5 +223,65 @@ TEST(LabelImage, MaskedIsTheWholeFillClearedOutsideTheMask) {
   }
 }
 
+// ZeroMeanNcc (the guided search's correlation) against cv::matchTemplate's TM_CCOEFF_NORMED:
+// grey and colour, random texture and smooth gradients with noise, patches cut from the image
+// (a perfect match must score 1) or not, bands of 1-7 rows; the flat cases as OpenCV gives them
+// (a window without contrast 0, a patch without contrast 1).
+TEST(ZeroMeanNcc, IsOpenCvsNormedCorrelationCoefficient) {
+  cv::RNG rng(31);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int type = trial % 2 == 0 ? CV_8UC3 : CV_8UC1;
+    const int half = rng.uniform(2, 21);
+    const cv::Size size(rng.uniform(2 * half + 1, 2 * half + 120), 2 * half + rng.uniform(1, 8));
+    cv::Mat image(size, type);
+    if (trial % 3 == 0) {
+      rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+    } else {
+      for (int y = 0; y < size.height; ++y) {
+        for (int x = 0; x < size.width * image.channels(); ++x) {
+          image.ptr<uint8_t>(y)[x] = cv::saturate_cast<uint8_t>(100 + 60 * std::sin(0.1 * x + 0.3 * y) + rng.gaussian(6.0));
+        }
+      }
+    }
+    const int side = 2 * half + 1;
+    cv::Mat patch(side, side, type);
+    if (trial % 4 == 0) {
+      rng.fill(patch, cv::RNG::UNIFORM, 0, 256);
+    } else {
+      image(cv::Rect(rng.uniform(0, size.width - side + 1), rng.uniform(0, size.height - side + 1), side, side)).copyTo(patch);
+    }
+    cv::Mat expected;
+    cv::matchTemplate(image, patch, expected, cv::TM_CCOEFF_NORMED);
+    cv::Mat scores;
+    internal::ZeroMeanNcc(image, patch, scores);
+    ASSERT_EQ(scores.type(), CV_32FC1);
+    ASSERT_EQ(scores.size(), expected.size());
+    double worst = 0.0;
+    double best = -1.0;
+    cv::minMaxLoc(scores, nullptr, &best);
+    cv::minMaxLoc(cv::abs(scores - expected), nullptr, &worst);
+    EXPECT_LT(worst, 2e-4) << "trial " << trial;
+    if (trial % 4 != 0) {
+      EXPECT_NEAR(best, 1.0, 1e-6) << "trial " << trial;  // the patch's own place
+    }
+  }
+  // Without contrast: a flat window scores 0, a flat patch 1 everywhere (OpenCV's values too).
+  cv::Mat image(9, 30, CV_8UC3, cv::Scalar(40, 90, 200));
+  cv::randu(image(cv::Rect(15, 0, 15, 9)), 0, 256);
+  cv::Mat patch(5, 5, CV_8UC3);
+  cv::randu(patch, 0, 256);
+  cv::Mat scores;
+  internal::ZeroMeanNcc(image, patch, scores);
+  cv::Mat expected;
+  cv::matchTemplate(image, patch, expected, cv::TM_CCOEFF_NORMED);
+  EXPECT_EQ(scores.at<float>(0, 0), 0.0f);
+  EXPECT_EQ(expected.at<float>(0, 0), 0.0f);
+  const cv::Mat flat(5, 5, CV_8UC3, cv::Scalar(7, 7, 7));
+  internal::ZeroMeanNcc(image, flat, scores);
+  cv::matchTemplate(image, flat, expected, cv::TM_CCOEFF_NORMED);
+  EXPECT_EQ(cv::countNonZero(scores.reshape(1) != 1.0f), 0);
+  EXPECT_EQ(cv::countNonZero(expected.reshape(1) != 1.0f), 0);
+}
+
 }  // namespace
 }  // namespace anthesis::vision

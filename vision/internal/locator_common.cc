@@ -78,6 +78,110 @@ cv::Mat MaskedLabelImage(const DetectionResult& d, cv::Size size, const cv::Mat&
   return labels;
 }
 
+namespace {
+
+// Sum of a[i] * b[i] over n bytes (a loop the compiler turns into 16-bit multiply-adds; with n
+// a multiple of 32 its tail is never taken).
+inline int32_t ByteDot(const uint8_t* __restrict a, const uint8_t* __restrict b, int n) {
+  int32_t sum = 0;
+  for (int i = 0; i < n; ++i) sum += static_cast<int32_t>(a[i]) * static_cast<int32_t>(b[i]);
+  return sum;
+}
+
+}  // namespace
+
+void ZeroMeanNcc(const cv::Mat& image, const cv::Mat& patch, cv::Mat& scores) {
+  CV_Assert((image.type() == CV_8UC1 || image.type() == CV_8UC3) && patch.type() == image.type() &&
+            patch.rows >= 1 && patch.cols >= 1 && patch.rows <= image.rows && patch.cols <= image.cols);
+  const int channels = image.channels();
+  const int rows = image.rows - patch.rows + 1;
+  const int cols = image.cols - patch.cols + 1;
+  const int row_bytes = patch.cols * channels;  // one patch row, channels interleaved
+  const int64_t n = static_cast<int64_t>(patch.rows) * patch.cols;
+  scores.create(rows, cols, CV_32FC1);
+  // Everything below is scaled by n and exact in 64-bit integers (n <= 200^2 pixels of 255):
+  // n * sum(T I) - sum_c S_c(T) S_c(I), n * sum(I^2) - sum_c S_c(I)^2 and the same for T.
+  int64_t patch_sum[3] = {0, 0, 0};
+  int64_t patch_square = 0;
+  for (int y = 0; y < patch.rows; ++y) {
+    const uint8_t* t = patch.ptr<uint8_t>(y);
+    for (int i = 0; i < row_bytes; ++i) {
+      patch_sum[i % channels] += t[i];
+      patch_square += static_cast<int64_t>(t[i]) * t[i];
+    }
+  }
+  int64_t patch_norm2 = n * patch_square;
+  for (int c = 0; c < channels; ++c) patch_norm2 -= patch_sum[c] * patch_sum[c];
+  if (patch_norm2 <= 0) {
+    scores.setTo(1.0f);
+    return;
+  }
+  const double patch_norm2_d = static_cast<double>(patch_norm2);
+  // The patch's rows and the image's rows copied, both padded with zeros to a whole number of
+  // 32 bytes past every window's row (so ByteDot's vector loop covers it all).
+  const int padded = (row_bytes + 31) / 32 * 32;
+  std::vector<uint8_t> patch_rows(static_cast<size_t>(patch.rows) * padded, 0);
+  for (int y = 0; y < patch.rows; ++y) {
+    const uint8_t* t = patch.ptr<uint8_t>(y);
+    for (int i = 0; i < row_bytes; ++i) patch_rows[static_cast<size_t>(y) * padded + i] = t[i];
+  }
+  const size_t image_stride = static_cast<size_t>(image.cols) * channels + (padded - row_bytes);
+  std::vector<uint8_t> image_rows(static_cast<size_t>(image.rows) * image_stride, 0);
+  for (int y = 0; y < image.rows; ++y) {
+    std::memcpy(image_rows.data() + static_cast<size_t>(y) * image_stride, image.ptr<uint8_t>(y),
+                static_cast<size_t>(image.cols) * channels);
+  }
+  // The window's per-channel sums and sum of squares from column sums over the patch's rows,
+  // slid along each row of places.
+  const size_t row_width = static_cast<size_t>(image.cols) * channels;
+  std::vector<int64_t> column_sum(row_width);
+  std::vector<int64_t> column_square(row_width);
+  for (int y = 0; y < rows; ++y) {
+    std::fill(column_sum.begin(), column_sum.end(), 0);
+    std::fill(column_square.begin(), column_square.end(), 0);
+    for (int r = 0; r < patch.rows; ++r) {
+      const uint8_t* p = image.ptr<uint8_t>(y + r);
+      for (size_t i = 0; i < row_width; ++i) {
+        column_sum[i] += p[i];
+        column_square[i] += static_cast<int64_t>(p[i]) * p[i];
+      }
+    }
+    int64_t window_sum[3] = {0, 0, 0};
+    int64_t window_square = 0;
+    for (int i = 0; i < row_bytes; ++i) {
+      window_sum[i % channels] += column_sum[i];
+      window_square += column_square[i];
+    }
+    float* out = scores.ptr<float>(y);
+    for (int x = 0; x < cols; ++x) {
+      if (x > 0) {  // slide one pixel: drop column x - 1, add column x + patch.cols - 1
+        for (int c = 0; c < channels; ++c) {
+          const size_t gone = static_cast<size_t>(x - 1) * channels + c;
+          const size_t come = static_cast<size_t>(x + patch.cols - 1) * channels + c;
+          window_sum[c] += column_sum[come] - column_sum[gone];
+          window_square += column_square[come] - column_square[gone];
+        }
+      }
+      int64_t cross = 0;
+      for (int r = 0; r < patch.rows; ++r) {
+        cross += ByteDot(image_rows.data() + static_cast<size_t>(y + r) * image_stride + static_cast<size_t>(x) * channels,
+                          patch_rows.data() + static_cast<size_t>(r) * padded, padded);
+      }
+      int64_t numerator = n * cross;
+      int64_t window_norm2 = n * window_square;
+      for (int c = 0; c < channels; ++c) {
+        numerator -= window_sum[c] * patch_sum[c];
+        window_norm2 -= window_sum[c] * window_sum[c];
+      }
+      out[x] = window_norm2 > 0
+                   ? static_cast<float>(std::clamp(static_cast<double>(numerator) /
+                                                       std::sqrt(static_cast<double>(window_norm2) * patch_norm2_d),
+                                                   -1.0, 1.0))
+                   : 0.0f;
+    }
+  }
+}
+
 // The detector's monocular growth axis (camera frame) and its expected error (rad): the
 // image direction's error scaled by sin(tilt), and the tilt's from the outline's axis ratio
 // (its noise grows with the outline's asymmetry; d tilt = d(b/a) / sin(tilt)).

@@ -42,6 +42,15 @@ cv::Mat LabelImage(const DetectionResult& d, cv::Size size);
 // outlines that have no masked pixel in their box and clearing only the outlines' boxes.
 cv::Mat MaskedLabelImage(const DetectionResult& d, cv::Size size, const cv::Mat& mask);
 
+// Zero-mean normalised cross-correlation of `patch` at every place in `image` (both CV_8UC1,
+// or both CV_8UC3; patch no larger than image), as cv::matchTemplate's TM_CCOEFF_NORMED
+// defines it (each channel's mean taken out, one norm over all channels; a window without
+// contrast scores 0, a patch without contrast 1 everywhere), from exact integer sums: scores
+// is CV_32FC1 of (image.rows - patch.rows + 1) x (image.cols - patch.cols + 1). OpenCV's
+// DFT-based correlation differs from it by float rounding (~1e-6); for the small patches of a
+// guided search along a short band of rows the direct sums take a fraction of its work.
+void ZeroMeanNcc(const cv::Mat& image, const cv::Mat& patch, cv::Mat& scores);
+
 // The bounding box of each label's pixels (CV_16UC1 labels, 0 = none), in one scan of the image.
 std::map<int, cv::Rect> LabelBoxes(const cv::Mat& labels);
 
