@@ -807,9 +807,10 @@ Expected<LocateResult> FlowerLocator::LocateBinocularDetected(const cv::Mat& lef
       // Only the rows the matcher reads are mirrored (the rest left 0): each stamen's search
       // window (rows +-60 around its centroid) and beyond it the crops' context, fine (census,
       // aggregation, SGM run-in) and coarse (at half size, doubled, and the 2x2 downsizing).
-      const DisparityOptions& fine = options_.disparity;
+      const DisparityOptions& fine = matcher_.options();
       const DisparityOptions& coarse = coarse_matcher_.options();
-      const int margin = std::max(fine.census_height / 2 + fine.aggregation_window / 2 + 2 + 16,
+      const int run_in = fine.method == DisparityMethod::kSgm ? fine.sgm_run_in_px : 0;
+      const int margin = std::max(fine.census_height / 2 + fine.aggregation_window / 2 + 2 + run_in,
                                   2 * (coarse.census_height / 2 + coarse.aggregation_window / 2 + 2) + 2) + 2;
       int band_top = right_rect.rows;
       int band_bottom = 0;

@@ -218,7 +218,7 @@ constexpr double kSeparateCallCost = 5000.0 * (16 + 8);
 double RoiCost(const DisparityRoi& roi, const DisparityOptions& o, cv::Size image) {
   const int lo = roi.min_disparity >= 0 ? std::max(roi.min_disparity, o.min_disparity) : o.min_disparity;
   const int hi = roi.max_disparity >= 0 ? std::min(roi.max_disparity, o.max_disparity) : o.max_disparity;
-  const int run_in = o.method == DisparityMethod::kSgm ? 16 : 0;
+  const int run_in = o.method == DisparityMethod::kSgm ? o.sgm_run_in_px : 0;
   const int cx = o.census_width / 2 + o.aggregation_window / 2 + 2 + run_in;
   const int cy = o.census_height / 2 + o.aggregation_window / 2 + 2 + run_in;
   const cv::Rect r = roi.rect & cv::Rect(0, 0, image.width, image.height);
