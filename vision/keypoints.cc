@@ -9,6 +9,7 @@
 
 #include "vision/image_checks.h"
 #include "vision/internal/pistil_inputs.h"
+#include "vision/internal/rounding.h"
 
 namespace anthesis::vision {
 
@@ -53,7 +54,9 @@ bool FitStigmaCircle(const cv::Mat& grey_f, const cv::Mat& allowed, const cv::Po
       const cv::Point2d p = seed + dir * r;
       float v = 0.f;
       if (!sample(p.x, p.y, &v)) break;
-      const cv::Point ip(static_cast<int>(std::lround(p.x)), static_cast<int>(std::lround(p.y)));
+      // sample() checked 0 <= p; the libm lround was 2.8 M of a cantaloupe frame's 60 M
+      // detection instructions.
+      const cv::Point ip(internal::RoundNonNegative(p.x), internal::RoundNonNegative(p.y));
       if (allowed.at<uint8_t>(ip) == 0) break;  // left the flower
       if (have_prev && v - prev > best) {
         best = v - prev;

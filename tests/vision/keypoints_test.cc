@@ -7,6 +7,7 @@
 
 #include "tests/vision/synthetic_flowers.h"
 #include "vision/flower_regions.h"
+#include "vision/internal/rounding.h"
 
 namespace anthesis::vision {
 namespace {
@@ -201,6 +202,23 @@ TEST(EstimateOrientation, FusesTheArrowWithTheEllipseMinorAxis) {
   EXPECT_NEAR(EstimateOrientation({0, 0}, e, options).orientation_deg, 5.711, 0.001);
   options.axis_sigma_px = std::nan("");
   EXPECT_FALSE(options.Validate().ok());
+}
+
+// The stigma rays' inline rounding is std::lround on non-negative values: halves, the
+// doubles next to them, integers, and random values up to the image sizes and beyond.
+TEST(RoundNonNegative, IsLroundOfNonNegativeValues) {
+  std::vector<double> values = {0.0, 0.5, 1.5, 2.5, 639.5, 1e9 + 0.5, 2147483646.5, 0.49999999999999994};
+  for (int k = 0; k < 2000; ++k) {
+    const double h = k + 0.5;
+    values.push_back(h);
+    values.push_back(std::nextafter(h, 0.0));
+    values.push_back(std::nextafter(h, 1e300));
+    values.push_back(static_cast<double>(k));
+    values.push_back(std::nextafter(static_cast<double>(k), 1e300));
+  }
+  cv::RNG rng(3);
+  for (int k = 0; k < 100000; ++k) values.push_back(rng.uniform(0.0, 5000.0));
+  for (const double v : values) ASSERT_EQ(internal::RoundNonNegative(v), std::lround(v)) << v;
 }
 
 }  // namespace
