@@ -1,11 +1,20 @@
 #include "vision/stereo_rectification.h"
 
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include <Eigen/Geometry>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "vision/internal/remap.h"
 
 namespace anthesis::vision {
 
@@ -187,8 +196,17 @@ Status RectifiedStereo::Rectify(const cv::Mat& left, const cv::Mat& right, cv::M
     return Status::Ok();
   }
   try {
-    cv::remap(left, left_rectified, left_map_x_, left_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-    cv::remap(right, right_rectified, right_map_x_, right_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    if (left.type() == CV_8UC3 && right.type() == CV_8UC3 && left.data != left_rectified.data &&
+        right.data != right_rectified.data && left.data != right_rectified.data && right.data != left_rectified.data) {
+      // cv::remap's pixels (internal::RemapLinearBgr), several times faster.
+      left_rectified.create(size_, CV_8UC3);
+      right_rectified.create(size_, CV_8UC3);
+      internal::RemapLinearBgr(left, left_map_x_, left_map_y_, left_rectified);
+      internal::RemapLinearBgr(right, right_map_x_, right_map_y_, right_rectified);
+    } else {
+      cv::remap(left, left_rectified, left_map_x_, left_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      cv::remap(right, right_rectified, right_map_x_, right_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    }
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
   }
@@ -237,7 +255,11 @@ Status RectifiedStereo::RectifyRegionInto(bool right_view, const cv::Mat& image,
     } else {
       const cv::Mat& map_x = right_view ? right_map_x_ : left_map_x_;
       const cv::Mat& map_y = right_view ? right_map_y_ : left_map_y_;
-      cv::remap(image, part, map_x(r), map_y(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      if (image.type() == CV_8UC3) {
+        internal::RemapLinearBgr(image, map_x(r), map_y(r), part);  // cv::remap's pixels, faster
+      } else {
+        cv::remap(image, part, map_x(r), map_y(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      }
     }
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
@@ -261,8 +283,13 @@ Status RectifiedStereo::RectifyRegions(const cv::Mat& left, const cv::Mat& right
     for (const cv::Rect& r : MergedRegions(regions)) {
       cv::Mat left_part = left_rectified(r);
       cv::Mat right_part = right_rectified(r);
-      cv::remap(left, left_part, left_map_x_(r), left_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      cv::remap(right, right_part, right_map_x_(r), right_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      if (left.type() == CV_8UC3) {
+        internal::RemapLinearBgr(left, left_map_x_(r), left_map_y_(r), left_part);
+        internal::RemapLinearBgr(right, right_map_x_(r), right_map_y_(r), right_part);
+      } else {
+        cv::remap(left, left_part, left_map_x_(r), left_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+        cv::remap(right, right_part, right_map_x_(r), right_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+      }
     }
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
@@ -345,5 +372,136 @@ Expected<RectifiedObservation> RectifiedStereo::LeftPointToRectified(const Eigen
   if (mirrored_) o->left_px.x() = size_.width - 1 - o->left_px.x();
   return o;
 }
+
+namespace internal {
+
+namespace {
+
+// OpenCV's bilinear weights for 8-bit images (imgwarp.cpp, initInterTab2D with fixed point):
+// for the fraction (tx, ty) / 32, w = (1 - ty, ty) x (1 - tx, tx) scaled by 2^15, each
+// product exact; only (0, 0) saturates (32768 -> 32767), and OpenCV's correction of the sum
+// then adds the missing 1 to the (1, 1) weight. Kept as int16 pairs (w00 | w01 << 16, w10 |
+// w11 << 16) for the pairwise multiply-adds.
+struct BilinearTable {
+  std::array<int32_t, 1024> top;
+  std::array<int32_t, 1024> bottom;
+  std::array<std::array<int, 4>, 1024> w;
+};
+
+const BilinearTable& Table() {
+  static const BilinearTable table = [] {
+    BilinearTable t{};
+    for (int ty = 0; ty < 32; ++ty) {
+      for (int tx = 0; tx < 32; ++tx) {
+        std::array<int, 4>& w = t.w[static_cast<size_t>(ty * 32 + tx)];
+        w = {(32 - ty) * (32 - tx) * 32, (32 - ty) * tx * 32, ty * (32 - tx) * 32, ty * tx * 32};
+        if (w[0] == 32768) w = {32767, 0, 0, 1};
+        const size_t i = static_cast<size_t>(ty * 32 + tx);
+        t.top[i] = static_cast<int32_t>(static_cast<uint32_t>(w[0]) | (static_cast<uint32_t>(w[1]) << 16));
+        t.bottom[i] = static_cast<int32_t>(static_cast<uint32_t>(w[2]) | (static_cast<uint32_t>(w[3]) << 16));
+      }
+    }
+    return t;
+  }();
+  return table;
+}
+
+// One pixel: the weighted sum of the 2x2 neighbours, 0 for those outside the image (OpenCV's
+// BORDER_CONSTANT; a pixel with all four outside is its border value 0, the same sum), rounded.
+inline void RemapPixelBgr(const cv::Mat& src, int x, int y, const std::array<int, 4>& w, uint8_t* d) {
+  int acc[3] = {1 << 14, 1 << 14, 1 << 14};
+  for (int j = 0; j < 2; ++j) {
+    if (static_cast<unsigned>(y + j) >= static_cast<unsigned>(src.rows)) continue;
+    const uint8_t* row = src.ptr<uint8_t>(y + j);
+    for (int i = 0; i < 2; ++i) {
+      if (static_cast<unsigned>(x + i) >= static_cast<unsigned>(src.cols)) continue;
+      const uint8_t* p = row + 3 * (x + i);
+      const int wk = w[static_cast<size_t>(2 * j + i)];
+      for (int c = 0; c < 3; ++c) acc[c] += p[c] * wk;
+    }
+  }
+  for (int c = 0; c < 3; ++c) d[c] = static_cast<uint8_t>(std::min(acc[c] >> 15, 255));
+}
+
+#if defined(__AVX2__)
+// Eight pixels whose neighbours lie inside (0 <= x < cols - 2, 0 <= y < rows - 1: each 4-byte
+// gather stays in its row). Returns false, writing nothing, when one does not.
+inline bool RemapEightBgr(const cv::Mat& src, const short* xy, const uint16_t* fraction, const BilinearTable& t,
+                          uint8_t* d) {
+  const __m256i both = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(xy));
+  const __m256i x = _mm256_srai_epi32(_mm256_slli_epi32(both, 16), 16);
+  const __m256i y = _mm256_srai_epi32(both, 16);
+  const __m256i minus1 = _mm256_set1_epi32(-1);
+  const __m256i inside = _mm256_and_si256(
+      _mm256_and_si256(_mm256_cmpgt_epi32(x, minus1), _mm256_cmpgt_epi32(_mm256_set1_epi32(src.cols - 2), x)),
+      _mm256_and_si256(_mm256_cmpgt_epi32(y, minus1), _mm256_cmpgt_epi32(_mm256_set1_epi32(src.rows - 1), y)));
+  if (_mm256_movemask_epi8(inside) != -1) return false;
+  const int step = static_cast<int>(src.step[0]);
+  const __m256i offset = _mm256_add_epi32(_mm256_mullo_epi32(y, _mm256_set1_epi32(step)),
+                                          _mm256_add_epi32(x, _mm256_add_epi32(x, x)));
+  const uint8_t* base = src.ptr<uint8_t>();
+  const __m256i p00 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base), offset, 1);
+  const __m256i p01 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base + 3), offset, 1);
+  const __m256i p10 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base + step), offset, 1);
+  const __m256i p11 = _mm256_i32gather_epi32(reinterpret_cast<const int*>(base + step + 3), offset, 1);
+  const __m256i index = _mm256_and_si256(
+      _mm256_cvtepu16_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(fraction))), _mm256_set1_epi32(1023));
+  const __m256i w_top = _mm256_i32gather_epi32(t.top.data(), index, 4);
+  const __m256i w_bottom = _mm256_i32gather_epi32(t.bottom.data(), index, 4);
+  const __m256i byte = _mm256_set1_epi32(0xFF);
+  const __m256i half = _mm256_set1_epi32(1 << 14);
+  __m256i out = _mm256_setzero_si256();
+  for (int c = 0; c < 3; ++c) {
+    const __m128i shift = _mm_cvtsi32_si128(8 * c);
+    // (left, right) neighbours of one row as the low and high int16 of each lane.
+    const __m256i top = _mm256_or_si256(_mm256_and_si256(_mm256_srl_epi32(p00, shift), byte),
+                                        _mm256_slli_epi32(_mm256_and_si256(_mm256_srl_epi32(p01, shift), byte), 16));
+    const __m256i bottom = _mm256_or_si256(_mm256_and_si256(_mm256_srl_epi32(p10, shift), byte),
+                                           _mm256_slli_epi32(_mm256_and_si256(_mm256_srl_epi32(p11, shift), byte), 16));
+    const __m256i sum = _mm256_add_epi32(_mm256_add_epi32(_mm256_madd_epi16(top, w_top), _mm256_madd_epi16(bottom, w_bottom)),
+                                         half);
+    out = _mm256_or_si256(out, _mm256_sll_epi32(_mm256_srli_epi32(sum, 15), shift));
+  }
+  // Three bytes a lane, packed: 12 bytes from each 128-bit half.
+  const __m256i pack = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,  //
+                                        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+  const __m256i packed = _mm256_shuffle_epi8(out, pack);
+  alignas(32) uint8_t bytes[32];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(bytes), packed);
+  std::memcpy(d, bytes, 12);
+  std::memcpy(d + 12, bytes + 16, 12);
+  return true;
+}
+#endif
+
+}  // namespace
+
+void RemapLinearBgr(const cv::Mat& src, const cv::Mat& map_xy, const cv::Mat& map_fraction, cv::Mat& dst,
+                    bool vector) {
+  CV_Assert(src.type() == CV_8UC3 && map_xy.type() == CV_16SC2 && map_fraction.type() == CV_16UC1 &&
+            map_xy.size() == map_fraction.size() && dst.type() == CV_8UC3 && dst.size() == map_xy.size());
+  const BilinearTable& t = Table();
+  for (int r = 0; r < dst.rows; ++r) {
+    const short* xy = map_xy.ptr<short>(r);
+    const uint16_t* fraction = map_fraction.ptr<uint16_t>(r);
+    uint8_t* d = dst.ptr<uint8_t>(r);
+    int c = 0;
+#if defined(__AVX2__)
+    if (vector) {
+      for (; c + 8 <= dst.cols; c += 8) {
+        if (RemapEightBgr(src, xy + 2 * c, fraction + c, t, d + 3 * c)) continue;
+        for (int k = c; k < c + 8; ++k) {
+          RemapPixelBgr(src, xy[2 * k], xy[2 * k + 1], t.w[fraction[k] & 1023u], d + 3 * k);
+        }
+      }
+    }
+#else
+    (void)vector;
+#endif
+    for (; c < dst.cols; ++c) RemapPixelBgr(src, xy[2 * c], xy[2 * c + 1], t.w[fraction[c] & 1023u], d + 3 * c);
+  }
+}
+
+}  // namespace internal
 
 }  // namespace anthesis::vision

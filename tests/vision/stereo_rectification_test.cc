@@ -4,9 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vision/disparity.h"
+#include "vision/internal/remap.h"
 
 namespace anthesis::vision {
 namespace {
@@ -265,6 +267,83 @@ TEST(Rectification, ARegionRectifiedAloneIsTheWholeViewsRemapThere) {
   ASSERT_TRUE(ideal->RectifyRegionInto(true, image, cv::Rect(10, 5, 20, 30), out).ok());
   EXPECT_EQ(cv::norm(out(cv::Rect(10, 5, 20, 30)), image(cv::Rect(10, 5, 20, 30)), cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::countNonZero(out), cv::countNonZero(image(cv::Rect(10, 5, 20, 30))));
+}
+
+// The BGR remap kernel (AVX2 eight pixels at a time, and its portable loop) gives cv::remap's
+// pixels bit for bit: random maps reaching past every border (all 1024 fractions, whole and
+// partial neighbourhoods outside), the rectification's own maps, into views of a larger image.
+TEST(RemapLinearBgr, IsCvRemapBitForBit) {
+  cv::RNG rng(23);
+  for (int trial = 0; trial < 12; ++trial) {
+    const int w = 20 + rng.uniform(0, 300);
+    const int h = 10 + rng.uniform(0, 200);
+    cv::Mat src(h, w, CV_8UC3);
+    rng.fill(src, cv::RNG::UNIFORM, 0, 256);
+    if (trial % 3 == 0) src.setTo(cv::Scalar::all(255));  // the largest sums
+    const cv::Size out_size(1 + rng.uniform(0, 200), 1 + rng.uniform(0, 60));
+    cv::Mat fx(out_size, CV_32FC1);
+    cv::Mat fy(out_size, CV_32FC1);
+    if (trial % 2 == 0) {
+      rng.fill(fx, cv::RNG::UNIFORM, -3.0, w + 2.0);
+      rng.fill(fy, cv::RNG::UNIFORM, -3.0, h + 2.0);
+    } else {  // smooth, mostly inside: the vector path
+      for (int y = 0; y < out_size.height; ++y) {
+        for (int x = 0; x < out_size.width; ++x) {
+          fx.at<float>(y, x) = static_cast<float>(0.9 * x + 0.37 * y + 0.013 * trial - 1.5);
+          fy.at<float>(y, x) = static_cast<float>(0.8 * y + 0.05 * x + 0.021 * trial - 0.5);
+        }
+      }
+    }
+    cv::Mat xy;
+    cv::Mat fraction;
+    cv::convertMaps(fx, fy, xy, fraction, CV_16SC2);
+    cv::Mat expected;
+    cv::remap(src, expected, xy, fraction, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    for (const bool vector : {true, false}) {
+      cv::Mat big(out_size.height + 4, out_size.width + 9, CV_8UC3, cv::Scalar::all(77));
+      cv::Mat view = big(cv::Rect(cv::Point(5, 2), out_size));
+      internal::RemapLinearBgr(src, xy, fraction, view, vector);
+      ASSERT_EQ(cv::norm(view, expected, cv::NORM_INF), 0.0) << "trial " << trial << (vector ? " vector" : " portable");
+      cv::Mat untouched = big.clone();
+      cv::Mat(out_size, CV_8UC3, cv::Scalar::all(77)).copyTo(untouched(cv::Rect(cv::Point(5, 2), out_size)));
+      ASSERT_EQ(cv::countNonZero(untouched.reshape(1) != 77), 0) << "wrote outside the view";
+    }
+  }
+  // Undistortion maps of the bench's camera (as RectifiedStereo builds them), a 640x480 view.
+  {
+    const CameraModel camera = CameraModel::PaperC();
+    cv::Mat xy;
+    cv::Mat fraction;
+    const cv::Matx33d turn(1, 0, 0.01, 0, 1, 0.02, -0.01, -0.02, 1);
+    cv::initUndistortRectifyMap(camera.K(), camera.DistortionMat(), turn, camera.K(), cv::Size(camera.width, camera.height),
+                                CV_16SC2, xy, fraction);
+    cv::Mat image(camera.height, camera.width, CV_8UC3);
+    rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+    cv::Mat expected;
+    cv::remap(image, expected, xy, fraction, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    cv::Mat got(xy.size(), CV_8UC3);
+    internal::RemapLinearBgr(image, xy, fraction, got);
+    EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0.0);
+  }
+  // Every fraction on a smooth image, every pixel inside.
+  cv::Mat src(64, 96, CV_8UC3);
+  rng.fill(src, cv::RNG::UNIFORM, 0, 256);
+  cv::Mat fx(32, 32 * 8, CV_32FC1);
+  cv::Mat fy(32, 32 * 8, CV_32FC1);
+  for (int y = 0; y < fx.rows; ++y) {
+    for (int x = 0; x < fx.cols; ++x) {
+      fx.at<float>(y, x) = 10.0f + static_cast<float>(x / 32) + static_cast<float>(x % 32) / 32.0f;
+      fy.at<float>(y, x) = 20.0f + static_cast<float>(y) / 32.0f;
+    }
+  }
+  cv::Mat xy;
+  cv::Mat fraction;
+  cv::convertMaps(fx, fy, xy, fraction, CV_16SC2);
+  cv::Mat expected;
+  cv::remap(src, expected, xy, fraction, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  cv::Mat got(fx.size(), CV_8UC3);
+  internal::RemapLinearBgr(src, xy, fraction, got);
+  EXPECT_EQ(cv::norm(got, expected, cv::NORM_INF), 0.0);
 }
 
 }  // namespace
