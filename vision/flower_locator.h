@@ -85,8 +85,11 @@ struct LocatorOptions {
   // 0: one full-range pass.
   int coarse_window_px = 16;
   // Two-view: the full-size SGM passes' run-in around each flower ROI (DisparityOptions::
-  // sgm_run_in_px; the binocular matcher keeps disparity.sgm_run_in_px).
-  int two_view_run_in_px = 8;
+  // sgm_run_in_px; the binocular matcher keeps disparity.sgm_run_in_px). 8 px cut a cantaloupe
+  // call's instructions by a further ~8 % (session 11): dev seeds 2001/3001 x60 success equal,
+  // axis 4.129 -> 4.122 / 4.160 -> 4.107 deg, but |dz| 1.8268 -> 1.8312 mm on 2001: not the
+  // default while it is not shown to be no worse.
+  int two_view_run_in_px = 16;
   RegionDepthOptions region_depth;   // the robust pistil depth
   double pistil_radius_fraction = 0.25;  // pistil region: a disc of this share of the ellipse's
                                          // semi-minor axis (kept within 3..15 px)
