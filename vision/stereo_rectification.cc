@@ -60,6 +60,19 @@ void BuildMaps(const CameraModel& camera, const Eigen::Matrix3d& rect_from_camer
   map_y = fixed_fraction;
 }
 
+// Bilinear remap with the fixed-point maps, constant 0 border: BGR through
+// internal::RemapLinearBgr (cv::remap's pixels, several times faster), anything else (and an
+// in-place call, which cv::remap handles by copying) through cv::remap. `dst` may be a view
+// into a larger image.
+void RemapLinear(const cv::Mat& src, const cv::Mat& map_xy, const cv::Mat& map_fraction, cv::Mat& dst) {
+  if (src.type() == CV_8UC3 && src.data != dst.data) {
+    dst.create(map_xy.size(), CV_8UC3);
+    internal::RemapLinearBgr(src, map_xy, map_fraction, dst);
+  } else {
+    cv::remap(src, dst, map_xy, map_fraction, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  }
+}
+
 }  // namespace
 
 Status RectificationOptions::Validate() const {
@@ -196,17 +209,8 @@ Status RectifiedStereo::Rectify(const cv::Mat& left, const cv::Mat& right, cv::M
     return Status::Ok();
   }
   try {
-    if (left.type() == CV_8UC3 && right.type() == CV_8UC3 && left.data != left_rectified.data &&
-        right.data != right_rectified.data && left.data != right_rectified.data && right.data != left_rectified.data) {
-      // cv::remap's pixels (internal::RemapLinearBgr), several times faster.
-      left_rectified.create(size_, CV_8UC3);
-      right_rectified.create(size_, CV_8UC3);
-      internal::RemapLinearBgr(left, left_map_x_, left_map_y_, left_rectified);
-      internal::RemapLinearBgr(right, right_map_x_, right_map_y_, right_rectified);
-    } else {
-      cv::remap(left, left_rectified, left_map_x_, left_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      cv::remap(right, right_rectified, right_map_x_, right_map_y_, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-    }
+    RemapLinear(left, left_map_x_, left_map_y_, left_rectified);
+    RemapLinear(right, right_map_x_, right_map_y_, right_rectified);
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
   }
@@ -255,11 +259,7 @@ Status RectifiedStereo::RectifyRegionInto(bool right_view, const cv::Mat& image,
     } else {
       const cv::Mat& map_x = right_view ? right_map_x_ : left_map_x_;
       const cv::Mat& map_y = right_view ? right_map_y_ : left_map_y_;
-      if (image.type() == CV_8UC3) {
-        internal::RemapLinearBgr(image, map_x(r), map_y(r), part);  // cv::remap's pixels, faster
-      } else {
-        cv::remap(image, part, map_x(r), map_y(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      }
+      RemapLinear(image, map_x(r), map_y(r), part);
     }
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
@@ -283,13 +283,8 @@ Status RectifiedStereo::RectifyRegions(const cv::Mat& left, const cv::Mat& right
     for (const cv::Rect& r : MergedRegions(regions)) {
       cv::Mat left_part = left_rectified(r);
       cv::Mat right_part = right_rectified(r);
-      if (left.type() == CV_8UC3) {
-        internal::RemapLinearBgr(left, left_map_x_(r), left_map_y_(r), left_part);
-        internal::RemapLinearBgr(right, right_map_x_(r), right_map_y_(r), right_part);
-      } else {
-        cv::remap(left, left_part, left_map_x_(r), left_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-        cv::remap(right, right_part, right_map_x_(r), right_map_y_(r), cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      }
+      RemapLinear(left, left_map_x_(r), left_map_y_(r), left_part);
+      RemapLinear(right, right_map_x_(r), right_map_y_(r), right_part);
     }
   } catch (const cv::Exception& e) {
     return MakeError(ErrorCode::kInternal, std::string("rectification failed: ") + e.what());
