@@ -90,14 +90,21 @@ const XvfbDisplay& SharedXvfb() {
 
 fs::path GuiScript(const std::string& file) { return SourceDir() / "tests" / "gui" / "scripts" / file; }
 
+int ReplaceAll(std::string& text, const std::string& from, const std::string& to) {
+  int count = 0;
+  for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
+    text.replace(at, from.size(), to);
+    ++count;
+  }
+  return count;
+}
+
 std::string GuiScriptWithSaveDir(const std::string& file, const fs::path& save_dir) {
   std::ifstream in(GuiScript(file));
   std::stringstream text;
   text << in.rdbuf();
   std::string script = text.str();
-  for (size_t at = script.find("SAVE_DIR"); at != std::string::npos; at = script.find("SAVE_DIR", at)) {
-    script.replace(at, 8, save_dir.string());
-  }
+  ReplaceAll(script, "SAVE_DIR", save_dir.string());
   return script;
 }
 

@@ -55,6 +55,9 @@ StationRun RunOffscreenText(const std::string& text, const std::string& name,
                             const std::string& extra_args = "");
 
 std::filesystem::path GuiScript(const std::string& file);  // tests/gui/scripts/<file>
+// Replaces every `from` in `text` by `to` (left to right, not inside what was put in);
+// returns how many there were.
+int ReplaceAll(std::string& text, const std::string& from, const std::string& to);
 // The text of tests/gui/scripts/<file> with every SAVE_DIR replaced by `save_dir`.
 std::string GuiScriptWithSaveDir(const std::string& file, const std::filesystem::path& save_dir);
 nlohmann::json ReadJson(const std::filesystem::path& path);

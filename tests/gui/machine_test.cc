@@ -27,16 +27,6 @@ double RedShare(const cv::Mat& region) {
   return static_cast<double>(cv::countNonZero(red)) / static_cast<double>(region.total());
 }
 
-// Replaces every `from` in `text` by `to`; returns how many there were.
-int ReplaceAll(std::string& text, const std::string& from, const std::string& to) {
-  int count = 0;
-  for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) {
-    text.replace(at, from.size(), to);
-    ++count;
-  }
-  return count;
-}
-
 // The simulated pollinator rig with a 1 s jog heartbeat timeout. The station confirms a held jog
 // once per rendered frame, and off-screen (llvmpipe) frames on a loaded 2-core CI machine can
 // take longer than the real rig's 150 ms: the client's dead-man would then end the jog, rightly,
